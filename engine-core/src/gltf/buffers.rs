@@ -1,0 +1,241 @@
+//! Buffer sources (GLB binary chunk, base64 data URIs, external files) and bufferView slices.
+//! Buffers are loaded on first use: a buffer that no imported accessor or image reads (say,
+//! animation data) is never read from disk.
+
+use std::path::{Path, PathBuf};
+
+use base64::Engine as _;
+use gltf::json;
+
+use crate::error::ImportError;
+
+pub(crate) struct Buffers<'a> {
+    root: &'a json::Root,
+    base_dir: Option<&'a Path>,
+    blob: Option<&'a [u8]>,
+    loaded: Vec<Option<Vec<u8>>>,
+}
+
+impl<'a> Buffers<'a> {
+    pub fn new(root: &'a json::Root, base_dir: Option<&'a Path>, blob: Option<&'a [u8]>) -> Self {
+        Self {
+            root,
+            base_dir,
+            blob,
+            loaded: vec![None; root.buffers.len()],
+        }
+    }
+
+    fn ensure(&mut self, index: usize) -> Result<(), ImportError> {
+        if self.loaded.get(index).is_some_and(|b| b.is_some()) {
+            return Ok(());
+        }
+        let buffer = self
+            .root
+            .buffers
+            .get(index)
+            .ok_or_else(|| ImportError::Validation {
+                path: "bufferViews[].buffer".into(),
+                value: format!("buffer {index}"),
+                problem: "there is no such buffer".into(),
+            })?;
+        let declared = buffer.byte_length.0;
+        let data = match buffer.uri.as_deref() {
+            None => match self.blob {
+                Some(b) => b.to_vec(),
+                None => return Err(ImportError::MissingBinChunk { buffer: index }),
+            },
+            Some(uri) => load_uri(uri, self.base_dir, &format!("buffer {index}"))
+                .map_err(|e| e.into_error(index, uri))?,
+        };
+        if (data.len() as u64) < declared {
+            return Err(ImportError::BufferTooShort {
+                buffer: index,
+                declared,
+                actual: data.len() as u64,
+            });
+        }
+        self.loaded[index] = Some(data);
+        Ok(())
+    }
+
+    /// The bytes of a bufferView (range-checked) and its stride.
+    pub fn view(&mut self, view_index: usize) -> Result<(&[u8], Option<usize>), ImportError> {
+        let view =
+            self.root
+                .buffer_views
+                .get(view_index)
+                .ok_or_else(|| ImportError::Validation {
+                    path: "accessors[].bufferView".into(),
+                    value: format!("bufferView {view_index}"),
+                    problem: "there is no such bufferView".into(),
+                })?;
+        let buffer = view.buffer.value();
+        self.ensure(buffer)?;
+        let data = self.loaded[buffer].as_deref().unwrap_or_default();
+        let start = view.byte_offset.map_or(0, |o| o.0);
+        let end = start.checked_add(view.byte_length.0).unwrap_or(u64::MAX);
+        if end > data.len() as u64 {
+            return Err(ImportError::BufferViewOutOfRange {
+                view: view_index,
+                buffer,
+                start,
+                end,
+                buffer_len: data.len() as u64,
+            });
+        }
+        Ok((
+            &data[start as usize..end as usize],
+            view.byte_stride.map(|s| s.0),
+        ))
+    }
+}
+
+pub(crate) enum UriError {
+    Unsupported,
+    NotFound(PathBuf),
+    Io(PathBuf, String),
+    Base64(String),
+}
+
+impl UriError {
+    pub fn into_error(self, buffer: usize, uri: &str) -> ImportError {
+        match self {
+            UriError::Unsupported => ImportError::UnsupportedUri {
+                buffer,
+                uri: shorten(uri),
+            },
+            UriError::NotFound(path) => ImportError::MissingExternalFile {
+                buffer,
+                uri: uri.to_string(),
+                path,
+            },
+            UriError::Io(path, message) => ImportError::Io { path, message },
+            UriError::Base64(message) => ImportError::InvalidDataUri {
+                what: format!("buffer {buffer}"),
+                message,
+            },
+        }
+    }
+}
+
+/// A URI for messages: data URIs are cut after their header.
+pub(crate) fn shorten(uri: &str) -> String {
+    if uri.starts_with("data:") {
+        let head: String = uri.chars().take_while(|&c| c != ',').take(64).collect();
+        format!("{head},...")
+    } else {
+        uri.to_string()
+    }
+}
+
+/// Reads a data URI (`data:<mime>;base64,<payload>`) or a relative file path.
+pub(crate) fn load_uri(
+    uri: &str,
+    base_dir: Option<&Path>,
+    what: &str,
+) -> Result<Vec<u8>, UriError> {
+    if let Some(rest) = uri.strip_prefix("data:") {
+        let (header, payload) = rest
+            .split_once(',')
+            .ok_or_else(|| UriError::Base64(format!("{what}: data URI without a ',' separator")))?;
+        if !header.ends_with(";base64") {
+            return Err(UriError::Base64(format!(
+                "{what}: only base64 data URIs are supported (header '{header}')"
+            )));
+        }
+        return base64::engine::general_purpose::STANDARD
+            .decode(payload.trim_end())
+            .map_err(|e| UriError::Base64(e.to_string()));
+    }
+    // Any other scheme (http:, file:, ...) and absolute paths are refused: a level must be
+    // relocatable, and the engine loads nothing from the network.
+    let has_scheme = uri.split_once(':').is_some_and(|(s, _)| {
+        !s.is_empty()
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+    });
+    if has_scheme || uri.starts_with('/') || uri.starts_with('\\') || uri.is_empty() {
+        return Err(UriError::Unsupported);
+    }
+    let decoded = percent_decode(uri);
+    let path = match base_dir {
+        Some(d) => d.join(&decoded),
+        None => PathBuf::from(&decoded),
+    };
+    if base_dir.is_none() || !path.is_file() {
+        return Err(UriError::NotFound(path));
+    }
+    std::fs::read(&path).map_err(|e| UriError::Io(path, e.to_string()))
+}
+
+/// Decodes `%XX` escapes (URIs in glTF are RFC 3986; spaces arrive as `%20`). Invalid escapes
+/// are kept literally.
+pub(crate) fn percent_decode(s: &str) -> String {
+    let bytes = s.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' && i + 2 < bytes.len() {
+            let hex = |b: u8| (b as char).to_digit(16);
+            if let (Some(h), Some(l)) = (hex(bytes[i + 1]), hex(bytes[i + 2])) {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+                continue;
+            }
+        }
+        out.push(bytes[i]);
+        i += 1;
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percent_decoding() {
+        assert_eq!(percent_decode("my%20file.bin"), "my file.bin");
+        assert_eq!(percent_decode("a%2"), "a%2");
+        assert_eq!(percent_decode("%zz%41"), "%zzA");
+        assert_eq!(percent_decode("%"), "%");
+        assert_eq!(percent_decode("x%41"), "xA");
+    }
+
+    #[test]
+    fn data_uris() {
+        assert_eq!(
+            load_uri("data:application/octet-stream;base64,AAEC", None, "b").ok(),
+            Some(vec![0, 1, 2])
+        );
+        assert!(matches!(
+            load_uri("data:application/octet-stream;base64,@@@", None, "b"),
+            Err(UriError::Base64(_))
+        ));
+        assert!(matches!(
+            load_uri("data:text/plain,hello", None, "b"),
+            Err(UriError::Base64(_))
+        ));
+        assert!(matches!(
+            load_uri("data:nocomma", None, "b"),
+            Err(UriError::Base64(_))
+        ));
+        assert!(matches!(
+            load_uri("http://example.com/a.bin", None, "b"),
+            Err(UriError::Unsupported)
+        ));
+        assert!(matches!(
+            load_uri("/etc/passwd", None, "b"),
+            Err(UriError::Unsupported)
+        ));
+        assert!(matches!(
+            load_uri("a.bin", Some(Path::new("/nonexistent-dir")), "b"),
+            Err(UriError::NotFound(_))
+        ));
+        assert_eq!(
+            shorten("data:application/octet-stream;base64,AAAAAAAA"),
+            "data:application/octet-stream;base64,..."
+        );
+    }
+}

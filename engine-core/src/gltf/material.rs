@@ -1,0 +1,646 @@
+//! Materials, textures and images, including the MOES mask packing.
+//!
+//! Only what the imported materials sample is decoded: an image that no used material
+//! references is never read. The metallicRoughness, occlusion and emissive images are consumed
+//! by the mask and not kept as textures of their own, so every material has at most three
+//! textures: base colour, normal, mask.
+
+use std::collections::HashMap;
+
+use gltf::json;
+use gltf::json::validation::Checked;
+
+use super::buffers::{self, Buffers};
+use crate::error::{ImportError, ImportWarning};
+use crate::image::{decode_rgba8, srgb_to_linear};
+use crate::math::{Vec2, Vec3, Vec4};
+use crate::scene::{
+    AlphaMode, ColorSpace, Filter, Image, ImageId, Material, Sampler, Texture, TextureId,
+    TextureRef, TextureUse, UvTransform, Wrap,
+};
+
+/// A texture slot of a glTF material, before import.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Slot {
+    pub texture: usize,
+    pub tex_coord: u32,
+    pub transform: UvTransform,
+}
+
+/// A glTF material's texture slots, read once.
+pub(crate) struct Slots {
+    pub base: Option<Slot>,
+    pub normal: Option<Slot>,
+    pub metallic_roughness: Option<Slot>,
+    pub occlusion: Option<Slot>,
+    pub emissive: Option<Slot>,
+}
+
+fn transform_from_info(info: &json::texture::Info) -> (UvTransform, Option<u32>) {
+    match info
+        .extensions
+        .as_ref()
+        .and_then(|e| e.texture_transform.as_ref())
+    {
+        Some(t) => (
+            UvTransform {
+                offset: Vec2::from_array(t.offset.0),
+                rotation: t.rotation.0,
+                scale: Vec2::from_array(t.scale.0),
+            },
+            t.tex_coord,
+        ),
+        None => (UvTransform::default(), None),
+    }
+}
+
+/// KHR_texture_transform on normal and occlusion textures, which gltf-json keeps as raw JSON.
+fn transform_from_value(v: Option<&serde_json::Value>) -> (UvTransform, Option<u32>) {
+    let Some(v) = v else {
+        return (UvTransform::default(), None);
+    };
+    let pair = |key: &str, default: [f32; 2]| -> [f32; 2] {
+        v.get(key)
+            .and_then(|a| a.as_array())
+            .filter(|a| a.len() == 2)
+            .and_then(|a| Some([a[0].as_f64()? as f32, a[1].as_f64()? as f32]))
+            .unwrap_or(default)
+    };
+    (
+        UvTransform {
+            offset: Vec2::from_array(pair("offset", [0.0, 0.0])),
+            rotation: v.get("rotation").and_then(|r| r.as_f64()).unwrap_or(0.0) as f32,
+            scale: Vec2::from_array(pair("scale", [1.0, 1.0])),
+        },
+        v.get("texCoord").and_then(|t| t.as_u64()).map(|t| t as u32),
+    )
+}
+
+fn slot(
+    index: usize,
+    tex_coord: u32,
+    (transform, override_uv): (UvTransform, Option<u32>),
+) -> Slot {
+    Slot {
+        texture: index,
+        tex_coord: override_uv.unwrap_or(tex_coord),
+        transform,
+    }
+}
+
+pub(crate) fn slots(m: &json::Material) -> Slots {
+    let info = |i: &json::texture::Info| slot(i.index.value(), i.tex_coord, transform_from_info(i));
+    let pbr = &m.pbr_metallic_roughness;
+    Slots {
+        base: pbr.base_color_texture.as_ref().map(info),
+        metallic_roughness: pbr.metallic_roughness_texture.as_ref().map(info),
+        emissive: m.emissive_texture.as_ref().map(info),
+        normal: m.normal_texture.as_ref().map(|n| {
+            let ext = n
+                .extensions
+                .as_ref()
+                .and_then(|e| e.others.get("KHR_texture_transform"));
+            slot(n.index.value(), n.tex_coord, transform_from_value(ext))
+        }),
+        occlusion: m.occlusion_texture.as_ref().map(|n| {
+            let ext = n
+                .extensions
+                .as_ref()
+                .and_then(|e| e.others.get("KHR_texture_transform"));
+            slot(n.index.value(), n.tex_coord, transform_from_value(ext))
+        }),
+    }
+}
+
+/// The glTF image a texture samples.
+pub(crate) fn texture_image(root: &json::Root, texture: usize) -> Result<usize, ImportError> {
+    root.textures
+        .get(texture)
+        .map(|t| t.source.value())
+        .ok_or_else(|| ImportError::Validation {
+            path: "materials[].*Texture.index".into(),
+            value: format!("texture {texture}"),
+            problem: "there is no such texture".into(),
+        })
+}
+
+fn sampler(root: &json::Root, texture: usize) -> Sampler {
+    use json::texture::{MagFilter, MinFilter, WrappingMode};
+    let Some(s) = root
+        .textures
+        .get(texture)
+        .and_then(|t| t.sampler.as_ref())
+        .and_then(|s| root.samplers.get(s.value()))
+    else {
+        return Sampler::default();
+    };
+    let wrap = |w: &Checked<WrappingMode>| match w {
+        Checked::Valid(WrappingMode::ClampToEdge) => Wrap::ClampToEdge,
+        Checked::Valid(WrappingMode::MirroredRepeat) => Wrap::MirroredRepeat,
+        _ => Wrap::Repeat,
+    };
+    let mag_filter = match s.mag_filter {
+        Some(Checked::Valid(MagFilter::Nearest)) => Filter::Nearest,
+        _ => Filter::Linear,
+    };
+    let (min_filter, mipmap_filter) = match s.min_filter {
+        Some(Checked::Valid(f)) => match f {
+            MinFilter::Nearest => (Filter::Nearest, None),
+            MinFilter::Linear => (Filter::Linear, None),
+            MinFilter::NearestMipmapNearest => (Filter::Nearest, Some(Filter::Nearest)),
+            MinFilter::LinearMipmapNearest => (Filter::Linear, Some(Filter::Nearest)),
+            MinFilter::NearestMipmapLinear => (Filter::Nearest, Some(Filter::Linear)),
+            MinFilter::LinearMipmapLinear => (Filter::Linear, Some(Filter::Linear)),
+        },
+        _ => (Filter::Linear, Some(Filter::Linear)),
+    };
+    Sampler {
+        mag_filter,
+        min_filter,
+        mipmap_filter,
+        wrap_u: wrap(&s.wrap_s),
+        wrap_v: wrap(&s.wrap_t),
+    }
+}
+
+/// Reads the encoded bytes of glTF image `index` (URI or bufferView) and names its source.
+pub(crate) fn image_bytes(
+    root: &json::Root,
+    buffers: &mut Buffers,
+    base_dir: Option<&std::path::Path>,
+    index: usize,
+) -> Result<(Vec<u8>, String), ImportError> {
+    let img = root
+        .images
+        .get(index)
+        .ok_or_else(|| ImportError::Validation {
+            path: "textures[].source".into(),
+            value: format!("image {index}"),
+            problem: "there is no such image".into(),
+        })?;
+    let source_err = |uri: &str, message: String| ImportError::ImageSource {
+        image: index,
+        uri: uri.to_string(),
+        message,
+    };
+    match (&img.uri, &img.buffer_view) {
+        (Some(uri), _) => {
+            let bytes = buffers::load_uri(uri, base_dir, &format!("image {index}")).map_err(
+                |e| match e {
+                    buffers::UriError::Unsupported => source_err(
+                        &buffers::shorten(uri),
+                        "this URI scheme is not loaded (relative paths and base64 data URIs only)"
+                            .into(),
+                    ),
+                    buffers::UriError::NotFound(p) => source_err(
+                        uri,
+                        format!(
+                            "the texture file was not found (looked for {})",
+                            p.display()
+                        ),
+                    ),
+                    buffers::UriError::Io(p, m) => {
+                        source_err(uri, format!("could not read {}: {m}", p.display()))
+                    }
+                    buffers::UriError::Base64(m) => {
+                        source_err(&buffers::shorten(uri), format!("invalid data URI: {m}"))
+                    }
+                },
+            )?;
+            Ok((bytes, buffers::shorten(uri)))
+        }
+        (None, Some(view)) => {
+            let (data, _) = buffers.view(view.value())?;
+            Ok((data.to_vec(), format!("bufferView {}", view.value())))
+        }
+        (None, None) => Err(source_err("", "has neither a uri nor a bufferView".into())),
+    }
+}
+
+/// Decodes the images in parallel (one worker per core, at most one per image).
+pub(crate) fn decode_all(
+    encoded: Vec<(usize, Vec<u8>, String)>,
+) -> Result<Vec<(usize, Image)>, ImportError> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let n = encoded.len();
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |p| p.get())
+        .min(n);
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<Result<Image, String>>>> = Mutex::new(vec![None; n]);
+    let work = || loop {
+        let i = next.fetch_add(1, Ordering::Relaxed);
+        if i >= n {
+            break;
+        }
+        let (_, bytes, source) = &encoded[i];
+        let r = decode_rgba8(bytes, source);
+        if let Ok(mut g) = results.lock() {
+            g[i] = Some(r);
+        }
+    };
+    if workers <= 1 {
+        work();
+    } else {
+        std::thread::scope(|s| {
+            for _ in 0..workers {
+                s.spawn(work);
+            }
+        });
+    }
+    let results = results.into_inner().unwrap_or_default();
+    let mut out = Vec::with_capacity(n);
+    for ((index, _, source), r) in encoded.into_iter().zip(results) {
+        match r {
+            Some(Ok(img)) => out.push((index, img)),
+            Some(Err(message)) => {
+                return Err(ImportError::ImageDecode {
+                    image: index,
+                    uri: source,
+                    message,
+                })
+            }
+            None => {
+                return Err(ImportError::ImageDecode {
+                    image: index,
+                    uri: source,
+                    message: "the decoder did not run".into(),
+                })
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Builds engine materials from glTF materials, given the decoded glTF images.
+pub(crate) struct MaterialBuilder<'a> {
+    pub root: &'a json::Root,
+    /// Decoded glTF images by glTF index.
+    pub decoded: HashMap<usize, Image>,
+    pub images: Vec<Image>,
+    pub textures: Vec<Texture>,
+    image_ids: HashMap<usize, ImageId>,
+    texture_ids: HashMap<(ImageId, TextureUse, [u8; 5]), TextureId>,
+    masks: HashMap<[Option<usize>; 3], (ImageId, Vec3, f32)>,
+}
+
+fn sampler_key(s: &Sampler) -> [u8; 5] {
+    [
+        s.mag_filter as u8,
+        s.min_filter as u8,
+        s.mipmap_filter.map_or(9, |f| f as u8),
+        s.wrap_u as u8,
+        s.wrap_v as u8,
+    ]
+}
+
+impl<'a> MaterialBuilder<'a> {
+    pub fn new(root: &'a json::Root, decoded: HashMap<usize, Image>) -> Self {
+        Self {
+            root,
+            decoded,
+            images: Vec::new(),
+            textures: Vec::new(),
+            image_ids: HashMap::new(),
+            texture_ids: HashMap::new(),
+            masks: HashMap::new(),
+        }
+    }
+
+    fn image_id(&mut self, gltf_image: usize) -> ImageId {
+        if let Some(&id) = self.image_ids.get(&gltf_image) {
+            return id;
+        }
+        let img = self.decoded.remove(&gltf_image).unwrap_or(Image {
+            source: String::new(),
+            width: 0,
+            height: 0,
+            pixels: Vec::new(),
+        });
+        self.images.push(img);
+        let id = self.images.len() - 1;
+        self.image_ids.insert(gltf_image, id);
+        id
+    }
+
+    fn texture(&mut self, image: ImageId, sampler: Sampler, usage: TextureUse) -> TextureId {
+        let key = (image, usage, sampler_key(&sampler));
+        if let Some(&id) = self.texture_ids.get(&key) {
+            return id;
+        }
+        let color_space = match usage {
+            TextureUse::BaseColor => ColorSpace::Srgb,
+            TextureUse::Normal | TextureUse::Mask => ColorSpace::Linear,
+        };
+        self.textures.push(Texture {
+            image,
+            sampler,
+            color_space,
+            usage,
+        });
+        let id = self.textures.len() - 1;
+        self.texture_ids.insert(key, id);
+        id
+    }
+
+    fn plain(&mut self, s: Slot, usage: TextureUse) -> Result<TextureRef, ImportError> {
+        let gi = texture_image(self.root, s.texture)?;
+        let image = self.image_id(gi);
+        let texture = self.texture(image, sampler(self.root, s.texture), usage);
+        Ok(TextureRef {
+            texture,
+            tex_coord: s.tex_coord,
+            transform: s.transform,
+        })
+    }
+
+    pub fn build(
+        &mut self,
+        index: usize,
+        warnings: &mut Vec<ImportWarning>,
+    ) -> Result<Material, ImportError> {
+        let m = &self.root.materials[index];
+        let s = slots(m);
+        let pbr = &m.pbr_metallic_roughness;
+        let strength = m
+            .extensions
+            .as_ref()
+            .and_then(|e| e.emissive_strength.as_ref())
+            .map_or(1.0, |e| e.emissive_strength.0);
+        let mut emissive = Vec3::from_array(m.emissive_factor.0) * strength;
+        let base_texture = s
+            .base
+            .map(|b| self.plain(b, TextureUse::BaseColor))
+            .transpose()?;
+        let normal_texture = s
+            .normal
+            .map(|b| self.plain(b, TextureUse::Normal))
+            .transpose()?;
+
+        // MOES mask from whichever of metallicRoughness, occlusion, emissive exist.
+        let sources = [s.metallic_roughness, s.occlusion, s.emissive];
+        let mut mask_texture = None;
+        if let Some(first) = sources.iter().flatten().next().copied() {
+            let names = [
+                "metallicRoughnessTexture",
+                "occlusionTexture",
+                "emissiveTexture",
+            ];
+            for (src, name) in sources.iter().zip(names) {
+                if let Some(src) = src {
+                    if src.tex_coord != first.tex_coord || src.transform != first.transform {
+                        warnings.push(ImportWarning::MaskUvMismatch {
+                            material: index,
+                            source: name.into(),
+                        });
+                    }
+                }
+            }
+            let mut key = [None; 3];
+            for (k, src) in key.iter_mut().zip(sources) {
+                if let Some(src) = src {
+                    *k = Some(texture_image(self.root, src.texture)?);
+                }
+            }
+            let (image, hue, hue_error) = match self.masks.get(&key) {
+                Some(v) => *v,
+                None => {
+                    let get = |i: Option<usize>| {
+                        i.and_then(|i| {
+                            self.decoded
+                                .get(&i)
+                                .or_else(|| self.image_ids.get(&i).map(|&id| &self.images[id]))
+                        })
+                    };
+                    let (img, hue, err) = pack_mask(
+                        get(key[0]),
+                        get(key[1]),
+                        get(key[2]),
+                        format!("mask(material {index})"),
+                    );
+                    self.images.push(img);
+                    let v = (self.images.len() - 1, hue, err);
+                    self.masks.insert(key, v);
+                    v
+                }
+            };
+            if key[2].is_some() {
+                emissive *= hue;
+                if hue_error > 2.0 / 255.0 {
+                    warnings.push(ImportWarning::EmissiveHueLost {
+                        material: index,
+                        max_error: hue_error,
+                    });
+                }
+            }
+            let texture = self.texture(image, sampler(self.root, first.texture), TextureUse::Mask);
+            mask_texture = Some(TextureRef {
+                texture,
+                tex_coord: first.tex_coord,
+                transform: first.transform,
+            });
+        }
+
+        let [r, g, b, a] = pbr.base_color_factor.0;
+        let alpha_mode = match m.alpha_mode {
+            Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask,
+            Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
+            _ => AlphaMode::Opaque,
+        };
+        Ok(Material {
+            name: m.name.clone(),
+            base_color: Vec4::new(r, g, b, a),
+            base_texture,
+            metallic: pbr.metallic_factor.0,
+            roughness: pbr.roughness_factor.0,
+            normal_texture,
+            normal_scale: m.normal_texture.as_ref().map_or(1.0, |n| n.scale),
+            occlusion_strength: m.occlusion_texture.as_ref().map_or(1.0, |o| o.strength.0),
+            emissive,
+            mask_texture,
+            alpha_mode,
+            alpha_cutoff: m.alpha_cutoff.as_ref().map_or(0.5, |c| c.0),
+            double_sided: m.double_sided,
+            unlit: m.extensions.as_ref().is_some_and(|e| e.unlit.is_some()),
+        })
+    }
+}
+
+/// Packs the MOES mask. Returns the mask image, the emissive hue (linear RGB whose product with
+/// the mask's B channel reproduces the emissive texture) and the largest per-channel linear
+/// error of that factorisation.
+pub(crate) fn pack_mask(
+    mr: Option<&Image>,
+    occ: Option<&Image>,
+    em: Option<&Image>,
+    source: String,
+) -> (Image, Vec3, f32) {
+    let present = [mr, occ, em];
+    let width = present
+        .iter()
+        .flatten()
+        .map(|i| i.width)
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    let height = present
+        .iter()
+        .flatten()
+        .map(|i| i.height)
+        .max()
+        .unwrap_or(1)
+        .max(1);
+    fn fit(img: Option<&Image>, width: u32, height: u32) -> Option<std::borrow::Cow<'_, [u8]>> {
+        let img = img?;
+        if img.width == width && img.height == height {
+            return Some(std::borrow::Cow::Borrowed(&img.pixels[..]));
+        }
+        let buf = image::RgbaImage::from_raw(img.width, img.height, img.pixels.clone())?;
+        let r = image::imageops::resize(&buf, width, height, image::imageops::FilterType::Triangle);
+        Some(std::borrow::Cow::Owned(r.into_raw()))
+    }
+    let (mr, occ, em) = (
+        fit(mr, width, height),
+        fit(occ, width, height),
+        fit(em, width, height),
+    );
+    let n = (width * height) as usize;
+    let mut pixels = vec![0u8; n * 4];
+    // Emissive: linear colour per pixel, mask = max channel, hue = mask-weighted mean of c/mask.
+    let mut lin = Vec::new();
+    let mut hue_sum = Vec3::ZERO;
+    let mut weight = 0.0f32;
+    if let Some(em) = &em {
+        lin.reserve(n);
+        for px in em.chunks_exact(4) {
+            let c = Vec3::new(
+                srgb_to_linear(px[0] as f32 / 255.0),
+                srgb_to_linear(px[1] as f32 / 255.0),
+                srgb_to_linear(px[2] as f32 / 255.0),
+            );
+            let m = c.max_element();
+            if m > 0.0 {
+                hue_sum += c; // (c / m) * m
+                weight += m;
+            }
+            lin.push(c);
+        }
+    }
+    let hue = if weight > 0.0 {
+        hue_sum / weight
+    } else {
+        Vec3::ONE
+    };
+    let mut max_error = 0.0f32;
+    for i in 0..n {
+        let o = i * 4;
+        pixels[o] = mr.as_ref().map_or(255, |m| m[o + 2]);
+        pixels[o + 1] = occ.as_ref().map_or(255, |m| m[o]);
+        pixels[o + 2] = if em.is_some() {
+            let c = lin[i];
+            let m = c.max_element();
+            let q = (m * 255.0).round().clamp(0.0, 255.0) as u8;
+            let approx = hue * (q as f32 / 255.0);
+            max_error = max_error.max((approx - c).abs().max_element());
+            q
+        } else {
+            255
+        };
+        pixels[o + 3] = mr.as_ref().map_or(0, |m| 255 - m[o + 1]);
+    }
+    (
+        Image {
+            source,
+            width,
+            height,
+            pixels,
+        },
+        hue,
+        max_error,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn img(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Image {
+        let mut pixels = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                pixels.extend_from_slice(&f(x, y));
+            }
+        }
+        Image {
+            source: "t".into(),
+            width: w,
+            height: h,
+            pixels,
+        }
+    }
+
+    #[test]
+    fn mask_channels_follow_moes() {
+        // metallicRoughness: G = roughness 64, B = metal 200; occlusion R = 30.
+        let mr = img(2, 2, |_, _| [0, 64, 200, 255]);
+        let occ = img(2, 2, |_, _| [30, 0, 0, 255]);
+        let (m, hue, err) = pack_mask(Some(&mr), Some(&occ), None, "m".into());
+        assert_eq!(m.texel(1, 1), [200, 30, 255, 255 - 64]);
+        assert_eq!(hue, Vec3::ONE);
+        assert_eq!(err, 0.0);
+        // Only occlusion: metal channel neutral 255, smoothness 0 (the factors then decide).
+        let (m, _, _) = pack_mask(None, Some(&occ), None, "m".into());
+        assert_eq!(m.texel(0, 0), [255, 30, 255, 0]);
+    }
+
+    #[test]
+    fn emissive_of_one_hue_factorises_exactly_and_of_two_hues_reports_error() {
+        // Pure red at two brightnesses: hue (1, 0, 0), mask = linear brightness.
+        let em = img(2, 1, |x, _| {
+            if x == 0 {
+                [255, 0, 0, 255]
+            } else {
+                [128, 0, 0, 255]
+            }
+        });
+        let (m, hue, err) = pack_mask(None, None, Some(&em), "m".into());
+        assert!((hue - Vec3::X).length() < 1e-6, "{hue}");
+        assert_eq!(m.texel(0, 0)[2], 255);
+        let expected = (srgb_to_linear(128.0 / 255.0) * 255.0).round() as u8;
+        assert_eq!(m.texel(1, 0)[2], expected);
+        assert!(err < 1.0 / 255.0, "{err}");
+        // Red and green: no single hue reproduces both.
+        let em = img(2, 1, |x, _| {
+            if x == 0 {
+                [255, 0, 0, 255]
+            } else {
+                [0, 255, 0, 255]
+            }
+        });
+        let (_, hue, err) = pack_mask(None, None, Some(&em), "m".into());
+        assert!((hue - Vec3::new(0.5, 0.5, 0.0)).length() < 1e-6, "{hue}");
+        assert!(err > 0.4, "{err}");
+    }
+
+    #[test]
+    fn mask_takes_the_largest_source_size() {
+        let mr = img(4, 4, |_, _| [0, 0, 100, 255]);
+        let occ = img(2, 2, |_, _| [50, 0, 0, 255]);
+        let (m, _, _) = pack_mask(Some(&mr), Some(&occ), None, "m".into());
+        assert_eq!((m.width, m.height), (4, 4));
+        // A constant image stays constant when resampled.
+        assert!(m.pixels.chunks_exact(4).all(|p| p == [100, 50, 255, 255]));
+    }
+
+    #[test]
+    fn texture_transform_from_raw_json() {
+        let v = serde_json::json!({"offset": [0.5, 0.25], "rotation": 1.5, "scale": [2, 3], "texCoord": 1});
+        let (t, uv) = transform_from_value(Some(&v));
+        assert_eq!(t.offset, Vec2::new(0.5, 0.25));
+        assert_eq!(t.rotation, 1.5);
+        assert_eq!(t.scale, Vec2::new(2.0, 3.0));
+        assert_eq!(uv, Some(1));
+        assert_eq!(transform_from_value(None), (UvTransform::default(), None));
+    }
+}

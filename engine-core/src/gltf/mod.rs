@@ -1,0 +1,497 @@
+//! glTF 2.0 import (`.gltf` with external or embedded resources, and `.glb`).
+//!
+//! The JSON is parsed and validated by the `gltf` crate; everything that touches binary data
+//! (buffers, accessors, images) is read here with explicit range checks, so a malformed file
+//! gives an [`ImportError`] and never a panic or an unbounded allocation. Only what the file's
+//! scenes use is imported: meshes, materials, textures, images, cameras and lights that no
+//! scene node reaches are skipped, and buffers are read on first use.
+//!
+//! Supported required extensions: [`SUPPORTED_EXTENSIONS`].
+
+mod accessor;
+mod buffers;
+mod material;
+mod mesh;
+mod nodes;
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use gltf::json;
+use gltf::json::validation::Checked;
+
+use crate::error::{ImportError, ImportWarning};
+use crate::math::Mat4;
+use crate::scene::{Camera, Light, LightKind, Mesh, Node, Scene, SceneAsset};
+
+/// Extensions this importer implements (a file that requires any other is refused).
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_lights_punctual",
+    "KHR_materials_emissive_strength",
+    "KHR_texture_transform",
+    "KHR_materials_unlit",
+];
+
+/// Imports a `.gltf` or `.glb` file. External buffers and images are resolved relative to the
+/// file's folder; the file name is the identity used for derived GUIDs.
+pub fn load_file(path: impl AsRef<Path>) -> Result<SceneAsset, ImportError> {
+    let path = path.as_ref();
+    let bytes = std::fs::read(path).map_err(|e| match e.kind() {
+        std::io::ErrorKind::NotFound => ImportError::FileNotFound {
+            path: path.to_path_buf(),
+        },
+        _ => ImportError::Io {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        },
+    })?;
+    let identity = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let base = path.parent().map(|p| {
+        if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        }
+    });
+    load_slice(&bytes, base, &identity)
+}
+
+/// Imports glTF or GLB bytes. `base_dir` resolves relative URIs (none: only embedded data is
+/// allowed); `identity` names the file for derived GUIDs.
+pub fn load_slice(
+    bytes: &[u8],
+    base_dir: Option<&Path>,
+    identity: &str,
+) -> Result<SceneAsset, ImportError> {
+    let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(parse_error)?;
+    let blob = gltf.blob;
+    let root = gltf.document.into_json();
+    for name in &root.extensions_required {
+        if !SUPPORTED_EXTENSIONS.contains(&name.as_str()) {
+            return Err(ImportError::UnsupportedRequiredExtension {
+                name: name.clone(),
+                supported: SUPPORTED_EXTENSIONS.join(", "),
+            });
+        }
+    }
+    let root = gltf::Document::from_json(root)
+        .map_err(parse_error)?
+        .into_json();
+    Importer::new(&root, base_dir, blob.as_deref(), identity).run()
+}
+
+fn parse_error(e: gltf::Error) -> ImportError {
+    match e {
+        gltf::Error::Deserialize(e) => ImportError::InvalidJson {
+            message: e.to_string(),
+            line: e.line(),
+            column: e.column(),
+        },
+        gltf::Error::Validation(errors) => {
+            let Some((path, err)) = errors.into_iter().next().map(|(p, e)| (p.to_string(), e))
+            else {
+                return ImportError::InvalidGlb {
+                    message: "validation failed".into(),
+                };
+            };
+            let problem = match err {
+                json::validation::Error::IndexOutOfBounds => "that index is out of range",
+                json::validation::Error::Invalid => "the value is invalid",
+                json::validation::Error::Missing => "a required property is missing",
+                json::validation::Error::Oversize => {
+                    "the size exceeds what this machine can address"
+                }
+                json::validation::Error::Unsupported => "it is not supported",
+            };
+            ImportError::Validation {
+                value: path.clone(),
+                path,
+                problem: problem.into(),
+            }
+        }
+        gltf::Error::Binary(e) => ImportError::InvalidGlb {
+            message: e.to_string(),
+        },
+        other => ImportError::InvalidGlb {
+            message: other.to_string(),
+        },
+    }
+}
+
+struct Importer<'a> {
+    root: &'a json::Root,
+    base_dir: Option<&'a Path>,
+    buffers: buffers::Buffers<'a>,
+    identity: &'a str,
+    warnings: Vec<ImportWarning>,
+}
+
+/// Interns glTF indices into dense engine ids, in first-use order.
+#[derive(Default)]
+struct Interner {
+    map: HashMap<usize, usize>,
+    order: Vec<usize>,
+}
+
+impl Interner {
+    fn get(&mut self, gltf_index: usize) -> usize {
+        *self.map.entry(gltf_index).or_insert_with(|| {
+            self.order.push(gltf_index);
+            self.order.len() - 1
+        })
+    }
+}
+
+impl<'a> Importer<'a> {
+    fn new(
+        root: &'a json::Root,
+        base_dir: Option<&'a Path>,
+        blob: Option<&'a [u8]>,
+        identity: &'a str,
+    ) -> Self {
+        Self {
+            root,
+            base_dir,
+            buffers: buffers::Buffers::new(root, base_dir, blob),
+            identity,
+            warnings: Vec::new(),
+        }
+    }
+
+    fn run(mut self) -> Result<SceneAsset, ImportError> {
+        let root = self.root;
+        for name in &root.extensions_used {
+            if !SUPPORTED_EXTENSIONS.contains(&name.as_str()) {
+                self.warnings
+                    .push(ImportWarning::UnsupportedExtension { name: name.clone() });
+            }
+        }
+        let infos = nodes::analyse(root, self.identity, &mut self.warnings)?;
+
+        // Which meshes, cameras and lights the scenes reach.
+        let mut meshes = Interner::default();
+        let mut cameras = Interner::default();
+        let mut lights = Interner::default();
+        let mut scene_nodes: Vec<Vec<usize>> = Vec::with_capacity(root.scenes.len());
+        for (si, scene) in root.scenes.iter().enumerate() {
+            let mut order = Vec::new();
+            let mut stack: Vec<usize> = scene.nodes.iter().rev().map(|i| i.value()).collect();
+            for &r in &stack {
+                if infos.get(r).is_some_and(|i| i.parent.is_some()) {
+                    return Err(ImportError::Validation {
+                        path: format!("scenes[{si}].nodes"),
+                        value: format!("node {r}"),
+                        problem: "a scene's root node must not have a parent".into(),
+                    });
+                }
+            }
+            while let Some(i) = stack.pop() {
+                order.push(i);
+                let node = &root.nodes[i];
+                if let Some(m) = node.mesh {
+                    meshes.get(m.value());
+                }
+                if let Some(c) = node.camera {
+                    cameras.get(c.value());
+                }
+                if let Some(l) = node
+                    .extensions
+                    .as_ref()
+                    .and_then(|e| e.khr_lights_punctual.as_ref())
+                {
+                    lights.get(l.light.value());
+                }
+                stack.extend(node.children.iter().flatten().rev().map(|c| c.value()));
+            }
+            scene_nodes.push(order);
+        }
+
+        // Materials used by those meshes' triangle primitives.
+        let mut materials = Interner::default();
+        let mut morph_targets = 0;
+        for &m in &meshes.order {
+            let mesh = root
+                .meshes
+                .get(m)
+                .ok_or_else(|| missing("nodes[].mesh", "mesh", m))?;
+            for p in &mesh.primitives {
+                if let Some(mat) = p.material {
+                    if root.materials.get(mat.value()).is_none() {
+                        return Err(missing(
+                            "meshes[].primitives[].material",
+                            "material",
+                            mat.value(),
+                        ));
+                    }
+                    materials.get(mat.value());
+                }
+                morph_targets += p.targets.as_ref().map_or(0, |t| t.len());
+            }
+        }
+        for (what, count) in [
+            ("morph targets", morph_targets),
+            ("skins", root.skins.len()),
+            ("animations", root.animations.len()),
+        ] {
+            if count > 0 {
+                self.warnings.push(ImportWarning::Ignored {
+                    what: what.into(),
+                    count,
+                });
+            }
+        }
+
+        // Decode exactly the images those materials sample, in parallel.
+        let mut needed_images: Vec<usize> = Vec::new();
+        for &m in &materials.order {
+            let s = material::slots(&root.materials[m]);
+            for slot in [
+                s.base,
+                s.normal,
+                s.metallic_roughness,
+                s.occlusion,
+                s.emissive,
+            ]
+            .into_iter()
+            .flatten()
+            {
+                let img = material::texture_image(root, slot.texture)?;
+                if !needed_images.contains(&img) {
+                    needed_images.push(img);
+                }
+            }
+        }
+        let mut encoded = Vec::with_capacity(needed_images.len());
+        for &i in &needed_images {
+            let (bytes, source) = material::image_bytes(root, &mut self.buffers, self.base_dir, i)?;
+            encoded.push((i, bytes, source));
+        }
+        let decoded: HashMap<usize, crate::scene::Image> =
+            material::decode_all(encoded)?.into_iter().collect();
+        let mut mb = material::MaterialBuilder::new(root, decoded);
+        let mut out_materials = Vec::with_capacity(materials.order.len());
+        for &m in &materials.order {
+            out_materials.push(mb.build(m, &mut self.warnings)?);
+        }
+
+        // Meshes.
+        let mut out_meshes = Vec::with_capacity(meshes.order.len());
+        for &m in &meshes.order {
+            let mesh = &root.meshes[m];
+            let name = mesh.name.clone().unwrap_or_default();
+            let mut prims = Vec::with_capacity(mesh.primitives.len());
+            for (pi, p) in mesh.primitives.iter().enumerate() {
+                let mat = p.material.map(|i| materials.get(i.value()));
+                let needs = mesh::MaterialNeeds {
+                    normal_map_uv: mat
+                        .and_then(|i| out_materials[i].normal_texture.map(|t| t.tex_coord)),
+                };
+                let ctx = mesh::PrimitiveContext {
+                    mesh: m,
+                    mesh_name: &name,
+                    primitive: pi,
+                };
+                if let Some(mut prim) = mesh::build_primitive(
+                    root,
+                    &mut self.buffers,
+                    p,
+                    ctx,
+                    &needs,
+                    &mut self.warnings,
+                )? {
+                    prim.material = mat;
+                    prims.push(prim);
+                }
+            }
+            out_meshes.push(Mesh {
+                name: mesh.name.clone(),
+                primitives: prims,
+            });
+        }
+
+        let out_cameras = cameras
+            .order
+            .iter()
+            .map(|&c| camera(root, c))
+            .collect::<Result<Vec<_>, _>>()?;
+        let out_lights = lights
+            .order
+            .iter()
+            .map(|&l| light(root, l))
+            .collect::<Result<Vec<_>, _>>()?;
+
+        // Scenes: flattened trees with world matrices.
+        let mut scenes = Vec::with_capacity(root.scenes.len());
+        for (scene, order) in root.scenes.iter().zip(scene_nodes) {
+            let local_id: HashMap<usize, usize> =
+                order.iter().enumerate().map(|(k, &g)| (g, k)).collect();
+            let mut out_nodes: Vec<Node> = Vec::with_capacity(order.len());
+            for &g in &order {
+                let node = &root.nodes[g];
+                let info = &infos[g];
+                let parent = info.parent.and_then(|p| local_id.get(&p).copied());
+                let world = parent.map_or(Mat4::IDENTITY, |p| out_nodes[p].world) * info.local;
+                out_nodes.push(Node {
+                    name: node.name.clone(),
+                    guid: info.guid,
+                    gltf_index: g,
+                    parent,
+                    children: node
+                        .children
+                        .iter()
+                        .flatten()
+                        .filter_map(|c| local_id.get(&c.value()).copied())
+                        .collect(),
+                    transform: info.transform,
+                    local: info.local,
+                    world,
+                    mesh: node.mesh.map(|m| meshes.get(m.value())),
+                    camera: node.camera.map(|c| cameras.get(c.value())),
+                    light: node
+                        .extensions
+                        .as_ref()
+                        .and_then(|e| e.khr_lights_punctual.as_ref())
+                        .map(|l| lights.get(l.light.value())),
+                    extras: info.extras.clone(),
+                });
+            }
+            let roots = scene
+                .nodes
+                .iter()
+                .filter_map(|r| local_id.get(&r.value()).copied())
+                .collect();
+            scenes.push(Scene {
+                name: scene.name.clone(),
+                nodes: out_nodes,
+                roots,
+            });
+        }
+
+        Ok(SceneAsset {
+            source: self.identity.to_string(),
+            scenes,
+            default_scene: root.scene.map(|s| s.value()),
+            meshes: out_meshes,
+            materials: out_materials,
+            textures: mb.textures,
+            images: mb.images,
+            cameras: out_cameras,
+            lights: out_lights,
+            warnings: self.warnings,
+        })
+    }
+}
+
+fn missing(path: &str, what: &str, index: usize) -> ImportError {
+    ImportError::Validation {
+        path: path.into(),
+        value: format!("{what} {index}"),
+        problem: format!("there is no such {what}"),
+    }
+}
+
+fn invalid_value(path: String, problem: &str) -> ImportError {
+    ImportError::Validation {
+        value: path.clone(),
+        path,
+        problem: problem.into(),
+    }
+}
+
+fn camera(root: &json::Root, i: usize) -> Result<Camera, ImportError> {
+    let c = root
+        .cameras
+        .get(i)
+        .ok_or_else(|| missing("nodes[].camera", "camera", i))?;
+    let path = format!("cameras[{i}]");
+    match (&c.type_, &c.perspective, &c.orthographic) {
+        (Checked::Valid(json::camera::Type::Perspective), Some(p), _) => {
+            if !(p.yfov > 0.0 && p.yfov < std::f32::consts::PI)
+                || !(p.znear > 0.0)
+                || p.zfar.is_some_and(|f| !(f > p.znear))
+                || p.aspect_ratio.is_some_and(|a| !(a > 0.0 && a.is_finite()))
+            {
+                return Err(invalid_value(path, "a perspective camera needs 0 < yfov < pi, znear > 0, zfar > znear and aspectRatio > 0"));
+            }
+            Ok(Camera::Perspective {
+                yfov: p.yfov,
+                aspect_ratio: p.aspect_ratio,
+                znear: p.znear,
+                zfar: p.zfar.filter(|f| f.is_finite()),
+            })
+        }
+        (Checked::Valid(json::camera::Type::Orthographic), _, Some(o)) => {
+            if o.xmag == 0.0
+                || o.ymag == 0.0
+                || !(o.zfar > o.znear)
+                || o.znear < 0.0
+                || !o.zfar.is_finite()
+            {
+                return Err(invalid_value(path, "an orthographic camera needs non-zero xmag and ymag, znear >= 0 and a finite zfar > znear"));
+            }
+            Ok(Camera::Orthographic {
+                xmag: o.xmag,
+                ymag: o.ymag,
+                znear: o.znear,
+                zfar: o.zfar,
+            })
+        }
+        _ => Err(invalid_value(
+            path,
+            "the camera's type has no matching perspective or orthographic object",
+        )),
+    }
+}
+
+fn light(root: &json::Root, i: usize) -> Result<Light, ImportError> {
+    use json::extensions::scene::khr_lights_punctual::Type;
+    let l = root
+        .extensions
+        .as_ref()
+        .and_then(|e| e.khr_lights_punctual.as_ref())
+        .and_then(|k| k.lights.get(i))
+        .ok_or_else(|| missing("nodes[].extensions.KHR_lights_punctual.light", "light", i))?;
+    let path = format!("extensions.KHR_lights_punctual.lights[{i}]");
+    if l.range.is_some_and(|r| !(r > 0.0))
+        || !(l.intensity >= 0.0)
+        || l.color.iter().any(|c| !(*c >= 0.0))
+    {
+        return Err(invalid_value(
+            path,
+            "a light needs range > 0, intensity >= 0 and a non-negative colour",
+        ));
+    }
+    let kind = match l.type_ {
+        Checked::Valid(Type::Directional) => LightKind::Directional,
+        Checked::Valid(Type::Point) => LightKind::Point,
+        Checked::Valid(Type::Spot) => {
+            let (inner, outer) = l
+                .spot
+                .as_ref()
+                .map_or((0.0, std::f32::consts::FRAC_PI_4), |s| {
+                    (s.inner_cone_angle, s.outer_cone_angle)
+                });
+            if !(0.0 <= inner && inner < outer && outer <= std::f32::consts::FRAC_PI_2) {
+                return Err(invalid_value(
+                    path,
+                    "a spot light needs 0 <= innerConeAngle < outerConeAngle <= pi/2",
+                ));
+            }
+            LightKind::Spot {
+                inner_cone_angle: inner,
+                outer_cone_angle: outer,
+            }
+        }
+        Checked::Invalid => return Err(invalid_value(path, "unknown light type")),
+    };
+    Ok(Light {
+        name: l.name.clone(),
+        kind,
+        color: l.color,
+        intensity: l.intensity,
+        range: l.range,
+    })
+}

@@ -1,0 +1,219 @@
+//! The node hierarchy: tree checks, transforms, GUIDs, and one flattened tree per scene.
+
+use std::collections::HashMap;
+
+use gltf::json;
+
+use crate::error::{ImportError, ImportWarning};
+use crate::guid::Guid;
+use crate::math::{Mat4, Quat, Transform, Vec3};
+
+pub(crate) struct NodeInfo {
+    pub parent: Option<usize>,
+    pub transform: Transform,
+    pub local: Mat4,
+    pub guid: Guid,
+    pub extras: Option<serde_json::Value>,
+}
+
+fn name_of(node: &json::Node) -> String {
+    node.name.clone().unwrap_or_default()
+}
+
+/// Checks that the nodes form a forest (one parent at most, no cycles) and returns each node's
+/// parent, transform, GUID and extras.
+pub(crate) fn analyse(
+    root: &json::Root,
+    identity: &str,
+    warnings: &mut Vec<ImportWarning>,
+) -> Result<Vec<NodeInfo>, ImportError> {
+    let n = root.nodes.len();
+    let mut parent: Vec<Option<usize>> = vec![None; n];
+    for (p, node) in root.nodes.iter().enumerate() {
+        for c in node.children.iter().flatten() {
+            let c = c.value();
+            if c >= n {
+                return Err(ImportError::Validation {
+                    path: format!("nodes[{p}].children"),
+                    value: format!("node {c}"),
+                    problem: "there is no such node".into(),
+                });
+            }
+            if c == p {
+                return Err(ImportError::NodeCycle {
+                    node: c,
+                    name: name_of(&root.nodes[c]),
+                });
+            }
+            if let Some(first) = parent[c] {
+                return Err(ImportError::NodeHasTwoParents {
+                    node: c,
+                    name: name_of(&root.nodes[c]),
+                    first,
+                    second: p,
+                });
+            }
+            parent[c] = Some(p);
+        }
+    }
+    // With one parent each, a node is in a cycle (or below one) iff no parentless node reaches it.
+    let mut reached = vec![false; n];
+    let mut stack: Vec<usize> = (0..n).filter(|&i| parent[i].is_none()).collect();
+    while let Some(i) = stack.pop() {
+        reached[i] = true;
+        stack.extend(root.nodes[i].children.iter().flatten().map(|c| c.value()));
+    }
+    if let Some(i) = reached.iter().position(|r| !r) {
+        return Err(ImportError::NodeCycle {
+            node: i,
+            name: name_of(&root.nodes[i]),
+        });
+    }
+
+    // Path labels: name (or "node"), with "[k]" for the k-th sibling of the same label.
+    let mut labels = vec![String::new(); n];
+    let mut label_siblings = |siblings: &mut dyn Iterator<Item = usize>| {
+        let mut seen: HashMap<String, usize> = HashMap::new();
+        for i in siblings {
+            let base = root.nodes[i]
+                .name
+                .as_deref()
+                .unwrap_or("node")
+                .replace('\\', "\\\\")
+                .replace('/', "\\/");
+            let k = seen.entry(base.clone()).or_insert(0);
+            labels[i] = if *k == 0 {
+                base
+            } else {
+                format!("{base}[{k}]")
+            };
+            *k += 1;
+        }
+    };
+    label_siblings(&mut (0..n).filter(|&i| parent[i].is_none()));
+    for node in &root.nodes {
+        label_siblings(&mut node.children.iter().flatten().map(|c| c.value()));
+    }
+
+    let mut infos = Vec::with_capacity(n);
+    let mut guids: HashMap<Guid, usize> = HashMap::new();
+    for (i, node) in root.nodes.iter().enumerate() {
+        let (transform, local) = transform_of(i, node, warnings)?;
+        let extras: Option<serde_json::Value> = node
+            .extras
+            .as_ref()
+            .and_then(|raw| serde_json::from_str(raw.get()).ok());
+        let authored = extras.as_ref().and_then(|e| e.get("guid"));
+        let guid = match authored {
+            Some(serde_json::Value::String(s)) => {
+                s.parse::<Guid>().map_err(|e| ImportError::InvalidGuid {
+                    node: i,
+                    name: name_of(node),
+                    message: e.to_string(),
+                })?
+            }
+            Some(other) => {
+                return Err(ImportError::InvalidGuid {
+                    node: i,
+                    name: name_of(node),
+                    message: format!("must be a string, found {other}"),
+                })
+            }
+            None => {
+                let mut path = vec![labels[i].as_str()];
+                let mut p = parent[i];
+                while let Some(q) = p {
+                    path.push(labels[q].as_str());
+                    p = parent[q];
+                }
+                path.reverse();
+                Guid::derive(&[identity, &path.join("/")])
+            }
+        };
+        if let Some(&first) = guids.get(&guid) {
+            return Err(ImportError::DuplicateGuid {
+                guid: guid.to_string(),
+                first,
+                second: i,
+            });
+        }
+        guids.insert(guid, i);
+        infos.push(NodeInfo {
+            parent: parent[i],
+            transform,
+            local,
+            guid,
+            extras,
+        });
+    }
+    Ok(infos)
+}
+
+fn transform_of(
+    i: usize,
+    node: &json::Node,
+    warnings: &mut Vec<ImportWarning>,
+) -> Result<(Transform, Mat4), ImportError> {
+    let non_finite = || ImportError::NonFiniteTransform {
+        node: i,
+        name: name_of(node),
+    };
+    if let Some(m) = node.matrix {
+        let local = Mat4::from_cols_array(&m);
+        if !local.is_finite() {
+            return Err(non_finite());
+        }
+        let (scale, rotation, translation) = local.to_scale_rotation_translation();
+        let t = Transform {
+            translation,
+            rotation,
+            scale,
+        };
+        let back = t.to_matrix();
+        let tol = 1e-4
+            * local
+                .to_cols_array()
+                .iter()
+                .fold(1.0f32, |a, v| a.max(v.abs()));
+        let sheared = !t.is_finite()
+            || back
+                .to_cols_array()
+                .iter()
+                .zip(m.iter())
+                .any(|(a, b)| (a - b).abs() > tol);
+        if sheared {
+            warnings.push(ImportWarning::MatrixNotTrs { node: i });
+        }
+        let t = if t.is_finite() {
+            t
+        } else {
+            Transform {
+                translation: local.w_axis.truncate(),
+                ..Transform::IDENTITY
+            }
+        };
+        return Ok((t, local));
+    }
+    let translation = Vec3::from_array(node.translation.unwrap_or([0.0; 3]));
+    let scale = Vec3::from_array(node.scale.unwrap_or([1.0; 3]));
+    let q = Quat::from_array(node.rotation.as_ref().map_or([0.0, 0.0, 0.0, 1.0], |r| r.0));
+    if !translation.is_finite() || !scale.is_finite() || !q.is_finite() {
+        return Err(non_finite());
+    }
+    let len = q.length();
+    let rotation = if len < 1e-6 {
+        warnings.push(ImportWarning::NormalisedRotation { node: i });
+        Quat::IDENTITY
+    } else {
+        if (len - 1.0).abs() > 1e-3 {
+            warnings.push(ImportWarning::NormalisedRotation { node: i });
+        }
+        q / len
+    };
+    let t = Transform {
+        translation,
+        rotation,
+        scale,
+    };
+    Ok((t, t.to_matrix()))
+}

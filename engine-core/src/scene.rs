@@ -1,0 +1,451 @@
+//! The scene model: what a glTF file becomes once imported.
+//!
+//! A [`SceneAsset`] is one file. It owns the shared resources (meshes, materials, textures,
+//! images, cameras, lights) and one [`Scene`] per glTF scene; each scene owns its node tree
+//! (flattened, parents before children) with local transforms and world matrices.
+
+use crate::error::ImportWarning;
+use crate::guid::Guid;
+use crate::math::{Aabb, Mat3, Mat4, Vec2, Vec3, Vec4};
+
+pub type MeshId = usize;
+pub type MaterialId = usize;
+pub type TextureId = usize;
+pub type ImageId = usize;
+pub type CameraId = usize;
+pub type LightId = usize;
+/// Index of a node inside its [`Scene::nodes`].
+pub type NodeId = usize;
+
+/// One imported file.
+#[derive(Debug, Clone, Default)]
+pub struct SceneAsset {
+    /// The file's identity used for derived GUIDs (its file name).
+    pub source: String,
+    pub scenes: Vec<Scene>,
+    /// glTF's `scene`: the one to show when a tool is not told which.
+    pub default_scene: Option<usize>,
+    pub meshes: Vec<Mesh>,
+    pub materials: Vec<Material>,
+    pub textures: Vec<Texture>,
+    pub images: Vec<Image>,
+    pub cameras: Vec<Camera>,
+    pub lights: Vec<Light>,
+    pub warnings: Vec<ImportWarning>,
+}
+
+impl SceneAsset {
+    /// The default scene, else the first one.
+    pub fn main_scene(&self) -> Option<&Scene> {
+        self.default_scene
+            .and_then(|i| self.scenes.get(i))
+            .or_else(|| self.scenes.first())
+    }
+
+    /// The material of a primitive (`None` means glTF's default material).
+    pub fn material(&self, id: Option<MaterialId>) -> &Material {
+        static DEFAULT: std::sync::OnceLock<Material> = std::sync::OnceLock::new();
+        id.and_then(|i| self.materials.get(i))
+            .unwrap_or_else(|| DEFAULT.get_or_init(Material::default))
+    }
+}
+
+/// One glTF scene: a forest of nodes.
+#[derive(Debug, Clone, Default)]
+pub struct Scene {
+    pub name: Option<String>,
+    /// All nodes of the scene, each parent before its children.
+    pub nodes: Vec<Node>,
+    pub roots: Vec<NodeId>,
+}
+
+impl Scene {
+    /// World-space bounds of every mesh vertex of the scene (exact: vertices are transformed,
+    /// not boxes).
+    pub fn world_aabb(&self, asset: &SceneAsset) -> Aabb {
+        let mut b = Aabb::EMPTY;
+        for node in &self.nodes {
+            if let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m)) {
+                for p in &mesh.primitives {
+                    for v in &p.positions {
+                        b.grow(node.world.transform_point3(*v));
+                    }
+                }
+            }
+        }
+        b
+    }
+
+    pub fn find(&self, name: &str) -> Option<&Node> {
+        self.nodes.iter().find(|n| n.name.as_deref() == Some(name))
+    }
+}
+
+#[derive(Debug, Clone)]
+pub struct Node {
+    pub name: Option<String>,
+    pub guid: Guid,
+    /// The node's index in the glTF file (for messages and round trips).
+    pub gltf_index: usize,
+    pub parent: Option<NodeId>,
+    pub children: Vec<NodeId>,
+    pub transform: crate::math::Transform,
+    /// The authored local matrix (equal to `transform.to_matrix()` unless authored as a matrix).
+    pub local: Mat4,
+    pub world: Mat4,
+    pub mesh: Option<MeshId>,
+    pub camera: Option<CameraId>,
+    pub light: Option<LightId>,
+    /// The node's glTF `extras`, kept as JSON for gameplay data.
+    pub extras: Option<serde_json::Value>,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct Mesh {
+    pub name: Option<String>,
+    pub primitives: Vec<Primitive>,
+}
+
+/// A triangle list with its vertex streams. All streams present have `positions.len()`
+/// entries; `indices.len()` is a multiple of 3 and every index is below `positions.len()`.
+#[derive(Debug, Clone, Default)]
+pub struct Primitive {
+    pub positions: Vec<Vec3>,
+    pub normals: Vec<Vec3>,
+    /// xyz tangent, w = bitangent sign (glTF convention). Present when authored, or generated
+    /// with MikkTSpace when the material has a normal map; absent otherwise (nothing uses it).
+    pub tangents: Option<Vec<Vec4>>,
+    pub uv0: Option<Vec<Vec2>>,
+    pub uv1: Option<Vec<Vec2>>,
+    /// Linear RGBA vertex colours (COLOR_0).
+    pub colors: Option<Vec<Vec4>>,
+    pub indices: Vec<u32>,
+    pub material: Option<MaterialId>,
+    /// Object-space bounds of `positions`.
+    pub bounds: Aabb,
+}
+
+impl Primitive {
+    pub fn triangle_count(&self) -> usize {
+        self.indices.len() / 3
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.positions.len()
+    }
+
+    /// Heap bytes held by this primitive's streams (for memory reports).
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        self.positions.capacity() * size_of::<Vec3>()
+            + self.normals.capacity() * size_of::<Vec3>()
+            + self
+                .tangents
+                .as_ref()
+                .map_or(0, |t| t.capacity() * size_of::<Vec4>())
+            + self
+                .uv0
+                .as_ref()
+                .map_or(0, |t| t.capacity() * size_of::<Vec2>())
+            + self
+                .uv1
+                .as_ref()
+                .map_or(0, |t| t.capacity() * size_of::<Vec2>())
+            + self
+                .colors
+                .as_ref()
+                .map_or(0, |t| t.capacity() * size_of::<Vec4>())
+            + self.indices.capacity() * size_of::<u32>()
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AlphaMode {
+    Opaque,
+    /// Alpha-tested: fragments with alpha below the cutoff are discarded.
+    Mask,
+    Blend,
+}
+
+/// The engine's material. Textures: base colour (sRGB), normal (linear), and one MOES mask
+/// (linear; R metallic, G occlusion, B emission mask, A smoothness) packed at import from
+/// glTF's metallicRoughness, occlusion and emissive textures. The shader combines them as
+///
+/// ```text
+/// metallic   = metallic_factor * mask.r
+/// occlusion  = 1 + occlusion_strength * (mask.g - 1)
+/// emission   = emissive * mask.b
+/// smoothness = 1 - roughness_factor * (1 - mask.a)      (roughness = 1 - smoothness)
+/// ```
+///
+/// and without a mask texture every mask channel reads as (1, 1, 1, 0), i.e. the factors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    pub name: Option<String>,
+    /// Linear RGBA.
+    pub base_color: Vec4,
+    pub base_texture: Option<TextureRef>,
+    pub metallic: f32,
+    /// glTF's roughness factor (the perceptual roughness = 1 - smoothness).
+    pub roughness: f32,
+    pub normal_texture: Option<TextureRef>,
+    pub normal_scale: f32,
+    pub occlusion_strength: f32,
+    /// Linear RGB emission = emissiveFactor x KHR_materials_emissive_strength (x the hue of the
+    /// emissive texture, when one was packed into the mask).
+    pub emissive: Vec3,
+    pub mask_texture: Option<TextureRef>,
+    pub alpha_mode: AlphaMode,
+    pub alpha_cutoff: f32,
+    pub double_sided: bool,
+    /// KHR_materials_unlit.
+    pub unlit: bool,
+}
+
+impl Material {
+    /// Smoothness = 1 - roughness factor (the source game's convention).
+    pub fn smoothness(&self) -> f32 {
+        1.0 - self.roughness
+    }
+
+    pub fn texture_refs(&self) -> impl Iterator<Item = &TextureRef> {
+        [&self.base_texture, &self.normal_texture, &self.mask_texture]
+            .into_iter()
+            .flatten()
+    }
+}
+
+impl Default for Material {
+    /// glTF's default material: white, fully metallic, fully rough.
+    fn default() -> Self {
+        Self {
+            name: None,
+            base_color: Vec4::ONE,
+            base_texture: None,
+            metallic: 1.0,
+            roughness: 1.0,
+            normal_texture: None,
+            normal_scale: 1.0,
+            occlusion_strength: 1.0,
+            emissive: Vec3::ZERO,
+            mask_texture: None,
+            alpha_mode: AlphaMode::Opaque,
+            alpha_cutoff: 0.5,
+            double_sided: false,
+            unlit: false,
+        }
+    }
+}
+
+/// A use of a texture by a material: which UV set, and `KHR_texture_transform`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TextureRef {
+    pub texture: TextureId,
+    /// 0 for TEXCOORD_0, 1 for TEXCOORD_1.
+    pub tex_coord: u32,
+    pub transform: UvTransform,
+}
+
+/// `KHR_texture_transform`: uv' = T(offset) * R(rotation) * S(scale) * uv.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UvTransform {
+    pub offset: Vec2,
+    /// Radians, counter-clockwise in UV space as the extension defines it.
+    pub rotation: f32,
+    pub scale: Vec2,
+}
+
+impl Default for UvTransform {
+    fn default() -> Self {
+        Self {
+            offset: Vec2::ZERO,
+            rotation: 0.0,
+            scale: Vec2::ONE,
+        }
+    }
+}
+
+impl UvTransform {
+    pub fn is_identity(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The 3x3 matrix of the extension's specification (column-major, for `mat3x3` uniforms).
+    pub fn matrix(&self) -> Mat3 {
+        let (s, c) = self.rotation.sin_cos();
+        let translation = Mat3::from_cols(Vec3::X, Vec3::Y, self.offset.extend(1.0));
+        // GLSL of the specification: mat3(c, s, 0, -s, c, 0, 0, 0, 1), column by column.
+        let rotation = Mat3::from_cols(Vec3::new(c, s, 0.0), Vec3::new(-s, c, 0.0), Vec3::Z);
+        let scale = Mat3::from_diagonal(self.scale.extend(1.0));
+        translation * rotation * scale
+    }
+
+    pub fn apply(&self, uv: Vec2) -> Vec2 {
+        (self.matrix() * uv.extend(1.0)).truncate()
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorSpace {
+    Srgb,
+    Linear,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TextureUse {
+    BaseColor,
+    Normal,
+    /// The packed MOES mask.
+    Mask,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Filter {
+    Nearest,
+    Linear,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Wrap {
+    Repeat,
+    MirroredRepeat,
+    ClampToEdge,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Sampler {
+    pub mag_filter: Filter,
+    pub min_filter: Filter,
+    /// `None`: no mipmaps (glTF's NEAREST / LINEAR min filters).
+    pub mipmap_filter: Option<Filter>,
+    pub wrap_u: Wrap,
+    pub wrap_v: Wrap,
+}
+
+impl Default for Sampler {
+    /// glTF leaves an absent sampler to the implementation: trilinear, repeat.
+    fn default() -> Self {
+        Self {
+            mag_filter: Filter::Linear,
+            min_filter: Filter::Linear,
+            mipmap_filter: Some(Filter::Linear),
+            wrap_u: Wrap::Repeat,
+            wrap_v: Wrap::Repeat,
+        }
+    }
+}
+
+/// An image as sampled by a material: the colour space follows from the use.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Texture {
+    pub image: ImageId,
+    pub sampler: Sampler,
+    pub color_space: ColorSpace,
+    pub usage: TextureUse,
+}
+
+/// 8-bit RGBA pixels, rows top to bottom (glTF's UV origin is the top-left corner).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    /// The URI, or `bufferView N`, or `mask(material N)` for packed masks.
+    pub source: String,
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<u8>,
+}
+
+impl Image {
+    pub fn texel(&self, x: u32, y: u32) -> [u8; 4] {
+        let i = ((y * self.width + x) * 4) as usize;
+        [
+            self.pixels[i],
+            self.pixels[i + 1],
+            self.pixels[i + 2],
+            self.pixels[i + 3],
+        ]
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum Camera {
+    Perspective {
+        /// Vertical field of view in radians.
+        yfov: f32,
+        /// `None`: use the target's aspect ratio.
+        aspect_ratio: Option<f32>,
+        znear: f32,
+        /// `None`: infinite far plane.
+        zfar: Option<f32>,
+    },
+    Orthographic {
+        xmag: f32,
+        ymag: f32,
+        znear: f32,
+        zfar: f32,
+    },
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "type", rename_all = "snake_case")]
+pub enum LightKind {
+    /// Shines along the node's -Z.
+    Directional,
+    Point,
+    /// Cone along the node's -Z; angles in radians from the axis.
+    Spot {
+        inner_cone_angle: f32,
+        outer_cone_angle: f32,
+    },
+}
+
+/// `KHR_lights_punctual`. Intensity in glTF units: lux for directional lights, candela for
+/// point and spot lights.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Light {
+    pub name: Option<String>,
+    pub kind: LightKind,
+    /// Linear RGB.
+    pub color: [f32; 3],
+    pub intensity: f32,
+    /// `None`: infinite range.
+    pub range: Option<f32>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uv_transform_matches_extension_example() {
+        // By hand from the extension's GLSL: scale (2,1), then rotate 90 degrees, then offset.
+        let t = UvTransform {
+            offset: Vec2::new(0.5, 0.0),
+            rotation: std::f32::consts::FRAC_PI_2,
+            scale: Vec2::new(2.0, 1.0),
+        };
+        // uv (1, 0) -> scaled (2, 0) -> columns (c, s), (-s, c) give (2c, 2s) = (0, 2)
+        // -> offset -> (0.5, 2).
+        let p = t.apply(Vec2::new(1.0, 0.0));
+        assert!((p - Vec2::new(0.5, 2.0)).length() < 1e-6, "{p}");
+        assert!(UvTransform::default().is_identity());
+        assert_eq!(
+            UvTransform::default().apply(Vec2::new(0.3, 0.7)),
+            Vec2::new(0.3, 0.7)
+        );
+    }
+
+    #[test]
+    fn default_material_is_gltf_default() {
+        let m = Material::default();
+        assert_eq!(m.base_color, Vec4::ONE);
+        assert_eq!(m.metallic, 1.0);
+        assert_eq!(m.smoothness(), 0.0);
+        assert_eq!(m.alpha_mode, AlphaMode::Opaque);
+    }
+}

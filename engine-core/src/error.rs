@@ -24,12 +24,8 @@ pub enum ImportError {
     #[error("the GLB container is malformed: {message}")]
     InvalidGlb { message: String },
 
-    #[error("the file asks for {value} at {path}, but {problem}")]
-    Validation {
-        path: String,
-        value: String,
-        problem: String,
-    },
+    #[error("invalid glTF at {path}: {problem}")]
+    Validation { path: String, problem: String },
 
     #[error("the file requires the extension '{name}', which this engine does not support (supported: {supported})")]
     UnsupportedRequiredExtension { name: String, supported: String },

@@ -97,7 +97,7 @@ fn nested_matrix_and_trs_world_transforms() {
     let cam = scene.nodes.iter().find(|n| n.camera.is_some()).unwrap();
     let t = cam.world.w_axis.truncate();
     assert!(
-        (t - Vec3::new(4.001130065917969, 4.632640075683594, -4.310780334472656)).length() < 1e-5,
+        (t - Vec3::new(4.001_13, 4.632_64, -4.310_78)).length() < 1e-5,
         "{t}"
     );
 }

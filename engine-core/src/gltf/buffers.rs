@@ -13,7 +13,8 @@ pub(crate) struct Buffers<'a> {
     root: &'a json::Root,
     base_dir: Option<&'a Path>,
     blob: Option<&'a [u8]>,
-    loaded: Vec<Option<Vec<u8>>>,
+    /// The GLB binary chunk is borrowed, not copied.
+    loaded: Vec<Option<std::borrow::Cow<'a, [u8]>>>,
 }
 
 impl<'a> Buffers<'a> {
@@ -36,16 +37,16 @@ impl<'a> Buffers<'a> {
             .get(index)
             .ok_or_else(|| ImportError::Validation {
                 path: "bufferViews[].buffer".into(),
-                value: format!("buffer {index}"),
-                problem: "there is no such buffer".into(),
+                problem: format!("buffer {index}: there is no such buffer"),
             })?;
         let declared = buffer.byte_length.0;
         let data = match buffer.uri.as_deref() {
             None => match self.blob {
-                Some(b) => b.to_vec(),
+                Some(b) => std::borrow::Cow::Borrowed(b),
                 None => return Err(ImportError::MissingBinChunk { buffer: index }),
             },
             Some(uri) => load_uri(uri, self.base_dir, &format!("buffer {index}"))
+                .map(std::borrow::Cow::Owned)
                 .map_err(|e| e.into_error(index, uri))?,
         };
         if (data.len() as u64) < declared {
@@ -67,14 +68,13 @@ impl<'a> Buffers<'a> {
                 .get(view_index)
                 .ok_or_else(|| ImportError::Validation {
                     path: "accessors[].bufferView".into(),
-                    value: format!("bufferView {view_index}"),
-                    problem: "there is no such bufferView".into(),
+                    problem: format!("bufferView {view_index}: there is no such bufferView"),
                 })?;
         let buffer = view.buffer.value();
         self.ensure(buffer)?;
         let data = self.loaded[buffer].as_deref().unwrap_or_default();
         let start = view.byte_offset.map_or(0, |o| o.0);
-        let end = start.checked_add(view.byte_length.0).unwrap_or(u64::MAX);
+        let end = start.saturating_add(view.byte_length.0);
         if end > data.len() as u64 {
             return Err(ImportError::BufferViewOutOfRange {
                 view: view_index,

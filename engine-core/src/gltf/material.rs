@@ -119,8 +119,7 @@ pub(crate) fn texture_image(root: &json::Root, texture: usize) -> Result<usize, 
         .map(|t| t.source.value())
         .ok_or_else(|| ImportError::Validation {
             path: "materials[].*Texture.index".into(),
-            value: format!("texture {texture}"),
-            problem: "there is no such texture".into(),
+            problem: format!("texture {texture}: there is no such texture"),
         })
 }
 
@@ -175,8 +174,7 @@ pub(crate) fn image_bytes(
         .get(index)
         .ok_or_else(|| ImportError::Validation {
             path: "textures[].source".into(),
-            value: format!("image {index}"),
-            problem: "there is no such image".into(),
+            problem: format!("image {index}: there is no such image"),
         })?;
     let source_err = |uri: &str, message: String| ImportError::ImageSource {
         image: index,
@@ -533,12 +531,11 @@ pub(crate) fn pack_mask(
         Vec3::ONE
     };
     let mut max_error = 0.0f32;
-    for i in 0..n {
+    for (i, px) in pixels.chunks_exact_mut(4).enumerate() {
         let o = i * 4;
-        pixels[o] = mr.as_ref().map_or(255, |m| m[o + 2]);
-        pixels[o + 1] = occ.as_ref().map_or(255, |m| m[o]);
-        pixels[o + 2] = if em.is_some() {
-            let c = lin[i];
+        px[0] = mr.as_ref().map_or(255, |m| m[o + 2]);
+        px[1] = occ.as_ref().map_or(255, |m| m[o]);
+        px[2] = if let Some(&c) = lin.get(i) {
             let m = c.max_element();
             let q = (m * 255.0).round().clamp(0.0, 255.0) as u8;
             let approx = hue * (q as f32 / 255.0);
@@ -547,7 +544,7 @@ pub(crate) fn pack_mask(
         } else {
             255
         };
-        pixels[o + 3] = mr.as_ref().map_or(0, |m| 255 - m[o + 1]);
+        px[3] = mr.as_ref().map_or(0, |m| 255 - m[o + 1]);
     }
     (
         Image {

@@ -77,6 +77,23 @@ pub fn load_slice(
             });
         }
     }
+    // gltf-json 1.4's validation indexes the POSITION accessor without a bounds check (a
+    // panic on a bad index, found by our mutation test): check that one index first.
+    for (mi, mesh) in root.meshes.iter().enumerate() {
+        for (pi, p) in mesh.primitives.iter().enumerate() {
+            if let Some(a) = p
+                .attributes
+                .get(&Checked::Valid(json::mesh::Semantic::Positions))
+            {
+                if a.value() >= root.accessors.len() {
+                    return Err(ImportError::Validation {
+                        path: format!("meshes[{mi}].primitives[{pi}].attributes.POSITION"),
+                        problem: format!("accessor {}: there is no such accessor", a.value()),
+                    });
+                }
+            }
+        }
+    }
     let root = gltf::Document::from_json(root)
         .map_err(parse_error)?
         .into_json();
@@ -107,7 +124,6 @@ fn parse_error(e: gltf::Error) -> ImportError {
                 json::validation::Error::Unsupported => "it is not supported",
             };
             ImportError::Validation {
-                value: path.clone(),
                 path,
                 problem: problem.into(),
             }
@@ -183,8 +199,7 @@ impl<'a> Importer<'a> {
                 if infos.get(r).is_some_and(|i| i.parent.is_some()) {
                     return Err(ImportError::Validation {
                         path: format!("scenes[{si}].nodes"),
-                        value: format!("node {r}"),
-                        problem: "a scene's root node must not have a parent".into(),
+                        problem: format!("node {r}: a scene's root node must not have a parent"),
                     });
                 }
             }
@@ -388,14 +403,12 @@ impl<'a> Importer<'a> {
 fn missing(path: &str, what: &str, index: usize) -> ImportError {
     ImportError::Validation {
         path: path.into(),
-        value: format!("{what} {index}"),
-        problem: format!("there is no such {what}"),
+        problem: format!("{what} {index}: there is no such {what}"),
     }
 }
 
 fn invalid_value(path: String, problem: &str) -> ImportError {
     ImportError::Validation {
-        value: path.clone(),
         path,
         problem: problem.into(),
     }
@@ -409,11 +422,13 @@ fn camera(root: &json::Root, i: usize) -> Result<Camera, ImportError> {
     let path = format!("cameras[{i}]");
     match (&c.type_, &c.perspective, &c.orthographic) {
         (Checked::Valid(json::camera::Type::Perspective), Some(p), _) => {
-            if !(p.yfov > 0.0 && p.yfov < std::f32::consts::PI)
-                || !(p.znear > 0.0)
-                || p.zfar.is_some_and(|f| !(f > p.znear))
-                || p.aspect_ratio.is_some_and(|a| !(a > 0.0 && a.is_finite()))
-            {
+            // Written positively so that NaN fails every test.
+            let valid = p.yfov > 0.0
+                && p.yfov < std::f32::consts::PI
+                && p.znear > 0.0
+                && p.zfar.is_none_or(|f| f > p.znear)
+                && p.aspect_ratio.is_none_or(|a| a > 0.0 && a.is_finite());
+            if !valid {
                 return Err(invalid_value(path, "a perspective camera needs 0 < yfov < pi, znear > 0, zfar > znear and aspectRatio > 0"));
             }
             Ok(Camera::Perspective {
@@ -424,12 +439,14 @@ fn camera(root: &json::Root, i: usize) -> Result<Camera, ImportError> {
             })
         }
         (Checked::Valid(json::camera::Type::Orthographic), _, Some(o)) => {
-            if o.xmag == 0.0
-                || o.ymag == 0.0
-                || !(o.zfar > o.znear)
-                || o.znear < 0.0
-                || !o.zfar.is_finite()
-            {
+            let valid = o.xmag != 0.0
+                && o.ymag != 0.0
+                && o.xmag.is_finite()
+                && o.ymag.is_finite()
+                && o.zfar > o.znear
+                && o.znear >= 0.0
+                && o.zfar.is_finite();
+            if !valid {
                 return Err(invalid_value(path, "an orthographic camera needs non-zero xmag and ymag, znear >= 0 and a finite zfar > znear"));
             }
             Ok(Camera::Orthographic {
@@ -455,10 +472,11 @@ fn light(root: &json::Root, i: usize) -> Result<Light, ImportError> {
         .and_then(|k| k.lights.get(i))
         .ok_or_else(|| missing("nodes[].extensions.KHR_lights_punctual.light", "light", i))?;
     let path = format!("extensions.KHR_lights_punctual.lights[{i}]");
-    if l.range.is_some_and(|r| !(r > 0.0))
-        || !(l.intensity >= 0.0)
-        || l.color.iter().any(|c| !(*c >= 0.0))
-    {
+    let valid = l.range.is_none_or(|r| r > 0.0)
+        && l.intensity >= 0.0
+        && l.intensity.is_finite()
+        && l.color.iter().all(|c| *c >= 0.0 && c.is_finite());
+    if !valid {
         return Err(invalid_value(
             path,
             "a light needs range > 0, intensity >= 0 and a non-negative colour",

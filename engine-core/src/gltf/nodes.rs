@@ -35,8 +35,7 @@ pub(crate) fn analyse(
             if c >= n {
                 return Err(ImportError::Validation {
                     path: format!("nodes[{p}].children"),
-                    value: format!("node {c}"),
-                    problem: "there is no such node".into(),
+                    problem: format!("node {c}: there is no such node"),
                 });
             }
             if c == p {

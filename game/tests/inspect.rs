@@ -1,0 +1,103 @@
+//! `game inspect` end to end: the binary's output for every sample model, and its exit code
+//! and message on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn assets() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../test-assets")
+}
+
+fn inspect(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_game"))
+        .arg("inspect")
+        .args(args)
+        .output()
+        .expect("game runs")
+}
+
+#[test]
+fn json_for_every_sample_matches_the_reference() {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../engine-core/tests/data/sample_expectations.json"),
+    )
+    .unwrap();
+    let expected: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for (rel, want) in expected.as_object().unwrap() {
+        let path = assets().join("gltf").join(rel);
+        let out = inspect(&[path.to_str().unwrap(), "--json"]);
+        assert!(
+            out.status.success(),
+            "{rel}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        let scenes = got["scenes"].as_array().unwrap();
+        assert_eq!(
+            scenes.len(),
+            want["scenes"].as_array().unwrap().len(),
+            "{rel}"
+        );
+        for (g, w) in scenes.iter().zip(want["scenes"].as_array().unwrap()) {
+            for key in [
+                "nodes",
+                "primitives",
+                "vertices",
+                "triangles",
+                "materials",
+                "textures",
+                "lights",
+                "cameras",
+            ] {
+                assert_eq!(g[key], w[key], "{rel} {key}");
+            }
+            assert_eq!(g["aabb"].is_null(), w["aabb"].is_null(), "{rel}");
+        }
+        assert!(got["warnings"].is_array());
+        assert_eq!(got["default_scene"], want["default_scene"], "{rel}");
+    }
+}
+
+#[test]
+fn warnings_are_reported_with_kind_and_message() {
+    let out = inspect(&[
+        assets()
+            .join("gltf/Triangle/Triangle.gltf")
+            .to_str()
+            .unwrap(),
+        "--json",
+    ]);
+    let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let w = &got["warnings"][0];
+    assert_eq!(w["kind"], "generated_flat_normals");
+    assert!(w["message"].as_str().unwrap().contains("flat normals"));
+    let text = inspect(&[assets()
+        .join("gltf/Triangle/Triangle.gltf")
+        .to_str()
+        .unwrap()]);
+    let s = String::from_utf8(text.stdout).unwrap();
+    assert!(
+        s.contains("triangles   1") && s.contains("flat normals generated"),
+        "{s}"
+    );
+}
+
+#[test]
+fn bad_input_exits_non_zero_with_a_message() {
+    let dir = std::env::temp_dir().join(format!("alone-game-inspect-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.gltf");
+    std::fs::write(&bad, b"{\"asset\": ").unwrap();
+    for (path, needle) in [
+        (bad.clone(), "invalid"),
+        (dir.join("nope.gltf"), "not found"),
+    ] {
+        let out = inspect(&[path.to_str().unwrap()]);
+        assert!(!out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{err}");
+        assert!(out.stdout.is_empty());
+    }
+    std::fs::remove_dir_all(&dir).ok();
+}

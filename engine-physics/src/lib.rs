@@ -6,4 +6,9 @@
 //!
 //! Must not depend on: engine-render or engine-ik.
 //!
-//! Nothing is built here yet: see the issues "Gravity system" and "Environment query system".
+//! Built so far: gravity source shapes (plane, sphere, box, finite plane) and the field with
+//! tiers and toggles ([`gravity`]). Cylinder, L-shape, per-face box, the spatial index,
+//! authoring and tools of the issue "Gravity system", and the environment queries, are not
+//! built yet.
+
+pub mod gravity;

@@ -91,6 +91,32 @@ fn truncated_files() {
 }
 
 #[test]
+fn glb_headers_found_by_the_fuzzer() {
+    // The fuzzer's crash input (a GLB header declaring a length below 12), and friends.
+    let crash = b"glTF\x20\x04\x00\x00\x00\x00\x00\x00\x00\x20\x5b\xa8\x00";
+    expect!(
+        gltf::load_slice(crash, None, "t"),
+        ImportError::InvalidGlb { .. }
+    );
+    expect!(
+        gltf::load_slice(b"glTF", None, "t"),
+        ImportError::InvalidGlb { .. }
+    );
+    expect!(
+        gltf::load_slice(b"glTF\x02\x00\x00\x00\x0b\x00\x00\x00", None, "t"),
+        ImportError::InvalidGlb { .. }
+    );
+    expect!(
+        gltf::load_slice(b"glTF\x02\x00\x00\x00\xff\xff\xff\xff", None, "t"),
+        ImportError::InvalidGlb { .. }
+    );
+    expect!(
+        gltf::load_slice(b"glTF\x01\x00\x00\x00\x0c\x00\x00\x00", None, "t"),
+        ImportError::InvalidGlb { .. }
+    );
+}
+
+#[test]
 fn buffer_problems() {
     expect!(
         embedded(|d| d["buffers"][0]["byteLength"] = json!(100_000)),

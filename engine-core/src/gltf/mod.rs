@@ -66,6 +66,29 @@ pub fn load_slice(
     base_dir: Option<&Path>,
     identity: &str,
 ) -> Result<SceneAsset, ImportError> {
+    // gltf 1.4 subtracts the 12-byte header from the GLB's declared length unchecked (an
+    // overflow panic in debug builds, found by the fuzz target): check the header first.
+    if bytes.starts_with(b"glTF") {
+        let declared = bytes
+            .get(8..12)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]));
+        match declared {
+            None => {
+                return Err(ImportError::InvalidGlb {
+                    message: format!(
+                        "the file is {} bytes, shorter than the 12-byte GLB header",
+                        bytes.len()
+                    ),
+                })
+            }
+            Some(n) if n < 12 => return Err(ImportError::InvalidGlb {
+                message: format!(
+                    "the header declares a total length of {n} bytes, less than the header itself"
+                ),
+            }),
+            Some(_) => {}
+        }
+    }
     let gltf = gltf::Gltf::from_slice_without_validation(bytes).map_err(parse_error)?;
     let blob = gltf.blob;
     let root = gltf.document.into_json();

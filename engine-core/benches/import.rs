@@ -120,22 +120,7 @@ fn grid_glb(n: u32) -> Vec<u8> {
             {"bufferView": 3, "componentType": 5125, "type": "SCALAR", "count": 6 * n * n}
         ]
     });
-    let mut json = serde_json::to_vec(&doc).unwrap();
-    while json.len() % 4 != 0 {
-        json.push(b' ');
-    }
-    let total = 28 + json.len() + bin.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&json);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
-    out
+    engine_core::gltf::glb_bytes(&serde_json::to_vec(&doc).unwrap(), &bin)
 }
 
 fn main() {

@@ -126,17 +126,7 @@ fn glb_and_external_files_give_the_same_asset() {
     // GLB with the JSON only (no BIN chunk) but a buffer without URI: a typed error.
     let mut no_bin = doc.clone();
     no_bin["buffers"] = json!([{"byteLength": bin.data.len()}]);
-    let mut json_only = serde_json::to_vec(&no_bin).unwrap();
-    while json_only.len() % 4 != 0 {
-        json_only.push(b' ');
-    }
-    let mut g = Vec::new();
-    g.extend_from_slice(b"glTF");
-    g.extend_from_slice(&2u32.to_le_bytes());
-    g.extend_from_slice(&((12 + 8 + json_only.len()) as u32).to_le_bytes());
-    g.extend_from_slice(&(json_only.len() as u32).to_le_bytes());
-    g.extend_from_slice(b"JSON");
-    g.extend_from_slice(&json_only);
+    let g = gltf::glb_bytes(&serde_json::to_vec(&no_bin).unwrap(), &[]);
     assert!(matches!(
         gltf::load_slice(&g, None, "x.glb"),
         Err(ImportError::MissingBinChunk { buffer: 0 })

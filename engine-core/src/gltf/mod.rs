@@ -81,11 +81,13 @@ pub fn load_slice(
                     ),
                 })
             }
-            Some(n) if n < 12 => return Err(ImportError::InvalidGlb {
-                message: format!(
+            Some(n) if n < 12 => {
+                return Err(ImportError::InvalidGlb {
+                    message: format!(
                     "the header declares a total length of {n} bytes, less than the header itself"
                 ),
-            }),
+                })
+            }
             Some(_) => {}
         }
     }
@@ -121,6 +123,31 @@ pub fn load_slice(
         .map_err(parse_error)?
         .into_json();
     Importer::new(&root, base_dir, blob.as_deref(), identity).run()
+}
+
+/// Packs a JSON document and a binary buffer into a GLB container (glTF 2.0 section 4.4):
+/// 12-byte header, a JSON chunk padded with spaces and a BIN chunk padded with zeros (omitted
+/// when `bin` is empty). For tools and tests that write levels.
+pub fn glb_bytes(json: &[u8], bin: &[u8]) -> Vec<u8> {
+    let pad = |n: usize| (4 - n % 4) % 4;
+    let json_len = json.len() + pad(json.len());
+    let bin_len = bin.len() + pad(bin.len());
+    let total = 12 + 8 + json_len + if bin.is_empty() { 0 } else { 8 + bin_len };
+    let mut out = Vec::with_capacity(total);
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(json_len as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(json);
+    out.resize(out.len() + pad(json.len()), b' ');
+    if !bin.is_empty() {
+        out.extend_from_slice(&(bin_len as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(bin);
+        out.resize(out.len() + pad(bin.len()), 0);
+    }
+    out
 }
 
 fn parse_error(e: gltf::Error) -> ImportError {

@@ -456,3 +456,32 @@ mod properties {
         }
     }
 }
+
+#[test]
+fn normalised_integer_uvs_and_colours_import_end_to_end() {
+    // TEXCOORD_0 as normalised u8 and COLOR_0 as normalised u16 VEC4: c/255 and c/65535.
+    let mut bin = Bin::default();
+    let mut doc = base_doc(&mut bin);
+    let uv = bin.view(&[0, 255, 255, 255, 255, 0, 51, 102]);
+    let uv = bin.accessor(uv, 5121, "VEC2", 4);
+    bin.accessors[uv]["normalized"] = json!(true);
+    let colors: Vec<u8> = [65535u16, 0, 32768, 65535]
+        .repeat(4)
+        .iter()
+        .flat_map(|c| c.to_le_bytes())
+        .collect();
+    let col = bin.view(&colors);
+    let col = bin.accessor(col, 5123, "VEC4", 4);
+    bin.accessors[col]["normalized"] = json!(true);
+    doc["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"] = json!(uv);
+    doc["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] = json!(col);
+    bin.embed(&mut doc);
+    let asset = load_json(&doc).unwrap();
+    let p = &asset.meshes[0].primitives[0];
+    let uv = p.uv0.as_ref().unwrap();
+    assert_eq!(uv[0], Vec2::new(0.0, 1.0));
+    assert_eq!(uv[2], Vec2::new(1.0, 0.0));
+    assert_eq!(uv[3], Vec2::new(0.2, 0.4));
+    let c = p.colors.as_ref().unwrap()[1];
+    assert_eq!(c, Vec4::new(1.0, 0.0, 32768.0 / 65535.0, 1.0));
+}

@@ -306,20 +306,24 @@ impl<'a> MaterialBuilder<'a> {
         }
     }
 
-    fn image_id(&mut self, gltf_image: usize) -> ImageId {
+    fn image_id(&mut self, gltf_image: usize) -> Result<ImageId, ImportError> {
         if let Some(&id) = self.image_ids.get(&gltf_image) {
-            return id;
+            return Ok(id);
         }
-        let img = self.decoded.remove(&gltf_image).unwrap_or(Image {
-            source: String::new(),
-            width: 0,
-            height: 0,
-            pixels: Vec::new(),
-        });
+        // Every image a used material samples was decoded before materials are built; an
+        // image missing here is a bug, reported as an error rather than an empty texture.
+        let img = self
+            .decoded
+            .remove(&gltf_image)
+            .ok_or_else(|| ImportError::ImageSource {
+                image: gltf_image,
+                uri: String::new(),
+                message: "was not decoded before its material was built".into(),
+            })?;
         self.images.push(img);
         let id = self.images.len() - 1;
         self.image_ids.insert(gltf_image, id);
-        id
+        Ok(id)
     }
 
     fn texture(&mut self, image: ImageId, sampler: Sampler, usage: TextureUse) -> TextureId {
@@ -344,7 +348,7 @@ impl<'a> MaterialBuilder<'a> {
 
     fn plain(&mut self, s: Slot, usage: TextureUse) -> Result<TextureRef, ImportError> {
         let gi = texture_image(self.root, s.texture)?;
-        let image = self.image_id(gi);
+        let image = self.image_id(gi)?;
         let texture = self.texture(image, sampler(self.root, s.texture), usage);
         Ok(TextureRef {
             texture,

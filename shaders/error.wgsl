@@ -1,7 +1,7 @@
 // The magenta of materials that ask for a shader the engine does not have (development builds
 // only; release builds skip those draws). Positions only.
 
-#include "scene.wgsl"
+#include "common/scene.wgsl"
 
 @vertex
 fn vs_main(@builtin(instance_index) instance: u32, @location(0) position: vec3<f32>) -> @builtin(position) vec4<f32> {

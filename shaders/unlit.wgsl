@@ -3,7 +3,7 @@
 //
 // Keywords: BASE_MAP ALPHA_CLIP VERTEX_COLOR UV1.
 
-#include "scene.wgsl"
+#include "common/scene.wgsl"
 
 #if BASE_MAP
 @group(1) @binding(0) var base_tex: texture_2d<f32>;

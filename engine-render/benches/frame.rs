@@ -19,9 +19,8 @@ use engine_core::procedural::{cuboid, ground, uv_sphere, SceneBuilder};
 use engine_core::scene::{Material, SceneAsset};
 use engine_render::camera::CameraSetup;
 use engine_render::profile::Pc;
-use engine_render::vk::{
-    ContextOptions, FrameSettings, GpuContext, Renderer, RendererOptions, Sky, SkyGradient,
-};
+use engine_render::vk::{ContextOptions, GpuContext};
+use engine_render::{FrameSettings, Renderer, RendererOptions, Sky, SkyGradient};
 
 /// The process's peak resident memory so far (VmHWM), in MB, where /proc says it.
 fn peak_rss_mb() -> Option<f64> {

@@ -3,7 +3,8 @@
 
 use engine_render::camera::CameraSetup;
 use engine_render::profile::{Pc, Switch};
-use engine_render::vk::{render_scene, ContextOptions, FrameSettings, GpuContext};
+use engine_render::vk::{ContextOptions, GpuContext};
+use engine_render::{render_scene, FrameSettings};
 
 fn box_textured() -> engine_core::scene::SceneAsset {
     let path = concat!(

@@ -9,7 +9,8 @@ use std::path::PathBuf;
 
 use engine_render::camera::CameraSetup;
 use engine_render::profile::Pc;
-use engine_render::vk::{ContextOptions, FrameSettings, GpuContext, Renderer, RendererOptions};
+use engine_render::vk::{ContextOptions, GpuContext};
+use engine_render::{FrameSettings, Renderer, RendererOptions};
 
 const SIZE: u32 = 128;
 

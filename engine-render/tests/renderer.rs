@@ -8,11 +8,12 @@ use engine_core::procedural::{cuboid, ground, uv_sphere, SceneBuilder};
 use engine_core::scene::{AlphaMode, Material, SceneAsset};
 use engine_render::brdf::{shade, AmbientSh, DirectionalLight, Surface};
 use engine_render::camera::CameraSetup;
+use engine_render::material::library::builtin::{FINAL, LIT, UNLIT};
+use engine_render::material::variant::{Keyword, Keywords};
 use engine_render::profile::Pc;
-use engine_render::variant::{Keyword, Keywords, ShaderId};
-use engine_render::vk::{
-    ContextOptions, FrameSettings, GpuContext, MaterialEditError, Renderer, RendererOptions, Sky,
-    SkyGradient,
+use engine_render::vk::{ContextOptions, GpuContext};
+use engine_render::{
+    FrameSettings, MaterialEditError, Renderer, RendererOptions, Sky, SkyGradient,
 };
 
 fn context() -> GpuContext {
@@ -201,10 +202,7 @@ fn transparent_draws_blend_back_to_front_whatever_the_scene_order() {
     assert_eq!(f.stats.pipelines, 2, "unlit opaque + final");
     assert_eq!(
         r.variants(),
-        vec![
-            (ShaderId::Unlit, Keywords::NONE),
-            (ShaderId::Final, Keywords::NONE)
-        ]
+        vec![(FINAL.file, Keywords::NONE), (UNLIT.file, Keywords::NONE)]
     );
     drop(r);
     drop(ctx);
@@ -482,8 +480,8 @@ fn only_the_variants_a_scene_draws_are_compiled() {
     assert_eq!(
         r.variants(),
         vec![
-            (ShaderId::Lit, Keywords::NONE.with(Keyword::BaseMap)),
-            (ShaderId::Final, Keywords::NONE)
+            (LIT.file, Keywords::NONE.with(Keyword::BaseMap)),
+            (FINAL.file, Keywords::NONE)
         ]
     );
     // The pipeline cache has data to save for the next run, and a renderer seeded with it
@@ -500,6 +498,7 @@ fn only_the_variants_a_scene_draws_are_compiled() {
             RendererOptions {
                 development: true,
                 pipeline_cache: seed,
+                ..Default::default()
             },
         )
         .unwrap();
@@ -511,7 +510,7 @@ fn only_the_variants_a_scene_draws_are_compiled() {
 
 #[test]
 fn gizmo_hooks_draw_before_fx_depth_tested_and_after_fx_on_top() {
-    use engine_render::vk::GizmoLine;
+    use engine_render::GizmoLine;
     let ctx = context();
     let messages = ctx.validation_messages();
     let mut b = SceneBuilder::new("gizmos");
@@ -670,8 +669,8 @@ fn overhead() -> CameraSetup {
     look(Vec3::new(0.0, 3.0, 0.0), Vec3::ZERO, -Vec3::Z, 0.6, 1.0)
 }
 
-fn test_lighting() -> engine_render::vk::Lighting {
-    engine_render::vk::Lighting {
+fn test_lighting() -> engine_render::Lighting {
+    engine_render::Lighting {
         sun: Some(DirectionalLight {
             direction: Vec3::new(-0.4, -1.0, -0.2).normalize(),
             color: Vec3::new(1.0, 0.95, 0.9),
@@ -826,10 +825,9 @@ fn alpha_clip_discards_below_the_cutoff_only() {
             .unwrap();
         let want = if drawn { [1.0; 3] } else { [0.0; 3] };
         assert!(close(f.hdr.texel(8, 8), want, 1e-3), "alpha {alpha}");
-        assert_eq!(
-            r.variants()[0],
-            (ShaderId::Unlit, Keywords::NONE.with(Keyword::AlphaClip))
-        );
+        assert!(r
+            .variants()
+            .contains(&(UNLIT.file, Keywords::NONE.with(Keyword::AlphaClip))));
     }
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
@@ -964,7 +962,7 @@ fn bad_input_is_skipped_or_falls_back_without_panicking() {
         f.stats.textures, 0,
         "nothing uploaded for the missing texture"
     );
-    assert_eq!(r.variants()[0], (ShaderId::Unlit, Keywords::NONE));
+    assert!(r.variants().contains(&(UNLIT.file, Keywords::NONE)));
     assert!(f.hdr.pixels.iter().all(|p| p.iter().all(|c| c.is_finite())));
     // A camera with NaN in it draws the background, not garbage or a crash.
     let broken = CameraSetup {

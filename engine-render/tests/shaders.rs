@@ -1,7 +1,9 @@
 //! Every shader and every variant the engine can request compiles, passes naga's validator and,
 //! when `spirv-val` is installed (CI installs spirv-tools), the SPIR-V validator for Vulkan 1.3.
 
-use engine_render::variant::{compile_variant, ShaderId, ShaderLibrary};
+use engine_render::material::library::{builtin, ShaderLibrary};
+use engine_render::material::variant::compile_variant;
+use engine_render::profile::PROFILES;
 
 fn spirv_val() -> Option<std::path::PathBuf> {
     let ok = std::process::Command::new("spirv-val")
@@ -19,50 +21,66 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     }
     let dir = std::env::temp_dir().join(format!("alone-spirv-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let mut lib = ShaderLibrary::new();
+    // Every requestable variant: the subsets of each shader's material keywords, in each
+    // shipped profile's configuration (global axes take one value per run, so the count grows
+    // with the number of global values, not as 2^n).
     let mut count = 0;
-    for shader in ShaderId::ALL {
-        for k in shader.keywords().subsets() {
-            let compiled = lib
-                .get(shader, k)
-                .unwrap_or_else(|e| panic!("{shader:?} [{k}]: {e}"));
-            let stages: Vec<_> = compiled.entry_points.iter().map(|e| e.1.as_str()).collect();
-            assert!(
-                stages.contains(&"vs_main") && stages.contains(&"fs_main"),
-                "{shader:?} [{k}]: {stages:?}"
-            );
-            if let Some(val) = &val {
-                let path = dir.join(format!("{shader:?}-{}.spv", k.0));
-                let bytes: Vec<u8> = compiled
-                    .spirv
-                    .iter()
-                    .flat_map(|w| w.to_le_bytes())
-                    .collect();
-                std::fs::write(&path, bytes).unwrap();
-                let out = std::process::Command::new(val)
-                    .args(["--target-env", "vulkan1.3"])
-                    .arg(&path)
-                    .output()
-                    .unwrap();
-                assert!(
-                    out.status.success(),
-                    "{shader:?} [{k}]: {}",
-                    String::from_utf8_lossy(&out.stderr)
-                );
-            }
-            count += 1;
+    let mut compiles = 0;
+    let mut configs: Vec<Vec<(&'static str, &'static str)>> = Vec::new();
+    for p in PROFILES {
+        let g = p.config().shader_globals;
+        if !configs.contains(&g) {
+            configs.push(g);
         }
     }
+    for globals in configs {
+        let mut lib = ShaderLibrary::new(globals);
+        for shader in builtin::ALL {
+            let name = shader.file;
+            for k in ShaderLibrary::requestable(&shader) {
+                let compiled = lib
+                    .get(&shader, k)
+                    .unwrap_or_else(|e| panic!("{name} [{k}]: {e}"));
+                let stages: Vec<_> = compiled.entry_points.iter().map(|e| e.1.as_str()).collect();
+                assert!(
+                    stages.contains(&"vs_main") && stages.contains(&"fs_main"),
+                    "{name} [{k}]: {stages:?}"
+                );
+                if let Some(val) = &val {
+                    let path = dir.join(format!("{}-{}.spv", name.replace('/', "_"), k.0));
+                    let bytes: Vec<u8> = compiled
+                        .spirv
+                        .iter()
+                        .flat_map(|w| w.to_le_bytes())
+                        .collect();
+                    std::fs::write(&path, bytes).unwrap();
+                    let out = std::process::Command::new(val)
+                        .args(["--target-env", "vulkan1.3"])
+                        .arg(&path)
+                        .output()
+                        .unwrap();
+                    assert!(
+                        out.status.success(),
+                        "{name} [{k}]: {}",
+                        String::from_utf8_lossy(&out.stderr)
+                    );
+                }
+                count += 1;
+            }
+        }
+        compiles += lib.compiles();
+    }
     let _ = std::fs::remove_dir_all(&dir);
-    // Lit 2^7, Unlit 2^4, error, sky, final, gizmo, equirectangular sky.
+    // Lit 2^7, Unlit 2^4, error, sky, final, gizmo, equirectangular sky; one configuration
+    // (no global axes in the shipped shaders yet: pc and switch agree).
     assert_eq!(count, 128 + 16 + 5);
-    assert_eq!(lib.compiles(), count);
+    assert_eq!(compiles, count);
 }
 
 #[test]
 fn a_broken_shader_reports_its_file_line_and_column() {
     // Lit with a typo injected on a known line of a variant-only block.
-    let src = ShaderId::Lit.source();
+    let src = builtin::LIT.source;
     let line = src
         .lines()
         .position(|l| l.contains("emission = m.emission.rgb;"))
@@ -80,7 +98,7 @@ fn a_broken_shader_reports_its_file_line_and_column() {
         .collect();
     // The shader includes shaders/include/scene.wgsl above that line: the error is still
     // reported at the line of lit.wgsl.
-    let k = ShaderId::Lit.keywords();
+    let k = builtin::LIT.keywords;
     let e = compile_variant("shaders/lit.wgsl", &broken, k).unwrap_err();
     assert_eq!(e.line as usize, line + 1, "{e}");
     assert!(e.column > 0);
@@ -89,7 +107,7 @@ fn a_broken_shader_reports_its_file_line_and_column() {
     compile_variant(
         "shaders/lit.wgsl",
         &broken,
-        engine_render::variant::Keywords::NONE,
+        engine_render::material::variant::Keywords::NONE,
     )
     .unwrap();
 }

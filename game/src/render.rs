@@ -5,9 +5,8 @@ use std::path::Path;
 use engine_core::canvas::Canvas;
 use engine_render::camera::CameraSetup;
 use engine_render::profile;
-use engine_render::vk::{
-    ContextOptions, FrameSettings, GpuContext, Renderer, RendererOptions, Sky, SkyGradient,
-};
+use engine_render::vk::{ContextOptions, GpuContext};
+use engine_render::{FrameSettings, Renderer, RendererOptions, Sky, SkyGradient};
 
 /// The sky of `--sky` (linear RGB): a pale horizon under a blue zenith over a dark ground.
 pub const SKY: SkyGradient = SkyGradient {
@@ -18,7 +17,7 @@ pub const SKY: SkyGradient = SkyGradient {
 
 /// The background when the scene has no skybox: a dark blue-grey (linear), the renderer's
 /// documented default.
-pub const BACKGROUND: [f32; 3] = engine_render::vk::DEFAULT_BACKGROUND;
+pub const BACKGROUND: [f32; 3] = engine_render::DEFAULT_BACKGROUND;
 
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s

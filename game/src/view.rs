@@ -13,9 +13,8 @@ use engine_core::math::Vec3;
 use engine_core::scene::SceneAsset;
 use engine_render::camera::CameraSetup;
 use engine_render::profile::Profile;
-use engine_render::vk::{
-    ContextOptions, FrameSettings, GpuContext, Renderer, RendererOptions, WindowTarget,
-};
+use engine_render::vk::{ContextOptions, GpuContext, WindowTarget};
+use engine_render::{FrameSettings, Renderer, RendererOptions};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::application::ApplicationHandler;
 use winit::dpi::PhysicalSize;
@@ -203,7 +202,7 @@ impl App<'_> {
             sky: self
                 .args
                 .sky
-                .then_some(engine_render::vk::Sky::Gradient(crate::render::SKY)),
+                .then_some(engine_render::Sky::Gradient(crate::render::SKY)),
             background: crate::render::BACKGROUND,
             read_hdr: false,
             ..Default::default()

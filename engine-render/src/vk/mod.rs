@@ -1,21 +1,36 @@
-//! The Vulkan layer: the only module of the workspace with `unsafe`. Each block says why it is
-//! sound; every object created here is destroyed exactly once, in reverse order, by its
-//! owner's `Drop` (the validation layer checks this at shutdown in the tests).
+//! The Vulkan layer: the only module of the workspace with `unsafe`, split by Vulkan concept.
+//! Each block says why it is sound; every object created here is destroyed exactly once, in
+//! reverse order, by its owner's `Drop` (the validation layer checks this at shutdown in the
+//! tests).
+//!
+//! - `device` — entry, instance, validation messenger, physical device choice, queue,
+//!   allocator, command pool ([`GpuContext`]).
+//! - `tracker` — ownership: every object a piece of work creates, destroyed once.
+//! - `memory` — buffers, mappings, the memory report; `image` — images, views, the frame
+//!   graph's physical images, texture uploads; `descriptor` — layouts, pools, writes;
+//!   `pipeline` — modules, layouts, the pipeline cache, one fixed-function builder;
+//!   `command` — submissions and the safe [`Recorder`] passes record into.
+//! - `conv` — every engine-enum → Vulkan mapping as tables (HDR formats, load/store ops).
+//! - `readback` — the offscreen output and its decoding; `swapchain` — [`WindowTarget`];
+//!   `offscreen` — the test triangle.
 
-mod context;
-mod frame;
+pub(crate) mod command;
+pub(crate) mod conv;
+pub(crate) mod descriptor;
+mod device;
+pub(crate) mod image;
+pub(crate) mod memory;
 mod offscreen;
-mod renderer;
-mod swapchain;
-mod texture;
+pub(crate) mod pipeline;
+pub(crate) mod readback;
+pub(crate) mod swapchain;
 mod tracker;
 
-pub use context::{ContextOptions, GpuContext, GpuError, ValidationMessages};
-pub use frame::render_scene;
+pub use command::{FullscreenPipeline, Recorder};
+pub use conv::decode_b10g11r11;
+pub use device::{ContextOptions, GpuContext, GpuError, ValidationMessages};
+pub use image::GraphImage;
+pub use memory::MemoryReport;
 pub use offscreen::{render_test_triangle, RgbaImage};
-pub use renderer::{
-    shader_of, Frame, FrameSettings, FrameStats, GizmoLine, Gizmos, Lighting, MaterialEditError,
-    MemoryReport, Renderer, RendererOptions, Sky, SkyGradient, DEFAULT_AMBIENT, DEFAULT_BACKGROUND,
-    FRAMES_IN_FLIGHT,
-};
 pub use swapchain::{choose_format, swapchain_extent, WindowTarget};
+pub(crate) use tracker::Tracker;

@@ -4,8 +4,10 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::context::{GpuContext, GpuError};
-use super::tracker::{full_range, whole_image_copy, PipelineDesc, Tracker};
+use super::device::{GpuContext, GpuError};
+use super::image::{full_range, whole_image_copy};
+use super::pipeline::PipelineDesc;
+use super::tracker::Tracker;
 
 /// RGBA8 pixels, rows top to bottom.
 #[derive(Debug, Clone, PartialEq)]
@@ -55,7 +57,7 @@ pub fn render_test_triangle(
         MemoryLocation::GpuToCpu,
     )?;
 
-    let compiled = crate::shader::compile(
+    let compiled = crate::material::shader::compile(
         "shaders/test_triangle.wgsl",
         include_str!("../../../shaders/test_triangle.wgsl"),
     )?;

@@ -5,7 +5,7 @@
 use ash::vk;
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
-use super::context::{vk_err, GpuContext, GpuError};
+use super::device::{vk_err, GpuContext, GpuError};
 
 /// The swapchain extent for a window of `size` pixels given the surface's capabilities, or
 /// None when there is nothing to present to (a minimised window, or a surface that reports a
@@ -125,7 +125,7 @@ impl<'a> WindowTarget<'a> {
                 "presenting from the graphics queue to this window".into(),
             ));
         }
-        for _ in 0..super::renderer::FRAMES_IN_FLIGHT {
+        for _ in 0..crate::frame::view::FRAMES_IN_FLIGHT {
             // SAFETY: a default create info; destroyed in Drop.
             let s = unsafe {
                 ctx.device
@@ -238,7 +238,7 @@ impl<'a> WindowTarget<'a> {
                 .image(image)
                 .view_type(vk::ImageViewType::TYPE_2D)
                 .format(format.format)
-                .subresource_range(super::tracker::full_range(vk::ImageAspectFlags::COLOR));
+                .subresource_range(super::image::full_range(vk::ImageAspectFlags::COLOR));
             // SAFETY: a swapchain image of this device; destroyed in destroy_images.
             let view = unsafe { self.ctx.device.create_image_view(&view_info, None) }
                 .map_err(vk_err("vkCreateImageView"))?;

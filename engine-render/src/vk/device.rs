@@ -22,7 +22,11 @@ pub enum GpuError {
     #[error("the device does not support {0}")]
     Unsupported(String),
     #[error(transparent)]
-    Shader(#[from] crate::shader::ShaderError),
+    Shader(#[from] crate::material::shader::ShaderError),
+    #[error("frame graph: {0}")]
+    Graph(#[from] crate::graph::GraphError),
+    #[error("post effects: {0}")]
+    PostFx(String),
 }
 
 pub(crate) fn vk_err(call: &'static str) -> impl Fn(vk::Result) -> GpuError {

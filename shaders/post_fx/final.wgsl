@@ -1,5 +1,6 @@
-// The final pass: one full-screen triangle reading the HDR target, applying exposure and
-// clamping (tone mapping comes with the post-FX work); the sRGB output format encodes.
+// The final post effect (engine-render/src/post_fx/final_pass.rs): one full-screen triangle
+// reading the HDR colour, applying exposure and clamping (tone mapping comes with the post-FX
+// work); the sRGB output format encodes, or this shader does for a UNORM swapchain.
 
 @group(0) @binding(0) var hdr: texture_2d<f32>;
 
@@ -11,12 +12,7 @@ struct Final {
 
 var<immediate> fin: Final;
 
-@vertex
-fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    // (-1,-1), (3,-1), (-1,3): covers the viewport with one triangle.
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
+#include "common/fullscreen.wgsl"
 
 @fragment
 fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {

@@ -1,7 +1,8 @@
 // Shared by the scene shaders (Lit, Unlit, error): set 0 — frame constants, the per-draw ring
 // (indexed by instance_index) and the materials — and the per-map UV function. The Rust side
-// of these layouts is engine-render/src/vk/renderer.rs (frame_constants, material_bytes, the
-// ring records).
+// of each struct is one #[repr(C)] type (FrameData: frame/view.rs, DrawData:
+// frame/draw_list.rs, MaterialData: material/gpu.rs); tests/gpu_layouts.rs checks sizes and
+// offsets against naga's reflection of these structs.
 
 struct FrameData {
     view_proj: mat4x4<f32>,

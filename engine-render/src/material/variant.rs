@@ -4,14 +4,18 @@
 //! (shader, keywords) pair the first time a draw asks for it and caches it. Variants nobody
 //! asks for are never compiled.
 //!
-//! `#include "name.wgsl"` inserts a shared file from `shaders/include/` (the scene
-//! bindings, for instance). Every output line remembers the file and line it came from, so
+//! Two kinds of axes: *material* keywords ([`Keyword`], toggled per material by what it has)
+//! and *global* axes ([`GlobalAxis`], one value per run from the profile's configuration,
+//! written `#if AXIS_VALUE`). A shader declares which of each it reacts to (its
+//! `material::library::ShaderDesc`), so the variants that can be requested are the subsets of
+//! its material keywords times one value per global axis — the exhaustive test grows linearly
+//! with global values, not as 2^n.
+//!
+//! `#include "common/name.wgsl"` inserts a shared file registered in the shader library (the
+//! scene bindings, the BRDF). Every output line remembers the file and line it came from, so
 //! compile errors are reported at the real file:line:column.
 
-use std::collections::HashMap;
-use std::sync::Arc;
-
-use crate::shader::{compile, CompiledShader, ShaderError};
+use super::shader::{compile, CompiledShader, ShaderError};
 
 /// One optional feature of a shader.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -134,29 +138,104 @@ impl Preprocessed {
     }
 }
 
-/// The files `#include` can name.
-pub fn include_source(name: &str) -> Option<(&'static str, &'static str)> {
+/// A global axis: one value per run (`#if NAME_VALUE` selects lines).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct GlobalAxis {
+    pub name: &'static str,
+    pub values: &'static [&'static str],
+}
+
+/// What selects a variant's lines: the material keywords, the global axes the shader declares
+/// with their values, and where `#include` finds files.
+#[derive(Clone, Copy)]
+pub struct VariantCtx<'a> {
+    pub keywords: Keywords,
+    pub axes: &'a [GlobalAxis],
+    /// (axis, value) for this run; an axis not listed takes its first value.
+    pub globals: &'a [(&'static str, &'static str)],
+    pub includes: &'a dyn Fn(&str) -> Option<(&'static str, &'static str)>,
+}
+
+impl VariantCtx<'_> {
+    /// The value of `axis` in this variant.
+    pub fn value(&self, axis: &GlobalAxis) -> &'static str {
+        self.globals
+            .iter()
+            .find(|(a, _)| *a == axis.name)
+            .map(|(_, v)| *v)
+            .or_else(|| axis.values.first().copied())
+            .unwrap_or("")
+    }
+
+    /// Whether `name` (a material keyword or `AXIS_VALUE`) is on; None if it names nothing.
+    fn on(&self, name: &str) -> Option<bool> {
+        if let Some(k) = Keyword::from_name(name) {
+            return Some(self.keywords.has(k));
+        }
+        for axis in self.axes {
+            if let Some(v) = name
+                .strip_prefix(axis.name)
+                .and_then(|r| r.strip_prefix('_'))
+            {
+                if axis.values.contains(&v) {
+                    return Some(self.value(axis) == v);
+                }
+            }
+        }
+        None
+    }
+}
+
+/// The shared files the engine ships (`shaders/common/`).
+pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
     match name {
-        "scene.wgsl" => Some((
-            "shaders/include/scene.wgsl",
-            include_str!("../../shaders/include/scene.wgsl"),
+        "common/scene.wgsl" => Some((
+            "shaders/common/scene.wgsl",
+            include_str!("../../../shaders/common/scene.wgsl"),
+        )),
+        "common/lighting.wgsl" => Some((
+            "shaders/common/lighting.wgsl",
+            include_str!("../../../shaders/common/lighting.wgsl"),
+        )),
+        "common/fullscreen.wgsl" => Some((
+            "shaders/common/fullscreen.wgsl",
+            include_str!("../../../shaders/common/fullscreen.wgsl"),
         )),
         _ => None,
     }
 }
 
-/// Preprocesses and compiles `source` (named `file`) for `keywords`, errors located in the
-/// real file (the shader's or an included one).
+fn plain(keywords: Keywords) -> VariantCtx<'static> {
+    VariantCtx {
+        keywords,
+        axes: &[],
+        globals: &[],
+        includes: &builtin_include,
+    }
+}
+
+/// Preprocesses and compiles `source` (named `file`) for `keywords` with the built-in
+/// includes and no global axes, errors located in the real file.
 pub fn compile_variant(
     file: &'static str,
     source: &str,
     keywords: Keywords,
 ) -> Result<CompiledShader, ShaderError> {
-    let pre = preprocess_with_origin(file, source, keywords)?;
+    compile_in(file, source, &plain(keywords))
+}
+
+/// Preprocesses and compiles `source` in `ctx`, errors located in the real file (the shader's
+/// or an included one).
+pub fn compile_in(
+    file: &'static str,
+    source: &str,
+    ctx: &VariantCtx<'_>,
+) -> Result<CompiledShader, ShaderError> {
+    let pre = preprocess_in(file, source, ctx)?;
     compile(file, &pre.text).map_err(|e| pre.locate(e))
 }
 
-/// [`preprocess_with_origin`] without the line map (for sources without includes).
+/// [`preprocess_with_origin`] without the line map.
 pub fn preprocess(
     file: &'static str,
     source: &str,
@@ -165,27 +244,37 @@ pub fn preprocess(
     preprocess_with_origin(file, source, keywords).map(|p| p.text)
 }
 
-/// Keeps the lines of `source` that `keywords` select. Directives: `#if NAME`, `#ifnot NAME`
-/// (`NAME` may be `A|B|...`: any of them), `#include "file"` (see [`include_source`]),
-/// `#else`, `#endif` (nestable, alone on their line after optional spaces). An unknown
-/// keyword, an unmatched `#else`/`#endif` or an unclosed `#if` is an error at its line.
+/// [`preprocess_in`] with the built-in includes and no global axes.
 pub fn preprocess_with_origin(
     file: &'static str,
     source: &str,
     keywords: Keywords,
 ) -> Result<Preprocessed, ShaderError> {
+    preprocess_in(file, source, &plain(keywords))
+}
+
+/// Keeps the lines of `source` that `ctx` selects. Directives: `#if NAME`, `#ifnot NAME`
+/// (`NAME` a material keyword or `AXIS_VALUE` of a declared global axis; `A|B|...`: any of
+/// them), `#include "file"`, `#else`, `#endif` (nestable, alone on their line after optional
+/// spaces). An unknown name, an unmatched `#else`/`#endif` or an unclosed `#if` is an error
+/// at its line.
+pub fn preprocess_in(
+    file: &'static str,
+    source: &str,
+    ctx: &VariantCtx<'_>,
+) -> Result<Preprocessed, ShaderError> {
     let mut out = Preprocessed {
         text: String::with_capacity(source.len()),
         origin: Vec::new(),
     };
-    expand(file, source, keywords, &mut out, 0)?;
+    expand(file, source, ctx, &mut out, 0)?;
     Ok(out)
 }
 
 fn expand(
     file: &'static str,
     source: &str,
-    keywords: Keywords,
+    ctx: &VariantCtx<'_>,
     out: &mut Preprocessed,
     depth: u32,
 ) -> Result<(), ShaderError> {
@@ -210,9 +299,9 @@ fn expand(
                 // `A|B`: any of them.
                 let mut any = false;
                 for n in name.split('|') {
-                    let k = Keyword::from_name(n)
+                    any |= ctx
+                        .on(n)
                         .ok_or_else(|| err(i, format!("unknown keyword {n:?}")))?;
-                    any |= keywords.has(k);
                 }
                 let on = any == (d == "#if");
                 stack.push((on, live, i));
@@ -237,12 +326,12 @@ fn expand(
                         .next()
                         .map(|w| w.trim_matches('"'))
                         .ok_or_else(|| err(i, "#include without a file".into()))?;
-                    let (inc_file, inc_source) = include_source(name)
+                    let (inc_file, inc_source) = (ctx.includes)(name)
                         .ok_or_else(|| err(i, format!("no shader include named {name:?}")))?;
                     if depth >= 4 {
                         return Err(err(i, "#include nested more than 4 deep".into()));
                     }
-                    expand(inc_file, inc_source, keywords, out, depth + 1)?;
+                    expand(inc_file, inc_source, ctx, out, depth + 1)?;
                     continue;
                 }
             }
@@ -260,124 +349,6 @@ fn expand(
         return Err(err(open, "#if without #endif".into()));
     }
     Ok(())
-}
-
-/// A shader source the engine ships.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum ShaderId {
-    Lit,
-    Unlit,
-    /// Flat magenta: materials asking for a shader the engine does not have.
-    Error,
-    /// Skybox gradient (full-screen triangle behind everything).
-    Sky,
-    /// The final pass (exposure, clamp, output encode).
-    Final,
-    /// Gizmo lines.
-    Gizmo,
-    /// Equirectangular HDR skybox.
-    SkyEquirect,
-}
-
-impl ShaderId {
-    pub const ALL: [ShaderId; 7] = [
-        ShaderId::Lit,
-        ShaderId::Unlit,
-        ShaderId::Error,
-        ShaderId::Sky,
-        ShaderId::Final,
-        ShaderId::Gizmo,
-        ShaderId::SkyEquirect,
-    ];
-
-    pub fn file(self) -> &'static str {
-        match self {
-            ShaderId::Lit => "shaders/lit.wgsl",
-            ShaderId::Unlit => "shaders/unlit.wgsl",
-            ShaderId::Error => "shaders/error.wgsl",
-            ShaderId::Sky => "shaders/sky.wgsl",
-            ShaderId::Final => "shaders/final.wgsl",
-            ShaderId::Gizmo => "shaders/gizmo.wgsl",
-            ShaderId::SkyEquirect => "shaders/sky_equirect.wgsl",
-        }
-    }
-
-    pub fn source(self) -> &'static str {
-        match self {
-            ShaderId::Lit => include_str!("../../shaders/lit.wgsl"),
-            ShaderId::Unlit => include_str!("../../shaders/unlit.wgsl"),
-            ShaderId::Error => include_str!("../../shaders/error.wgsl"),
-            ShaderId::Sky => include_str!("../../shaders/sky.wgsl"),
-            ShaderId::Final => include_str!("../../shaders/final.wgsl"),
-            ShaderId::Gizmo => include_str!("../../shaders/gizmo.wgsl"),
-            ShaderId::SkyEquirect => include_str!("../../shaders/sky_equirect.wgsl"),
-        }
-    }
-
-    /// The keywords this shader reacts to (others are dropped from its variant key, so that
-    /// e.g. an Unlit material with a normal map shares the Unlit variant without one).
-    pub fn keywords(self) -> Keywords {
-        let mut k = Keywords::NONE;
-        let list: &[Keyword] = match self {
-            ShaderId::Lit => &Keyword::ALL,
-            ShaderId::Unlit => &[
-                Keyword::BaseMap,
-                Keyword::AlphaClip,
-                Keyword::VertexColor,
-                Keyword::Uv1,
-            ],
-            ShaderId::Error
-            | ShaderId::Sky
-            | ShaderId::Final
-            | ShaderId::Gizmo
-            | ShaderId::SkyEquirect => &[],
-        };
-        for w in list {
-            k = k.with(*w);
-        }
-        k
-    }
-}
-
-/// Compiled variants, each compiled once on first request.
-#[derive(Default)]
-pub struct ShaderLibrary {
-    cache: HashMap<(ShaderId, Keywords), Arc<CompiledShader>>,
-    compiles: u32,
-}
-
-impl ShaderLibrary {
-    pub fn new() -> Self {
-        Self::default()
-    }
-
-    /// The variant of `shader` for `keywords` (restricted to the keywords the shader has).
-    pub fn get(
-        &mut self,
-        shader: ShaderId,
-        keywords: Keywords,
-    ) -> Result<Arc<CompiledShader>, ShaderError> {
-        let key = (shader, keywords.masked(shader.keywords()));
-        if let Some(c) = self.cache.get(&key) {
-            return Ok(c.clone());
-        }
-        let compiled = Arc::new(compile_variant(shader.file(), shader.source(), key.1)?);
-        self.compiles += 1;
-        self.cache.insert(key, compiled.clone());
-        Ok(compiled)
-    }
-
-    /// How many variants were compiled (cache misses).
-    pub fn compiles(&self) -> u32 {
-        self.compiles
-    }
-
-    /// The variants compiled so far.
-    pub fn variants(&self) -> Vec<(ShaderId, Keywords)> {
-        let mut v: Vec<_> = self.cache.keys().copied().collect();
-        v.sort();
-        v
-    }
 }
 
 #[cfg(test)]
@@ -436,20 +407,20 @@ mod tests {
 
     #[test]
     fn includes_expand_and_errors_point_into_the_included_file() {
-        let src = "// a\n#include \"scene.wgsl\"\nfn f() -> f32 {\n  return 1.0 +;\n}";
+        let src = "// a\n#include \"common/scene.wgsl\"\nfn f() -> f32 {\n  return 1.0 +;\n}";
         let pre = preprocess_with_origin("t.wgsl", src, Keywords::NONE).unwrap();
-        let inc = include_source("scene.wgsl").unwrap().1;
+        let inc = builtin_include("common/scene.wgsl").unwrap().1;
         assert!(pre.text.contains("struct FrameData"));
         assert_eq!(pre.origin.len(), 1 + inc.lines().count() + 3);
         assert_eq!(pre.origin[0], ("t.wgsl", 1));
-        assert_eq!(pre.origin[1], ("shaders/include/scene.wgsl", 1));
+        assert_eq!(pre.origin[1], ("shaders/common/scene.wgsl", 1));
         // The error on t.wgsl's line 4 is reported there, not at its place in the expansion.
         let e = compile_variant("t.wgsl", src, Keywords::NONE).unwrap_err();
         assert_eq!((e.file.as_str(), e.line), ("t.wgsl", 4), "{e}");
         // An error inside the included file names it.
         let e = compile_variant(
             "t.wgsl",
-            "#include \"scene.wgsl\"\nfn g() -> u32 { return frame; }",
+            "#include \"common/scene.wgsl\"\nfn g() -> u32 { return frame; }",
             Keywords::NONE,
         )
         .unwrap_err();
@@ -477,29 +448,60 @@ mod tests {
     }
 
     #[test]
-    fn the_library_compiles_each_variant_once_and_masks_unused_keywords() {
-        let mut lib = ShaderLibrary::new();
-        let k = Keywords::NONE.with(Keyword::BaseMap);
-        lib.get(ShaderId::Unlit, k).unwrap();
-        lib.get(ShaderId::Unlit, k).unwrap();
-        // NORMAL_MAP means nothing to Unlit: same variant.
-        lib.get(ShaderId::Unlit, k.with(Keyword::NormalMap))
-            .unwrap();
-        assert_eq!(lib.compiles(), 1);
-        lib.get(ShaderId::Lit, k).unwrap();
-        assert_eq!(lib.compiles(), 2);
-        assert_eq!(
-            lib.variants(),
-            vec![(ShaderId::Lit, k), (ShaderId::Unlit, k)]
-        );
-    }
-
-    #[test]
     fn subsets_enumerate_every_combination() {
         let k = Keywords::NONE.with(Keyword::BaseMap).with(Keyword::Uv1);
         let s: Vec<_> = k.subsets().collect();
         assert_eq!(s.len(), 4);
         assert!(s.iter().all(|x| x.masked(k) == *x));
-        assert_eq!(ShaderId::Lit.keywords().subsets().count(), 128);
+        assert_eq!(Keywords(0x7f).subsets().count(), 128);
+    }
+}
+
+#[cfg(test)]
+mod global_axis_tests {
+    use super::*;
+
+    const PCF: GlobalAxis = GlobalAxis {
+        name: "PCF",
+        values: &["1", "3", "5"],
+    };
+
+    #[test]
+    fn global_axes_select_one_value_and_unknown_values_are_errors() {
+        let src =
+            "#if PCF_1\none\n#endif\n#if PCF_3|PCF_5\nwide\n#endif\n#if BASE_MAP\nbase\n#endif";
+        let lines = |globals: &[(&'static str, &'static str)], k: Keywords| {
+            let ctx = VariantCtx {
+                keywords: k,
+                axes: &[PCF],
+                globals,
+                includes: &builtin_include,
+            };
+            preprocess_in("t", src, &ctx)
+                .unwrap()
+                .text
+                .lines()
+                .filter(|l| !l.is_empty())
+                .map(str::to_string)
+                .collect::<Vec<_>>()
+        };
+        // Not listed: the first value.
+        assert_eq!(lines(&[], Keywords::NONE), ["one"]);
+        assert_eq!(lines(&[("PCF", "5")], Keywords::NONE), ["wide"]);
+        assert_eq!(
+            lines(&[("PCF", "3")], Keywords::NONE.with(Keyword::BaseMap)),
+            ["wide", "base"]
+        );
+        // A value the axis does not have, or an axis the shader does not declare.
+        let ctx = VariantCtx {
+            keywords: Keywords::NONE,
+            axes: &[PCF],
+            globals: &[],
+            includes: &builtin_include,
+        };
+        let e = preprocess_in("t", "\n#if PCF_7\n#endif", &ctx).unwrap_err();
+        assert_eq!(e.line, 2, "{e}");
+        let e = preprocess_in("t", "#if CASCADES_4\n#endif", &ctx).unwrap_err();
+        assert_eq!(e.line, 1, "{e}");
     }
 }

@@ -1,11 +1,21 @@
-//! One-shot frames: build a [`Renderer`] for a scene and draw one frame (what `game render`
-//! and most tests do). Programs that draw many frames keep the `Renderer`.
+//! The camera renderer: what runs each frame, in the design's order. `renderer` owns the
+//! subsystems and plans the frame graph; `draw_list` culls, sorts and batches; `slots` holds
+//! the per-frame-in-flight resources; `passes/` has one file per pass; `view` the settings,
+//! output and statistics types.
 
-use super::context::{GpuContext, GpuError};
-use super::renderer::{Frame, FrameSettings, Renderer, RendererOptions};
+pub(crate) mod draw_list;
+pub(crate) mod passes;
+pub mod renderer;
+pub(crate) mod scene_gpu;
+pub(crate) mod slots;
+pub mod view;
+
 use crate::camera::CameraSetup;
 use crate::profile::Profile;
+use crate::vk::{GpuContext, GpuError};
 use engine_core::scene::{Scene, SceneAsset};
+use renderer::{Renderer, RendererOptions};
+use view::{Frame, FrameSettings};
 
 /// Renders `scene` seen by `camera` once (a development build: unsupported materials in
 /// magenta).

@@ -1,0 +1,239 @@
+//! The frame's draw list: visible primitives (frustum-culled), sorted by queue — opaque by
+//! state then front to back, transparent back to front, unsupported by mesh — and merged into
+//! instanced batches whose per-draw records go to the ring (indexed by the instance index).
+
+use std::collections::HashMap;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use engine_core::math::{Mat3, Mat4};
+use engine_core::scene::{Scene, SceneAsset};
+
+use super::scene_gpu::PrimGpu;
+use super::view::FrameStats;
+use crate::camera::{transform_box, CameraSetup, Frustum};
+use crate::material::gpu::MaterialGpu;
+use crate::material::{Cull, Keywords, KindId, MaterialRegistry, PassTag, PipelineState, Queue};
+
+/// One record of the per-draw ring (`DrawData` in shaders/common/scene.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct DrawData {
+    pub world: [f32; 16],
+    /// Columns of the normal matrix.
+    pub n0: [f32; 4],
+    pub n1: [f32; 4],
+    pub n2: [f32; 4],
+    /// x: the material's index in the material buffer.
+    pub material: [u32; 4],
+}
+
+/// What selects a scene pipeline.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) struct PipelineKey {
+    pub kind: KindId,
+    pub keywords: Keywords,
+    pub pass: PassTag,
+    pub state: PipelineState,
+}
+
+/// One item of the frame's draw list.
+#[derive(Clone, Copy)]
+pub(crate) struct Item {
+    pub queue: Queue,
+    pub key: PipelineKey,
+    pub material: usize,
+    pub prim: (usize, usize),
+    pub mirrored: bool,
+    pub cull: vk::CullModeFlags,
+    pub depth: f32,
+    pub world: Mat4,
+    pub normal: Mat3,
+}
+
+/// The visible primitives of `scene` seen by `camera` (unsupported kinds only in development
+/// builds).
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn collect(
+    asset: &SceneAsset,
+    scene: &Scene,
+    camera: &CameraSetup,
+    prims: &HashMap<(usize, usize), PrimGpu>,
+    materials: &[MaterialGpu],
+    kinds: &MaterialRegistry,
+    development: bool,
+    stats: &mut FrameStats,
+) -> Vec<Item> {
+    let frustum = Frustum::from_clip(camera.proj * camera.view);
+    let mut items = Vec::new();
+    for node in &scene.nodes {
+        let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m).map(|x| (m, x))) else {
+            continue;
+        };
+        if !node.world.is_finite() {
+            continue;
+        }
+        let normal = Mat3::from_mat4(node.world).inverse().transpose();
+        let normal = if normal.is_finite() {
+            normal
+        } else {
+            Mat3::IDENTITY
+        };
+        let mirrored = Mat3::from_mat4(node.world).determinant() < 0.0;
+        for (pi, p) in mesh.1.primitives.iter().enumerate() {
+            let Some(gpu) = prims.get(&(mesh.0, pi)) else {
+                continue;
+            };
+            let (lo, hi) = transform_box(node.world, gpu.local_min, gpu.local_max);
+            if !frustum.intersects_box(lo, hi) {
+                stats.culled += 1;
+                continue;
+            }
+            let material = crate::material::gpu::Materials::index_of(asset, p);
+            let mg = &materials[material];
+            if mg.queue == Queue::Unsupported {
+                stats.unsupported += 1;
+                if !development {
+                    continue;
+                }
+            }
+            let default_material = engine_core::scene::Material::default();
+            let m = asset.materials.get(material).unwrap_or(&default_material);
+            let kind = kinds.get(mg.kind);
+            let Some(state) = kind.state(PassTag::Forward, m) else {
+                continue;
+            };
+            let cull = match state.cull {
+                Cull::Material if mg.double_sided => vk::CullModeFlags::NONE,
+                Cull::Material | Cull::Back => vk::CullModeFlags::BACK,
+                Cull::Front => vk::CullModeFlags::FRONT,
+                Cull::None => vk::CullModeFlags::NONE,
+            };
+            let centre = (lo + hi) * 0.5;
+            items.push(Item {
+                queue: mg.queue,
+                key: PipelineKey {
+                    kind: mg.kind,
+                    keywords: gpu.keywords,
+                    pass: PassTag::Forward,
+                    state,
+                },
+                material,
+                prim: (mesh.0, pi),
+                mirrored,
+                cull,
+                depth: -(camera.view * centre.extend(1.0)).z,
+                world: node.world,
+                normal,
+            });
+            stats.triangles += gpu.index_count as u64 / 3;
+        }
+    }
+    // Opaque by state (pipeline, material, mesh) then front to back; transparent back to
+    // front; unsupported by mesh.
+    items.sort_by(|a, b| {
+        a.queue.cmp(&b.queue).then_with(|| match a.queue {
+            Queue::Opaque => (a.key, a.material, a.prim, a.mirrored)
+                .cmp(&(b.key, b.material, b.prim, b.mirrored))
+                .then(a.depth.total_cmp(&b.depth)),
+            Queue::Transparent => b.depth.total_cmp(&a.depth),
+            Queue::Unsupported => (a.prim, a.mirrored).cmp(&(b.prim, b.mirrored)),
+        })
+    });
+    items
+}
+
+/// A recorded draw: `count` instances from ring slot `first_instance`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Batch {
+    pub queue: Queue,
+    pub pipeline: vk::Pipeline,
+    pub layout: vk::PipelineLayout,
+    pub material_set: Option<vk::DescriptorSet>,
+    pub cull: vk::CullModeFlags,
+    pub front: vk::FrontFace,
+    pub prim: (usize, usize),
+    pub vertices: vk::Buffer,
+    pub indices: vk::Buffer,
+    pub index_count: u32,
+    pub first_index: u32,
+    pub vertex_offset: i32,
+    pub first_instance: u32,
+    pub count: u32,
+}
+
+/// What batching needs to know of an item beyond the list: its pipeline, layout and set.
+pub(crate) struct Resolved {
+    pub pipeline: vk::Pipeline,
+    pub layout: vk::PipelineLayout,
+    pub material_set: Option<vk::DescriptorSet>,
+    pub gpu_material: u32,
+}
+
+/// Merges consecutive equal draws (same queue, pipeline, mesh, set and state; not
+/// transparent, whose order matters per object) into instanced batches, and writes each
+/// item's ring record.
+pub(crate) fn batch(
+    items: &[Item],
+    base_instance: u32,
+    prims: &HashMap<(usize, usize), PrimGpu>,
+    geometry: &HashMap<crate::material::vertex::VertexLayout, (vk::Buffer, vk::Buffer)>,
+    mut resolve: impl FnMut(&Item) -> Result<Resolved, crate::vk::GpuError>,
+) -> Result<(Vec<Batch>, Vec<DrawData>), crate::vk::GpuError> {
+    let mut batches: Vec<Batch> = Vec::new();
+    let mut records = Vec::with_capacity(items.len());
+    for (i, item) in items.iter().enumerate() {
+        let r = resolve(item)?;
+        let n = item.normal;
+        records.push(DrawData {
+            world: item.world.to_cols_array(),
+            n0: n.x_axis.extend(0.0).to_array(),
+            n1: n.y_axis.extend(0.0).to_array(),
+            n2: n.z_axis.extend(0.0).to_array(),
+            material: [r.gpu_material, 0, 0, 0],
+        });
+        let front = if item.mirrored {
+            vk::FrontFace::CLOCKWISE
+        } else {
+            vk::FrontFace::COUNTER_CLOCKWISE
+        };
+        let instance = base_instance + i as u32;
+        let mergeable = item.queue != Queue::Transparent;
+        match batches.last_mut() {
+            Some(b)
+                if mergeable
+                    && b.queue == item.queue
+                    && b.pipeline == r.pipeline
+                    && b.prim == item.prim
+                    && b.material_set == r.material_set
+                    && b.layout == r.layout
+                    && b.cull == item.cull
+                    && b.front == front
+                    && b.first_instance + b.count == instance =>
+            {
+                b.count += 1;
+            }
+            _ => {
+                let prim = &prims[&item.prim];
+                let (vb, ib) = geometry[&prim.layout];
+                batches.push(Batch {
+                    queue: item.queue,
+                    pipeline: r.pipeline,
+                    layout: r.layout,
+                    material_set: r.material_set,
+                    cull: item.cull,
+                    front,
+                    prim: item.prim,
+                    vertices: vb,
+                    indices: ib,
+                    index_count: prim.index_count,
+                    first_index: prim.first_index,
+                    vertex_offset: prim.vertex_offset,
+                    first_instance: instance,
+                    count: 1,
+                })
+            }
+        }
+    }
+    Ok((batches, records))
+}

@@ -1,0 +1,60 @@
+//! The camera renderer's passes, one file each. Each adds itself to the frame graph with the
+//! images it uses and a recording closure over data it owns (handles, batches), so a pass
+//! never reaches into another's function or into the renderer.
+
+pub(crate) mod gizmos;
+pub(crate) mod opaque;
+pub(crate) mod sky;
+pub(crate) mod transparent;
+pub(crate) mod unsupported;
+
+use ash::vk;
+
+use super::draw_list::Batch;
+use crate::vk::Recorder;
+
+/// Set 0 of the scene shaders and the pipeline layout it is bound with.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct SceneSet {
+    pub set0: vk::DescriptorSet,
+    pub layout: vk::PipelineLayout,
+}
+
+/// Draws `batches` (one queue's, in order), binding only what changes between them.
+pub(crate) fn draw_batches(rec: &mut Recorder<'_>, batches: &[Batch], scene: SceneSet) {
+    if batches.is_empty() {
+        return;
+    }
+    rec.bind_sets(scene.layout, 0, &[scene.set0]);
+    let mut pipeline = vk::Pipeline::null();
+    let mut set = None;
+    let mut geometry = None;
+    let mut state = None;
+    for b in batches {
+        if pipeline != b.pipeline {
+            rec.bind_pipeline(b.pipeline);
+            pipeline = b.pipeline;
+        }
+        if let Some(s) = b.material_set {
+            if set != Some(s) {
+                rec.bind_sets(b.layout, 1, &[s]);
+                set = Some(s);
+            }
+        }
+        if geometry != Some(b.vertices) {
+            rec.bind_geometry(b.vertices, Some(b.indices));
+            geometry = Some(b.vertices);
+        }
+        if state != Some((b.cull, b.front)) {
+            rec.set_cull(b.cull, b.front);
+            state = Some((b.cull, b.front));
+        }
+        rec.draw_indexed(
+            b.index_count,
+            b.count,
+            b.first_index,
+            b.vertex_offset,
+            b.first_instance,
+        );
+    }
+}

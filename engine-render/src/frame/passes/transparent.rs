@@ -1,0 +1,24 @@
+//! Transparent geometry after the sky, back to front, blended, depth-tested without writes.
+
+use super::{draw_batches, SceneSet};
+use crate::frame::draw_list::Batch;
+use crate::graph::{FrameGraph, Img, Load, Use};
+
+pub(crate) fn add(
+    g: &mut FrameGraph<'_>,
+    hdr: Img,
+    depth: Img,
+    batches: Vec<Batch>,
+    scene: SceneSet,
+) {
+    if batches.is_empty() {
+        return;
+    }
+    g.pass("transparent")
+        .uses(hdr, Use::Color(Load::Keep))
+        .uses(depth, Use::Depth(Load::Keep, false))
+        .record(move |rec, _| {
+            draw_batches(rec, &batches, scene);
+            Ok(())
+        });
+}

@@ -1,0 +1,148 @@
+//! What a frame is asked for and what it reports: settings, skies, gizmo lines, the frame's
+//! output and statistics, and the `#[repr(C)]` per-frame GPU structs.
+
+use bytemuck::{Pod, Zeroable};
+use engine_core::image::HdrImage;
+use engine_core::math::Vec3;
+
+use crate::vk::{MemoryReport, RgbaImage};
+
+/// Frames the CPU may record ahead of the GPU: per-frame constants and the per-draw ring have
+/// this many regions.
+pub const FRAMES_IN_FLIGHT: usize = 2;
+
+/// What one frame did.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct FrameStats {
+    /// Draw calls recorded (an instanced draw counts once).
+    pub draws: u32,
+    /// Objects drawn (the instances of all draws).
+    pub instances: u32,
+    /// Primitives outside the view frustum, not drawn.
+    pub culled: u32,
+    /// Primitives with a material whose kind the renderer does not have (drawn magenta in
+    /// development builds, skipped in release).
+    pub unsupported: u32,
+    pub triangles: u64,
+    /// Pipelines this renderer has created so far.
+    pub pipelines: u32,
+    /// Shader variants compiled so far.
+    pub variants: u32,
+    /// Textures uploaded so far.
+    pub textures: u32,
+    /// The passes this frame recorded, in order (the frame graph's kept passes).
+    pub passes: Vec<&'static str>,
+    /// Passes the graph dropped because nothing they wrote reached an output.
+    pub culled_passes: Vec<&'static str>,
+    /// GPU time of each kept pass (timestamps; empty without them).
+    pub pass_gpu_ms: Vec<(&'static str, f64)>,
+    /// Material bytes written to the GPU during this frame (0 unless a material changed).
+    pub material_bytes_written: u64,
+    /// GPU time of the scene passes (everything before the post effects) and of the whole
+    /// frame (timestamps; None without them).
+    pub gpu_ms: Option<f64>,
+    pub gpu_frame_ms: Option<f64>,
+    /// CPU time to build the draw list and the graph, record and submit.
+    pub cpu_ms: f64,
+    /// CPU time of the frame graph's compilation (derivation of barriers, store ops, culling).
+    pub graph_ms: f64,
+    pub memory: MemoryReport,
+}
+
+/// A line segment drawn by the gizmo hooks (world space, straight-alpha RGBA colour).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GizmoLine {
+    pub a: Vec3,
+    pub b: Vec3,
+    pub color: [f32; 4],
+}
+
+/// The gizmo hooks of a frame: lines drawn before FX (into the HDR target, depth-tested, so
+/// exposure and later post effects apply) and after FX (over the final output, undepth-tested,
+/// unaffected by exposure). The caller fills them; they are drawn every frame until cleared.
+/// Nothing is allocated or recorded while both are empty.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Gizmos {
+    pub before_fx: Vec<GizmoLine>,
+    pub after_fx: Vec<GizmoLine>,
+}
+
+/// A sky drawn behind everything: a vertical gradient in linear RGB.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SkyGradient {
+    pub zenith: [f32; 3],
+    pub horizon: [f32; 3],
+    pub ground: [f32; 3],
+}
+
+/// The skybox of a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Sky {
+    Gradient(SkyGradient),
+    /// The equirectangular HDR panorama given to `Renderer::set_sky_texture`.
+    Equirect,
+}
+
+/// Size, background and exposure of a frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrameSettings {
+    pub width: u32,
+    pub height: u32,
+    /// Linear RGB behind everything when there is no sky.
+    pub background: [f32; 3],
+    pub sky: Option<Sky>,
+    /// Multiplies the linear frame before the output encode.
+    pub exposure: f32,
+    /// Also read the linear HDR target back (for EXR and tests).
+    pub read_hdr: bool,
+}
+
+impl Default for FrameSettings {
+    fn default() -> Self {
+        FrameSettings {
+            width: 256,
+            height: 256,
+            background: DEFAULT_BACKGROUND,
+            sky: None,
+            exposure: 1.0,
+            read_hdr: true,
+        }
+    }
+}
+
+/// The documented background of `game render` without a skybox (linear RGB).
+pub const DEFAULT_BACKGROUND: [f32; 3] = [0.02, 0.025, 0.035];
+
+/// The output of a frame.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    /// The linear HDR target (empty unless `read_hdr`).
+    pub hdr: HdrImage,
+    /// The post stack's output: exposure applied, clamped, sRGB-encoded RGBA8.
+    pub ldr: RgbaImage,
+    pub stats: FrameStats,
+}
+
+/// Per-frame constants (`FrameData` in shaders/common/scene.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct FrameData {
+    pub view_proj: [f32; 16],
+    pub camera_pos: [f32; 4],
+    /// xyz: unit vector towards the light.
+    pub to_light: [f32; 4],
+    /// rgb: colour × intensity / π.
+    pub light: [f32; 4],
+    /// Ambient L2 SH, convolved and divided by π.
+    pub sh: [[f32; 4]; 9],
+}
+
+/// The skies' push constants (`Sky` in shaders/sky.wgsl and sky_equirect.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct SkyPush {
+    pub inv_view_proj: [f32; 16],
+    pub zenith: [f32; 4],
+    pub horizon: [f32; 4],
+    pub ground: [f32; 4],
+}

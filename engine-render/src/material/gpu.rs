@@ -1,0 +1,367 @@
+//! Materials on the GPU: the `#[repr(C)]` parameter block (one struct, checked against the
+//! WGSL `MaterialData` by tests/gpu_layouts.rs), the persistent material buffer holding only
+//! the materials a scene draws (written at creation and again only on edits), the texture
+//! sets of set 1 and the pipeline layouts per texture mask.
+
+use std::collections::HashMap;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use engine_core::math::Mat3;
+use engine_core::scene::{AlphaMode, ColorSpace, Material, Primitive, SceneAsset};
+use gpu_allocator::MemoryLocation;
+
+use super::kind::{KindId, MaterialRegistry, Queue};
+use super::variant::{Keyword, Keywords};
+use crate::vk::descriptor::{texture_bindings, SetEntry};
+use crate::vk::image::{upload, GpuTexture};
+use crate::vk::{GpuError, Tracker};
+
+/// The parameter block of a material (`MaterialData` in shaders/common/scene.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct MaterialData {
+    pub base_color: [f32; 4],
+    /// rgb emission, w normal scale.
+    pub emission: [f32; 4],
+    /// metallic, smoothness, occlusion strength, alpha cutoff.
+    pub params: [f32; 4],
+    /// UV transforms (two rows of a 2×3 affine map each) of the base, normal and mask maps.
+    pub uv_base0: [f32; 4],
+    pub uv_base1: [f32; 4],
+    pub uv_normal0: [f32; 4],
+    pub uv_normal1: [f32; 4],
+    pub uv_mask0: [f32; 4],
+    pub uv_mask1: [f32; 4],
+    /// Texture coordinate set (0 or 1) of the base, normal and mask maps.
+    pub sets: [u32; 4],
+}
+
+impl MaterialData {
+    pub fn from_material(m: &Material) -> MaterialData {
+        let rows = |r: &Option<engine_core::scene::TextureRef>| {
+            let mat = r.map_or(Mat3::IDENTITY, |r| r.transform.matrix());
+            let row = |v: engine_core::math::Vec3| [v.x, v.y, v.z, 0.0];
+            (row(mat.row(0)), row(mat.row(1)))
+        };
+        let (b0, b1) = rows(&m.base_texture);
+        let (n0, n1) = rows(&m.normal_texture);
+        let (k0, k1) = rows(&m.mask_texture);
+        let set = |r: &Option<engine_core::scene::TextureRef>| r.map_or(0, |r| r.tex_coord.min(1));
+        MaterialData {
+            base_color: m.base_color.to_array(),
+            emission: [m.emissive.x, m.emissive.y, m.emissive.z, m.normal_scale],
+            params: [
+                m.metallic,
+                1.0 - m.roughness,
+                m.occlusion_strength,
+                m.alpha_cutoff,
+            ],
+            uv_base0: b0,
+            uv_base1: b1,
+            uv_normal0: n0,
+            uv_normal1: n1,
+            uv_mask0: k0,
+            uv_mask1: k1,
+            sets: [
+                set(&m.base_texture),
+                set(&m.normal_texture),
+                set(&m.mask_texture),
+                0,
+            ],
+        }
+    }
+}
+
+pub(crate) const MATERIAL_BYTES: u64 = std::mem::size_of::<MaterialData>() as u64;
+
+/// The keywords a primitive with material `m` needs (before masking by its shader).
+pub(crate) fn keywords_of(asset: &SceneAsset, m: &Material, p: &Primitive) -> Keywords {
+    let valid = |r: &Option<engine_core::scene::TextureRef>| {
+        r.as_ref()
+            .filter(|r| {
+                asset
+                    .textures
+                    .get(r.texture)
+                    .is_some_and(|t| t.image < asset.images.len())
+            })
+            .copied()
+    };
+    let base = valid(&m.base_texture);
+    let normal = valid(&m.normal_texture).filter(|_| p.tangents.is_some());
+    let mask = valid(&m.mask_texture);
+    let uv1 = [base, normal, mask]
+        .iter()
+        .flatten()
+        .any(|r| r.tex_coord == 1);
+    Keywords::NONE
+        .set(Keyword::BaseMap, base.is_some())
+        .set(Keyword::NormalMap, normal.is_some())
+        .set(Keyword::MaskMap, mask.is_some())
+        .set(Keyword::Emission, m.emissive.max_element() > 0.0)
+        .set(Keyword::AlphaClip, m.alpha_mode == AlphaMode::Mask)
+        .set(Keyword::VertexColor, p.colors.is_some())
+        .set(Keyword::Uv1, uv1)
+}
+
+/// Which of the base (bit 0), normal (bit 1) and mask (bit 2) maps a variant reads.
+pub(crate) fn texture_mask(k: Keywords) -> u8 {
+    k.has(Keyword::BaseMap) as u8
+        | (k.has(Keyword::NormalMap) as u8) << 1
+        | (k.has(Keyword::MaskMap) as u8) << 2
+}
+
+/// What decides variants and layouts (edits that change it are refused).
+type Fingerprint = (Option<KindId>, bool, AlphaMode, [Option<usize>; 3], bool);
+
+fn fingerprint(kinds: &MaterialRegistry, m: &Material) -> Fingerprint {
+    (
+        kinds.kind_of(m),
+        m.unlit,
+        m.alpha_mode,
+        [
+            m.base_texture.map(|t| t.texture),
+            m.normal_texture.map(|t| t.texture),
+            m.mask_texture.map(|t| t.texture),
+        ],
+        m.emissive.max_element() > 0.0,
+    )
+}
+
+/// One material of the asset (and the default material, last).
+pub(crate) struct MaterialGpu {
+    /// Its place in the material buffer (None: the scene does not draw it).
+    pub slot: Option<u32>,
+    pub kind: KindId,
+    pub queue: Queue,
+    pub double_sided: bool,
+    fingerprint: Fingerprint,
+}
+
+/// Why a material edit was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MaterialEditError {
+    #[error("there is no material {0}")]
+    NoSuchMaterial(usize),
+    #[error("material {0}: textures, alpha mode, shader, unlit and emission on/off choose the shader variant and vertex layout; change them by rebuilding the renderer")]
+    ChangesVariant(usize),
+}
+
+/// The materials of one scene on the GPU.
+pub(crate) struct Materials {
+    pub list: Vec<MaterialGpu>,
+    pub buffer: vk::Buffer,
+    pub bytes_written: u64,
+    reported: u64,
+    /// Set 0's layout (frame constants, draw ring, materials).
+    pub frame_set_layout: vk::DescriptorSetLayout,
+    /// Pipeline layouts by texture mask: set 0 is the frame set; set 1, when the mask is
+    /// non-zero, holds exactly those textures.
+    pub layouts: HashMap<u8, (Option<vk::DescriptorSetLayout>, vk::PipelineLayout)>,
+    pub sets: HashMap<(usize, u8), vk::DescriptorSet>,
+    pub textures: HashMap<usize, GpuTexture>,
+    max_texture_size: u32,
+}
+
+impl Materials {
+    /// The material of primitive `p` (the default material for none or a bad index).
+    pub fn index_of(asset: &SceneAsset, p: &Primitive) -> usize {
+        p.material
+            .filter(|m| *m < asset.materials.len())
+            .unwrap_or(asset.materials.len())
+    }
+
+    /// Writes the parameter blocks of the materials `used` primitives draw into one
+    /// host-visible buffer, in the order first drawn.
+    pub fn new(
+        t: &mut Tracker<'_>,
+        asset: &SceneAsset,
+        used: &[(usize, usize)],
+        kinds: &MaterialRegistry,
+        max_texture_size: u32,
+    ) -> Result<Materials, GpuError> {
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let binding = |b: u32, ty| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(stages)
+        };
+        let frame_set_layout = t.set_layout(&[
+            binding(0, vk::DescriptorType::UNIFORM_BUFFER),
+            binding(1, vk::DescriptorType::STORAGE_BUFFER),
+            binding(2, vk::DescriptorType::STORAGE_BUFFER),
+        ])?;
+        let set_layouts = [frame_set_layout];
+        let frame_layout =
+            t.layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts))?;
+        let default_material = Material::default();
+        let material_at = |i: usize| asset.materials.get(i).unwrap_or(&default_material);
+        let count = asset.materials.len() + 1;
+        let mut slot = vec![None; count];
+        let mut next = 0u32;
+        for &(m, i) in used {
+            let mi = Self::index_of(asset, &asset.meshes[m].primitives[i]);
+            if slot[mi].is_none() {
+                slot[mi] = Some(next);
+                next += 1;
+            }
+        }
+        let (buffer, mem) = t.buffer(
+            "materials",
+            MATERIAL_BYTES * next.max(1) as u64,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        let mut list = Vec::with_capacity(count);
+        let mut blocks = vec![MaterialData::zeroed(); next as usize];
+        for (i, s) in slot.into_iter().enumerate() {
+            let m = material_at(i);
+            let kind = kinds.kind_of(m).unwrap_or(MaterialRegistry::ERROR);
+            if let Some(s) = s {
+                blocks[s as usize] = kinds.get(kind).parameters(m);
+            }
+            list.push(MaterialGpu {
+                slot: s,
+                kind,
+                queue: kinds.get(kind).queue(m),
+                double_sided: m.double_sided,
+                fingerprint: fingerprint(kinds, m),
+            });
+        }
+        let bytes: &[u8] = bytemuck::cast_slice(&blocks);
+        t.mapped(mem)?[..bytes.len()].copy_from_slice(bytes);
+        Ok(Materials {
+            list,
+            buffer,
+            bytes_written: bytes.len() as u64,
+            reported: 0,
+            frame_set_layout,
+            layouts: HashMap::from([(0u8, (None, frame_layout))]),
+            sets: HashMap::new(),
+            textures: HashMap::new(),
+            max_texture_size,
+        })
+    }
+
+    /// Bytes written since the previous call (creation and edits), reported once.
+    pub fn take_written(&mut self) -> u64 {
+        let now = self.bytes_written;
+        now - std::mem::replace(&mut self.reported, now)
+    }
+
+    /// Rewrites one material's parameter block. Changes that would pick another variant are
+    /// refused.
+    pub fn update(
+        &mut self,
+        t: &mut Tracker<'_>,
+        kinds: &MaterialRegistry,
+        id: usize,
+        m: &Material,
+    ) -> Result<(), MaterialEditError> {
+        let g = self
+            .list
+            .get(id)
+            .ok_or(MaterialEditError::NoSuchMaterial(id))?;
+        if g.fingerprint != fingerprint(kinds, m) || g.double_sided != m.double_sided {
+            return Err(MaterialEditError::ChangesVariant(id));
+        }
+        let Some(slot) = g.slot else {
+            // Not drawn by this scene: nothing on the GPU to change.
+            return Ok(());
+        };
+        let block = kinds.get(g.kind).parameters(m);
+        let bytes = bytemuck::bytes_of(&block);
+        // Frames in flight may be reading the buffer: wait for them (material edits are
+        // editor-time operations, not per-frame ones).
+        let _ = t.ctx.wait_idle();
+        let Some(mem) = t.memory_of(self.buffer) else {
+            return Err(MaterialEditError::NoSuchMaterial(id));
+        };
+        if let Ok(map) = t.mapped(mem) {
+            let at = slot as usize * MATERIAL_BYTES as usize;
+            map[at..at + bytes.len()].copy_from_slice(bytes);
+            self.bytes_written += bytes.len() as u64;
+        }
+        Ok(())
+    }
+
+    /// The pipeline layout (and set-1 layout) of a texture mask, made on first use.
+    pub fn layout_for(
+        &mut self,
+        t: &mut Tracker<'_>,
+        mask: u8,
+    ) -> Result<(Option<vk::DescriptorSetLayout>, vk::PipelineLayout), GpuError> {
+        if let Some(l) = self.layouts.get(&mask) {
+            return Ok(*l);
+        }
+        let bindings: Vec<_> = (0..3u32)
+            .filter(|i| mask & (1 << i) != 0)
+            .flat_map(|i| texture_bindings(2 * i))
+            .collect();
+        let set_layout = t.set_layout(&bindings)?;
+        let set_layouts = [self.frame_set_layout, set_layout];
+        let layout =
+            t.layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts))?;
+        self.layouts.insert(mask, (Some(set_layout), layout));
+        Ok((Some(set_layout), layout))
+    }
+
+    /// The set-1 descriptor set of material `mi`'s textures that `mask` selects, uploading
+    /// them on first use (every binding is written: lavapipe 22.3 crashes on bound sets with
+    /// unwritten bindings, even unused ones).
+    pub fn material_set(
+        &mut self,
+        t: &mut Tracker<'_>,
+        pool: vk::DescriptorPool,
+        asset: &SceneAsset,
+        mi: usize,
+        mask: u8,
+    ) -> Result<vk::DescriptorSet, GpuError> {
+        if let Some(s) = self.sets.get(&(mi, mask)) {
+            return Ok(*s);
+        }
+        let default_material = Material::default();
+        let m = asset.materials.get(mi).unwrap_or(&default_material);
+        let refs = [m.base_texture, m.normal_texture, m.mask_texture];
+        let mut entries = Vec::new();
+        for (slot, r) in refs.iter().enumerate() {
+            if mask & (1 << slot) == 0 {
+                continue;
+            }
+            let Some(r) = r else { continue };
+            let Some(tex) = asset.textures.get(r.texture) else {
+                continue;
+            };
+            let Some(image) = asset.images.get(tex.image) else {
+                continue;
+            };
+            let gpu = match self.textures.get(&r.texture) {
+                Some(g) => *g,
+                None => {
+                    let g = upload(
+                        t,
+                        image,
+                        tex.color_space == ColorSpace::Srgb,
+                        &tex.sampler,
+                        self.max_texture_size,
+                    )?;
+                    self.textures.insert(r.texture, g);
+                    g
+                }
+            };
+            let b = 2 * slot as u32;
+            entries.push((
+                b,
+                SetEntry::Image(gpu.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            ));
+            entries.push((b + 1, SetEntry::Sampler(gpu.sampler)));
+        }
+        let (set_layout, _) = self.layout_for(t, mask)?;
+        let set = t.allocate_set(pool, set_layout.expect("mask is non-zero"))?;
+        t.write_set(set, &entries);
+        self.sets.insert((mi, mask), set);
+        Ok(set)
+    }
+}

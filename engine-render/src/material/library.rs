@@ -1,0 +1,274 @@
+//! The shader registry: each shader is a [`ShaderDesc`] (its file name, source, the material
+//! keywords and global axes it reacts to), registered the same way whether the engine ships
+//! it or a user's material kind or post effect brings it. Variants are compiled on first
+//! request and cached; `#include` resolves through the library's include table, which starts
+//! with `shaders/common/` and takes a user's files too.
+
+use std::collections::HashMap;
+use std::sync::Arc;
+
+use super::shader::{CompiledShader, ShaderError};
+use super::variant::{builtin_include, compile_in, GlobalAxis, Keyword, Keywords, VariantCtx};
+
+/// A shader: a WGSL file with `vs_main` and `fs_main`, and the axes its variants vary on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct ShaderDesc {
+    /// The name errors report and the cache is keyed by (`shaders/lit.wgsl`); unique.
+    pub file: &'static str,
+    pub source: &'static str,
+    /// The material keywords this shader reacts to (others are dropped from its variant key,
+    /// so an Unlit material with a normal map shares the Unlit variant without one).
+    pub keywords: Keywords,
+    /// The global axes it reacts to (values from the profile's `RenderConfig`).
+    pub axes: &'static [GlobalAxis],
+}
+
+impl ShaderDesc {
+    /// A shader without variants.
+    pub const fn plain(file: &'static str, source: &'static str) -> ShaderDesc {
+        ShaderDesc {
+            file,
+            source,
+            keywords: Keywords::NONE,
+            axes: &[],
+        }
+    }
+}
+
+const fn keywords(list: &[Keyword]) -> Keywords {
+    let mut bits = 0u8;
+    let mut i = 0;
+    while i < list.len() {
+        bits |= 1 << list[i] as u8;
+        i += 1;
+    }
+    Keywords(bits)
+}
+
+/// The engine's own shaders.
+pub mod builtin {
+    use super::*;
+
+    pub const LIT: ShaderDesc = ShaderDesc {
+        file: "shaders/lit.wgsl",
+        source: include_str!("../../../shaders/lit.wgsl"),
+        keywords: keywords(&Keyword::ALL),
+        axes: &[],
+    };
+    pub const UNLIT: ShaderDesc = ShaderDesc {
+        file: "shaders/unlit.wgsl",
+        source: include_str!("../../../shaders/unlit.wgsl"),
+        keywords: keywords(&[
+            Keyword::BaseMap,
+            Keyword::AlphaClip,
+            Keyword::VertexColor,
+            Keyword::Uv1,
+        ]),
+        axes: &[],
+    };
+    /// Flat magenta: materials asking for a shader the engine does not have.
+    pub const ERROR: ShaderDesc = ShaderDesc::plain(
+        "shaders/error.wgsl",
+        include_str!("../../../shaders/error.wgsl"),
+    );
+    pub const SKY: ShaderDesc = ShaderDesc::plain(
+        "shaders/sky.wgsl",
+        include_str!("../../../shaders/sky.wgsl"),
+    );
+    pub const SKY_EQUIRECT: ShaderDesc = ShaderDesc::plain(
+        "shaders/sky_equirect.wgsl",
+        include_str!("../../../shaders/sky_equirect.wgsl"),
+    );
+    pub const GIZMO: ShaderDesc = ShaderDesc::plain(
+        "shaders/gizmo.wgsl",
+        include_str!("../../../shaders/gizmo.wgsl"),
+    );
+    pub const FINAL: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/final.wgsl",
+        include_str!("../../../shaders/post_fx/final.wgsl"),
+    );
+
+    /// Every shader the engine ships (the exhaustive compile test walks these).
+    pub const ALL: [ShaderDesc; 7] = [LIT, UNLIT, ERROR, SKY, SKY_EQUIRECT, GIZMO, FINAL];
+}
+
+type Key = (&'static str, Keywords, Vec<&'static str>);
+
+/// Compiled variants, each compiled once on first request.
+pub struct ShaderLibrary {
+    cache: HashMap<Key, Arc<CompiledShader>>,
+    includes: HashMap<&'static str, (&'static str, &'static str)>,
+    sources: HashMap<&'static str, &'static str>,
+    globals: Vec<(&'static str, &'static str)>,
+    compiles: u32,
+}
+
+impl Default for ShaderLibrary {
+    fn default() -> Self {
+        Self::new(Vec::new())
+    }
+}
+
+impl ShaderLibrary {
+    /// A library for a run whose global axes take `globals` (the profile's).
+    pub fn new(globals: Vec<(&'static str, &'static str)>) -> Self {
+        ShaderLibrary {
+            cache: HashMap::new(),
+            includes: HashMap::new(),
+            sources: HashMap::new(),
+            globals,
+            compiles: 0,
+        }
+    }
+
+    /// Makes `#include "name"` insert `source` (reported as `file`). Shipped names
+    /// (`common/...`) cannot be replaced.
+    pub fn register_include(
+        &mut self,
+        name: &'static str,
+        file: &'static str,
+        source: &'static str,
+    ) -> Result<(), ShaderError> {
+        if builtin_include(name).is_some() {
+            return Err(ShaderError {
+                file: file.to_string(),
+                line: 0,
+                column: 0,
+                message: format!("{name:?} is a shipped include and cannot be replaced"),
+            });
+        }
+        self.includes.insert(name, (file, source));
+        Ok(())
+    }
+
+    /// The variant of `shader` for `keywords` (restricted to the shader's keywords) with this
+    /// run's global values.
+    pub fn get(
+        &mut self,
+        shader: &ShaderDesc,
+        keywords: Keywords,
+    ) -> Result<Arc<CompiledShader>, ShaderError> {
+        let k = keywords.masked(shader.keywords);
+        let ctx_globals: Vec<&'static str> = shader
+            .axes
+            .iter()
+            .map(|a| {
+                self.globals
+                    .iter()
+                    .find(|(n, _)| *n == a.name)
+                    .map(|(_, v)| *v)
+                    .or_else(|| a.values.first().copied())
+                    .unwrap_or("")
+            })
+            .collect();
+        let key = (shader.file, k, ctx_globals);
+        match self.sources.get(shader.file) {
+            Some(src) if *src != shader.source => {
+                return Err(ShaderError {
+                    file: shader.file.to_string(),
+                    line: 0,
+                    column: 0,
+                    message: "two different shaders registered under one file name".into(),
+                })
+            }
+            _ => {
+                self.sources.insert(shader.file, shader.source);
+            }
+        }
+        if let Some(c) = self.cache.get(&key) {
+            return Ok(c.clone());
+        }
+        let includes = &self.includes;
+        let resolve = |name: &str| builtin_include(name).or_else(|| includes.get(name).copied());
+        let ctx = VariantCtx {
+            keywords: k,
+            axes: shader.axes,
+            globals: &self.globals,
+            includes: &resolve,
+        };
+        let compiled = Arc::new(compile_in(shader.file, shader.source, &ctx)?);
+        self.compiles += 1;
+        self.cache.insert(key, compiled.clone());
+        Ok(compiled)
+    }
+
+    /// How many variants were compiled (cache misses).
+    pub fn compiles(&self) -> u32 {
+        self.compiles
+    }
+
+    /// The variants compiled so far: (file, material keywords), sorted.
+    pub fn variants(&self) -> Vec<(&'static str, Keywords)> {
+        let mut v: Vec<_> = self.cache.keys().map(|k| (k.0, k.1)).collect();
+        v.sort();
+        v
+    }
+
+    /// The variants of `shader` that can be requested in a run with `globals`: every subset
+    /// of its material keywords (the global axes take the run's value).
+    pub fn requestable(shader: &ShaderDesc) -> impl Iterator<Item = Keywords> {
+        shader.keywords.subsets()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::builtin::*;
+    use super::*;
+
+    #[test]
+    fn the_library_compiles_each_variant_once_and_masks_unused_keywords() {
+        let mut lib = ShaderLibrary::default();
+        let k = Keywords::NONE.with(Keyword::BaseMap);
+        lib.get(&UNLIT, k).unwrap();
+        lib.get(&UNLIT, k).unwrap();
+        // NORMAL_MAP means nothing to Unlit: same variant.
+        lib.get(&UNLIT, k.with(Keyword::NormalMap)).unwrap();
+        assert_eq!(lib.compiles(), 1);
+        lib.get(&LIT, k).unwrap();
+        assert_eq!(lib.compiles(), 2);
+        assert_eq!(lib.variants(), vec![(LIT.file, k), (UNLIT.file, k)]);
+    }
+
+    #[test]
+    fn user_includes_resolve_and_shipped_ones_cannot_be_replaced() {
+        let mut lib = ShaderLibrary::default();
+        lib.register_include(
+            "mine/tint.wgsl",
+            "game/tint.wgsl",
+            "fn tint() -> f32 { return 0.5; }",
+        )
+        .unwrap();
+        assert!(lib
+            .register_include("common/scene.wgsl", "x.wgsl", "")
+            .is_err());
+        const USER: ShaderDesc = ShaderDesc::plain(
+            "game/user.wgsl",
+            "#include \"mine/tint.wgsl\"\n#include \"common/fullscreen.wgsl\"\n@fragment fn fs_main() -> @location(0) vec4<f32> { return vec4<f32>(tint()); }",
+        );
+        let c = lib.get(&USER, Keywords::NONE).unwrap();
+        assert_eq!(c.entry_points.len(), 2);
+        // Another source under the same name is refused, not silently cached.
+        const CLASH: ShaderDesc = ShaderDesc::plain("game/user.wgsl", "// other");
+        assert!(lib.get(&CLASH, Keywords::NONE).is_err());
+    }
+
+    #[test]
+    fn global_values_come_from_the_run() {
+        const AXIS: GlobalAxis = GlobalAxis {
+            name: "BLUR",
+            values: &["LOW", "HIGH"],
+        };
+        const S: ShaderDesc = ShaderDesc {
+            file: "t/blur.wgsl",
+            source: "#include \"common/fullscreen.wgsl\"\n@fragment fn fs_main() -> @location(0) vec4<f32> {\n#if BLUR_LOW\n  return vec4<f32>(0.0);\n#else\n  return vec4<f32>(1.0);\n#endif\n}",
+            keywords: Keywords::NONE,
+            axes: &[AXIS],
+        };
+        let mut low = ShaderLibrary::default();
+        let mut high = ShaderLibrary::new(vec![("BLUR", "HIGH")]);
+        let a = low.get(&S, Keywords::NONE).unwrap();
+        let b = high.get(&S, Keywords::NONE).unwrap();
+        assert_ne!(a.spirv, b.spirv);
+    }
+}

@@ -1,0 +1,343 @@
+//! The post-effect stack: effects are plug-ins ([`PostEffect`]), each adding its passes to the
+//! frame graph from an input image to an output, ordered by name with insertion points. The
+//! engine's own final pass (exposure, clamp, sRGB) is the stack's last built-in effect,
+//! registered exactly as a user's effect is; tests/extend.rs adds a vignette from outside the
+//! crate in one file and one registration line.
+//!
+//! Order: every [`PostStage::Hdr`] effect (linear HDR in, HDR out) comes before every
+//! [`PostStage::Ldr`] one; the first LDR effect is the one that turns HDR into display values
+//! (`final` by default). The last *active* effect is handed the frame's output as its target,
+//! so no copy is made; an inactive effect ([`PostEffect::active`] false) costs nothing — no
+//! pass, no image, no pipeline.
+
+mod final_pass;
+
+pub use final_pass::{FinalPass, FinalPush};
+
+use std::any::Any;
+use std::collections::HashMap;
+
+use ash::vk;
+
+use crate::graph::{FrameGraph, ImageDesc, Img, Load, Use};
+use crate::material::library::{ShaderDesc, ShaderLibrary};
+use crate::vk::descriptor::sampled_bindings;
+use crate::vk::pipeline::PipelineDesc;
+use crate::vk::{FullscreenPipeline, GpuError, Tracker};
+
+/// Where an effect runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PostStage {
+    /// Reads and writes linear HDR colour (bloom, fog, a user's grade).
+    Hdr,
+    /// Reads display values (after the final pass) and writes them (a vignette on the output,
+    /// dithering, UI-space effects); the first LDR effect converts from HDR.
+    Ldr,
+}
+
+/// What effects know of the frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ViewInfo {
+    pub width: u32,
+    pub height: u32,
+    /// `FrameSettings::exposure` (1.0 where it was not finite).
+    pub exposure: f32,
+    /// The HDR colour format (intermediate HDR images use it).
+    pub hdr_format: vk::Format,
+    /// The frame's output format (intermediate LDR images use it).
+    pub output_format: vk::Format,
+    /// The output is UNORM: the converting effect must apply the sRGB curve itself.
+    pub encode_srgb: bool,
+}
+
+/// An effect's input.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PostInput {
+    /// The colour to read (HDR for Hdr effects and the converting one).
+    pub color: Img,
+    /// The scene's depth (sampling it makes the depth image readable, nothing else needed).
+    pub depth: Img,
+    /// Some: this effect is the last active one and must write here (the frame's output).
+    pub target: Option<Img>,
+}
+
+/// A post effect. `add` declares passes in the graph and returns the image it wrote: `target`
+/// when given, else a new image (`post_fx::intermediate`).
+pub trait PostEffect: Any + Send {
+    fn name(&self) -> &'static str;
+
+    fn stage(&self) -> PostStage {
+        PostStage::Hdr
+    }
+
+    /// Whether the effect runs this frame; false costs nothing.
+    fn active(&self, _view: &ViewInfo) -> bool {
+        true
+    }
+
+    fn add<'f>(
+        &mut self,
+        g: &mut FrameGraph<'f>,
+        gpu: &mut GpuCache<'_, '_>,
+        view: &ViewInfo,
+        input: PostInput,
+    ) -> Result<Img, GpuError>;
+}
+
+/// Where [`PostStack::insert`] puts an effect.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Position {
+    /// At the end of its stage's effects.
+    End,
+    Before(&'static str),
+    After(&'static str),
+}
+
+/// Why an effect could not be placed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PostFxError {
+    #[error("there is already a post effect named {0:?}")]
+    Duplicate(&'static str),
+    #[error("there is no post effect named {0:?} to insert next to")]
+    NoAnchor(&'static str),
+    #[error("{0:?} would put an HDR effect after an LDR one (HDR effects come first)")]
+    WrongStage(&'static str),
+}
+
+/// The frame's post effects, in order.
+pub struct PostStack {
+    effects: Vec<Box<dyn PostEffect>>,
+}
+
+impl std::fmt::Debug for PostStack {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_list().entries(self.names()).finish()
+    }
+}
+
+impl PostStack {
+    /// An empty stack (a frame then fails: nothing writes the output).
+    pub fn empty() -> PostStack {
+        PostStack {
+            effects: Vec::new(),
+        }
+    }
+
+    /// The engine's stack: today the final pass (tone mapping, grading and bloom come with the
+    /// post-FX work, as effects before it).
+    pub fn standard() -> PostStack {
+        PostStack {
+            effects: vec![Box::new(FinalPass)],
+        }
+    }
+
+    pub fn names(&self) -> Vec<&'static str> {
+        self.effects.iter().map(|e| e.name()).collect()
+    }
+
+    /// Places `effect` (names are unique; HDR effects stay before LDR ones).
+    pub fn insert(&mut self, at: Position, effect: Box<dyn PostEffect>) -> Result<(), PostFxError> {
+        let name = effect.name();
+        if self.effects.iter().any(|e| e.name() == name) {
+            return Err(PostFxError::Duplicate(name));
+        }
+        let find = |anchor: &'static str| {
+            self.effects
+                .iter()
+                .position(|e| e.name() == anchor)
+                .ok_or(PostFxError::NoAnchor(anchor))
+        };
+        let index = match at {
+            Position::Before(a) => find(a)?,
+            Position::After(a) => find(a)? + 1,
+            Position::End => match effect.stage() {
+                PostStage::Hdr => self
+                    .effects
+                    .iter()
+                    .position(|e| e.stage() == PostStage::Ldr)
+                    .unwrap_or(self.effects.len()),
+                PostStage::Ldr => self.effects.len(),
+            },
+        };
+        let stage = effect.stage();
+        let before_ok = self.effects[..index]
+            .iter()
+            .all(|e| stage == PostStage::Ldr || e.stage() == PostStage::Hdr);
+        let after_ok = self.effects[index..]
+            .iter()
+            .all(|e| stage == PostStage::Hdr || e.stage() == PostStage::Ldr);
+        if !(before_ok && after_ok) {
+            return Err(PostFxError::WrongStage(name));
+        }
+        self.effects.insert(index, effect);
+        Ok(())
+    }
+
+    /// Removes the effect named `name`.
+    pub fn remove(&mut self, name: &str) -> Option<Box<dyn PostEffect>> {
+        let i = self.effects.iter().position(|e| e.name() == name)?;
+        Some(self.effects.remove(i))
+    }
+
+    /// The effect named `name` as its own type (to change its settings between frames).
+    pub fn get_mut<T: PostEffect>(&mut self, name: &str) -> Option<&mut T> {
+        let e = self.effects.iter_mut().find(|e| e.name() == name)?;
+        let any: &mut dyn Any = e.as_mut();
+        any.downcast_mut::<T>()
+    }
+
+    /// Adds the active effects' passes: `hdr` in, `out` written by the last active effect.
+    pub(crate) fn plan<'f>(
+        &mut self,
+        g: &mut FrameGraph<'f>,
+        gpu: &mut GpuCache<'_, '_>,
+        view: &ViewInfo,
+        hdr: Img,
+        depth: Img,
+        out: Img,
+    ) -> Result<(), GpuError> {
+        let active: Vec<usize> = (0..self.effects.len())
+            .filter(|&i| self.effects[i].active(view))
+            .collect();
+        let Some(&last) = active.last() else {
+            return Err(GpuError::PostFx(
+                "no active post effect writes the frame's output".into(),
+            ));
+        };
+        if self.effects[last].stage() != PostStage::Ldr {
+            return Err(GpuError::PostFx(format!(
+                "the last active post effect {:?} is HDR: an LDR effect (final) must write the output",
+                self.effects[last].name()
+            )));
+        }
+        let mut color = hdr;
+        for &i in &active {
+            let target = (i == last).then_some(out);
+            let e = &mut self.effects[i];
+            let wrote = e.add(
+                g,
+                gpu,
+                view,
+                PostInput {
+                    color,
+                    depth,
+                    target,
+                },
+            )?;
+            if target.is_some_and(|t| t != wrote) {
+                return Err(GpuError::PostFx(format!(
+                    "{:?} was the last effect but did not write the output",
+                    e.name()
+                )));
+            }
+            color = wrote;
+        }
+        Ok(())
+    }
+}
+
+/// The GPU objects an effect may ask for: full-screen pipelines (cached by shader, output
+/// format, inputs and push-constant size) and the shader library.
+pub struct GpuCache<'c, 'a> {
+    pub(crate) t: &'c mut Tracker<'a>,
+    pub(crate) shaders: &'c mut ShaderLibrary,
+    pub(crate) pipelines: &'c mut HashMap<FullscreenKey, FullscreenPipeline>,
+}
+
+pub(crate) type FullscreenKey = (&'static str, vk::Format, u32, u32);
+
+impl GpuCache<'_, '_> {
+    /// A pipeline drawing `shader` (its `vs_main` should come from
+    /// `#include "common/fullscreen.wgsl"`) into `format`, sampling `inputs` images (bindings
+    /// 0.., then a linear clamp sampler) with `push_bytes` of fragment push constants. Made on
+    /// first use.
+    pub fn fullscreen_pipeline(
+        &mut self,
+        shader: &ShaderDesc,
+        format: vk::Format,
+        inputs: u32,
+        push_bytes: u32,
+    ) -> Result<FullscreenPipeline, GpuError> {
+        let key = (shader.file, format, inputs, push_bytes);
+        if let Some(p) = self.pipelines.get(&key) {
+            return Ok(*p);
+        }
+        let compiled = self.shaders.get(shader, crate::material::Keywords::NONE)?;
+        let module = self.t.shader(&compiled.spirv)?;
+        let set_layout = self.t.set_layout(&sampled_bindings(inputs, true))?;
+        let ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::FRAGMENT,
+            offset: 0,
+            size: push_bytes,
+        }];
+        let set_layouts = [set_layout];
+        let mut info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+        if push_bytes > 0 {
+            info = info.push_constant_ranges(&ranges);
+        }
+        let layout = self.t.layout(&info)?;
+        let pipeline = self
+            .t
+            .simple_pipeline(&PipelineDesc::new(module, layout, format, None))?;
+        let p = FullscreenPipeline {
+            pipeline,
+            layout,
+            set_layout,
+            inputs,
+            push_bytes,
+        };
+        self.pipelines.insert(key, p);
+        Ok(p)
+    }
+
+    /// The shader library (to register includes an effect's shaders use).
+    pub fn shaders(&mut self) -> &mut ShaderLibrary {
+        self.shaders
+    }
+}
+
+/// The image an effect writes when it is not last: `target` if given, else a new image like
+/// `like` (same format and size).
+pub fn intermediate(
+    g: &mut FrameGraph<'_>,
+    name: &'static str,
+    like: Img,
+    target: Option<Img>,
+) -> Img {
+    if let Some(t) = target {
+        return t;
+    }
+    let desc = g
+        .desc(like)
+        .unwrap_or_else(|| ImageDesc::view(name, vk::Format::R16G16B16A16_SFLOAT));
+    g.create(ImageDesc {
+        name,
+        size: crate::graph::Size::View,
+        mips: 1,
+        ..desc
+    })
+}
+
+/// A single-triangle pass named `name`: samples `inputs`, writes every pixel of `dst`.
+pub fn fullscreen(
+    g: &mut FrameGraph<'_>,
+    name: &'static str,
+    pipeline: FullscreenPipeline,
+    inputs: &[Img],
+    dst: Img,
+    push: Vec<u8>,
+) {
+    let mut b = g.pass(name);
+    for i in inputs {
+        b = b.uses(*i, Use::Sampled);
+    }
+    let inputs = inputs.to_vec();
+    b.uses(dst, Use::Color(Load::DontCare))
+        .record(move |rec, views| {
+            let imgs = inputs
+                .iter()
+                .map(|i| views.image(*i))
+                .collect::<Result<Vec<_>, _>>()?;
+            rec.draw_fullscreen(&pipeline, &imgs, &push)
+        });
+}

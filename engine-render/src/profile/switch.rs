@@ -1,0 +1,20 @@
+//! A low-memory handheld: a packed HDR target (4 bytes a pixel) and textures at most 1024².
+//! Every subsystem is the default one; only the configuration differs.
+
+use super::{HdrFormat, Profile, RenderConfig};
+
+pub struct Switch;
+
+impl Profile for Switch {
+    fn name(&self) -> &'static str {
+        "switch"
+    }
+
+    fn config(&self) -> RenderConfig {
+        RenderConfig {
+            hdr_format: HdrFormat::B10G11R11Ufloat,
+            max_texture_size: 1024,
+            ..RenderConfig::default()
+        }
+    }
+}

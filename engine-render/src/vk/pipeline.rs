@@ -1,0 +1,217 @@
+//! Pipelines: shader modules, layouts, the pipeline cache, and one builder for the
+//! fixed-function state every pipeline here shares (dynamic rendering, dynamic viewport).
+
+use ash::vk;
+
+use super::device::{vk_err, GpuError};
+use super::tracker::Tracker;
+use crate::material::Blend;
+
+impl Tracker<'_> {
+    pub fn shader(&mut self, spirv: &[u32]) -> Result<vk::ShaderModule, GpuError> {
+        let info = vk::ShaderModuleCreateInfo::default().code(spirv);
+        // SAFETY: `spirv` comes from naga, which wrote and validated it.
+        let m = unsafe { self.ctx.device.create_shader_module(&info, None) }
+            .map_err(vk_err("vkCreateShaderModule"))?;
+        self.modules.push(m);
+        Ok(m)
+    }
+
+    pub fn layout(
+        &mut self,
+        info: &vk::PipelineLayoutCreateInfo<'_>,
+    ) -> Result<vk::PipelineLayout, GpuError> {
+        // SAFETY: the info's pointers are the caller's, alive for the call.
+        let l = unsafe { self.ctx.device.create_pipeline_layout(info, None) }
+            .map_err(vk_err("vkCreatePipelineLayout"))?;
+        self.layouts.push(l);
+        Ok(l)
+    }
+
+    pub fn pipeline(
+        &mut self,
+        info: vk::GraphicsPipelineCreateInfo<'_>,
+    ) -> Result<vk::Pipeline, GpuError> {
+        // SAFETY: the info's pointers are the caller's, alive for the call; dynamic rendering
+        // (which the pipelines use) is enabled on the device.
+        let p = unsafe {
+            self.ctx
+                .device
+                .create_graphics_pipelines(self.pipeline_cache, &[info], None)
+        }
+        .map_err(|(_, e)| vk_err("vkCreateGraphicsPipelines")(e))?[0];
+        self.pipelines.push(p);
+        Ok(p)
+    }
+
+    /// Creates the pipeline cache, seeded with `initial` data (from an earlier run; data the
+    /// driver does not recognise is ignored by Vulkan's rules, so stale files are harmless).
+    pub fn create_pipeline_cache(&mut self, initial: &[u8]) -> Result<(), GpuError> {
+        let info = vk::PipelineCacheCreateInfo::default().initial_data(initial);
+        // SAFETY: `initial` lives for the call; implementations validate the header and
+        // ignore incompatible data; destroyed once in Drop.
+        let cache = unsafe { self.ctx.device.create_pipeline_cache(&info, None) };
+        self.pipeline_cache = match cache {
+            Ok(c) => c,
+            // Corrupt data the driver refused: start empty.
+            Err(_) => {
+                let empty = vk::PipelineCacheCreateInfo::default();
+                // SAFETY: as above, no initial data.
+                unsafe { self.ctx.device.create_pipeline_cache(&empty, None) }
+                    .map_err(vk_err("vkCreatePipelineCache"))?
+            }
+        };
+        Ok(())
+    }
+
+    /// The pipeline cache's data, to save for the next run.
+    pub fn pipeline_cache_data(&self) -> Result<Vec<u8>, GpuError> {
+        if self.pipeline_cache == vk::PipelineCache::null() {
+            return Ok(Vec::new());
+        }
+        // SAFETY: a live cache of this device; no pipeline creation runs concurrently (the
+        // tracker is used from one thread).
+        unsafe { self.ctx.device.get_pipeline_cache_data(self.pipeline_cache) }
+            .map_err(vk_err("vkGetPipelineCacheData"))
+    }
+
+    pub fn simple_pipeline(&mut self, p: &PipelineDesc<'_>) -> Result<vk::Pipeline, GpuError> {
+        let stages = [
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::VERTEX)
+                .module(p.module)
+                .name(c"vs_main"),
+            vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::FRAGMENT)
+                .module(p.module)
+                .name(c"fs_main"),
+        ];
+        let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+            .vertex_binding_descriptions(p.bindings)
+            .vertex_attribute_descriptions(p.attributes);
+        let assembly = vk::PipelineInputAssemblyStateCreateInfo::default().topology(p.topology);
+        let viewport = vk::PipelineViewportStateCreateInfo::default()
+            .viewport_count(1)
+            .scissor_count(1);
+        let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .polygon_mode(vk::PolygonMode::FILL)
+            .cull_mode(vk::CullModeFlags::NONE)
+            .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+            .line_width(1.0);
+        let multisample = vk::PipelineMultisampleStateCreateInfo::default()
+            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+        let depth_state = vk::PipelineDepthStencilStateCreateInfo::default()
+            .depth_test_enable(p.depth.is_some())
+            .depth_write_enable(p.depth.is_some() && p.depth_write)
+            .depth_compare_op(p.depth_compare);
+        let mut attachment = vk::PipelineColorBlendAttachmentState::default()
+            .color_write_mask(vk::ColorComponentFlags::RGBA);
+        let (src, dst, src_a, dst_a) = match p.blend {
+            Blend::Opaque => (None, None, None, None),
+            Blend::Alpha => (
+                Some(vk::BlendFactor::SRC_ALPHA),
+                Some(vk::BlendFactor::ONE_MINUS_SRC_ALPHA),
+                Some(vk::BlendFactor::ONE),
+                Some(vk::BlendFactor::ONE_MINUS_SRC_ALPHA),
+            ),
+            Blend::Premultiplied => (
+                Some(vk::BlendFactor::ONE),
+                Some(vk::BlendFactor::ONE_MINUS_SRC_ALPHA),
+                Some(vk::BlendFactor::ONE),
+                Some(vk::BlendFactor::ONE_MINUS_SRC_ALPHA),
+            ),
+            Blend::Additive => (
+                Some(vk::BlendFactor::SRC_ALPHA),
+                Some(vk::BlendFactor::ONE),
+                Some(vk::BlendFactor::ZERO),
+                Some(vk::BlendFactor::ONE),
+            ),
+        };
+        if let (Some(src), Some(dst), Some(src_a), Some(dst_a)) = (src, dst, src_a, dst_a) {
+            attachment = attachment
+                .blend_enable(true)
+                .src_color_blend_factor(src)
+                .dst_color_blend_factor(dst)
+                .color_blend_op(vk::BlendOp::ADD)
+                .src_alpha_blend_factor(src_a)
+                .dst_alpha_blend_factor(dst_a)
+                .alpha_blend_op(vk::BlendOp::ADD);
+        }
+        let blend_attachments = [attachment];
+        let blend =
+            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let dynamic_states: &[vk::DynamicState] = if p.dynamic_cull {
+            &[
+                vk::DynamicState::VIEWPORT,
+                vk::DynamicState::SCISSOR,
+                vk::DynamicState::CULL_MODE,
+                vk::DynamicState::FRONT_FACE,
+            ]
+        } else {
+            &[vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR]
+        };
+        let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(dynamic_states);
+        let formats = [p.colour];
+        let mut rendering = vk::PipelineRenderingCreateInfo::default()
+            .color_attachment_formats(&formats)
+            .depth_attachment_format(p.depth.unwrap_or(vk::Format::UNDEFINED));
+        let mut info = vk::GraphicsPipelineCreateInfo::default()
+            .stages(&stages)
+            .vertex_input_state(&vertex_input)
+            .input_assembly_state(&assembly)
+            .viewport_state(&viewport)
+            .rasterization_state(&raster)
+            .multisample_state(&multisample)
+            .color_blend_state(&blend)
+            .dynamic_state(&dynamic)
+            .layout(p.layout);
+        if p.depth.is_some() {
+            info = info.depth_stencil_state(&depth_state);
+        }
+        self.pipeline(info.push_next(&mut rendering))
+    }
+}
+
+/// The fixed-function state of a pipeline here: `vs_main` / `fs_main` of one module, one
+/// colour attachment (optionally alpha-blended), optional depth test, dynamic viewport and
+/// scissor (and cull mode / front face when `dynamic_cull`), dynamic rendering.
+pub(crate) struct PipelineDesc<'a> {
+    pub module: vk::ShaderModule,
+    pub layout: vk::PipelineLayout,
+    pub colour: vk::Format,
+    pub depth: Option<vk::Format>,
+    pub bindings: &'a [vk::VertexInputBindingDescription],
+    pub attributes: &'a [vk::VertexInputAttributeDescription],
+    /// Colour blending.
+    pub blend: Blend,
+    /// Depth writes (when `depth` is set).
+    pub depth_write: bool,
+    pub depth_compare: vk::CompareOp,
+    /// Cull mode and front face are dynamic state (set per draw) instead of "no culling".
+    pub dynamic_cull: bool,
+    pub topology: vk::PrimitiveTopology,
+}
+
+impl<'a> PipelineDesc<'a> {
+    /// Opaque triangles, depth test LESS with writes when `depth` is set, no culling.
+    pub fn new(
+        module: vk::ShaderModule,
+        layout: vk::PipelineLayout,
+        colour: vk::Format,
+        depth: Option<vk::Format>,
+    ) -> Self {
+        PipelineDesc {
+            module,
+            layout,
+            colour,
+            depth,
+            bindings: &[],
+            attributes: &[],
+            blend: Blend::Opaque,
+            depth_write: true,
+            depth_compare: vk::CompareOp::LESS,
+            dynamic_cull: false,
+            topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+        }
+    }
+}

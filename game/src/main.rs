@@ -7,6 +7,7 @@ mod player_demo;
 mod render;
 mod surfaces;
 mod view;
+mod vignette;
 
 use std::process::ExitCode;
 
@@ -80,6 +81,9 @@ enum Command {
         /// Release build behaviour: skip unsupported materials instead of drawing magenta.
         #[arg(long)]
         release: bool,
+        /// Darken the corners (0 to 1): the example post effect in game/src/vignette.rs.
+        #[arg(long, default_value_t = 0.0)]
+        vignette: f32,
     },
     /// Open a window on a scene with a fly camera (WASD, Q/E, Shift, mouse button + drag to
     /// look, Escape).
@@ -175,6 +179,7 @@ fn main() -> ExitCode {
             sky,
             sky_exr,
             release,
+            vignette,
         } => render::run(render::RenderArgs {
             scene: &scene,
             out: &out,
@@ -187,6 +192,7 @@ fn main() -> ExitCode {
             sky,
             sky_exr: sky_exr.as_deref(),
             release,
+            vignette,
         }),
         Command::View {
             scene,

@@ -45,6 +45,8 @@ pub struct RenderArgs<'a> {
     pub sky: bool,
     pub sky_exr: Option<&'a Path>,
     pub release: bool,
+    /// Strength of the example vignette effect (0: off).
+    pub vignette: f32,
 }
 
 /// The named platform profile, or an error listing the profiles.
@@ -112,6 +114,13 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
         },
     )
     .map_err(|e| e.to_string())?;
+    renderer
+        .post_fx()
+        .insert(
+            engine_render::post_fx::Position::Before("final"),
+            Box::new(crate::vignette::Vignette::new(a.vignette)),
+        )
+        .map_err(|e| e.to_string())?;
     if let Some(path) = a.sky_exr {
         let panorama = engine_core::image::HdrImage::load_exr(path)
             .map_err(|e| format!("{}: {e}", path.display()))?;

@@ -5,28 +5,15 @@
 use std::collections::HashMap;
 
 use ash::vk;
-use bytemuck::{Pod, Zeroable};
 use engine_core::math::{Mat3, Mat4};
 use engine_core::scene::{Scene, SceneAsset};
 
 use super::scene_gpu::PrimGpu;
+pub(crate) use super::view::DrawData;
 use super::view::FrameStats;
 use crate::camera::{transform_box, CameraSetup, Frustum};
 use crate::material::gpu::MaterialGpu;
 use crate::material::{Cull, Keywords, KindId, MaterialRegistry, PassTag, PipelineState, Queue};
-
-/// One record of the per-draw ring (`DrawData` in shaders/common/scene.wgsl).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
-pub struct DrawData {
-    pub world: [f32; 16],
-    /// Columns of the normal matrix.
-    pub n0: [f32; 4],
-    pub n1: [f32; 4],
-    pub n2: [f32; 4],
-    /// x: the material's index in the material buffer.
-    pub material: [u32; 4],
-}
 
 /// What selects a scene pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

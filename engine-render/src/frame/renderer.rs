@@ -669,7 +669,6 @@ impl<'a> Renderer<'a> {
             },
             None => None,
         };
-        self.t.reset_fence(fence)?;
         self.t.reset_pool(transient)?;
         slots::write(
             &mut self.t,
@@ -848,6 +847,9 @@ impl<'a> Renderer<'a> {
             end,
             count,
         });
+        // Reset only now: an error anywhere above leaves the fence signalled, so the next
+        // frame on this slot does not wait forever.
+        self.t.reset_fence(fence)?;
         self.t.submit_frame(
             cb,
             fence,

@@ -5,8 +5,7 @@
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
-use super::draw_list::DrawData;
-use super::view::{FrameData, FRAMES_IN_FLIGHT};
+use super::view::{DrawData, FrameData, FRAMES_IN_FLIGHT};
 use crate::vk::{GpuError, Tracker};
 
 pub(crate) const DRAW_BYTES: u64 = std::mem::size_of::<DrawData>() as u64;

@@ -137,6 +137,19 @@ pub struct FrameData {
     pub sh: [[f32; 4]; 9],
 }
 
+/// One record of the per-draw ring (`DrawData` in shaders/common/scene.wgsl).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct DrawData {
+    pub world: [f32; 16],
+    /// Columns of the normal matrix.
+    pub n0: [f32; 4],
+    pub n1: [f32; 4],
+    pub n2: [f32; 4],
+    /// x: the material's index in the material buffer.
+    pub material: [u32; 4],
+}
+
 /// The skies' push constants (`Sky` in shaders/sky.wgsl and sky_equirect.wgsl).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]

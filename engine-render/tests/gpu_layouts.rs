@@ -1,0 +1,152 @@
+//! Every uniform, storage and push-constant struct the renderer writes is one `#[repr(C)]` Rust
+//! type; here each is checked against naga's reflection of the WGSL struct it feeds — size and
+//! every member's offset — so the two cannot drift apart (the foundation once documented
+//! 176 bytes for a 160-byte material block).
+
+use std::mem::{offset_of, size_of};
+
+use engine_render::frame::view::{DrawData, FrameData, SkyPush};
+use engine_render::material::library::builtin;
+use engine_render::material::variant::{preprocess, Keywords};
+use engine_render::material::MaterialData;
+use engine_render::post_fx::FinalPush;
+
+/// (span, [(member name, offset)]) of the WGSL struct `name` in `source` (after includes).
+fn reflect(file: &'static str, source: &str, name: &str) -> (u32, Vec<(String, u32)>) {
+    let text = preprocess(file, source, Keywords::NONE).unwrap();
+    let module = naga::front::wgsl::parse_str(&text).unwrap();
+    let (_, ty) = module
+        .types
+        .iter()
+        .find(|(_, t)| t.name.as_deref() == Some(name))
+        .unwrap_or_else(|| panic!("no struct {name} in {file}"));
+    match &ty.inner {
+        naga::TypeInner::Struct { members, span } => (
+            *span,
+            members
+                .iter()
+                .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                .collect(),
+        ),
+        other => panic!("{name} is {other:?}"),
+    }
+}
+
+fn check(file: &'static str, source: &str, wgsl: &str, size: usize, offsets: &[(&str, usize)]) {
+    let (span, members) = reflect(file, source, wgsl);
+    assert_eq!(
+        span as usize, size,
+        "{wgsl}: WGSL {span} bytes, Rust {size}"
+    );
+    assert_eq!(
+        members.len(),
+        offsets.len(),
+        "{wgsl}: WGSL members {members:?}"
+    );
+    for ((name, offset), (rust_name, rust_offset)) in members.iter().zip(offsets) {
+        assert_eq!(name, rust_name, "{wgsl}: member order");
+        assert_eq!(*offset as usize, *rust_offset, "{wgsl}.{name}");
+    }
+}
+
+const SCENE: &str = "#include \"common/scene.wgsl\"\n";
+
+#[test]
+fn frame_constants_match_the_wgsl_struct() {
+    check(
+        "scene",
+        SCENE,
+        "FrameData",
+        size_of::<FrameData>(),
+        &[
+            ("view_proj", offset_of!(FrameData, view_proj)),
+            ("camera_pos", offset_of!(FrameData, camera_pos)),
+            ("to_light", offset_of!(FrameData, to_light)),
+            ("light", offset_of!(FrameData, light)),
+            ("sh", offset_of!(FrameData, sh)),
+        ],
+    );
+    assert_eq!(size_of::<FrameData>(), 256);
+}
+
+#[test]
+fn draw_records_match_the_wgsl_struct() {
+    check(
+        "scene",
+        SCENE,
+        "DrawData",
+        size_of::<DrawData>(),
+        &[
+            ("world", offset_of!(DrawData, world)),
+            ("n0", offset_of!(DrawData, n0)),
+            ("n1", offset_of!(DrawData, n1)),
+            ("n2", offset_of!(DrawData, n2)),
+            ("material", offset_of!(DrawData, material)),
+        ],
+    );
+}
+
+#[test]
+fn the_material_block_matches_the_wgsl_struct() {
+    check(
+        "scene",
+        SCENE,
+        "MaterialData",
+        size_of::<MaterialData>(),
+        &[
+            ("base_color", offset_of!(MaterialData, base_color)),
+            ("emission", offset_of!(MaterialData, emission)),
+            ("params", offset_of!(MaterialData, params)),
+            ("uv_base0", offset_of!(MaterialData, uv_base0)),
+            ("uv_base1", offset_of!(MaterialData, uv_base1)),
+            ("uv_normal0", offset_of!(MaterialData, uv_normal0)),
+            ("uv_normal1", offset_of!(MaterialData, uv_normal1)),
+            ("uv_mask0", offset_of!(MaterialData, uv_mask0)),
+            ("uv_mask1", offset_of!(MaterialData, uv_mask1)),
+            ("sets", offset_of!(MaterialData, sets)),
+        ],
+    );
+    assert_eq!(size_of::<MaterialData>(), 160);
+}
+
+#[test]
+fn push_constants_match_the_wgsl_structs() {
+    let sky = [
+        ("inv_view_proj", offset_of!(SkyPush, inv_view_proj)),
+        ("zenith", offset_of!(SkyPush, zenith)),
+        ("horizon", offset_of!(SkyPush, horizon)),
+        ("ground", offset_of!(SkyPush, ground)),
+    ];
+    for s in [builtin::SKY, builtin::SKY_EQUIRECT] {
+        check(s.file, s.source, "Sky", size_of::<SkyPush>(), &sky);
+    }
+    check(
+        builtin::FINAL.file,
+        builtin::FINAL.source,
+        "Final",
+        size_of::<FinalPush>(),
+        &[
+            ("exposure", offset_of!(FinalPush, exposure)),
+            ("encode", offset_of!(FinalPush, encode)),
+        ],
+    );
+    // Within lavapipe's 128 bytes of push constants.
+    assert!(size_of::<SkyPush>() <= 128);
+}
+
+#[test]
+fn the_check_catches_a_drifted_struct() {
+    // A WGSL struct with a member the Rust side lacks, and one with a padded member: both
+    // must be told apart from the real layout.
+    let drifted = "struct FrameData { view_proj: mat4x4<f32>, camera_pos: vec4<f32>, extra: vec4<f32>, to_light: vec4<f32>, light: vec4<f32>, sh: array<vec4<f32>, 9>, };\nvar<private> f: FrameData;";
+    let (span, members) = reflect("drift", drifted, "FrameData");
+    assert_ne!(span as usize, size_of::<FrameData>());
+    let to_light = members.iter().find(|m| m.0 == "to_light").unwrap().1;
+    assert_eq!(to_light, 96);
+    assert_ne!(to_light as usize, offset_of!(FrameData, to_light));
+    let padded = "struct Final { exposure: f32, encode: vec2<f32>, };\nvar<private> f: Final;";
+    let (span, members) = reflect("pad", padded, "Final");
+    // vec2 aligns to 8: encode moves to offset 8 and the struct to 16 bytes.
+    assert_eq!((span, members[1].1), (16, 8));
+    assert_ne!(span as usize, size_of::<FinalPush>());
+}

@@ -35,6 +35,13 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// "median [min–max]".
+fn spread(v: &[f64], digits: usize) -> String {
+    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    format!("{:.d$} [{lo:.d$}–{hi:.d$}]", median(v.to_vec()), d = digits)
+}
+
 fn material(r: f32, g: f32, b: f32, metallic: f32, roughness: f32) -> Material {
     Material {
         base_color: Vec4::new(r, g, b, 1.0),
@@ -122,32 +129,54 @@ fn main() {
         Renderer::new(&ctx, &Pc, &asset, scene, RendererOptions::default()).expect("renderer");
     let first = r.render(&asset, scene, &camera, &settings).expect("frame");
     let first_ms = t.elapsed().as_secs_f64() * 1e3;
-    let (mut cpu, mut gpu_scene, mut gpu_frame, mut wall) = (vec![], vec![], vec![], vec![]);
-    for _ in 0..9 {
+    // Two warm-up frames, then 15 measured.
+    for _ in 0..2 {
+        r.render(&asset, scene, &camera, &settings).expect("frame");
+    }
+    let (mut cpu, mut gpu_scene, mut gpu_frame, mut wall, mut graph) =
+        (vec![], vec![], vec![], vec![], vec![]);
+    let mut passes: Vec<(&'static str, Vec<f64>)> = Vec::new();
+    for _ in 0..15 {
         let t = Instant::now();
         let f = r.render(&asset, scene, &camera, &settings).expect("frame");
         wall.push(t.elapsed().as_secs_f64() * 1e3);
         cpu.push(f.stats.cpu_ms);
+        graph.push(f.stats.graph_ms);
         gpu_scene.push(f.stats.gpu_ms.unwrap_or(f64::NAN));
         gpu_frame.push(f.stats.gpu_frame_ms.unwrap_or(f64::NAN));
+        for (name, ms) in &f.stats.pass_gpu_ms {
+            match passes.iter_mut().find(|(n, _)| n == name) {
+                Some((_, v)) => v.push(*ms),
+                None => passes.push((name, vec![*ms])),
+            }
+        }
     }
     let s = &first.stats;
-    println!("Reference scene at 640x360 (median of 9 frames after the first):\n");
-    println!("| objects | draws | triangles | first frame ms | CPU ms | GPU scene ms | GPU frame ms | wall ms | GPU memory MB |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!(
+        "Reference scene at 640x360 (median [min–max] of 15 frames after 2 warm-up frames):\n"
+    );
+    println!("| objects | draws | triangles | first frame ms | CPU ms | graph compile ms | GPU scene ms | GPU frame ms | wall ms | GPU memory MB |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     let mb = (s.memory.buffers + s.memory.textures + s.memory.render_targets) as f64 / 1e6;
     println!(
-        "| {} | {} | {} | {:.0} | {:.2} | {:.1} | {:.1} | {:.1} | {:.1} |",
+        "| {} | {} | {} | {:.0} | {} | {} | {} | {} | {} | {:.1} |",
         s.instances,
         s.draws,
         s.triangles,
         first_ms,
-        median(cpu),
-        median(gpu_scene),
-        median(gpu_frame),
-        median(wall),
+        spread(&cpu, 3),
+        spread(&graph, 4),
+        spread(&gpu_scene, 1),
+        spread(&gpu_frame, 1),
+        spread(&wall, 1),
         mb
     );
+    println!("\nGPU ms per pass (timestamps after each pass of the frame graph):\n");
+    println!("| pass | GPU ms |");
+    println!("|---|---:|");
+    for (name, v) in &passes {
+        println!("| {name} | {} |", spread(v, 2));
+    }
     drop(r);
     // Everything so far is the reference scene: the context, its renderer and ten frames.
     if let Some(mb) = peak_rss_mb() {

@@ -40,3 +40,8 @@ pub use lighting::{brdf, Lighting, DEFAULT_AMBIENT};
 pub use material::{MaterialEditError, MaterialKind, MaterialRegistry};
 pub use post_fx::{PostEffect, PostStack};
 pub use vk::MemoryReport;
+
+/// docs/porting.md: its worked example is compiled and run as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../../docs/porting.md")]
+pub struct PortingDoc;

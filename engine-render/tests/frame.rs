@@ -103,6 +103,13 @@ fn box_front_face_matches_the_cpu_brdf_value() {
     // under a second at 64x64.
     let gpu = stats.gpu_ms.expect("timestamps on lavapipe");
     assert!(gpu > 0.0 && gpu < 1000.0, "{gpu} ms");
+    // One GPU time per kept pass of the frame graph, in order; the scene passes end before
+    // the frame does.
+    let timed: Vec<_> = stats.pass_gpu_ms.iter().map(|p| p.0).collect();
+    assert_eq!(timed, stats.passes);
+    assert!(stats.pass_gpu_ms.iter().all(|p| p.1 >= 0.0));
+    assert!(stats.gpu_frame_ms.unwrap() >= gpu);
+    assert!(stats.graph_ms >= 0.0 && stats.graph_ms <= stats.cpu_ms);
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }

@@ -150,6 +150,7 @@ pub(crate) struct Batch {
 }
 
 /// What batching needs to know of an item beyond the list: its pipeline, layout and set.
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct Resolved {
     pub pipeline: vk::Pipeline,
     pub layout: vk::PipelineLayout,
@@ -169,8 +170,17 @@ pub(crate) fn batch(
 ) -> Result<(Vec<Batch>, Vec<DrawData>), crate::vk::GpuError> {
     let mut batches: Vec<Batch> = Vec::new();
     let mut records = Vec::with_capacity(items.len());
+    // Items are sorted by pipeline and material: consecutive items mostly resolve alike.
+    let mut last: Option<((PipelineKey, usize), Resolved)> = None;
     for (i, item) in items.iter().enumerate() {
-        let r = resolve(item)?;
+        let r = match last {
+            Some((k, r)) if k == (item.key, item.material) => r,
+            _ => {
+                let r = resolve(item)?;
+                last = Some(((item.key, item.material), r));
+                r
+            }
+        };
         let n = item.normal;
         records.push(DrawData {
             world: item.world.to_cols_array(),

@@ -326,6 +326,11 @@ pub fn fabrik(
             outcome: Outcome::Reached,
         });
     }
+    // The best pose so far (the start included): constrained passes are not monotonic, and a
+    // solve must never end farther from the target than it started.
+    // A start outside the limits is no candidate (the solve must end inside them).
+    let start_ok = !chain.is_constrained() || chain.violation(pose, base) <= 1e-4;
+    let mut best = Snapshot::of(pose, &dirs, if start_ok { error } else { f32::INFINITY });
     break_singularity(chain, pose, root, base, target, opts.bend_hint);
     for (i, d) in dirs.iter_mut().enumerate() {
         *d = chain.direction(pose, i, base);
@@ -380,10 +385,17 @@ pub fn fabrik(
             }
         }
         error = pose.joints[n].distance(target);
+        if error < best.error {
+            best.update(pose, &dirs, error);
+        }
         if let Some(o) = progress.stop(error, opts, dist, chain) {
             outcome = o;
             break;
         }
+    }
+    if best.error < error {
+        best.restore(pose, &mut dirs);
+        error = best.error;
     }
     finish(chain, pose, base, &dirs);
     Ok(SolveReport {
@@ -391,6 +403,42 @@ pub fn fabrik(
         error,
         outcome,
     })
+}
+
+/// A copy of a pose's state and its error.
+struct Snapshot {
+    joints: Vec<Vec3>,
+    twists: Vec<f32>,
+    ups: Vec<Vec3>,
+    dirs: Vec<Vec3>,
+    error: f32,
+}
+
+impl Snapshot {
+    fn of(pose: &Pose, dirs: &[Vec3], error: f32) -> Snapshot {
+        Snapshot {
+            joints: pose.joints.clone(),
+            twists: pose.twists.clone(),
+            ups: pose.ups.clone(),
+            dirs: dirs.to_vec(),
+            error,
+        }
+    }
+
+    fn update(&mut self, pose: &Pose, dirs: &[Vec3], error: f32) {
+        self.joints.clone_from(&pose.joints);
+        self.twists.clone_from(&pose.twists);
+        self.ups.clone_from(&pose.ups);
+        self.dirs.clone_from_slice(dirs);
+        self.error = error;
+    }
+
+    fn restore(&self, pose: &mut Pose, dirs: &mut [Vec3]) {
+        pose.joints.clone_from(&self.joints);
+        pose.twists.clone_from(&self.twists);
+        pose.ups.clone_from(&self.ups);
+        dirs.copy_from_slice(&self.dirs);
+    }
 }
 
 /// Cyclic coordinate descent: each sweep turns every bone, tip first, so that the tip points

@@ -344,6 +344,61 @@ fn tip_twist_is_shared_within_limits() {
     assert!(chain.violation(&pose, Quat::IDENTITY) < 1e-5);
 }
 
+/// How far `pose` is outside its joints' limits, written out from the limits' definitions
+/// (docs/ik.md) independently of `engine_ik::constrain`, which the solver and
+/// `Chain::violation` share: hinge — the bone in the plane normal to the axis (angle off it)
+/// and its signed angle from the parent's forward within `min..=max`; cone — the angle from
+/// the parent's forward at most `angle`; ellipse — one unit ahead, `(x/tan ax)² + (y/tan ay)²
+/// ≤ 1` with `ax`, `ay` the angles toward the side the point is on (reported as that sum − 1);
+/// twist within its range. Only the frames (where "forward" and "up" are) come from the chain.
+fn independent_violation(chain: &Chain, pose: &Pose, base: Quat) -> f32 {
+    let mut parent = chain.base_frame(base);
+    let mut worst = 0.0f32;
+    for (i, joint) in chain.joints().iter().enumerate() {
+        let d = chain.direction(pose, i, base);
+        let f = parent.forward;
+        let v = match joint.swing {
+            Swing::Free => 0.0,
+            Swing::Cone { angle } => (d.dot(f).clamp(-1.0, 1.0).acos() - angle).max(0.0),
+            Swing::Hinge { axis, min, max } => {
+                let a = parent.to_world(axis).normalize();
+                let off = d.dot(a).clamp(-1.0, 1.0).asin().abs();
+                let fp = (f - a * f.dot(a)).normalize();
+                let dp = d - a * d.dot(a);
+                let angle = if dp.length() < 1e-6 {
+                    0.0
+                } else {
+                    let dp = dp.normalize();
+                    fp.cross(dp).dot(a).atan2(fp.dot(dp))
+                };
+                off.max(min - angle).max(angle - max).max(0.0)
+            }
+            Swing::Ellipse {
+                up,
+                down,
+                left,
+                right,
+            } => {
+                let (r, u) = (parent.up.cross(f), parent.up);
+                let (x, y, z) = (d.dot(r), d.dot(u), d.dot(f));
+                if z <= 1e-6 {
+                    // Every angle is below 90°: nothing at or behind the frame's plane is in.
+                    1.0
+                } else {
+                    let ax = if x >= 0.0 { right } else { left };
+                    let ay = if y >= 0.0 { up } else { down };
+                    ((x / z / ax.tan()).powi(2) + (y / z / ay.tan()).powi(2) - 1.0).max(0.0)
+                }
+            }
+        };
+        let (lo, hi) = joint.twist;
+        let t = pose.twists[i];
+        worst = worst.max(v).max(lo - t).max(t - hi);
+        parent = chain.next_frame(&parent, i, d, t, base);
+    }
+    worst
+}
+
 fn swing() -> impl Strategy<Value = Swing> {
     prop_oneof![
         Just(Swing::Free),
@@ -390,10 +445,22 @@ proptest! {
         let root = Vec3::new(0.5, -0.25, 1.0);
         let mut pose = chain.rest_pose(root, base);
         let target = Vec3::new(target.0, target.1, target.2);
+        let rest_error = pose.joints.last().unwrap().distance(target);
         let r = fabrik(&chain, &mut pose, root, base, target, &SolveOptions { max_iterations: 50, ..Default::default() }).unwrap();
         prop_assert!(r.error.is_finite());
         prop_assert!(pose.joints.iter().all(|p| p.is_finite()));
         prop_assert!(chain.violation(&pose, base) < 1e-3, "violation {}", chain.violation(&pose, base));
+        let v = independent_violation(&chain, &pose, base);
+        prop_assert!(v < 2e-3, "independent violation {v}");
+        // The report says where the tip is, and when the rest pose is within the limits the
+        // solve never leaves the tip farther from the target than it was (found by this
+        // check: a hinged chain ended 3.83 from a target the rest pose was 3.39 from; the
+        // solver now keeps its best pose).
+        let error = pose.joints.last().unwrap().distance(target);
+        prop_assert!((error - r.error).abs() <= 1e-4 * (1.0 + error), "{error} vs {}", r.error);
+        if independent_violation(&chain, &chain.rest_pose(root, base), base) < 1e-5 {
+            prop_assert!(error <= rest_error + 1e-4 * (1.0 + rest_error), "{error} vs rest {rest_error}");
+        }
         for (a, b) in lengths_of(&pose).iter().zip(chain.lengths()) {
             prop_assert!((a - b).abs() <= 1e-4 * b.max(1.0));
         }
@@ -424,6 +491,59 @@ fn constraints_change_the_answer_where_they_bind() {
     let first = (pose.joints[1] - pose.joints[0]).normalize();
     assert!(first.angle_between(Vec3::X) <= FRAC_PI_4 / 1.5 + 1e-5);
     assert!(chain.violation(&pose, Quat::IDENTITY) < 1e-5);
+    assert!(independent_violation(&chain, &pose, Quat::IDENTITY) < 1e-5);
+}
+
+#[test]
+fn the_independent_limit_check_catches_violations() {
+    // Poses that break each kind of limit by a known amount: the check must report it.
+    let tilt = |angle: f32| vec![Vec3::ZERO, Vec3::new(angle.cos(), angle.sin(), 0.0)];
+    let one = |swing| {
+        Chain::with_joints(
+            line(1, 1.0),
+            vec![Joint {
+                swing,
+                twist: (0.0, 0.0),
+            }],
+            Vec3::Y,
+        )
+        .unwrap()
+    };
+    let pose_of = |chain: &Chain, joints: Vec<Vec3>| {
+        let mut p = chain.rest_pose(Vec3::ZERO, Quat::IDENTITY);
+        p.dirs = vec![(joints[1] - joints[0]).normalize()];
+        p.joints = joints;
+        p
+    };
+    // 0.5 rad from forward against a 0.3 rad cone: 0.2 rad out.
+    let cone = one(Swing::Cone { angle: 0.3 });
+    let v = independent_violation(&cone, &pose_of(&cone, tilt(0.5)), Quat::IDENTITY);
+    assert!((v - 0.2).abs() < 1e-4, "{v}");
+    // A hinge about world Z (the parent frame's -right: frame axes are right, up, forward)
+    // from 0 to 0.3 rad: 0.5 rad is 0.2 out; -0.1 is 0.1 out.
+    let hinge = one(Swing::Hinge {
+        axis: Vec3::NEG_X,
+        min: 0.0,
+        max: 0.3,
+    });
+    let h = |a| independent_violation(&hinge, &pose_of(&hinge, tilt(a)), Quat::IDENTITY);
+    assert!(
+        (h(0.5) - 0.2).abs() < 1e-4 && (h(-0.1) - 0.1).abs() < 1e-4 && h(0.2) < 1e-6,
+        "{} {}",
+        h(0.5),
+        h(-0.1)
+    );
+    // An ellipse of 0.3 rad up: tan(0.5)/tan(0.3) squared, minus 1.
+    let ellipse = one(Swing::Ellipse {
+        up: 0.3,
+        down: 0.3,
+        left: 0.3,
+        right: 0.3,
+    });
+    let v = independent_violation(&ellipse, &pose_of(&ellipse, tilt(0.5)), Quat::IDENTITY);
+    let want = (0.5f32.tan() / 0.3f32.tan()).powi(2) - 1.0;
+    assert!((v - want).abs() < 1e-3, "{v} vs {want}");
+    assert!(independent_violation(&ellipse, &pose_of(&ellipse, tilt(0.2)), Quat::IDENTITY) < 1e-6);
 }
 
 /// Cases a property test runs: `default`, or `PROPTEST_CASES` when set (for long runs by hand).

@@ -518,5 +518,49 @@ mod properties {
             let l = f.sample_linear(p, Vec3::new(0.0, 0.0, 2.0));
             prop_assert_eq!((s.tier, s.applying), (l.tier, l.applying));
         }
+
+        /// The test above holds partly by construction (`finish` sanitises a non-finite sum
+        /// and the paired sources cancel). Here each source is alone, and the *unsanitised*
+        /// evaluation is checked: every source's own acceleration is finite wherever it
+        /// applies, the field is exactly their sum, and `up` is `-a/|a|` whenever the field is
+        /// not (near) zero. Checked against planted bugs: a sphere whose direction divides by
+        /// the distance without its 1e-6 cut-off gives NaN at the centre (caught by the
+        /// first assertion); `finish` returning the previous up for every field (caught by
+        /// the last).
+        #[test]
+        fn unpaired_sources_evaluate_finite_and_up_opposes_the_field(
+            shapes in proptest::collection::vec((shape(), -100f32..100.0, (coord(), coord(), coord())), 1..4),
+            p in (coord(), coord(), coord()),
+            angle in -7f32..7.0,
+        ) {
+            let mut f = GravityField::new();
+            let mut sources = Vec::new();
+            for (s, strength, (x, y, z)) in shapes {
+                let pos = Vec3::new(x, y, z).clamp(Vec3::splat(-1e6), Vec3::splat(1e6));
+                let src = GravitySource::new(s, strength).at(pos, Quat::from_rotation_y(angle));
+                sources.push(src.clone());
+                f.add(src);
+            }
+            let p = Vec3::new(p.0, p.1, p.2);
+            let mut sum = Vec3::ZERO;
+            for src in sources.iter().filter(|s| s.tier == Tier::Normal) {
+                if let Some(a) = src.acceleration(p) {
+                    prop_assert!(a.is_finite(), "{:?} at {p}: {a}", src.shape);
+                    sum += a;
+                }
+            }
+            let s = f.sample(p, Vec3::new(0.0, 0.0, 2.0));
+            prop_assert!(s.acceleration.is_finite());
+            if s.tier == Applied::Normal {
+                prop_assert!((s.acceleration - sum).length() <= 1e-5 * (1.0 + sum.length()));
+            }
+            let m = s.acceleration.length();
+            if m > MIN_ACCELERATION {
+                let want = -s.acceleration / m;
+                prop_assert!((s.up - want).length() < 1e-5, "up {} vs {want}", s.up);
+            } else {
+                prop_assert!((s.up - Vec3::Z).length() < 1e-6, "previous up kept: {}", s.up);
+            }
+        }
     }
 }

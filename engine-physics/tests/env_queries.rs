@@ -1,5 +1,13 @@
-//! Environment queries against brute force on random meshes and adversarial points, pseudo-
-//! normals on a closed mesh, multi-scene load/unload, baking from a glTF scene.
+//! Environment queries against brute force on random meshes and adversarial points, and
+//! against independent f64 references (closest point: on its triangle, residual orthogonal to
+//! the reported feature; ray: on the plane, inside the edges, nothing earlier; sweep: touching
+//! at t, clear just before), pseudo-normals on a closed mesh, multi-scene load/unload, baking
+//! from a glTF scene. The BVH uses the default (Slow) preset.
+//!
+//! Checked against planted bugs in `env/tri.rs` (each fails `soup_equals_brute_force`, which
+//! the brute-force comparison alone would not catch since both sides call the same function):
+//! edge 2 reported as edge 1; an edge point 0.1% off its projection; ray t scaled by 1.001;
+//! the sweep's contact t scaled by 0.99.
 
 use engine_core::math::{Quat, Vec3};
 use engine_physics::env::{BuildPreset, EnvironmentQueries, Feature, SceneGeometry};
@@ -13,10 +21,11 @@ use engine_physics::env::shapes::cube;
 
 fn world(tris: Vec<[Vec3; 3]>) -> EnvironmentQueries {
     let mut env = EnvironmentQueries::new();
+    // The preset the engine uses by default.
     env.add(SceneGeometry::from_triangles(
         tris,
         vec![],
-        BuildPreset::Fast,
+        BuildPreset::default(),
     ));
     env
 }
@@ -43,7 +52,227 @@ fn check_point(env: &EnvironmentQueries, p: Vec3, max: f32) -> Result<(), TestCa
     Ok(())
 }
 
+// Independent references in f64, written from the geometry rather than from `tri.rs` (whose
+// functions both the BVH queries and their brute-force twins call, so comparing the two tests
+// only the pruning).
+
+type D3 = [f64; 3];
+
+fn d3(v: Vec3) -> D3 {
+    [v.x as f64, v.y as f64, v.z as f64]
+}
+fn sub(a: D3, b: D3) -> D3 {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn add(a: D3, b: D3) -> D3 {
+    [a[0] + b[0], a[1] + b[1], a[2] + b[2]]
+}
+fn mul(a: D3, k: f64) -> D3 {
+    [a[0] * k, a[1] * k, a[2] * k]
+}
+fn dot(a: D3, b: D3) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+fn cross(a: D3, b: D3) -> D3 {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn len(a: D3) -> f64 {
+    dot(a, a).sqrt()
+}
+
+/// Barycentric coordinates of `q` (assumed in the plane) in triangle `t`.
+fn bary(q: D3, t: [D3; 3]) -> [f64; 3] {
+    let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+    let nn = dot(n, n);
+    let w = |a: D3, b: D3| dot(cross(sub(b, a), sub(q, a)), n) / nn;
+    [w(t[1], t[2]), w(t[2], t[0]), w(t[0], t[1])]
+}
+
+/// Distance from `p` to segment ab.
+fn seg_dist(p: D3, a: D3, b: D3) -> f64 {
+    let ab = sub(b, a);
+    let k = (dot(sub(p, a), ab) / dot(ab, ab)).clamp(0.0, 1.0);
+    len(sub(p, add(a, mul(ab, k))))
+}
+
+/// Distance from `p` to triangle `t`: the plane when the projection is inside, else the
+/// nearest edge.
+fn tri_dist(p: D3, t: [D3; 3]) -> f64 {
+    let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+    let n = mul(n, 1.0 / len(n));
+    let h = dot(sub(p, t[0]), n);
+    let q = sub(p, mul(n, h));
+    if bary(q, t).iter().all(|w| *w >= 0.0) {
+        return h.abs();
+    }
+    seg_dist(p, t[0], t[1])
+        .min(seg_dist(p, t[1], t[2]))
+        .min(seg_dist(p, t[2], t[0]))
+}
+
+fn tri_of(env: &EnvironmentQueries, id: engine_physics::env::TriangleId) -> [D3; 3] {
+    let t = env.scene(id.scene).unwrap().triangle(id.triangle);
+    [d3(t[0]), d3(t[1]), d3(t[2])]
+}
+
+fn all_tris(env: &EnvironmentQueries) -> Vec<[D3; 3]> {
+    env.scenes()
+        .flat_map(|(_, g)| (0..g.triangle_count() as u32).map(move |i| g.triangle(i)))
+        .map(|t| [d3(t[0]), d3(t[1]), d3(t[2])])
+        .collect()
+}
+
+/// The closest point lies on its triangle and its residual is orthogonal to the feature it
+/// reports: parallel to the normal on the face, perpendicular to the edge on an edge, and in
+/// the vertex's region (against both edges) at a vertex. Its distance is no more than the f64
+/// distance to any triangle (up to rounding of the point's scale).
+fn check_closest_independently(env: &EnvironmentQueries, p: Vec3) -> Result<(), TestCaseError> {
+    let Some(h) = env.closest_point(p, f32::INFINITY) else {
+        return Ok(());
+    };
+    let t = tri_of(env, h.triangle);
+    let (pp, q) = (d3(p), d3(h.point));
+    let r = sub(pp, q);
+    // f32 positions: a few units in the last place of the largest coordinate involved.
+    let scale = 1.0 + t.iter().chain([&pp]).map(|v| len(*v)).fold(0.0, f64::max);
+    let tol = 1e-6 * scale;
+    let off = tri_dist(q, t);
+    prop_assert!(off <= tol, "{q:?} is {off} off its triangle");
+    prop_assert!((len(r) - h.distance as f64).abs() <= tol);
+    let edge = |k: usize| sub(t[(k + 1) % 3], t[k]);
+    match h.feature {
+        Feature::Face => {
+            let n = cross(edge(0), sub(t[2], t[0]));
+            let across = len(cross(r, n)) / len(n);
+            prop_assert!(
+                across <= tol,
+                "face residual not along the normal: {across}"
+            );
+        }
+        Feature::Edge(k) => {
+            let e = edge(k as usize);
+            let along = dot(r, e) / len(e);
+            prop_assert!(along.abs() <= tol, "edge residual along the edge: {along}");
+        }
+        Feature::Vertex(k) => {
+            let k = k as usize;
+            prop_assert!(len(sub(q, t[k])) <= tol, "vertex point not the vertex");
+            for o in [(k + 1) % 3, (k + 2) % 3] {
+                let e = sub(t[o], t[k]);
+                prop_assert!(dot(r, e) / len(e) <= tol, "residual into the triangle");
+            }
+        }
+    }
+    let best = all_tris(env)
+        .into_iter()
+        .map(|t| tri_dist(pp, t))
+        .fold(f64::INFINITY, f64::min);
+    prop_assert!(
+        h.distance as f64 <= best + tol,
+        "{} > f64 {best}",
+        h.distance
+    );
+    Ok(())
+}
+
+/// A ray hit lies on its triangle's plane inside its edges, and no triangle is hit (by more
+/// than rounding) before it, by an f64 plane intersection of every triangle.
+fn check_ray_independently(
+    env: &EnvironmentQueries,
+    o: Vec3,
+    d: Vec3,
+) -> Result<(), TestCaseError> {
+    let hit = env.ray_cast(o, d, 1e6);
+    let (oo, dd) = (d3(o), d3(d));
+    let scale = 1.0 + len(oo);
+    let mut first = f64::INFINITY;
+    for t in all_tris(env) {
+        let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+        let den = dot(dd, n);
+        if den.abs() < 1e-12 * len(n) {
+            continue;
+        }
+        let s = dot(sub(t[0], oo), n) / den;
+        // Only clear hits count here (inside by a margin), so rounding at edges is no miss.
+        if s >= 0.0 && bary(add(oo, mul(dd, s)), t).iter().all(|w| *w >= 1e-4) {
+            first = first.min(s);
+        }
+    }
+    match hit {
+        Some(h) => {
+            let t = tri_of(env, h.triangle);
+            let q = add(oo, mul(dd, h.t as f64));
+            let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
+            let off = dot(sub(q, t[0]), n) / len(n);
+            let scale = scale + t.iter().map(|v| len(*v)).fold(0.0, f64::max);
+            prop_assert!(off.abs() <= 1e-6 * scale, "hit {off} off its plane");
+            let outside = tri_dist(q, t);
+            prop_assert!(
+                outside <= 1e-6 * scale,
+                "hit {outside} outside its triangle"
+            );
+            prop_assert!(
+                h.t as f64 <= first + 1e-6 * scale,
+                "an earlier hit at {first} than {}",
+                h.t
+            );
+        }
+        None => prop_assert!(first.is_infinite(), "missed a hit at {first}"),
+    }
+    Ok(())
+}
+
+/// At the returned t the sphere touches (its centre is `r` from the nearest triangle) and just
+/// before it nothing is closer than `r`.
+fn check_sweep_independently(
+    env: &EnvironmentQueries,
+    p: Vec3,
+    d: Vec3,
+    r: f32,
+) -> Result<(), TestCaseError> {
+    let Some(h) = env.sphere_sweep(p, r, d, 50.0) else {
+        return Ok(());
+    };
+    let tris = all_tris(env);
+    let dist_at = |t: f64| {
+        let c = add(d3(p), mul(d3(d), t));
+        tris.iter()
+            .map(|tr| tri_dist(c, *tr))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let scale = 1.0 + len(d3(p));
+    let at = dist_at(h.t as f64);
+    if h.t > 0.0 {
+        prop_assert!(
+            (at - r as f64).abs() <= 1e-4 * scale,
+            "at t {} the distance is {at}, not {r}",
+            h.t
+        );
+        let before = dist_at((h.t as f64 - 1e-3).max(0.0));
+        prop_assert!(
+            before >= r as f64 - 1e-4 * scale,
+            "already {before} < {r} just before t {}",
+            h.t
+        );
+    } else {
+        prop_assert!(
+            at <= r as f64 + 1e-4 * scale,
+            "t = 0 but not touching: {at}"
+        );
+    }
+    Ok(())
+}
+
 fn check_all(env: &EnvironmentQueries, p: Vec3, d: Vec3) -> Result<(), TestCaseError> {
+    check_closest_independently(env, p)?;
+    check_ray_independently(env, p, d)?;
+    for r in [0.05f32, 0.3] {
+        check_sweep_independently(env, p, d, r)?;
+    }
     check_point(env, p, f32::INFINITY)?;
     check_point(env, p, 0.5)?;
     let (a, b) = (env.ray_cast(p, d, 1e6), env.ray_cast_brute(p, d, 1e6));

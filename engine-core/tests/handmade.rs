@@ -485,3 +485,83 @@ fn normalised_integer_uvs_and_colours_import_end_to_end() {
     let c = p.colors.as_ref().unwrap()[1];
     assert_eq!(c, Vec4::new(1.0, 0.0, 32768.0 / 65535.0, 1.0));
 }
+
+/// A GLB assembled byte by byte from the glTF 2.0 specification (section 4.4, "Binary glTF
+/// Layout"), not by the project's writer: a 12-byte header (magic `glTF` = 0x46546C67,
+/// version 2, total length), a JSON chunk padded with spaces to 4 bytes, a BIN chunk padded
+/// with zeros (its length may exceed the buffer's byteLength by up to 3), and a chunk of an
+/// unknown type, which readers must skip.
+#[test]
+fn a_glb_built_from_the_specification_imports() {
+    let le32 = |v: u32| v.to_le_bytes();
+    // Three positions (f32 x, y, z) then three u16 indices (6 bytes): 42 bytes of data.
+    let mut bin: Vec<u8> = Vec::new();
+    for p in [[0.0f32, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 3.0, -1.0]] {
+        for c in p {
+            bin.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in [0u16, 1, 2] {
+        bin.extend_from_slice(&i.to_le_bytes());
+    }
+    assert_eq!(bin.len(), 42);
+    let json = r#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"scene":0,"nodes":[{"mesh":0}],"meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1}]}],"buffers":[{"byteLength":42}],"bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":6}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,-1],"max":[2,3,0]},{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}]}"#;
+    let mut json = json.as_bytes().to_vec();
+    while json.len() % 4 != 0 {
+        json.push(b' ');
+    }
+    let mut bin_chunk = bin.clone();
+    while bin_chunk.len() % 4 != 0 {
+        bin_chunk.push(0);
+    }
+    assert_eq!(bin_chunk.len(), 44, "2 bytes of padding past byteLength 42");
+    let unknown = b"ABCD";
+    let total = 12 + 8 + json.len() + 8 + bin_chunk.len() + 8 + unknown.len();
+    let mut glb = Vec::new();
+    glb.extend_from_slice(&le32(0x4654_6C67));
+    glb.extend_from_slice(&le32(2));
+    glb.extend_from_slice(&le32(total as u32));
+    glb.extend_from_slice(&le32(json.len() as u32));
+    glb.extend_from_slice(&le32(0x4E4F_534A));
+    glb.extend_from_slice(&json);
+    glb.extend_from_slice(&le32(bin_chunk.len() as u32));
+    glb.extend_from_slice(&le32(0x004E_4942));
+    glb.extend_from_slice(&bin_chunk);
+    glb.extend_from_slice(&le32(unknown.len() as u32));
+    glb.extend_from_slice(&le32(0x1234_5678));
+    glb.extend_from_slice(unknown);
+    assert_eq!(&glb[..4], b"glTF");
+    assert_eq!(glb.len(), total);
+
+    let asset = gltf::load_slice(&glb, None, "spec.glb").unwrap();
+    let p = &asset.meshes[0].primitives[0];
+    assert_eq!(
+        p.positions,
+        vec![
+            Vec3::ZERO,
+            Vec3::new(2.0, 0.0, 0.0),
+            Vec3::new(0.0, 3.0, -1.0)
+        ]
+    );
+    assert_eq!(p.indices, vec![0, 1, 2]);
+
+    // The same bytes with the header's length one short, the version 1, or the BIN chunk
+    // shorter than the buffer's byteLength are refused with an error, not read.
+    let mut short = glb.clone();
+    short[8..12].copy_from_slice(&le32(total as u32 - 1));
+    let e = gltf::load_slice(&short, None, "spec.glb").unwrap_err();
+    assert!(
+        e.to_string()
+            .contains(&format!("{} bytes but the file has {total}", total - 1)),
+        "{e}"
+    );
+    let e = gltf::load_slice(&glb[..total - 3], None, "spec.glb").unwrap_err();
+    assert!(e.to_string().contains("truncated"), "{e}");
+    let mut v1 = glb.clone();
+    v1[4..8].copy_from_slice(&le32(1));
+    assert!(gltf::load_slice(&v1, None, "spec.glb").is_err());
+    let mut small_bin = glb.clone();
+    let at = 12 + 8 + json.len();
+    small_bin[at..at + 4].copy_from_slice(&le32(40));
+    assert!(gltf::load_slice(&small_bin, None, "spec.glb").is_err());
+}

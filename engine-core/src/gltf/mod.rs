@@ -88,6 +88,19 @@ pub fn load_slice(
                 ),
                 })
             }
+            Some(n) if n as usize != bytes.len() => {
+                let what = if (n as usize) > bytes.len() {
+                    "truncated"
+                } else {
+                    "data after the declared end"
+                };
+                return Err(ImportError::InvalidGlb {
+                    message: format!(
+                        "the header declares a total length of {n} bytes but the file has {} ({what})",
+                        bytes.len()
+                    ),
+                });
+            }
             Some(_) => {}
         }
     }

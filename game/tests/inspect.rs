@@ -52,7 +52,21 @@ fn json_for_every_sample_matches_the_reference() {
             ] {
                 assert_eq!(g[key], w[key], "{rel} {key}");
             }
+            // The exact world bounds, against the independent Python decoder's.
             assert_eq!(g["aabb"].is_null(), w["aabb"].is_null(), "{rel}");
+            if let (Some(ga), Some(wa)) = (g["aabb"].as_array(), w["aabb"].as_array()) {
+                for (gc, wc) in ga
+                    .iter()
+                    .zip(wa)
+                    .flat_map(|(gv, wv)| gv.as_array().unwrap().iter().zip(wv.as_array().unwrap()))
+                {
+                    let (gc, wc) = (gc.as_f64().unwrap(), wc.as_f64().unwrap());
+                    assert!(
+                        (gc - wc).abs() <= 1e-5 * (1.0 + wc.abs()),
+                        "{rel} aabb {ga:?} vs {wa:?}"
+                    );
+                }
+            }
         }
         assert!(got["warnings"].is_array());
         assert_eq!(got["default_scene"], want["default_scene"], "{rel}");

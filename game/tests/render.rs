@@ -32,8 +32,15 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
     let bg = [0.02f32, 0.025, 0.035]
         .map(|c| (engine_core::image::linear_to_srgb(c) * 255.0).round() as u8);
     assert_eq!(img.get_pixel(0, 0).0, bg);
-    // The duck covers the middle.
-    assert_ne!(img.get_pixel(32, 24).0, bg);
+    // The duck covers the middle: yellow (its texture), not the background and not the
+    // magenta of a missing shader.
+    let [r, g, b] = img.get_pixel(32, 24).0;
+    assert_ne!([r, g, b], bg);
+    assert!(
+        r > 60 && g > 40 && b < g / 2 && r >= g,
+        "the duck's yellow, not magenta or grey: {:?}",
+        [r, g, b]
+    );
     let hdr = engine_core::image::HdrImage::load_exr(&exr).unwrap();
     assert_eq!((hdr.width, hdr.height), (64, 48));
     assert!(
@@ -94,7 +101,8 @@ fn cameras_skies_and_their_errors() {
         let refs: Vec<&std::ffi::OsStr> = args.iter().map(|a| a.as_os_str()).collect();
         game(&refs)
     };
-    // The file's two cameras and the automatic one all see the quad.
+    // The file's two cameras and the automatic one all see the quad, each differently.
+    let mut images = Vec::new();
     for camera in ["0", "1", "auto"] {
         let out = render(&cameras, &["--camera", camera]);
         assert!(
@@ -106,6 +114,40 @@ fn cameras_skies_and_their_errors() {
             serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
         assert_eq!(s["draws"], 1, "--camera {camera}");
         assert_eq!(s["passes"], serde_json::json!(["opaque", "final"]));
+        images.push(image::open(&png).unwrap().to_rgb8());
+    }
+    assert_ne!(images[0], images[1]);
+    assert_ne!(images[0], images[2]);
+    assert_ne!(images[1], images[2]);
+    // Where the quad's corners land, from the file's numbers by hand: the quad (0,0,0) to
+    // (1,1,0) is turned -45° about X, so (1,1,0) becomes (1, 0.7071, -0.7071); both cameras
+    // sit at (0.5, 0.5, 3) looking down -Z. Camera 0: perspective, yfov 0.7, the file's
+    // aspect 1 (f = 1/tan 0.35 = 2.7395 on both axes); camera 1: orthographic, xmag = ymag = 1.
+    // Pixel = ((x_ndc + 1)/2 · 48, (1 − y_ndc)/2 · 32), y up in the image.
+    let f = 1.0 / 0.35f32.tan();
+    let persp = |p: [f32; 3]| {
+        let (x, y, z) = (p[0] - 0.5, p[1] - 0.5, p[2] - 3.0);
+        (f * x / -z, f * y / -z)
+    };
+    let ortho = |p: [f32; 3]| (p[0] - 0.5, p[1] - 0.5);
+    let bg_of = |img: &image::RgbImage| img.get_pixel(0, 0).0;
+    for (img, project) in [
+        (&images[0], &persp as &dyn Fn([f32; 3]) -> (f32, f32)),
+        (&images[1], &ortho),
+    ] {
+        let px = |p: [f32; 3]| {
+            let (x, y) = project(p);
+            ((x + 1.0) / 2.0 * 48.0, (1.0 - y) / 2.0 * 32.0)
+        };
+        let lo = px([0.0, 0.0, 0.0]);
+        let hi = px([1.0, 0.7071, -0.7071]);
+        let bg = bg_of(img);
+        let at = |x: f32, y: f32| img.get_pixel(x as u32, y as u32).0;
+        // Inside, 2 px in from each of the two corners, the quad; 2 px beyond them, nothing.
+        assert_ne!(at(lo.0 + 2.0, lo.1 - 2.0), bg, "inside near {lo:?}");
+        assert_ne!(at(hi.0 - 2.0, hi.1 + 2.0), bg, "inside near {hi:?}");
+        assert_eq!(at(lo.0 - 2.0, lo.1 + 2.0), bg, "outside beyond {lo:?}");
+        assert_eq!(at(hi.0 + 2.0, hi.1 - 2.0), bg, "outside beyond {hi:?}");
     }
     let out = render(&cameras, &["--camera", "2"]);
     assert!(!out.status.success());

@@ -27,6 +27,82 @@ struct Stats {
     body_y: (f32, f32),
 }
 
+/// The claims docs/ik.md makes for every frame of every scenario: the gait matrix respected,
+/// every foot and tip finite, no foot target beyond its leg's reach, a foot planted on two
+/// frames unmoved (1e-5 m), no leg starving. Each scenario calls `check` after each update.
+struct Checker {
+    prev_tips: Vec<Vec3>,
+    prev_grounded: Vec<bool>,
+}
+
+impl Checker {
+    fn new(loco: &Locomotion) -> Checker {
+        Checker {
+            prev_tips: loco.legs.iter().map(|l| l.pose.tip()).collect(),
+            prev_grounded: loco.legs.iter().map(|l| l.phase.grounded()).collect(),
+        }
+    }
+
+    fn check(
+        &mut self,
+        t: f32,
+        loco: &Locomotion,
+        report: &engine_ik::locomotion::FrameReport,
+        stats: &mut Stats,
+    ) {
+        // The gait matrix, checked against the legs' phases before this frame's starts.
+        for (i, grounded) in &report.started {
+            for (j, down) in grounded.iter().enumerate() {
+                if loco.gait.waits_for(*i, j) {
+                    assert!(*down, "t {t}: leg {i} started while leg {j} was lifted");
+                }
+            }
+        }
+        for (i, leg) in loco.legs.iter().enumerate() {
+            let tip = leg.pose.tip();
+            assert!(
+                tip.is_finite() && leg.foot.is_finite(),
+                "t {t}: leg {i} not finite"
+            );
+            // Never overstretched: the foot target is within the leg's reach from the hip.
+            let reach = loco.rig.legs[i].chain.reach();
+            assert!(
+                leg.foot.distance(loco.hip(i)) <= reach + 1e-4,
+                "t {t}: leg {i} overstretched: {} > {reach} ({:?})",
+                leg.foot.distance(loco.hip(i)),
+                leg.phase
+            );
+            // A foot planted on both frames does not move.
+            if leg.phase.grounded() && self.prev_grounded[i] {
+                let slide = tip.distance(self.prev_tips[i]);
+                stats.max_slide = stats.max_slide.max(slide);
+                assert!(
+                    slide <= 1e-5,
+                    "t {t}: planted leg {i} slid {slide}: {:?}, foot at {:.3} of reach, violation {}",
+                    leg.report,
+                    leg.foot.distance(loco.hip(i)) / reach,
+                    loco.rig.legs[i].chain.violation(&leg.pose, loco.body_rotation)
+                );
+            }
+            if let Some(w) = leg.waiting {
+                stats.max_wait = stats.max_wait.max(w);
+            }
+            // No leg starves: a leg that asks to step is served once the others have had one
+            // step each at most (the timid gait's worst case), plus two frames.
+            let duration = loco.walk.duration.max(loco.run.duration);
+            let bound = (loco.legs.len() - 1) as f32 * duration + 2.0 * DT;
+            assert!(
+                leg.waiting.unwrap_or(0.0) < bound,
+                "t {t}: leg {i} starves ({:?}, gait {:?})",
+                leg.waiting,
+                loco.gait
+            );
+        }
+        self.prev_tips = loco.legs.iter().map(|l| l.pose.tip()).collect();
+        self.prev_grounded = loco.legs.iter().map(|l| l.phase.grounded()).collect();
+    }
+}
+
 fn run(
     gait: GaitMatrix,
     surface: &dyn SurfaceQuery,
@@ -36,8 +112,7 @@ fn run(
     let (p0, f0, u0, _) = path(0.0);
     let mut loco = Locomotion::new(Rig::robot(), gait.clone(), p0, u0, f0, surface);
     let mut stats = Stats::default();
-    let mut prev_tips: Vec<Vec3> = loco.legs.iter().map(|l| l.pose.tip()).collect();
-    let mut prev_grounded: Vec<bool> = loco.legs.iter().map(|l| l.phase.grounded()).collect();
+    let mut checker = Checker::new(&loco);
     let mut per_leg = vec![0u32; loco.legs.len()];
     let frames = (seconds / DT) as u32;
     for k in 1..=frames {
@@ -56,53 +131,10 @@ fn run(
             surface,
         );
         stats.frames += 1;
-        // The gait matrix, checked against the legs' phases before this frame's starts.
-        for (i, grounded) in &report.started {
-            for (j, down) in grounded.iter().enumerate() {
-                if gait.waits_for(*i, j) {
-                    assert!(*down, "t {t}: leg {i} started while leg {j} was lifted");
-                }
-            }
+        checker.check(t, &loco, &report, &mut stats);
+        for (i, _) in &report.started {
             stats.steps += 1;
             per_leg[*i] += 1;
-        }
-        for (i, leg) in loco.legs.iter().enumerate() {
-            let tip = leg.pose.tip();
-            assert!(
-                tip.is_finite() && leg.foot.is_finite(),
-                "t {t}: leg {i} not finite"
-            );
-            // Never overstretched: the foot target is within the leg's reach from the hip.
-            let reach = loco.rig.legs[i].chain.reach();
-            assert!(
-                leg.foot.distance(loco.hip(i)) <= reach + 1e-4,
-                "t {t}: leg {i} overstretched: {} > {reach} ({:?})",
-                leg.foot.distance(loco.hip(i)),
-                leg.phase
-            );
-            // A foot planted on both frames does not move.
-            if leg.phase.grounded() && prev_grounded[i] {
-                let slide = tip.distance(prev_tips[i]);
-                stats.max_slide = stats.max_slide.max(slide);
-                assert!(
-                    slide <= 1e-5,
-                    "t {t}: planted leg {i} slid {slide}: {:?}, foot at {:.3} of reach, violation {}",
-                    leg.report,
-                    leg.foot.distance(loco.hip(i)) / reach,
-                    loco.rig.legs[i].chain.violation(&leg.pose, loco.body_rotation)
-                );
-            }
-            if let Some(w) = leg.waiting {
-                stats.max_wait = stats.max_wait.max(w);
-            }
-            // No leg starves: a leg that asks to step is served once the others have had one
-            // step each at most (the timid gait's worst case), plus two frames.
-            let bound = (loco.legs.len() - 1) as f32 * loco.walk.duration + 2.0 * DT;
-            assert!(
-                leg.waiting.unwrap_or(0.0) < bound,
-                "t {t}: leg {i} starves ({:?}, gait {gait:?})",
-                leg.waiting
-            );
         }
         stats.forced += report.forced.len() as u32;
         if k == 1 {
@@ -118,8 +150,6 @@ fn run(
                 stats.max_tilt_settled = stats.max_tilt_settled.max(e);
             }
         }
-        prev_tips = loco.legs.iter().map(|l| l.pose.tip()).collect();
-        prev_grounded = loco.legs.iter().map(|l| l.phase.grounded()).collect();
     }
     stats.min_leg_steps = per_leg.iter().copied().min().unwrap_or(0);
     if std::env::var("STATS").is_ok() {
@@ -232,7 +262,6 @@ fn slope() {
 #[test]
 fn stairs() {
     let stairs = Profile::stairs(0.5, 8, 0.3, 0.05);
-    let ramp = 0.05f32.atan2(0.3);
     // The input rides the stairs' mean slope.
     let path = |t: f32| {
         let x = 0.35 * t;
@@ -241,13 +270,14 @@ fn stairs() {
     };
     let (loco, s) = run(GaitMatrix::walk(4), &stairs, 6.0, &path);
     assert!(s.steps >= 14);
-    // Feet on different treads tilt the body by up to the stairs' slope, plus the feet
-    // polygon's own unevenness: stated bound 2 x the slope, against the vertical (the
-    // surface normal under a foot on a step's nosing is ambiguous).
+    // The body's up follows the feet polygon's plane, which rides the stairs' mean slope
+    // parallel to itself: measured 0.000° from the vertical over the whole climb (the earlier
+    // bound, 2 × the 9.5° slope, accepted a body tilted by 19°). Bound: the measurement plus
+    // 1°.
     assert!(
-        s.max_up_tilt < 2.0 * ramp,
-        "tilt {} vs slope {ramp}",
-        s.max_up_tilt
+        s.max_up_tilt < 1f32.to_radians(),
+        "tilt {}° vs measured 0°",
+        s.max_up_tilt.to_degrees()
     );
     assert_on(&stairs, &loco, 1e-5);
 }
@@ -437,6 +467,8 @@ fn any_leg_count_and_a_rig_from_a_scene() {
         &floor,
     );
     let mut steps = 0;
+    let mut checker = Checker::new(&loco);
+    let mut stats = Stats::default();
     for k in 1..=240 {
         let p = Vec3::Z * 0.3 * k as f32 * DT;
         let r = loco.update(
@@ -450,6 +482,7 @@ fn any_leg_count_and_a_rig_from_a_scene() {
             },
             &floor,
         );
+        checker.check(k as f32 * DT, &loco, &r, &mut stats);
         steps += r.started.len();
     }
     assert!(steps >= 12, "{steps}");
@@ -497,6 +530,8 @@ fn moving_legs_recheck_their_landing_every_k_frames() {
         loco.recheck_every = recheck;
         let mut raised = false;
         let mut landed = None;
+        let mut checker = Checker::new(&loco);
+        let mut stats = Stats::default();
         for k in 1..=120 {
             let p = Vec3::Z * 0.5 * k as f32 * DT;
             let r = loco.update(
@@ -510,6 +545,7 @@ fn moving_legs_recheck_their_landing_every_k_frames() {
                 },
                 &floor,
             );
+            checker.check(k as f32 * DT, &loco, &r, &mut stats);
             // Raise the floor by 3 cm right after the first step starts.
             if !raised && !r.started.is_empty() {
                 floor.0.set(0.03);
@@ -553,6 +589,8 @@ fn each_movement_state_steps_with_its_own_curves() {
         let mut frames_moving = 0;
         let mut max_lift = 0.0f32;
         let mut tracking: Option<usize> = None;
+        let mut checker = Checker::new(&loco);
+        let mut stats = Stats::default();
         for k in 1..=180 {
             let r = loco.update(
                 DT,
@@ -565,6 +603,7 @@ fn each_movement_state_steps_with_its_own_curves() {
                 },
                 &floor,
             );
+            checker.check(k as f32 * DT, &loco, &r, &mut stats);
             if tracking.is_none() {
                 tracking = r.started.first().map(|s| s.0);
             }

@@ -156,7 +156,14 @@ fn no_tunnelling_through_a_thin_wall_at_50_m_per_s() {
 
 #[test]
 fn rests_without_jitter_and_holds_walkable_slopes() {
-    for (slope_deg, holds) in [(0.0f32, true), (30.0, true), (65.0, false)] {
+    // The limit is 50° (PlayerConfig::default): just under it holds, just over it slides.
+    for (slope_deg, holds) in [
+        (0.0f32, true),
+        (30.0, true),
+        (48.0, true),
+        (52.0, false),
+        (65.0, false),
+    ] {
         let a = slope_deg.to_radians();
         let n = Vec3::new(-a.sin(), a.cos(), 0.0);
         let mut field = GravityField::new();

@@ -225,6 +225,47 @@ fn accessor_problems_and_absurd_counts() {
         embedded(sparse(3, 5123)).is_ok(),
         "0 1 2 is a valid sparse index list"
     );
+    // Sparse values that differ from the base data replace exactly the indexed elements (the
+    // case above replaces positions with themselves, which a reader ignoring sparse passes).
+    {
+        let mut bin = Bin::default();
+        let prim = quad(&mut bin, true);
+        let values = bin.view(
+            &[[9.0f32, 8.0, 7.0], [6.0, 5.0, 4.0]]
+                .iter()
+                .flatten()
+                .flat_map(|f| f.to_le_bytes())
+                .collect::<Vec<u8>>(),
+        );
+        let indices = bin.view(
+            &[1u16, 3]
+                .iter()
+                .flat_map(|i| i.to_le_bytes())
+                .collect::<Vec<u8>>(),
+        );
+        let mut doc = json!({
+            "asset": {"version": "2.0"},
+            "scenes": [{"nodes": [0]}],
+            "nodes": [{"mesh": 0}],
+            "meshes": [{"primitives": [prim]}],
+        });
+        bin.embed(&mut doc);
+        doc["accessors"][0]["sparse"] = json!({"count": 2, "indices": {"bufferView": indices, "componentType": 5123}, "values": {"bufferView": values}});
+        // The bounds must cover the new values for the file to be valid.
+        doc["accessors"][0]["max"] = json!([9.0, 8.0, 7.0]);
+        let asset = load_json(&doc).unwrap();
+        let p = &asset.meshes[0].primitives[0].positions;
+        use engine_core::math::Vec3;
+        assert_eq!(
+            *p,
+            vec![
+                Vec3::ZERO,
+                Vec3::new(9.0, 8.0, 7.0),
+                Vec3::new(1.0, 1.0, 0.0),
+                Vec3::new(6.0, 5.0, 4.0)
+            ]
+        );
+    }
     expect!(
         embedded(sparse(100, 5123)),
         ImportError::InvalidAccessor { .. }

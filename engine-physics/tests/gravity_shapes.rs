@@ -118,10 +118,29 @@ fn zero_width_bands_are_steps_not_nan() {
         outer: 1.0,
         outer_falloff: 1.0,
     };
-    let v = s.eval(Vec3::new(1.0, 0.0, 0.0)).unwrap();
-    assert!(v.is_finite());
+    // A shell of zero thickness: full strength toward the centre exactly on it (a step, as
+    // docs/gravity.md says of zero-width bands), nothing just off it.
+    assert_eq!(
+        s.eval(Vec3::new(1.0, 0.0, 0.0)),
+        Some(Vec3::new(-1.0, 0.0, 0.0))
+    );
+    assert_eq!(
+        s.eval(Vec3::new(0.0, 0.0, -1.0)),
+        Some(Vec3::new(0.0, 0.0, 1.0))
+    );
+    assert_eq!(s.eval(Vec3::new(1.001, 0.0, 0.0)), None);
+    assert_eq!(s.eval(Vec3::new(0.999, 0.0, 0.0)), None);
+    // A plane of zero range: full strength on the surface and below it, nothing above.
     let p = Shape::Plane { range: 0.0 };
-    assert!(p.eval(Vec3::new(0.0, 0.0, 0.0)).unwrap().is_finite());
+    assert_eq!(
+        p.eval(Vec3::new(0.0, 0.0, 0.0)),
+        Some(Vec3::new(0.0, -1.0, 0.0))
+    );
+    assert_eq!(
+        p.eval(Vec3::new(3.0, -2.0, 1.0)),
+        Some(Vec3::new(0.0, -1.0, 0.0))
+    );
+    assert_eq!(p.eval(Vec3::new(0.0, 1e-4, 0.0)), None);
 }
 
 #[test]

@@ -485,9 +485,18 @@ fn only_the_variants_a_scene_draws_are_compiled() {
         ]
     );
     // The pipeline cache has data to save for the next run, and a renderer seeded with it
-    // (or with garbage) works.
+    // (or with garbage) draws the same pixels as the clean one.
     let data = r.pipeline_cache_data().unwrap();
     assert!(!data.is_empty());
+    let clean = r.render(&asset, scene, &camera, &settings(16, 16)).unwrap();
+    assert!(
+        clean
+            .ldr
+            .pixels
+            .chunks_exact(4)
+            .any(|p| p[..3] != [0, 0, 0]),
+        "the box is drawn"
+    );
     drop(r);
     for seed in [data, vec![7u8; 100]] {
         let mut r = Renderer::new(
@@ -502,7 +511,8 @@ fn only_the_variants_a_scene_draws_are_compiled() {
             },
         )
         .unwrap();
-        r.render(&asset, scene, &camera, &settings(16, 16)).unwrap();
+        let f = r.render(&asset, scene, &camera, &settings(16, 16)).unwrap();
+        assert_eq!(f.ldr.pixels, clean.ldr.pixels);
     }
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());

@@ -99,10 +99,10 @@ fn box_front_face_matches_the_cpu_brdf_value() {
         );
     }
     assert_eq!(stats.textures, 1);
-    // lavapipe has timestamps (period 1 ns): the scene pass took some positive time, well
-    // under a second at 64x64.
+    // lavapipe has timestamps (period 1 ns): the scene passes took some positive time (how
+    // long is the benchmark's business, not a test's).
     let gpu = stats.gpu_ms.expect("timestamps on lavapipe");
-    assert!(gpu > 0.0 && gpu < 1000.0, "{gpu} ms");
+    assert!(gpu > 0.0, "{gpu} ms");
     // One GPU time per kept pass of the frame graph, in order; the scene passes end before
     // the frame does.
     let timed: Vec<_> = stats.pass_gpu_ms.iter().map(|p| p.0).collect();

@@ -16,7 +16,10 @@ fn spirv_val() -> Option<std::path::PathBuf> {
 #[test]
 fn every_variant_of_every_shader_compiles_and_validates() {
     let val = spirv_val();
-    if std::env::var_os("CI_REQUIRE_SPIRV_VAL").is_some() {
+    // CI (CI=true) installs spirv-tools: there a missing spirv-val is a failure, not a skip.
+    if std::env::var_os("CI_REQUIRE_SPIRV_VAL").is_some()
+        || std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "false")
+    {
         assert!(val.is_some(), "spirv-val is required here");
     }
     let dir = std::env::temp_dir().join(format!("alone-spirv-{}", std::process::id()));

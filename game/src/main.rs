@@ -115,6 +115,10 @@ enum Command {
         /// Sleep this long after each frame (scripted runs).
         #[arg(long, default_value_t = 0)]
         frame_delay_ms: u64,
+        /// After presenting this frame, wait for the GPU, print `paused at frame N` and wait
+        /// for a line on standard input before going on (tests take screenshots there).
+        #[arg(long)]
+        pause_at: Option<u64>,
         /// Write frames presented, swapchain recreations, extents and validation messages.
         #[arg(long)]
         stats: Option<std::path::PathBuf>,
@@ -204,6 +208,7 @@ fn main() -> ExitCode {
             minimise_at,
             zero_size_at,
             frame_delay_ms,
+            pause_at,
             stats,
             sky,
         } => view::run(view::ViewArgs {
@@ -216,6 +221,7 @@ fn main() -> ExitCode {
             minimise_at,
             zero_size_at,
             frame_delay_ms,
+            pause_at,
             stats: stats.as_deref(),
             sky,
         }),

@@ -33,6 +33,7 @@ pub struct ViewArgs<'a> {
     pub minimise_at: Option<u64>,
     pub zero_size_at: Option<u64>,
     pub frame_delay_ms: u64,
+    pub pause_at: Option<u64>,
     pub stats: Option<&'a Path>,
     pub sky: bool,
 }
@@ -224,6 +225,18 @@ impl App<'_> {
                     if self.args.frames.is_some() {
                         println!("frame {} {}x{}", self.report.frames_presented, e.0, e.1);
                     }
+                }
+                if self.args.pause_at == Some(self.report.frames_presented) {
+                    // The frame is on screen once the GPU is done with it; then hold still
+                    // (nothing else is presented) until told to go on.
+                    if let Err(e) = self.ctx.wait_idle() {
+                        return self.fail(el, e.to_string());
+                    }
+                    use std::io::Write;
+                    println!("paused at frame {}", self.report.frames_presented);
+                    let _ = std::io::stdout().flush();
+                    let mut line = String::new();
+                    let _ = std::io::stdin().read_line(&mut line);
                 }
             }
             Ok(None) => self.report.frames_skipped += 1,

@@ -5,6 +5,9 @@ use std::process::Command;
 #[test]
 fn writes_frames_that_show_a_moving_robot() {
     let dir = std::env::temp_dir().join(format!("alone-ik-demo-{}", std::process::id()));
+    // A folder left by an earlier run with the same PID would make the absence checks below
+    // meaningless: start empty.
+    let _ = std::fs::remove_dir_all(&dir);
     let out = Command::new(env!("CARGO_BIN_EXE_game"))
         .args([
             "ik-demo",

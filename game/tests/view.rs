@@ -101,9 +101,11 @@ fn view_presents_resizes_and_exits_cleanly_under_xvfb() {
         .args(["view", duck, "--size", "320x240", "--frames", "60"])
         .args(["--resize-at", "30:400x300", "--minimise-at", "45"])
         .args(["--zero-size-at", "50"])
-        .args(["--frame-delay-ms", "15", "--validation", "--stats"])
+        .args(["--frame-delay-ms", "15", "--pause-at", "15"])
+        .args(["--validation", "--stats"])
         .arg(&stats)
         .env("DISPLAY", &x.display)
+        .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::inherit())
         .spawn()
@@ -113,14 +115,18 @@ fn view_presents_resizes_and_exits_cleanly_under_xvfb() {
     let mut last = String::new();
     for line in stdout.lines() {
         let line = line.unwrap();
-        if line == "frame 15 320x240" && screen.is_none() {
-            // The window is up and presenting: look at the X server's screen.
+        if line == "paused at frame 15" && screen.is_none() {
+            // The program holds frame 15 on screen until told to go on (however loaded the
+            // machine is): look at the X server's screen, then let it continue.
             let out = Command::new("xwd")
                 .args(["-root", "-silent", "-display", &x.display])
                 .output()
                 .expect("xwd (package x11-apps) is needed");
             assert!(out.status.success());
             screen = Some(read_xwd(&out.stdout));
+            use std::io::Write;
+            let mut stdin = child.stdin.take().expect("piped stdin");
+            writeln!(stdin, "go on").unwrap();
         }
         last = line;
     }

@@ -140,7 +140,8 @@ fn cameras_skies_and_their_errors() {
             ((x + 1.0) / 2.0 * 48.0, (1.0 - y) / 2.0 * 32.0)
         };
         let lo = px([0.0, 0.0, 0.0]);
-        let hi = px([1.0, 0.7071, -0.7071]);
+        let s = std::f32::consts::FRAC_1_SQRT_2;
+        let hi = px([1.0, s, -s]);
         let bg = bg_of(img);
         let at = |x: f32, y: f32| img.get_pixel(x as u32, y as u32).0;
         // Inside, 2 px in from each of the two corners, the quad; 2 px beyond them, nothing.

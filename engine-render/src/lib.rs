@@ -30,8 +30,9 @@ pub mod post_fx;
 pub mod profile;
 pub mod vk;
 
+pub use frame::prepared::{prepare_scene, PreparedScene};
 pub use frame::render_scene;
-pub use frame::renderer::{Renderer, RendererOptions};
+pub use frame::renderer::{Renderer, RendererOptions, SceneId, WorldScene};
 pub use frame::view::{
     Frame, FrameSettings, FrameStats, GizmoLine, Gizmos, Sky, SkyGradient, DEFAULT_BACKGROUND,
     FRAMES_IN_FLIGHT,

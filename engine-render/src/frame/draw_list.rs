@@ -28,6 +28,8 @@ pub(crate) struct PipelineKey {
 #[derive(Clone, Copy)]
 pub(crate) struct Item {
     pub queue: Queue,
+    /// The renderer's scene slot the item belongs to.
+    pub scene: u32,
     pub key: PipelineKey,
     pub material: usize,
     pub prim: (usize, usize),
@@ -38,10 +40,12 @@ pub(crate) struct Item {
     pub normal: Mat3,
 }
 
-/// The visible primitives of `scene` seen by `camera` (unsupported kinds only in development
-/// builds).
+/// Appends the visible primitives of `scene` (the renderer's scene slot `slot`) seen by
+/// `camera` to `items` (unsupported kinds only in development builds).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn collect(
+    items: &mut Vec<Item>,
+    slot: u32,
     asset: &SceneAsset,
     scene: &Scene,
     camera: &CameraSetup,
@@ -50,9 +54,8 @@ pub(crate) fn collect(
     kinds: &MaterialRegistry,
     development: bool,
     stats: &mut FrameStats,
-) -> Vec<Item> {
+) {
     let frustum = Frustum::from_clip(camera.proj * camera.view);
-    let mut items = Vec::new();
     for node in &scene.nodes {
         let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m).map(|x| (m, x))) else {
             continue;
@@ -99,6 +102,7 @@ pub(crate) fn collect(
             let centre = (lo + hi) * 0.5;
             items.push(Item {
                 queue: mg.queue,
+                scene: slot,
                 key: PipelineKey {
                     kind: mg.kind,
                     keywords: gpu.keywords,
@@ -116,24 +120,28 @@ pub(crate) fn collect(
             stats.triangles += gpu.index_count as u64 / 3;
         }
     }
-    // Opaque by state (pipeline, material, mesh) then front to back; transparent back to
-    // front; unsupported by mesh.
+}
+
+/// Sorts the draw list: opaque by state (pipeline, scene, material, mesh) then front to back;
+/// transparent back to front; unsupported by mesh.
+pub(crate) fn sort(items: &mut [Item]) {
     items.sort_by(|a, b| {
         a.queue.cmp(&b.queue).then_with(|| match a.queue {
-            Queue::Opaque => (a.key, a.material, a.prim, a.mirrored)
-                .cmp(&(b.key, b.material, b.prim, b.mirrored))
+            Queue::Opaque => (a.key, a.scene, a.material, a.prim, a.mirrored)
+                .cmp(&(b.key, b.scene, b.material, b.prim, b.mirrored))
                 .then(a.depth.total_cmp(&b.depth)),
             Queue::Transparent => b.depth.total_cmp(&a.depth),
-            Queue::Unsupported => (a.prim, a.mirrored).cmp(&(b.prim, b.mirrored)),
+            Queue::Unsupported => (a.scene, a.prim, a.mirrored).cmp(&(b.scene, b.prim, b.mirrored)),
         })
     });
-    items
 }
 
 /// A recorded draw: `count` instances from ring slot `first_instance`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Batch {
     pub queue: Queue,
+    /// Set 0 of the item's scene (its material buffer).
+    pub set0: vk::DescriptorSet,
     pub pipeline: vk::Pipeline,
     pub layout: vk::PipelineLayout,
     pub material_set: Option<vk::DescriptorSet>,
@@ -152,6 +160,7 @@ pub(crate) struct Batch {
 /// What batching needs to know of an item beyond the list: its pipeline, layout and set.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Resolved {
+    pub set0: vk::DescriptorSet,
     pub pipeline: vk::Pipeline,
     pub layout: vk::PipelineLayout,
     pub material_set: Option<vk::DescriptorSet>,
@@ -164,20 +173,20 @@ pub(crate) struct Resolved {
 pub(crate) fn batch(
     items: &[Item],
     base_instance: u32,
-    prims: &HashMap<(usize, usize), PrimGpu>,
-    geometry: &HashMap<crate::material::vertex::VertexLayout, (vk::Buffer, vk::Buffer)>,
-    mut resolve: impl FnMut(&Item) -> Result<Resolved, crate::vk::GpuError>,
-) -> Result<(Vec<Batch>, Vec<DrawData>), crate::vk::GpuError> {
+    mut resolve: impl FnMut(&Item) -> Resolved,
+    geometry: impl Fn(&Item) -> (vk::Buffer, vk::Buffer, u32, u32, i32),
+) -> (Vec<Batch>, Vec<DrawData>) {
     let mut batches: Vec<Batch> = Vec::new();
     let mut records = Vec::with_capacity(items.len());
-    // Items are sorted by pipeline and material: consecutive items mostly resolve alike.
-    let mut last: Option<((PipelineKey, usize), Resolved)> = None;
+    // Items are sorted by pipeline, scene and material: consecutive items mostly resolve alike.
+    let mut last: Option<((PipelineKey, u32, usize), Resolved)> = None;
     for (i, item) in items.iter().enumerate() {
+        let key = (item.key, item.scene, item.material);
         let r = match last {
-            Some((k, r)) if k == (item.key, item.material) => r,
+            Some((k, r)) if k == key => r,
             _ => {
-                let r = resolve(item)?;
-                last = Some(((item.key, item.material), r));
+                let r = resolve(item);
+                last = Some((key, r));
                 r
             }
         };
@@ -200,6 +209,7 @@ pub(crate) fn batch(
             Some(b)
                 if mergeable
                     && b.queue == item.queue
+                    && b.set0 == r.set0
                     && b.pipeline == r.pipeline
                     && b.prim == item.prim
                     && b.material_set == r.material_set
@@ -211,26 +221,26 @@ pub(crate) fn batch(
                 b.count += 1;
             }
             _ => {
-                let prim = &prims[&item.prim];
-                let (vb, ib) = geometry[&prim.layout];
+                let (vertices, indices, index_count, first_index, vertex_offset) = geometry(item);
                 batches.push(Batch {
                     queue: item.queue,
+                    set0: r.set0,
                     pipeline: r.pipeline,
                     layout: r.layout,
                     material_set: r.material_set,
                     cull: item.cull,
                     front,
                     prim: item.prim,
-                    vertices: vb,
-                    indices: ib,
-                    index_count: prim.index_count,
-                    first_index: prim.first_index,
-                    vertex_offset: prim.vertex_offset,
+                    vertices,
+                    indices,
+                    index_count,
+                    first_index,
+                    vertex_offset,
                     first_instance: instance,
                     count: 1,
                 })
             }
         }
     }
-    Ok((batches, records))
+    (batches, records)
 }

@@ -5,6 +5,7 @@
 
 pub(crate) mod draw_list;
 pub(crate) mod passes;
+pub mod prepared;
 pub mod renderer;
 pub(crate) mod scene_gpu;
 pub(crate) mod slots;

@@ -10,7 +10,7 @@
 //! drawn primitive reads it; only drawn materials occupy the material buffer; the HDR
 //! readback exists once a frame asks.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 use std::time::Instant;
 
 use ash::vk;
@@ -20,6 +20,7 @@ use engine_core::scene::{Material, Scene, SceneAsset};
 
 use super::draw_list::{self, Item, PipelineKey, Resolved};
 use super::passes::{self, gizmos::GizmoDraw, sky::SkyDraw, SceneSet};
+use super::prepared::{prepare_scene, PreparedScene};
 use super::scene_gpu::SceneGpu;
 use super::slots::{self, Slots, DRAW_BYTES, MAX_QUERIES};
 use super::view::{
@@ -28,7 +29,7 @@ use super::view::{
 use crate::camera::CameraSetup;
 use crate::graph::{self, pool::Pool, FrameGraph, ImageDesc, Prior, Use};
 use crate::lighting::Lighting;
-use crate::material::gpu::{keywords_of, texture_mask, MaterialEditError, Materials};
+use crate::material::gpu::{texture_mask, Layouts, MaterialEditError, Materials};
 use crate::material::library::{builtin, ShaderDesc, ShaderLibrary};
 use crate::material::vertex::VertexLayout;
 use crate::material::{Blend, Keywords, MaterialRegistry, Queue, VertexInputs};
@@ -39,6 +40,7 @@ use crate::vk::image::{upload_hdr, GpuTexture, PoolAlloc};
 use crate::vk::pipeline::PipelineDesc;
 use crate::vk::readback::{Readback, OUTPUT};
 use crate::vk::swapchain::{Acquired, WindowTarget};
+use crate::vk::upload::{fill, Job, Recorded};
 use crate::vk::{
     FullscreenPipeline, GpuContext, GpuError, GraphImage, MemoryReport, Recorder, Tracker,
 };
@@ -77,7 +79,32 @@ impl Pipelines {
     }
 }
 
-/// A scene on the GPU, ready to draw frames of.
+/// A scene slot of a renderer (returned by `add_scene` / `add_prepared`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SceneId(pub(crate) u32);
+
+/// One scene of a frame: the renderer's slot, and the asset and scene whose node transforms
+/// are drawn (the ones the slot was made from).
+#[derive(Clone, Copy)]
+pub struct WorldScene<'s> {
+    pub id: SceneId,
+    pub asset: &'s SceneAsset,
+    pub scene: &'s Scene,
+}
+
+/// One scene's GPU data.
+struct SceneSlot {
+    materials: Materials,
+    gpu: SceneGpu,
+    /// Its set-1 (material textures) and set-0 sets.
+    pool: vk::DescriptorPool,
+    /// Set 0 per frame slot: frame constants, ring, this scene's materials.
+    set0: Vec<vk::DescriptorSet>,
+    /// Uploads still to do (a streamed scene is drawn once they are done).
+    jobs: VecDeque<Job>,
+}
+
+/// Scenes on the GPU, ready to draw frames of.
 pub struct Renderer<'a> {
     t: Tracker<'a>,
     config: RenderConfig,
@@ -85,16 +112,24 @@ pub struct Renderer<'a> {
     development: bool,
     kinds: MaterialRegistry,
     shaders: ShaderLibrary,
-    materials: Materials,
-    scene: SceneGpu,
+    layouts: Layouts,
+    scenes: Vec<Option<SceneSlot>>,
     pipelines: Pipelines,
     slots: Slots,
     images: Pool<GraphImage>,
     readback: Option<Readback>,
-    /// The persistent descriptor pool (set 0 per slot, material textures, the panorama).
+    /// The renderer's own descriptor pool (the panorama's set, set 0 for gizmos without scenes).
     pool: vk::DescriptorPool,
     /// The panorama's descriptor set and image (only after `set_sky_texture`).
     panorama: Option<(vk::DescriptorSet, GpuTexture)>,
+    /// Set 0 per frame slot for frames with no scene (gizmos), with its one-block material
+    /// buffer; made when first needed.
+    fallback_set0: Option<(Vec<vk::DescriptorSet>, vk::Buffer)>,
+    /// The staging ring of streamed uploads (budget × frames in flight), made when first
+    /// needed and freed once no frame in flight uses it.
+    staging: Option<(vk::Buffer, usize)>,
+    /// Frames since the ring was last used.
+    staging_idle: usize,
     sampler: vk::Sampler,
     post_fx: PostStack,
     /// The scene's light; edit freely between frames.
@@ -104,13 +139,25 @@ pub struct Renderer<'a> {
 }
 
 impl<'a> Renderer<'a> {
-    /// Uploads what `scene` draws: the meshes its nodes use, the textures their materials
-    /// read, the materials they draw. Nothing is compiled until a frame needs it.
+    /// A renderer for `scene`, uploaded at once: the meshes its nodes use, the textures their
+    /// materials read, the materials they draw. Nothing is compiled until a frame needs it.
     pub fn new(
         ctx: &'a GpuContext,
         profile: &'a dyn Profile,
         asset: &SceneAsset,
         scene: &Scene,
+        options: RendererOptions,
+    ) -> Result<Renderer<'a>, GpuError> {
+        let mut r = Renderer::empty(ctx, profile, options)?;
+        r.add_scene(asset, scene)?;
+        r.lighting = Lighting::from_scene(asset, scene);
+        Ok(r)
+    }
+
+    /// A renderer with no scene (add them with `add_scene` or `add_prepared`).
+    pub fn empty(
+        ctx: &'a GpuContext,
+        profile: &'a dyn Profile,
         options: RendererOptions,
     ) -> Result<Renderer<'a>, GpuError> {
         let config = profile.config();
@@ -123,40 +170,10 @@ impl<'a> Renderer<'a> {
         }
         let mut t = Tracker::new(ctx);
         t.create_pipeline_cache(&options.pipeline_cache)?;
-        let kinds = options.materials;
-
-        // Which meshes the scene draws.
-        let mut used: Vec<(usize, usize)> = Vec::new();
-        let mut seen = std::collections::HashSet::new();
-        for node in &scene.nodes {
-            if let Some(m) = node.mesh.filter(|m| *m < asset.meshes.len()) {
-                if seen.insert(m) {
-                    for (i, p) in asset.meshes[m].primitives.iter().enumerate() {
-                        if !p.indices.is_empty() {
-                            used.push((m, i));
-                        }
-                    }
-                }
-            }
-        }
-        let mut materials = Materials::new(&mut t, asset, &used, &kinds, config.max_texture_size)?;
-        // The (material, texture mask) pairs drawn: one descriptor set each.
-        let default_material = Material::default();
-        let mut set_keys: Vec<(usize, u8)> = Vec::new();
-        for &(m, i) in &used {
-            let p = &asset.meshes[m].primitives[i];
-            let mi = Materials::index_of(asset, p);
-            let mat = asset.materials.get(mi).unwrap_or(&default_material);
-            let kind = kinds.get(materials.list[mi].kind);
-            let mask = texture_mask(keywords_of(asset, mat, p).masked(kind.shader().keywords));
-            if mask != 0 && !set_keys.contains(&(mi, mask)) {
-                set_keys.push((mi, mask));
-            }
-        }
-        let textured = set_keys.len() as u32;
-        // Sets: a frame set per slot, the sky panorama's, the materials'.
+        let layouts = Layouts::new(&mut t)?;
+        let slots = Slots::new(&mut t)?;
         let pool = t.descriptor_pool(
-            FRAMES_IN_FLIGHT as u32 + 1 + textured,
+            1 + FRAMES_IN_FLIGHT as u32,
             &[
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::UNIFORM_BUFFER,
@@ -168,19 +185,14 @@ impl<'a> Renderer<'a> {
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::SAMPLED_IMAGE,
-                    descriptor_count: 3 * textured + 1,
+                    descriptor_count: 1,
                 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::SAMPLER,
-                    descriptor_count: 3 * textured + 1,
+                    descriptor_count: 1,
                 },
             ],
         )?;
-        for (mi, mask) in set_keys {
-            materials.material_set(&mut t, pool, asset, mi, mask)?;
-        }
-        let scene_gpu = SceneGpu::upload(&mut t, asset, &used, &kinds)?;
-        let slots = Slots::new(&mut t, pool, materials.frame_set_layout, materials.buffer)?;
         let sampler = t.sampler(
             &vk::SamplerCreateInfo::default()
                 .mag_filter(vk::Filter::LINEAR)
@@ -197,20 +209,153 @@ impl<'a> Renderer<'a> {
             config,
             hdr_format,
             development: options.development,
-            kinds,
-            materials,
-            scene: scene_gpu,
+            kinds: options.materials,
+            layouts,
+            scenes: Vec::new(),
             pipelines: Pipelines::default(),
             slots,
             images: Pool::default(),
             readback: None,
             pool,
             panorama: None,
+            fallback_set0: None,
+            staging: None,
+            staging_idle: 0,
             sampler,
             post_fx,
-            lighting: Lighting::from_scene(asset, scene),
+            lighting: Lighting {
+                sun: Some(crate::lighting::brdf::DirectionalLight::default_sun()),
+                ambient: crate::lighting::brdf::AmbientSh::constant(Vec3::splat(
+                    crate::lighting::DEFAULT_AMBIENT,
+                )),
+            },
             gizmos: Default::default(),
         })
+    }
+
+    /// The material kinds this renderer was built with (to prepare scenes for it).
+    pub fn kinds(&self) -> &MaterialRegistry {
+        &self.kinds
+    }
+
+    /// Uploads `scene` at once (one submission; waits for it) and returns its slot.
+    pub fn add_scene(&mut self, asset: &SceneAsset, scene: &Scene) -> Result<SceneId, GpuError> {
+        let p = prepare_scene(asset, scene, &self.config, &self.kinds)?;
+        self.add_prepared(p, false)
+    }
+
+    /// Creates the GPU objects of a prepared scene and uploads its bytes: at once (`streamed`
+    /// false), or at most the profile's `upload_budget` bytes per frame through the staging
+    /// ring, recorded in the frames themselves. A streamed scene is drawn from the frame that
+    /// records its last upload on.
+    pub fn add_prepared(&mut self, p: PreparedScene, streamed: bool) -> Result<SceneId, GpuError> {
+        let textured = p.set_keys.len() as u32;
+        let pool = self.t.descriptor_pool(
+            FRAMES_IN_FLIGHT as u32 + textured,
+            &[
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::UNIFORM_BUFFER,
+                    descriptor_count: FRAMES_IN_FLIGHT as u32,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::STORAGE_BUFFER,
+                    descriptor_count: 2 * FRAMES_IN_FLIGHT as u32,
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::SAMPLED_IMAGE,
+                    descriptor_count: (3 * textured).max(1),
+                },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::SAMPLER,
+                    descriptor_count: (3 * textured).max(1),
+                },
+            ],
+        )?;
+        let mut jobs = VecDeque::new();
+        let mut materials = Materials::new(&mut self.t, p.materials, &p.blocks)?;
+        for tex in p.textures {
+            let (g, levels) =
+                self.t
+                    .texture(&tex.name, tex.width, tex.height, tex.srgb, &tex.sampler)?;
+            materials.textures.insert(tex.texture, g);
+            jobs.push_back(Job::Texture {
+                image: g.image,
+                width: tex.width,
+                height: tex.height,
+                levels,
+                pixels: tex.pixels,
+                rows_done: 0,
+            });
+        }
+        for (mi, mask, refs) in p.set_keys {
+            materials.make_set(&mut self.t, &mut self.layouts, pool, mi, mask, refs)?;
+        }
+        let gpu = SceneGpu::create(&mut self.t, p.geometry, &mut jobs)?;
+        let mut set0 = Vec::with_capacity(FRAMES_IN_FLIGHT);
+        for _ in 0..FRAMES_IN_FLIGHT {
+            set0.push(self.t.allocate_set(pool, self.layouts.frame_set)?);
+        }
+        self.slots.write_set0(&self.t, &set0, materials.buffer);
+        if !streamed {
+            self.t.run_jobs(&mut jobs)?;
+        }
+        let slot = SceneSlot {
+            materials,
+            gpu,
+            pool,
+            set0,
+            jobs,
+        };
+        let id = match self.scenes.iter().position(|s| s.is_none()) {
+            Some(i) => {
+                self.scenes[i] = Some(slot);
+                i
+            }
+            None => {
+                self.scenes.push(Some(slot));
+                self.scenes.len() - 1
+            }
+        };
+        Ok(SceneId(id as u32))
+    }
+
+    /// Whether the scene's uploads are done (it is drawn).
+    pub fn is_ready(&self, id: SceneId) -> bool {
+        self.scene(id).is_some_and(|s| s.jobs.is_empty())
+    }
+
+    /// Upload bytes still to do, over every scene.
+    pub fn pending_upload_bytes(&self) -> u64 {
+        self.scenes
+            .iter()
+            .flatten()
+            .map(|s| crate::vk::upload::total(&s.jobs))
+            .sum()
+    }
+
+    /// Frees everything of the scene: buffers, textures, samplers, descriptor sets (waits for
+    /// the GPU). False for an unknown slot.
+    pub fn remove_scene(&mut self, id: SceneId) -> bool {
+        let Some(slot) = self.scenes.get_mut(id.0 as usize).and_then(|s| s.take()) else {
+            return false;
+        };
+        let _ = self.t.ctx.wait_idle();
+        slot.materials.release(&mut self.t);
+        slot.gpu.release(&mut self.t);
+        self.t.release_pool(slot.pool);
+        true
+    }
+
+    fn scene(&self, id: SceneId) -> Option<&SceneSlot> {
+        self.scenes.get(id.0 as usize).and_then(|s| s.as_ref())
+    }
+
+    /// The first scene slot (what `render` draws).
+    fn first_scene(&self) -> Option<SceneId> {
+        self.scenes
+            .iter()
+            .position(|s| s.is_some())
+            .map(|i| SceneId(i as u32))
     }
 
     /// The post-effect stack (insert, remove or configure effects between frames).
@@ -226,12 +371,34 @@ impl<'a> Renderer<'a> {
     /// Rewrites one material's GPU data (the only time material data is written after
     /// creation). Changes that would pick another shader variant are refused.
     pub fn update_material(&mut self, id: usize, m: &Material) -> Result<(), MaterialEditError> {
-        self.materials.update(&mut self.t, &self.kinds, id, m)
+        let scene = self
+            .first_scene()
+            .ok_or(MaterialEditError::NoSuchMaterial(id))?;
+        self.update_material_in(scene, id, m)
     }
 
-    /// Total material bytes written to the GPU since creation.
+    /// [`Self::update_material`] for the material `id` of scene `scene`.
+    pub fn update_material_in(
+        &mut self,
+        scene: SceneId,
+        id: usize,
+        m: &Material,
+    ) -> Result<(), MaterialEditError> {
+        let slot = self
+            .scenes
+            .get_mut(scene.0 as usize)
+            .and_then(|s| s.as_mut())
+            .ok_or(MaterialEditError::NoSuchMaterial(id))?;
+        slot.materials.update(&mut self.t, &self.kinds, id, m)
+    }
+
+    /// Total material bytes written to the GPU since creation, over every scene present.
     pub fn material_bytes_written(&self) -> u64 {
-        self.materials.bytes_written
+        self.scenes
+            .iter()
+            .flatten()
+            .map(|s| s.materials.bytes_written)
+            .sum()
     }
 
     /// The shader variants compiled so far: (shader file, material keywords), sorted.
@@ -271,7 +438,7 @@ impl<'a> Renderer<'a> {
             stride: 4 * layout.floats() as u32,
             input_rate: vk::VertexInputRate::VERTEX,
         }];
-        let (_, pipeline_layout) = self.materials.layout_for(&mut self.t, texture_mask(k))?;
+        let (_, pipeline_layout) = self.layouts.layout_for(&mut self.t, texture_mask(k))?;
         let mut attributes = layout.attributes();
         if inputs == VertexInputs::PositionOnly {
             attributes.truncate(1);
@@ -397,7 +564,7 @@ impl<'a> Renderer<'a> {
                 offset: 12,
             },
         ];
-        let layout = self.materials.layouts[&0].1;
+        let layout = self.layouts.by_mask[&0].1;
         let p = self.t.simple_pipeline(&PipelineDesc {
             bindings: &bindings,
             attributes: &attributes,
@@ -456,7 +623,8 @@ impl<'a> Renderer<'a> {
     /// Renders `scene` into a window: acquires a swapchain image, draws the frame at the
     /// swapchain's extent (the settings' size is ignored), presents. Returns None, drawing
     /// nothing, while the window has nothing to present to (minimised). Does not wait for the
-    /// GPU: up to [`FRAMES_IN_FLIGHT`] frames are in flight.
+    /// GPU: up to [`FRAMES_IN_FLIGHT`] frames are in flight. `scene` is the renderer's first
+    /// scene (the one `new` was given); `render_world_to_window` draws several.
     pub fn render_to_window(
         &mut self,
         asset: &SceneAsset,
@@ -465,8 +633,24 @@ impl<'a> Renderer<'a> {
         settings: &FrameSettings,
         window: &mut WindowTarget<'_>,
     ) -> Result<Option<FrameStats>, GpuError> {
+        let world: Vec<WorldScene<'_>> = self
+            .first_scene()
+            .map(|id| WorldScene { id, asset, scene })
+            .into_iter()
+            .collect();
+        self.render_world_to_window(&world, camera, settings, window)
+    }
+
+    /// Renders the union of `world`'s scenes into a window (see `render_to_window`).
+    pub fn render_world_to_window(
+        &mut self,
+        world: &[WorldScene<'_>],
+        camera: &CameraSetup,
+        settings: &FrameSettings,
+        window: &mut WindowTarget<'_>,
+    ) -> Result<Option<FrameStats>, GpuError> {
         let Some((mut stats, _slot, acquired)) =
-            self.frame(asset, scene, camera, settings, Some(window))?
+            self.frame(world, camera, settings, Some(window))?
         else {
             return Ok(None);
         };
@@ -477,8 +661,8 @@ impl<'a> Renderer<'a> {
         Ok(Some(stats))
     }
 
-    /// Renders `scene` (the one this renderer was built for; node transforms may have changed)
-    /// from `camera` into the offscreen output and reads the result back.
+    /// Renders `scene` (the renderer's first scene, the one `new` was given; node transforms
+    /// may have changed) from `camera` into the offscreen output and reads the result back.
     pub fn render(
         &mut self,
         asset: &SceneAsset,
@@ -486,9 +670,25 @@ impl<'a> Renderer<'a> {
         camera: &CameraSetup,
         settings: &FrameSettings,
     ) -> Result<Frame, GpuError> {
+        let world: Vec<WorldScene<'_>> = self
+            .first_scene()
+            .map(|id| WorldScene { id, asset, scene })
+            .into_iter()
+            .collect();
+        self.render_world(&world, camera, settings)
+    }
+
+    /// Renders the union of `world`'s scenes (one draw list) offscreen and reads it back. A
+    /// scene whose uploads are not done is not drawn yet.
+    pub fn render_world(
+        &mut self,
+        world: &[WorldScene<'_>],
+        camera: &CameraSetup,
+        settings: &FrameSettings,
+    ) -> Result<Frame, GpuError> {
         let (width, height) = (settings.width.max(1), settings.height.max(1));
         let (mut stats, slot, _) = self
-            .frame(asset, scene, camera, settings, None)?
+            .frame(world, camera, settings, None)?
             .ok_or_else(|| GpuError::Unsupported("an offscreen frame drew nothing".into()))?;
         // Offscreen: the caller wants the pixels, so wait for this frame.
         self.t.wait_fence(self.slots.slots[slot].fence)?;
@@ -509,6 +709,80 @@ impl<'a> Renderer<'a> {
             ldr,
             stats,
         })
+    }
+
+    /// Set 0 per frame slot for frames without a scene (gizmos still read the frame
+    /// constants), made on first use.
+    fn fallback_set0(&mut self) -> Result<Vec<vk::DescriptorSet>, GpuError> {
+        if let Some((sets, _)) = &self.fallback_set0 {
+            return Ok(sets.clone());
+        }
+        let (buffer, _) = self.t.buffer(
+            "materials (none)",
+            crate::material::gpu::MATERIAL_BYTES,
+            vk::BufferUsageFlags::STORAGE_BUFFER,
+            gpu_allocator::MemoryLocation::CpuToGpu,
+        )?;
+        let mut sets = Vec::new();
+        for _ in 0..FRAMES_IN_FLIGHT {
+            sets.push(self.t.allocate_set(self.pool, self.layouts.frame_set)?);
+        }
+        self.slots.write_set0(&self.t, &sets, buffer);
+        self.fallback_set0 = Some((sets.clone(), buffer));
+        Ok(sets)
+    }
+
+    /// Stages this frame's share of streamed uploads (at most the profile's budget) into the
+    /// slot's region of the staging ring; returns what to record and the bytes staged.
+    fn stage_uploads(
+        &mut self,
+        slot: usize,
+    ) -> Result<(Vec<Recorded>, u64, Option<vk::Buffer>), GpuError> {
+        if self.scenes.iter().flatten().all(|s| s.jobs.is_empty()) {
+            // Every frame that used the ring has had its slot's fence waited once this many
+            // frames have started since: nothing streams, so the ring costs nothing.
+            self.staging_idle += 1;
+            if self.staging_idle > FRAMES_IN_FLIGHT {
+                if let Some((b, _)) = self.staging.take() {
+                    let _ = self.t.ctx.wait_idle();
+                    self.t.release_buffer(b);
+                }
+            }
+            return Ok((Vec::new(), 0, None));
+        }
+        self.staging_idle = 0;
+        let budget = self.config.upload_budget.max(4096);
+        if self.staging.is_none() {
+            let (b, m) = self.t.buffer(
+                "upload staging ring",
+                budget * FRAMES_IN_FLIGHT as u64 + 4096,
+                vk::BufferUsageFlags::TRANSFER_SRC,
+                gpu_allocator::MemoryLocation::CpuToGpu,
+            )?;
+            self.staging = Some((b, m));
+        }
+        let (ring, mem) = self.staging.expect("made above");
+        let base = slot as u64 * budget;
+        let mut out = Vec::new();
+        let mut used = 0u64;
+        // Rows of a texture wider than the budget still go one at a time: the region has
+        // room for one extra row up to 1024 px (4 KiB).
+        let map = self.t.mapped(mem)?;
+        let region = &mut map[base as usize..(base + budget) as usize + 4096];
+        for scene in self.scenes.iter_mut().flatten() {
+            if used >= budget {
+                break;
+            }
+            let n = fill(
+                &mut scene.jobs,
+                &mut region[used as usize..],
+                base + used,
+                budget - used,
+                &mut out,
+            );
+            used += n;
+        }
+        Ok((out, used, Some(ring)))
     }
 
     /// Per-pass GPU times of the frame in `slot` (its fence was waited).
@@ -549,8 +823,7 @@ impl<'a> Renderer<'a> {
     #[allow(clippy::type_complexity)]
     fn frame(
         &mut self,
-        asset: &SceneAsset,
-        scene: &Scene,
+        world: &[WorldScene<'_>],
         camera: &CameraSetup,
         settings: &FrameSettings,
         mut window: Option<&mut WindowTarget<'_>>,
@@ -567,50 +840,100 @@ impl<'a> Renderer<'a> {
         if window.is_none() {
             self.ensure_readback(width, height, settings.read_hdr)?;
         }
-        let mut stats = FrameStats {
-            material_bytes_written: self.materials.take_written(),
-            ..Default::default()
+        let slot = self.slots.next;
+        // The slot's previous frame must be done before its memory is rewritten.
+        let (cb, fence, frame_ubo, timestamps, transient) = {
+            let s = &self.slots.slots[slot];
+            (s.cb, s.fence, s.frame_ubo, s.timestamps, s.transient)
         };
-        let items = draw_list::collect(
-            asset,
-            scene,
-            camera,
-            &self.scene.prims,
-            &self.materials.list,
-            &self.kinds,
-            self.development,
-            &mut stats,
-        );
+        self.t.wait_fence(fence)?;
+        let acquired = match window.as_deref_mut() {
+            Some(w) => match w.acquire(slot)? {
+                Some(a) if w.extent() == Some((width, height)) => Some(a),
+                // Remade at another size while acquiring (or minimised): draw next time.
+                _ => return Ok(None),
+            },
+            None => None,
+        };
+        self.slots.next = (self.slots.next + 1) % FRAMES_IN_FLIGHT;
+        let mut stats = FrameStats::default();
+        for s in self.scenes.iter_mut().flatten() {
+            stats.material_bytes_written += s.materials.take_written();
+        }
+        // This frame's share of streamed uploads; a scene whose last bytes go now is drawn now
+        // (the copies are recorded before the passes).
+        let (uploads, uploaded, staging) = self.stage_uploads(slot)?;
+        stats.uploaded_bytes = uploaded;
+        let mut items = Vec::new();
+        for w in world {
+            let Some(s) = self.scene(w.id).filter(|s| s.jobs.is_empty()) else {
+                continue;
+            };
+            stats.scenes_drawn += 1;
+            draw_list::collect(
+                &mut items,
+                w.id.0,
+                w.asset,
+                w.scene,
+                camera,
+                &s.gpu.prims,
+                &s.materials.list,
+                &self.kinds,
+                self.development,
+                &mut stats,
+            );
+        }
+        draw_list::sort(&mut items);
         if items.len() as u32 > self.slots.capacity {
             let capacity = (items.len() as u32).next_power_of_two();
-            self.slots
-                .grow(&mut self.t, capacity, self.materials.buffer)?;
+            self.slots.grow(&mut self.t, capacity)?;
+            for s in self.scenes.iter().flatten() {
+                self.slots.write_set0(&self.t, &s.set0, s.materials.buffer);
+            }
+            if let Some((sets, buffer)) = &self.fallback_set0 {
+                self.slots.write_set0(&self.t, sets, *buffer);
+            }
         }
-        let slot = self.slots.next;
-        self.slots.next = (self.slots.next + 1) % FRAMES_IN_FLIGHT;
         let base_instance = slot as u32 * self.slots.capacity;
 
-        // Pipelines (created on first use) and batches. The resolver borrows the renderer
-        // mutably; the geometry tables it does not touch are moved out meanwhile.
-        let prims = std::mem::take(&mut self.scene.prims);
-        let geometry = std::mem::take(&mut self.scene.geometry);
-        let batched = {
-            let mut resolve = |item: &Item| -> Result<Resolved, GpuError> {
-                let pipeline = self.scene_pipeline(item.key)?;
-                let shader = self.kinds.get(item.key.kind).shader();
-                let mask = texture_mask(item.key.keywords.masked(shader.keywords));
-                Ok(Resolved {
-                    pipeline,
-                    layout: self.materials.layouts[&mask].1,
-                    material_set: self.materials.sets.get(&(item.material, mask)).copied(),
-                    gpu_material: self.materials.list[item.material].slot.unwrap_or(0),
-                })
+        // Pipelines (created on first use), then batches.
+        let mut keys: Vec<PipelineKey> = items.iter().map(|i| i.key).collect();
+        keys.sort();
+        keys.dedup();
+        for k in keys {
+            self.scene_pipeline(k)?;
+        }
+        let (batches, records) = {
+            let (scenes, layouts, pipelines, kinds) =
+                (&self.scenes, &self.layouts, &self.pipelines, &self.kinds);
+            let scene_of = |i: &Item| {
+                scenes[i.scene as usize]
+                    .as_ref()
+                    .expect("drawn scenes exist")
             };
-            draw_list::batch(&items, base_instance, &prims, &geometry, &mut resolve)
+            draw_list::batch(
+                &items,
+                base_instance,
+                |item: &Item| {
+                    let s = scene_of(item);
+                    let shader = kinds.get(item.key.kind).shader();
+                    let mask = texture_mask(item.key.keywords.masked(shader.keywords));
+                    Resolved {
+                        set0: s.set0[slot],
+                        pipeline: pipelines.scene[&item.key],
+                        layout: layouts.by_mask[&mask].1,
+                        material_set: s.materials.sets.get(&(item.material, mask)).copied(),
+                        gpu_material: s.materials.list[item.material].slot.unwrap_or(0),
+                    }
+                },
+                |item: &Item| {
+                    let s = scene_of(item);
+                    let p = &s.gpu.prims[&item.prim];
+                    let (vb, ib) = s.gpu.geometry[&p.layout];
+                    (vb, ib, p.index_count, p.first_index, p.vertex_offset)
+                },
+            )
         };
-        self.scene.prims = prims;
-        self.scene.geometry = geometry;
-        let (batches, records) = batched?;
         // A camera that is not finite sees nothing: no objects (culled) and no sky.
         let camera_ok = (camera.proj * camera.view).is_finite() && camera.position.is_finite();
         let sky = match settings.sky.filter(|_| camera_ok) {
@@ -644,30 +967,21 @@ impl<'a> Renderer<'a> {
             }
             None => None,
         };
-        stats.textures = self.materials.textures.len() as u32;
+        stats.textures = self
+            .scenes
+            .iter()
+            .flatten()
+            .map(|s| s.materials.textures.len() as u32)
+            .sum();
         stats.draws = batches.len() as u32;
         stats.instances = items.len() as u32;
-
-        // The slot's previous frame must be done before its memory is rewritten.
-        let (cb, fence, frame_ubo, set0, timestamps, transient) = {
-            let s = &self.slots.slots[slot];
-            (
-                s.cb,
-                s.fence,
-                s.frame_ubo,
-                s.set0,
-                s.timestamps,
-                s.transient,
-            )
-        };
-        self.t.wait_fence(fence)?;
-        let acquired = match window.as_deref_mut() {
-            Some(w) => match w.acquire(slot)? {
-                Some(a) if w.extent() == Some((width, height)) => Some(a),
-                // Remade at another size while acquiring (or minimised): draw next time.
-                _ => return Ok(None),
-            },
-            None => None,
+        // Gizmos read set 0's frame constants: any scene's set, or the renderer's own.
+        let set0 = match self.scenes.iter().flatten().next() {
+            Some(s) => s.set0[slot],
+            None if !(self.gizmos.before_fx.is_empty() && self.gizmos.after_fx.is_empty()) => {
+                self.fallback_set0()?[slot]
+            }
+            None => vk::DescriptorSet::null(),
         };
         self.t.reset_pool(transient)?;
         slots::write(
@@ -700,7 +1014,7 @@ impl<'a> Renderer<'a> {
                 OUTPUT,
             ),
         };
-        let frame_layout = self.materials.layouts[&0].1;
+        let frame_layout = self.layouts.by_mask[&0].1;
         let gizmo_before = match gizmos {
             Some((vb, n, _)) if n > 0 => Some(GizmoDraw {
                 pipeline: self.gizmo_pipeline(self.hdr_format, true)?,
@@ -729,7 +1043,6 @@ impl<'a> Renderer<'a> {
         let hdr = g.create(ImageDesc::view("hdr colour", self.hdr_format));
         let depth = g.create(ImageDesc::view("depth", DEPTH));
         let scene_set = SceneSet {
-            set0,
             layout: frame_layout,
         };
         let mut queues: [Vec<_>; 3] = Default::default();
@@ -816,6 +1129,9 @@ impl<'a> Renderer<'a> {
             max_queries: MAX_QUERIES,
             queries: 0,
         };
+        if let Some(ring) = staging {
+            rec.uploads(ring, &uploads);
+        }
         let (start, timed) = graph::execute(g, &compiled, &images, &mut rec)?;
         if readback {
             let rb = self.readback.as_ref().expect("offscreen readback");

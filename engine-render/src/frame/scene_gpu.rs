@@ -1,7 +1,7 @@
-//! A scene's geometry on the GPU: each primitive's streams interleaved into the buffer of its
-//! variant's vertex layout, uploaded once through one staging buffer into device-local memory.
+//! A scene's geometry: each primitive's streams interleaved (on the CPU, any thread) into the
+//! buffer of its variant's vertex layout, then device-local buffers filled by upload jobs.
 
-use std::collections::HashMap;
+use std::collections::{HashMap, VecDeque};
 
 use ash::vk;
 use engine_core::math::{Vec3, Vec4};
@@ -11,6 +11,7 @@ use gpu_allocator::MemoryLocation;
 use crate::material::gpu::{keywords_of, Materials};
 use crate::material::vertex::VertexLayout;
 use crate::material::{Keywords, MaterialRegistry};
+use crate::vk::upload::Job;
 use crate::vk::{GpuError, Tracker};
 
 /// Where one primitive lives in its layout's buffers.
@@ -30,20 +31,22 @@ pub(crate) struct SceneGpu {
     pub prims: HashMap<(usize, usize), PrimGpu>,
 }
 
-impl SceneGpu {
-    /// Interleaves each primitive's streams into the buffer of its variant's vertex layout and
-    /// uploads them through one staging buffer into device-local memory.
-    pub fn upload(
-        t: &mut Tracker<'_>,
+/// A scene's interleaved geometry, prepared on the CPU (any thread): per vertex layout, the
+/// vertex and index bytes; where each primitive lies in them.
+pub(crate) struct PreparedGeometry {
+    pub buffers: Vec<(VertexLayout, Vec<u8>, Vec<u8>)>,
+    pub prims: HashMap<(usize, usize), PrimGpu>,
+}
+
+impl PreparedGeometry {
+    /// Interleaves each used primitive's streams into the buffer of its variant's layout.
+    pub fn new(
         asset: &SceneAsset,
         used: &[(usize, usize)],
         kinds: &MaterialRegistry,
-    ) -> Result<SceneGpu, GpuError> {
-        let mut out = SceneGpu {
-            geometry: HashMap::new(),
-            prims: HashMap::new(),
-        };
+    ) -> PreparedGeometry {
         let default_material = Material::default();
+        let mut prims = HashMap::new();
         let mut streams: HashMap<VertexLayout, (Vec<f32>, Vec<u32>)> = HashMap::new();
         for &(mi, pi) in used {
             let p = &asset.meshes[mi].primitives[pi];
@@ -91,7 +94,7 @@ impl SceneGpu {
                 }
             }
             indices.extend_from_slice(&p.indices);
-            out.prims.insert(
+            prims.insert(
                 (mi, pi),
                 PrimGpu {
                     layout,
@@ -104,53 +107,65 @@ impl SceneGpu {
                 },
             );
         }
-        if streams.is_empty() {
-            return Ok(out);
-        }
-        // One staging buffer for everything, one submission, then released.
-        let total: u64 = streams
-            .values()
-            .map(|(v, i)| 4 * (v.len() + i.len()) as u64)
-            .sum();
-        let (staging, sm) = t.buffer(
-            "geometry staging",
-            total,
-            vk::BufferUsageFlags::TRANSFER_SRC,
-            MemoryLocation::CpuToGpu,
-        )?;
-        let mut copies = Vec::new();
-        let mut offset = 0u64;
         let mut layouts: Vec<_> = streams.keys().copied().collect();
         layouts.sort_by_key(|l| l.floats());
-        for layout in layouts {
-            let (v, i) = &streams[&layout];
-            let vb_bytes = 4 * v.len() as u64;
-            let ib_bytes = 4 * i.len() as u64;
+        let buffers = layouts
+            .into_iter()
+            .map(|layout| {
+                let (v, i) = &streams[&layout];
+                let vbytes: Vec<u8> = v.iter().flat_map(|f| f.to_le_bytes()).collect();
+                let ibytes: Vec<u8> = i.iter().flat_map(|f| f.to_le_bytes()).collect();
+                (layout, vbytes, ibytes)
+            })
+            .collect();
+        PreparedGeometry { buffers, prims }
+    }
+}
+
+impl SceneGpu {
+    /// Device-local buffers for `geometry`, and the jobs that fill them.
+    pub fn create(
+        t: &mut Tracker<'_>,
+        geometry: PreparedGeometry,
+        jobs: &mut VecDeque<Job>,
+    ) -> Result<SceneGpu, GpuError> {
+        let mut out = SceneGpu {
+            geometry: HashMap::new(),
+            prims: geometry.prims,
+        };
+        for (layout, v, i) in geometry.buffers {
             let (vb, _) = t.buffer(
                 "vertices",
-                vb_bytes,
+                v.len() as u64,
                 vk::BufferUsageFlags::VERTEX_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuOnly,
             )?;
             let (ib, _) = t.buffer(
                 "indices",
-                ib_bytes,
+                i.len() as u64,
                 vk::BufferUsageFlags::INDEX_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuOnly,
             )?;
-            let map = t.mapped(sm)?;
-            let vbytes: Vec<u8> = v.iter().flat_map(|f| f.to_le_bytes()).collect();
-            map[offset as usize..(offset + vb_bytes) as usize].copy_from_slice(&vbytes);
-            copies.push((vb, offset, vb_bytes));
-            offset += vb_bytes;
-            let ibytes: Vec<u8> = i.iter().flat_map(|f| f.to_le_bytes()).collect();
-            map[offset as usize..(offset + ib_bytes) as usize].copy_from_slice(&ibytes);
-            copies.push((ib, offset, ib_bytes));
-            offset += ib_bytes;
+            jobs.push_back(Job::Buffer {
+                dst: vb,
+                data: v,
+                done: 0,
+            });
+            jobs.push_back(Job::Buffer {
+                dst: ib,
+                data: i,
+                done: 0,
+            });
             out.geometry.insert(layout, (vb, ib));
         }
-        t.copy_buffers_to_vertex_input(staging, &copies)?;
-        t.release_buffer(staging);
         Ok(out)
+    }
+
+    /// Frees the buffers (the device is idle: the caller waited).
+    pub fn release(self, t: &mut Tracker<'_>) {
+        for (vb, ib) in self.geometry.into_values() {
+            t.release_buffer(vb);
+            t.release_buffer(ib);
+        }
     }
 }

@@ -19,7 +19,6 @@ pub(crate) struct Slot {
     pub cb: vk::CommandBuffer,
     pub fence: vk::Fence,
     pub frame_ubo: vk::Buffer,
-    pub set0: vk::DescriptorSet,
     pub timestamps: Option<vk::QueryPool>,
     /// Pass-local sets, reset when this slot's fence has been waited.
     pub transient: vk::DescriptorPool,
@@ -49,12 +48,7 @@ pub(crate) struct Slots {
 }
 
 impl Slots {
-    pub fn new(
-        t: &mut Tracker<'_>,
-        pool: vk::DescriptorPool,
-        frame_set_layout: vk::DescriptorSetLayout,
-        materials: vk::Buffer,
-    ) -> Result<Slots, GpuError> {
+    pub fn new(t: &mut Tracker<'_>) -> Result<Slots, GpuError> {
         let mut slots = Vec::with_capacity(FRAMES_IN_FLIGHT);
         for _ in 0..FRAMES_IN_FLIGHT {
             let cb = t.command_buffer()?;
@@ -65,7 +59,6 @@ impl Slots {
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
                 MemoryLocation::CpuToGpu,
             )?;
-            let set0 = t.allocate_set(pool, frame_set_layout)?;
             let timestamps = t.timestamp_pool(MAX_QUERIES)?;
             let transient = t.descriptor_pool(
                 TRANSIENT_SETS,
@@ -84,7 +77,6 @@ impl Slots {
                 cb,
                 fence,
                 frame_ubo,
-                set0,
                 timestamps,
                 transient,
                 gizmos: None,
@@ -97,18 +89,13 @@ impl Slots {
             capacity: 0,
             next: 0,
         };
-        s.grow(t, 64, materials)?;
+        s.grow(t, 64)?;
         Ok(s)
     }
 
-    /// (Re)creates the ring with room for `capacity` draws per slot and rewrites every set 0.
-    /// Waits for the GPU first (the old ring may be in use).
-    pub fn grow(
-        &mut self,
-        t: &mut Tracker<'_>,
-        capacity: u32,
-        materials: vk::Buffer,
-    ) -> Result<(), GpuError> {
+    /// (Re)creates the ring with room for `capacity` draws per slot (the caller rewrites the
+    /// sets that bind it). Waits for the GPU first (the old ring may be in use).
+    pub fn grow(&mut self, t: &mut Tracker<'_>, capacity: u32) -> Result<(), GpuError> {
         t.ctx.wait_idle()?;
         if self.ring != vk::Buffer::null() {
             t.release_buffer(self.ring);
@@ -121,9 +108,15 @@ impl Slots {
         )?;
         self.ring = ring;
         self.capacity = capacity;
-        for slot in &self.slots {
+        Ok(())
+    }
+
+    /// Points the set 0 of frame slot `i` (one per slot: `sets[i]`) at its frame constants,
+    /// the ring and `materials`. The sets are not in use (fresh, or the device is idle).
+    pub fn write_set0(&self, t: &Tracker<'_>, sets: &[vk::DescriptorSet], materials: vk::Buffer) {
+        for (slot, set) in self.slots.iter().zip(sets) {
             t.write_buffers(
-                slot.set0,
+                *set,
                 &[
                     (
                         0,
@@ -131,7 +124,12 @@ impl Slots {
                         slot.frame_ubo,
                         FRAME_UBO_BYTES,
                     ),
-                    (1, vk::DescriptorType::STORAGE_BUFFER, ring, vk::WHOLE_SIZE),
+                    (
+                        1,
+                        vk::DescriptorType::STORAGE_BUFFER,
+                        self.ring,
+                        vk::WHOLE_SIZE,
+                    ),
                     (
                         2,
                         vk::DescriptorType::STORAGE_BUFFER,
@@ -141,7 +139,6 @@ impl Slots {
                 ],
             );
         }
-        Ok(())
     }
 
     /// Writes this slot's gizmo vertices (`bytes`); returns the buffer.

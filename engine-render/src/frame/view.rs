@@ -46,6 +46,11 @@ pub struct FrameStats {
     pub cpu_ms: f64,
     /// CPU time of the frame graph's compilation (derivation of barriers, store ops, culling).
     pub graph_ms: f64,
+    /// Bytes of streamed uploads this frame recorded (at most the profile's budget, plus one
+    /// texture row).
+    pub uploaded_bytes: u64,
+    /// Scenes drawn (those of the frame's world whose uploads are done).
+    pub scenes_drawn: u32,
     pub memory: MemoryReport,
 }
 

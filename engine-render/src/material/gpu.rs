@@ -8,13 +8,13 @@ use std::collections::HashMap;
 use ash::vk;
 use bytemuck::{Pod, Zeroable};
 use engine_core::math::Mat3;
-use engine_core::scene::{AlphaMode, ColorSpace, Material, Primitive, SceneAsset};
+use engine_core::scene::{AlphaMode, Material, Primitive, SceneAsset};
 use gpu_allocator::MemoryLocation;
 
 use super::kind::{KindId, MaterialRegistry, Queue};
 use super::variant::{Keyword, Keywords};
 use crate::vk::descriptor::{texture_bindings, SetEntry};
-use crate::vk::image::{upload, GpuTexture};
+use crate::vk::image::GpuTexture;
 use crate::vk::{GpuError, Tracker};
 
 /// The parameter block of a material (`MaterialData` in shaders/common/scene.wgsl).
@@ -135,7 +135,7 @@ pub(crate) struct MaterialGpu {
     pub kind: KindId,
     pub queue: Queue,
     pub double_sided: bool,
-    fingerprint: Fingerprint,
+    pub(crate) fingerprint: Fingerprint,
 }
 
 /// Why a material edit was refused.
@@ -147,20 +147,108 @@ pub enum MaterialEditError {
     ChangesVariant(usize),
 }
 
+/// The descriptor-set and pipeline layouts every scene shares (pipelines are made against
+/// them, so a pipeline serves every scene).
+pub(crate) struct Layouts {
+    /// Set 0: frame constants, draw ring, materials.
+    pub frame_set: vk::DescriptorSetLayout,
+    /// Pipeline layouts by texture mask: set 0 is the frame set; set 1, when the mask is
+    /// non-zero, holds exactly those textures.
+    pub by_mask: HashMap<u8, (Option<vk::DescriptorSetLayout>, vk::PipelineLayout)>,
+}
+
+impl Layouts {
+    pub fn new(t: &mut Tracker<'_>) -> Result<Layouts, GpuError> {
+        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
+        let binding = |b: u32, ty| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(stages)
+        };
+        let frame_set = t.set_layout(&[
+            binding(0, vk::DescriptorType::UNIFORM_BUFFER),
+            binding(1, vk::DescriptorType::STORAGE_BUFFER),
+            binding(2, vk::DescriptorType::STORAGE_BUFFER),
+        ])?;
+        let set_layouts = [frame_set];
+        let frame_layout =
+            t.layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts))?;
+        Ok(Layouts {
+            frame_set,
+            by_mask: HashMap::from([(0u8, (None, frame_layout))]),
+        })
+    }
+
+    /// The pipeline layout (and set-1 layout) of a texture mask, made on first use.
+    pub fn layout_for(
+        &mut self,
+        t: &mut Tracker<'_>,
+        mask: u8,
+    ) -> Result<(Option<vk::DescriptorSetLayout>, vk::PipelineLayout), GpuError> {
+        if let Some(l) = self.by_mask.get(&mask) {
+            return Ok(*l);
+        }
+        let bindings: Vec<_> = (0..3u32)
+            .filter(|i| mask & (1 << i) != 0)
+            .flat_map(|i| texture_bindings(2 * i))
+            .collect();
+        let set_layout = t.set_layout(&bindings)?;
+        let set_layouts = [self.frame_set, set_layout];
+        let layout =
+            t.layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts))?;
+        self.by_mask.insert(mask, (Some(set_layout), layout));
+        Ok((Some(set_layout), layout))
+    }
+}
+
+/// The materials a scene draws, prepared on the CPU: one record per material of the asset (and
+/// the default material, last) and the parameter blocks of the drawn ones, in slot order.
+pub(crate) fn prepare_materials(
+    asset: &SceneAsset,
+    used: &[(usize, usize)],
+    kinds: &MaterialRegistry,
+) -> (Vec<MaterialGpu>, Vec<MaterialData>) {
+    let default_material = Material::default();
+    let material_at = |i: usize| asset.materials.get(i).unwrap_or(&default_material);
+    let count = asset.materials.len() + 1;
+    let mut slot = vec![None; count];
+    let mut next = 0u32;
+    for &(m, i) in used {
+        let mi = Materials::index_of(asset, &asset.meshes[m].primitives[i]);
+        if slot[mi].is_none() {
+            slot[mi] = Some(next);
+            next += 1;
+        }
+    }
+    let mut list = Vec::with_capacity(count);
+    let mut blocks = vec![MaterialData::zeroed(); next as usize];
+    for (i, s) in slot.into_iter().enumerate() {
+        let m = material_at(i);
+        let kind = kinds.kind_of(m).unwrap_or(MaterialRegistry::ERROR);
+        if let Some(s) = s {
+            blocks[s as usize] = kinds.get(kind).parameters(m);
+        }
+        list.push(MaterialGpu {
+            slot: s,
+            kind,
+            queue: kinds.get(kind).queue(m),
+            double_sided: m.double_sided,
+            fingerprint: fingerprint(kinds, m),
+        });
+    }
+    (list, blocks)
+}
+
 /// The materials of one scene on the GPU.
 pub(crate) struct Materials {
     pub list: Vec<MaterialGpu>,
     pub buffer: vk::Buffer,
     pub bytes_written: u64,
     reported: u64,
-    /// Set 0's layout (frame constants, draw ring, materials).
-    pub frame_set_layout: vk::DescriptorSetLayout,
-    /// Pipeline layouts by texture mask: set 0 is the frame set; set 1, when the mask is
-    /// non-zero, holds exactly those textures.
-    pub layouts: HashMap<u8, (Option<vk::DescriptorSetLayout>, vk::PipelineLayout)>,
     pub sets: HashMap<(usize, u8), vk::DescriptorSet>,
     pub textures: HashMap<usize, GpuTexture>,
-    max_texture_size: u32,
 }
 
 impl Materials {
@@ -171,77 +259,27 @@ impl Materials {
             .unwrap_or(asset.materials.len())
     }
 
-    /// Writes the parameter blocks of the materials `used` primitives draw into one
-    /// host-visible buffer, in the order first drawn.
+    /// The parameter blocks in one host-visible buffer (written once here).
     pub fn new(
         t: &mut Tracker<'_>,
-        asset: &SceneAsset,
-        used: &[(usize, usize)],
-        kinds: &MaterialRegistry,
-        max_texture_size: u32,
+        list: Vec<MaterialGpu>,
+        blocks: &[MaterialData],
     ) -> Result<Materials, GpuError> {
-        let stages = vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT;
-        let binding = |b: u32, ty| {
-            vk::DescriptorSetLayoutBinding::default()
-                .binding(b)
-                .descriptor_type(ty)
-                .descriptor_count(1)
-                .stage_flags(stages)
-        };
-        let frame_set_layout = t.set_layout(&[
-            binding(0, vk::DescriptorType::UNIFORM_BUFFER),
-            binding(1, vk::DescriptorType::STORAGE_BUFFER),
-            binding(2, vk::DescriptorType::STORAGE_BUFFER),
-        ])?;
-        let set_layouts = [frame_set_layout];
-        let frame_layout =
-            t.layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts))?;
-        let default_material = Material::default();
-        let material_at = |i: usize| asset.materials.get(i).unwrap_or(&default_material);
-        let count = asset.materials.len() + 1;
-        let mut slot = vec![None; count];
-        let mut next = 0u32;
-        for &(m, i) in used {
-            let mi = Self::index_of(asset, &asset.meshes[m].primitives[i]);
-            if slot[mi].is_none() {
-                slot[mi] = Some(next);
-                next += 1;
-            }
-        }
         let (buffer, mem) = t.buffer(
             "materials",
-            MATERIAL_BYTES * next.max(1) as u64,
+            MATERIAL_BYTES * blocks.len().max(1) as u64,
             vk::BufferUsageFlags::STORAGE_BUFFER,
             MemoryLocation::CpuToGpu,
         )?;
-        let mut list = Vec::with_capacity(count);
-        let mut blocks = vec![MaterialData::zeroed(); next as usize];
-        for (i, s) in slot.into_iter().enumerate() {
-            let m = material_at(i);
-            let kind = kinds.kind_of(m).unwrap_or(MaterialRegistry::ERROR);
-            if let Some(s) = s {
-                blocks[s as usize] = kinds.get(kind).parameters(m);
-            }
-            list.push(MaterialGpu {
-                slot: s,
-                kind,
-                queue: kinds.get(kind).queue(m),
-                double_sided: m.double_sided,
-                fingerprint: fingerprint(kinds, m),
-            });
-        }
-        let bytes: &[u8] = bytemuck::cast_slice(&blocks);
+        let bytes: &[u8] = bytemuck::cast_slice(blocks);
         t.mapped(mem)?[..bytes.len()].copy_from_slice(bytes);
         Ok(Materials {
             list,
             buffer,
             bytes_written: bytes.len() as u64,
             reported: 0,
-            frame_set_layout,
-            layouts: HashMap::from([(0u8, (None, frame_layout))]),
             sets: HashMap::new(),
             textures: HashMap::new(),
-            max_texture_size,
         })
     }
 
@@ -287,69 +325,25 @@ impl Materials {
         Ok(())
     }
 
-    /// The pipeline layout (and set-1 layout) of a texture mask, made on first use.
-    pub fn layout_for(
+    /// The set-1 descriptor set of material `mi` for `mask`, from its textures (`refs`: the
+    /// texture index of the base, normal and mask slot), every binding written (lavapipe 22.3
+    /// crashes on bound sets with unwritten bindings, even unused ones).
+    pub fn make_set(
         &mut self,
         t: &mut Tracker<'_>,
-        mask: u8,
-    ) -> Result<(Option<vk::DescriptorSetLayout>, vk::PipelineLayout), GpuError> {
-        if let Some(l) = self.layouts.get(&mask) {
-            return Ok(*l);
-        }
-        let bindings: Vec<_> = (0..3u32)
-            .filter(|i| mask & (1 << i) != 0)
-            .flat_map(|i| texture_bindings(2 * i))
-            .collect();
-        let set_layout = t.set_layout(&bindings)?;
-        let set_layouts = [self.frame_set_layout, set_layout];
-        let layout =
-            t.layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts))?;
-        self.layouts.insert(mask, (Some(set_layout), layout));
-        Ok((Some(set_layout), layout))
-    }
-
-    /// The set-1 descriptor set of material `mi`'s textures that `mask` selects, uploading
-    /// them on first use (every binding is written: lavapipe 22.3 crashes on bound sets with
-    /// unwritten bindings, even unused ones).
-    pub fn material_set(
-        &mut self,
-        t: &mut Tracker<'_>,
+        layouts: &mut Layouts,
         pool: vk::DescriptorPool,
-        asset: &SceneAsset,
         mi: usize,
         mask: u8,
+        refs: [Option<usize>; 3],
     ) -> Result<vk::DescriptorSet, GpuError> {
-        if let Some(s) = self.sets.get(&(mi, mask)) {
-            return Ok(*s);
-        }
-        let default_material = Material::default();
-        let m = asset.materials.get(mi).unwrap_or(&default_material);
-        let refs = [m.base_texture, m.normal_texture, m.mask_texture];
         let mut entries = Vec::new();
         for (slot, r) in refs.iter().enumerate() {
             if mask & (1 << slot) == 0 {
                 continue;
             }
-            let Some(r) = r else { continue };
-            let Some(tex) = asset.textures.get(r.texture) else {
+            let Some(gpu) = r.and_then(|r| self.textures.get(&r)) else {
                 continue;
-            };
-            let Some(image) = asset.images.get(tex.image) else {
-                continue;
-            };
-            let gpu = match self.textures.get(&r.texture) {
-                Some(g) => *g,
-                None => {
-                    let g = upload(
-                        t,
-                        image,
-                        tex.color_space == ColorSpace::Srgb,
-                        &tex.sampler,
-                        self.max_texture_size,
-                    )?;
-                    self.textures.insert(r.texture, g);
-                    g
-                }
             };
             let b = 2 * slot as u32;
             entries.push((
@@ -358,10 +352,19 @@ impl Materials {
             ));
             entries.push((b + 1, SetEntry::Sampler(gpu.sampler)));
         }
-        let (set_layout, _) = self.layout_for(t, mask)?;
+        let (set_layout, _) = layouts.layout_for(t, mask)?;
         let set = t.allocate_set(pool, set_layout.expect("mask is non-zero"))?;
         t.write_set(set, &entries);
         self.sets.insert((mi, mask), set);
         Ok(set)
+    }
+
+    /// Frees the buffer and textures (the device is idle: the caller waited).
+    pub fn release(self, t: &mut Tracker<'_>) {
+        t.release_buffer(self.buffer);
+        for tex in self.textures.into_values() {
+            t.release_image(tex.image, tex.view, true);
+            t.release_sampler(tex.sampler);
+        }
     }
 }

@@ -42,6 +42,9 @@ pub struct RenderConfig {
     /// not listed takes its first value. Empty until the shadow work adds PCF size, cascade
     /// blend and shadow-mask mode.
     pub shader_globals: Vec<(&'static str, &'static str)>,
+    /// Bytes a frame may upload for streamed scenes (geometry and texture pixels), through a
+    /// staging ring of this size per frame in flight.
+    pub upload_budget: u64,
 }
 
 impl Default for RenderConfig {
@@ -51,6 +54,7 @@ impl Default for RenderConfig {
             hdr_format: HdrFormat::Rgba16Float,
             max_texture_size: 8192,
             shader_globals: Vec::new(),
+            upload_budget: 8 << 20,
         }
     }
 }

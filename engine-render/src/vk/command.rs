@@ -461,6 +461,11 @@ impl<'r> Recorder<'r> {
         };
     }
 
+    /// Records staged upload chunks (before the passes that read what they fill).
+    pub(crate) fn uploads(&mut self, staging: vk::Buffer, chunks: &[super::upload::Recorded]) {
+        super::upload::record(&self.t.ctx.device, self.cb, staging, chunks);
+    }
+
     /// Makes copies visible to the host (before it maps the readback buffers).
     pub(crate) fn copies_to_host(&mut self) {
         let b = [vk::MemoryBarrier2::default()

@@ -117,6 +117,18 @@ impl Tracker<'_> {
         unsafe { self.ctx.device.update_descriptor_sets(&writes, &[]) };
     }
 
+    /// Destroys a pool of this tracker and its sets. The caller guarantees no pending command
+    /// buffer uses them.
+    pub fn release_pool(&mut self, pool: vk::DescriptorPool) {
+        let Some(pos) = self.pools.iter().position(|p| *p == pool) else {
+            return;
+        };
+        self.pools.swap_remove(pos);
+        // SAFETY: created by this tracker and removed from its list, so destroyed once; no
+        // pending use (caller's guarantee).
+        unsafe { self.ctx.device.destroy_descriptor_pool(pool, None) };
+    }
+
     /// Returns every set of `pool` to it. The caller guarantees no pending command buffer uses
     /// them (the frame slot's fence was waited).
     pub fn reset_pool(&self, pool: vk::DescriptorPool) -> Result<(), GpuError> {

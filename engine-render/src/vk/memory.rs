@@ -76,39 +76,4 @@ impl Tracker<'_> {
         unsafe { self.ctx.device.destroy_buffer(buffer, None) };
         self.free_bound(raw);
     }
-
-    /// Copies ranges of `staging` (offset, size) to the start of each destination buffer and
-    /// makes them visible to vertex input; waits for completion.
-    pub fn copy_buffers_to_vertex_input(
-        &mut self,
-        staging: vk::Buffer,
-        copies: &[(vk::Buffer, u64, u64)],
-    ) -> Result<(), GpuError> {
-        self.run_once(|d, cb| {
-            // SAFETY: `cb` is fresh and recorded once; the staging buffer holds every range
-            // copied; the barrier makes the copies visible to vertex input before any later
-            // draw.
-            unsafe {
-                for (dst, src_offset, size) in copies {
-                    let region = [vk::BufferCopy {
-                        src_offset: *src_offset,
-                        dst_offset: 0,
-                        size: *size,
-                    }];
-                    d.cmd_copy_buffer(cb, staging, *dst, &region);
-                }
-                let barrier = [vk::MemoryBarrier2::default()
-                    .src_stage_mask(vk::PipelineStageFlags2::COPY)
-                    .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-                    .dst_stage_mask(vk::PipelineStageFlags2::VERTEX_INPUT)
-                    .dst_access_mask(
-                        vk::AccessFlags2::VERTEX_ATTRIBUTE_READ | vk::AccessFlags2::INDEX_READ,
-                    )];
-                d.cmd_pipeline_barrier2(
-                    cb,
-                    &vk::DependencyInfo::default().memory_barriers(&barrier),
-                );
-            }
-        })
-    }
 }

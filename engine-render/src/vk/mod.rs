@@ -25,6 +25,7 @@ pub(crate) mod pipeline;
 pub(crate) mod readback;
 pub(crate) mod swapchain;
 mod tracker;
+pub(crate) mod upload;
 
 pub use command::{FullscreenPipeline, Recorder};
 pub use conv::decode_b10g11r11;

@@ -100,6 +100,16 @@ impl<'a> Tracker<'a> {
             .map_or(0, |m| m.size())
     }
 
+    /// Destroys a sampler of this tracker. The caller guarantees no pending GPU use.
+    pub fn release_sampler(&mut self, sampler: vk::Sampler) {
+        let Some(pos) = self.samplers.iter().position(|s| *s == sampler) else {
+            return;
+        };
+        self.samplers.swap_remove(pos);
+        // SAFETY: created by this tracker and removed from its list, so destroyed once.
+        unsafe { self.ctx.device.destroy_sampler(sampler, None) };
+    }
+
     /// The memory index of a buffer made by [`Self::buffer`] (for [`Self::mapped`]).
     pub fn memory_of(&self, buffer: vk::Buffer) -> Option<usize> {
         self.bound.get(&ash::vk::Handle::as_raw(buffer)).copied()

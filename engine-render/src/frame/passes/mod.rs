@@ -13,24 +13,27 @@ use ash::vk;
 use super::draw_list::Batch;
 use crate::vk::Recorder;
 
-/// Set 0 of the scene shaders and the pipeline layout it is bound with.
+/// The pipeline layout set 0 of the scene shaders is bound with (each batch carries its
+/// scene's set 0).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SceneSet {
-    pub set0: vk::DescriptorSet,
     pub layout: vk::PipelineLayout,
 }
 
 /// Draws `batches` (one queue's, in order), binding only what changes between them.
 pub(crate) fn draw_batches(rec: &mut Recorder<'_>, batches: &[Batch], scene: SceneSet) {
-    if batches.is_empty() {
-        return;
-    }
-    rec.bind_sets(scene.layout, 0, &[scene.set0]);
+    let mut set0 = None;
     let mut pipeline = vk::Pipeline::null();
     let mut set = None;
     let mut geometry = None;
     let mut state = None;
     for b in batches {
+        if set0 != Some(b.set0) {
+            rec.bind_sets(scene.layout, 0, &[b.set0]);
+            set0 = Some(b.set0);
+            // Binding set 0 disturbs set 1.
+            set = None;
+        }
         if pipeline != b.pipeline {
             rec.bind_pipeline(b.pipeline);
             pipeline = b.pipeline;

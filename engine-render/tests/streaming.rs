@@ -1,0 +1,257 @@
+//! Several scenes in one renderer, streamed in under a per-frame upload budget and unloaded:
+//! the work of every frame stays within the budget (counted in bytes, not timed), the picture
+//! once everything has arrived is byte-identical to the same scenes added at once, and removing
+//! a scene returns the memory report to where it was and takes the scene out of the picture.
+
+use engine_core::math::{Mat4, Vec3, Vec4};
+use engine_core::procedural::{cuboid, ground, uv_sphere, SceneBuilder};
+use engine_core::scene::{Image, Material, SceneAsset, TextureUse};
+use engine_render::camera::CameraSetup;
+use engine_render::profile::{Profile, RenderConfig};
+use engine_render::vk::{ContextOptions, GpuContext};
+use engine_render::{prepare_scene, FrameSettings, Renderer, SceneId, WorldScene};
+
+/// The pc configuration with a small upload budget, so that scenes take several frames.
+struct Trickle;
+
+const BUDGET: u64 = 64 * 1024;
+
+impl Profile for Trickle {
+    fn name(&self) -> &'static str {
+        "trickle"
+    }
+    fn config(&self) -> RenderConfig {
+        RenderConfig {
+            upload_budget: BUDGET,
+            ..RenderConfig::default()
+        }
+    }
+}
+
+/// Three scenes side by side: a textured ground, a grid of boxes, spheres.
+fn scenes() -> Vec<SceneAsset> {
+    let mut out = Vec::new();
+    let mut b = SceneBuilder::new("ground");
+    // Not uniform: a row copied to the wrong place shows (stripes by row and column).
+    let (w, h) = (300u32, 200u32);
+    let pixels = (0..h)
+        .flat_map(|y| {
+            (0..w).flat_map(move |x| {
+                [
+                    (x % 256) as u8,
+                    (y * 5 % 256) as u8,
+                    ((x + y) % 7 * 30) as u8,
+                    255,
+                ]
+            })
+        })
+        .collect();
+    let tex = b.texture(
+        Image {
+            source: "stripes".into(),
+            width: w,
+            height: h,
+            pixels,
+        },
+        TextureUse::BaseColor,
+    );
+    let m = b.material(Material {
+        base_color: Vec4::ONE,
+        base_texture: Some(tex),
+        ..Default::default()
+    });
+    let g = b.mesh(ground(12.0), Some(m));
+    b.node(Some(g), Mat4::IDENTITY);
+    out.push(b.build());
+    let mut b = SceneBuilder::new("boxes");
+    let m = b.material(Material {
+        base_color: Vec4::new(0.2, 0.5, 0.9, 1.0),
+        ..Default::default()
+    });
+    let c = b.mesh(cuboid(Vec3::splat(0.3)), Some(m));
+    for i in 0..5 {
+        for j in 0..5 {
+            let p = Vec3::new(i as f32 - 2.0, 0.3, j as f32 - 2.0);
+            b.node(Some(c), Mat4::from_translation(p));
+        }
+    }
+    out.push(b.build());
+    let mut b = SceneBuilder::new("spheres");
+    let m = b.material(Material {
+        base_color: Vec4::new(0.9, 0.8, 0.3, 1.0),
+        metallic: 1.0,
+        roughness: 0.3,
+        ..Default::default()
+    });
+    let s = b.mesh(uv_sphere(0.5, 64, 32), Some(m));
+    for k in 0..3 {
+        let p = Vec3::new(k as f32 * 1.5 - 1.5, 1.5, -1.0);
+        b.node(Some(s), Mat4::from_translation(p));
+    }
+    out.push(b.build());
+    out
+}
+
+fn camera() -> CameraSetup {
+    let eye = Vec3::new(0.0, 6.0, 8.0);
+    CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
+        proj: CameraSetup::vulkan_perspective(0.8, 1.5, 0.1, 100.0),
+        position: eye,
+    }
+}
+
+fn settings() -> FrameSettings {
+    FrameSettings {
+        width: 96,
+        height: 64,
+        ..Default::default()
+    }
+}
+
+fn world<'a>(assets: &'a [SceneAsset], ids: &[SceneId]) -> Vec<WorldScene<'a>> {
+    assets
+        .iter()
+        .zip(ids)
+        .map(|(a, id)| WorldScene {
+            id: *id,
+            asset: a,
+            scene: a.main_scene().unwrap(),
+        })
+        .collect()
+}
+
+#[test]
+fn streamed_scenes_stay_in_budget_and_end_identical_to_synchronous_ones() {
+    let assets = scenes();
+    let ctx = GpuContext::new(&ContextOptions {
+        validation: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let messages = ctx.validation_messages();
+
+    // All three at once.
+    let mut sync = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
+    let ids: Vec<SceneId> = assets
+        .iter()
+        .map(|a| sync.add_scene(a, a.main_scene().unwrap()).unwrap())
+        .collect();
+    let want = sync
+        .render_world(&world(&assets, &ids), &camera(), &settings())
+        .unwrap();
+    assert_eq!(want.stats.scenes_drawn, 3);
+    assert_eq!(want.stats.uploaded_bytes, 0, "nothing streamed");
+
+    // Streamed: prepared without the GPU (as a worker thread would), then added.
+    let mut streamed = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
+    let empty = streamed
+        .render_world(&[], &camera(), &settings())
+        .unwrap()
+        .stats
+        .memory;
+    let mut total = 0;
+    let ids: Vec<SceneId> = assets
+        .iter()
+        .map(|a| {
+            let p = prepare_scene(
+                a,
+                a.main_scene().unwrap(),
+                streamed.config(),
+                streamed.kinds(),
+            )
+            .unwrap();
+            total += p.upload_bytes();
+            streamed.add_prepared(p, true).unwrap()
+        })
+        .collect();
+    assert!(
+        total > 4 * BUDGET,
+        "the scenes need several frames: {total} bytes"
+    );
+    let mut frames = 0;
+    let mut uploaded = 0;
+    let mut drawn_before_all = false;
+    loop {
+        let f = streamed
+            .render_world(&world(&assets, &ids), &camera(), &settings())
+            .unwrap();
+        frames += 1;
+        // The budget, plus at most one texture row (300 px) when a row does not fit.
+        assert!(
+            f.stats.uploaded_bytes <= BUDGET + 300 * 4,
+            "frame {frames}: {} bytes",
+            f.stats.uploaded_bytes
+        );
+        uploaded += f.stats.uploaded_bytes;
+        if f.stats.scenes_drawn > 0 && f.stats.scenes_drawn < 3 {
+            drawn_before_all = true;
+        }
+        if ids.iter().all(|id| streamed.is_ready(*id)) {
+            assert_eq!(f.stats.scenes_drawn, 3);
+            assert_eq!(
+                f.ldr.pixels, want.ldr.pixels,
+                "same bytes as the synchronous frame"
+            );
+            break;
+        }
+        assert!(frames < 1000, "streaming never finished");
+    }
+    assert_eq!(uploaded, total, "every byte once");
+    assert!(frames as u64 >= total / (BUDGET + 1200));
+    assert!(drawn_before_all, "scenes appear as they arrive");
+    assert_eq!(streamed.pending_upload_bytes(), 0);
+
+    // Unload the boxes: the picture is the other two scenes' (drawn by a renderer that never
+    // had the boxes), and the memory returns once the last scene goes.
+    assert!(streamed.remove_scene(ids[1]));
+    assert!(!streamed.remove_scene(ids[1]), "removed once");
+    let two = streamed
+        .render_world(
+            &[world(&assets, &ids)[0], world(&assets, &ids)[2]],
+            &camera(),
+            &settings(),
+        )
+        .unwrap();
+    let mut other = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
+    let a = other
+        .add_scene(&assets[0], assets[0].main_scene().unwrap())
+        .unwrap();
+    let c = other
+        .add_scene(&assets[2], assets[2].main_scene().unwrap())
+        .unwrap();
+    let reference = other
+        .render_world(
+            &[
+                WorldScene {
+                    id: a,
+                    asset: &assets[0],
+                    scene: assets[0].main_scene().unwrap(),
+                },
+                WorldScene {
+                    id: c,
+                    asset: &assets[2],
+                    scene: assets[2].main_scene().unwrap(),
+                },
+            ],
+            &camera(),
+            &settings(),
+        )
+        .unwrap();
+    assert_eq!(two.ldr.pixels, reference.ldr.pixels);
+    assert!(streamed.remove_scene(ids[0]));
+    assert!(streamed.remove_scene(ids[2]));
+    // A few frames for the staging ring to be freed once no frame in flight uses it.
+    let mut last = None;
+    for _ in 0..4 {
+        last = Some(streamed.render_world(&[], &camera(), &settings()).unwrap());
+    }
+    assert_eq!(
+        last.unwrap().stats.memory,
+        empty,
+        "back to the empty renderer's memory"
+    );
+    drop((sync, streamed, other));
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}

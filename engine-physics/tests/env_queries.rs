@@ -144,6 +144,12 @@ fn check_closest_independently(env: &EnvironmentQueries, p: Vec3) -> Result<(), 
     prop_assert!(off <= tol, "{q:?} is {off} off its triangle");
     prop_assert!((len(r) - h.distance as f64).abs() <= tol);
     let edge = |k: usize| sub(t[(k + 1) % 3], t[k]);
+    // f32 barycentrics lose accuracy in proportion to how thin the triangle is: the position
+    // of the foot within the plane is good to `tol` times (longest edge)² / (2 · area).
+    let longest = (0..3).map(|k| len(edge(k))).fold(0.0, f64::max);
+    let twice_area = len(cross(edge(0), sub(t[2], t[0])));
+    let thin = (longest * longest / twice_area.max(1e-30)).max(1.0);
+    let tol = tol * thin;
     match h.feature {
         Feature::Face => {
             let n = cross(edge(0), sub(t[2], t[0]));

@@ -214,7 +214,14 @@ fn check_ray_independently(
             let q = add(oo, mul(dd, h.t as f64));
             let n = cross(sub(t[1], t[0]), sub(t[2], t[0]));
             let off = dot(sub(q, t[0]), n) / len(n);
-            let scale = scale + t.iter().map(|v| len(*v)).fold(0.0, f64::max);
+            // f32 t: the error grows as the ray grazes the plane (1 / |cos|) and as the
+            // triangle thins ((longest edge)² / (2 · area)).
+            let grazing = 1.0 / (dot(dd, n).abs() / len(n)).max(1e-3);
+            let longest = (0..3)
+                .map(|k| len(sub(t[(k + 1) % 3], t[k])))
+                .fold(0.0, f64::max);
+            let thin = (longest * longest / len(n).max(1e-30)).max(1.0);
+            let scale = (scale + t.iter().map(|v| len(*v)).fold(0.0, f64::max)) * grazing * thin;
             prop_assert!(off.abs() <= 1e-6 * scale, "hit {off} off its plane");
             let outside = tri_dist(q, t);
             prop_assert!(

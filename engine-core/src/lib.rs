@@ -23,9 +23,11 @@ pub mod error;
 pub mod gltf;
 pub mod guid;
 pub mod image;
+pub mod level;
 pub mod math;
 pub mod procedural;
 pub mod scene;
+pub mod streaming;
 pub mod summary;
 
 pub use error::{ImportError, ImportWarning};

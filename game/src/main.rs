@@ -5,9 +5,11 @@ mod ik_demo;
 mod inspect;
 mod player_demo;
 mod render;
+mod stream_demo;
 mod surfaces;
 mod view;
 mod vignette;
+mod world;
 
 use std::process::ExitCode;
 
@@ -126,6 +128,45 @@ enum Command {
         #[arg(long)]
         sky: bool,
     },
+    /// Check a multi-scene level: every scene loads, volumes name real scenes, references find
+    /// their targets, no GUID is in two scenes (docs/level-format.md). Exit 1 on a problem.
+    CheckLevel {
+        /// The level manifest (level.json).
+        manifest: std::path::PathBuf,
+    },
+    /// Walk a camera through a multi-scene level headless while scenes stream in and out:
+    /// frames, frames.csv and timeline.png in --out.
+    StreamDemo {
+        /// The level manifest (level.json).
+        manifest: std::path::PathBuf,
+        /// Folder for the output (created if missing).
+        #[arg(long)]
+        out: std::path::PathBuf,
+        /// Frames to draw.
+        #[arg(long, default_value_t = 240)]
+        frames: u32,
+        /// Write a picture every this many frames.
+        #[arg(long, default_value_t = 30)]
+        every: u32,
+        /// Frame size WxH.
+        #[arg(long, value_parser = render::parse_size, default_value = "320x180")]
+        size: (u32, u32),
+        /// Platform profile: pc or switch.
+        #[arg(long, default_value = "pc")]
+        profile: String,
+        /// Enable the Vulkan validation layer (fails on any message).
+        #[arg(long)]
+        validation: bool,
+    },
+    /// Time streaming scenes of 10k, 100k and 1M triangles in, by stage (build with --release).
+    StreamBench {
+        /// Platform profile: pc or switch.
+        #[arg(long, default_value = "pc")]
+        profile: String,
+        /// Runs per size (the table gives medians).
+        #[arg(long, default_value_t = 3)]
+        runs: u32,
+    },
     /// Plot the sphere player walking round a box planet (trajectory.png).
     PlayerDemo {
         /// Folder for trajectory.png (created if missing).
@@ -224,6 +265,25 @@ fn main() -> ExitCode {
             pause_at,
             stats: stats.as_deref(),
             sky,
+        }),
+        Command::CheckLevel { manifest } => stream_demo::check(&manifest),
+        Command::StreamBench { profile, runs } => stream_demo::bench(&profile, runs),
+        Command::StreamDemo {
+            manifest,
+            out,
+            frames,
+            every,
+            size,
+            profile,
+            validation,
+        } => stream_demo::run(stream_demo::DemoArgs {
+            manifest: &manifest,
+            out: &out,
+            frames,
+            every,
+            size,
+            profile: &profile,
+            validation,
         }),
         Command::PlayerDemo { out, seconds } => player_demo::run(&out, seconds).map(|file| {
             eprintln!("wrote {}", file.display());

@@ -125,9 +125,10 @@ pub struct Renderer<'a> {
     /// Set 0 per frame slot for frames with no scene (gizmos), with its one-block material
     /// buffer; made when first needed.
     fallback_set0: Option<(Vec<vk::DescriptorSet>, vk::Buffer)>,
-    /// The staging ring of streamed uploads (budget × frames in flight), made when first
-    /// needed and freed once no frame in flight uses it.
-    staging: Option<(vk::Buffer, usize)>,
+    /// The staging ring of streamed uploads (per frame: the budget, or what is pending if less;
+    /// × frames in flight) and its per-frame size, made when first needed and freed once no
+    /// frame in flight uses it.
+    staging: Option<(vk::Buffer, usize, u64)>,
     /// Frames since the ring was last used.
     staging_idle: usize,
     sampler: vk::Sampler,
@@ -743,7 +744,7 @@ impl<'a> Renderer<'a> {
             // frames have started since: nothing streams, so the ring costs nothing.
             self.staging_idle += 1;
             if self.staging_idle > FRAMES_IN_FLIGHT {
-                if let Some((b, _)) = self.staging.take() {
+                if let Some((b, _, _)) = self.staging.take() {
                     let _ = self.t.ctx.wait_idle();
                     self.t.release_buffer(b);
                 }
@@ -751,17 +752,24 @@ impl<'a> Renderer<'a> {
             return Ok((Vec::new(), 0, None));
         }
         self.staging_idle = 0;
-        let budget = self.config.upload_budget.max(4096);
         if self.staging.is_none() {
+            // Per frame: the budget, or less when less is pending (a small scene does not pay
+            // for the whole budget); the ring is remade at the next burst after going idle.
+            let pending: u64 = self.pending_upload_bytes();
+            let budget = self
+                .config
+                .upload_budget
+                .max(4096)
+                .min(pending.next_power_of_two().max(64 * 1024));
             let (b, m) = self.t.buffer(
                 "upload staging ring",
                 budget * FRAMES_IN_FLIGHT as u64 + 4096,
                 vk::BufferUsageFlags::TRANSFER_SRC,
                 gpu_allocator::MemoryLocation::CpuToGpu,
             )?;
-            self.staging = Some((b, m));
+            self.staging = Some((b, m, budget));
         }
-        let (ring, mem) = self.staging.expect("made above");
+        let (ring, mem, budget) = self.staging.expect("made above");
         let base = slot as u64 * budget;
         let mut out = Vec::new();
         let mut used = 0u64;

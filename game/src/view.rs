@@ -121,6 +121,8 @@ struct Live<'a> {
 
 struct App<'a> {
     ctx: &'a GpuContext,
+    /// A multi-scene level (the path was a level.json): scenes stream around the camera.
+    world: Option<crate::world::World>,
     profile: &'a dyn Profile,
     asset: &'a SceneAsset,
     args: &'a ViewArgs<'a>,
@@ -208,13 +210,28 @@ impl App<'_> {
             read_hdr: false,
             ..Default::default()
         };
-        match live.renderer.render_to_window(
-            self.asset,
-            scene,
-            &camera,
-            &settings,
-            &mut live.target,
-        ) {
+        let result = match self.world.as_mut() {
+            Some(world) => match world.update(camera.position, Some(&mut live.renderer)) {
+                Ok(_) => {
+                    let list = world.render_list();
+                    live.renderer.render_world_to_window(
+                        &list,
+                        &camera,
+                        &settings,
+                        &mut live.target,
+                    )
+                }
+                Err(e) => return self.fail(el, e),
+            },
+            None => live.renderer.render_to_window(
+                self.asset,
+                scene,
+                &camera,
+                &settings,
+                &mut live.target,
+            ),
+        };
+        match result {
             Ok(Some(stats)) => {
                 self.report.frames_presented += 1;
                 self.cpu_ms_sum += stats.cpu_ms;
@@ -284,16 +301,17 @@ impl ApplicationHandler for App<'_> {
         let Some(scene) = self.asset.main_scene() else {
             return self.fail(el, "the file has no scene".into());
         };
-        let renderer = match Renderer::new(
-            self.ctx,
-            self.profile,
-            self.asset,
-            scene,
-            RendererOptions {
-                development: true,
-                ..Default::default()
-            },
-        ) {
+        let options = RendererOptions {
+            development: true,
+            ..Default::default()
+        };
+        let made = if self.world.is_some() {
+            // Scenes arrive through the world's streaming.
+            Renderer::empty(self.ctx, self.profile, options)
+        } else {
+            Renderer::new(self.ctx, self.profile, self.asset, scene, options)
+        };
+        let renderer = match made {
             Ok(r) => r,
             Err(e) => return self.fail(el, e.to_string()),
         };
@@ -354,7 +372,23 @@ impl ApplicationHandler for App<'_> {
 
 pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
     let profile = crate::render::profile_named(a.profile)?;
-    let asset = crate::render::load_drawable(a.scene)?;
+    // A level manifest: stream its scenes around the camera; frame the first start scene.
+    let level = if a.scene.extension().is_some_and(|e| e == "json") {
+        Some(engine_core::level::LevelManifest::load(a.scene).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    let first = match &level {
+        Some(m) => m
+            .scenes
+            .iter()
+            .find(|s| s.start)
+            .or(m.scenes.first())
+            .map(|s| m.folder.join(&s.file))
+            .ok_or("the level has no scene")?,
+        None => a.scene.to_path_buf(),
+    };
+    let asset = crate::render::load_drawable(&first)?;
     let scene = asset.main_scene().expect("checked by load_drawable");
     let event_loop =
         EventLoop::new().map_err(|e| format!("no display to open a window on: {e}"))?;
@@ -378,8 +412,19 @@ pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
     } else {
         bounds.radius().max(1e-3)
     };
+    let world = level.map(|m| {
+        let config = profile.config();
+        let workers = std::thread::available_parallelism().map_or(1, |n| n.get().clamp(1, 4));
+        crate::world::World::new(
+            m,
+            Some((config, Default::default())),
+            workers,
+            engine_core::streaming::Timing::AsSoonAsDone,
+        )
+    });
     let mut app = App {
         ctx: &ctx,
+        world,
         profile,
         asset: &asset,
         args: &a,

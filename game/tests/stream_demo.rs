@@ -17,7 +17,11 @@ fn check_level_passes_the_example_and_names_problems() {
         .arg(level())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(String::from_utf8_lossy(&out.stdout).contains("3 scenes, no problems"));
     // A copy whose hub refers to a GUID nobody has.
     let dir = std::env::temp_dir().join(format!("alone-check-level-{}", std::process::id()));
@@ -54,15 +58,37 @@ fn stream_demo_walks_through_the_level_within_budget() {
         .arg(level())
         .arg("--out")
         .arg(&out_dir)
-        .args(["--frames", "120", "--every", "60", "--size", "96x64", "--validation"])
+        .args([
+            "--frames",
+            "120",
+            "--every",
+            "60",
+            "--size",
+            "96x64",
+            "--validation",
+        ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    for f in ["frames.csv", "scenes.csv", "timeline.png", "frame_0000.png", "frame_0060.png"] {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for f in [
+        "frames.csv",
+        "scenes.csv",
+        "timeline.png",
+        "frame_0000.png",
+        "frame_0060.png",
+    ] {
         assert!(out_dir.join(f).exists(), "{f}");
     }
     let csv = std::fs::read_to_string(out_dir.join("frames.csv")).unwrap();
-    let rows: Vec<Vec<&str>> = csv.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
     assert_eq!(rows.len(), 120);
     // pc's budget: 8 MiB a frame (plus one texture row).
     for r in &rows {
@@ -77,7 +103,10 @@ fn stream_demo_walks_through_the_level_within_budget() {
         frame_of("Ready(\"west\")").expect("west loads"),
         frame_of("Unloaded(\"east\")").expect("east unloads"),
     );
-    assert!(east < west && west <= east_gone, "{east} {west} {east_gone}");
+    assert!(
+        east < west && west <= east_gone,
+        "{east} {west} {east_gone}"
+    );
     // While east is unloaded, three scenes are never drawn at once.
     let drawn: Vec<u32> = rows.iter().map(|r| r[5].parse().unwrap()).collect();
     assert!(drawn[east_gone + 1..].iter().all(|d| *d <= 2), "{drawn:?}");

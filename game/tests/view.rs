@@ -24,8 +24,11 @@ impl Drop for Xvfb {
 }
 
 fn start_xvfb() -> Xvfb {
-    // A display number no other test run uses.
-    for n in (100 + std::process::id() % 500)..1000 {
+    // A display number no other test run uses (and no other test of this run: they run in
+    // parallel threads of one process).
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let offset = NEXT.fetch_add(7, std::sync::atomic::Ordering::Relaxed);
+    for n in (100 + (std::process::id() + offset) % 500)..1000 {
         let socket = PathBuf::from(format!("/tmp/.X11-unix/X{n}"));
         if socket.exists() || Path::new(&format!("/tmp/.X{n}-lock")).exists() {
             continue;
@@ -176,4 +179,39 @@ fn view_presents_resizes_and_exits_cleanly_under_xvfb() {
         serde_json::json!([[320, 240], [400, 300]]),
         "{report}"
     );
+}
+
+#[test]
+fn view_streams_a_multi_scene_level_in_a_window() {
+    if std::env::var_os("ALONE_SKIP_WINDOW_TESTS").is_some() {
+        return;
+    }
+    let x = start_xvfb();
+    let level = concat!(env!("CARGO_MANIFEST_DIR"), "/../levels/stream/level.json");
+    let stats = std::env::temp_dir().join(format!("alone-view-level-{}.json", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_game"))
+        .args([
+            "view",
+            level,
+            "--size",
+            "160x120",
+            "--frames",
+            "20",
+            "--validation",
+            "--stats",
+        ])
+        .arg(&stats)
+        .env("DISPLAY", &x.display)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["frames_presented"], 20);
+    assert_eq!(s["validation_messages"], 0);
+    std::fs::remove_file(&stats).ok();
 }

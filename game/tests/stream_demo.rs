@@ -110,6 +110,6 @@ fn stream_demo_walks_through_the_level_within_budget() {
     // While east is unloaded, three scenes are never drawn at once.
     let drawn: Vec<u32> = rows.iter().map(|r| r[5].parse().unwrap()).collect();
     assert!(drawn[east_gone + 1..].iter().all(|d| *d <= 2), "{drawn:?}");
-    assert!(drawn.iter().any(|d| *d == 2));
+    assert!(drawn.contains(&2));
     std::fs::remove_dir_all(&out_dir).ok();
 }

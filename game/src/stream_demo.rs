@@ -279,8 +279,8 @@ fn plot(rows: &[(f64, u64, Vec<Event>)], path: &Path) -> Result<(), String> {
     c.save_png(path)
 }
 
-/// A scene of `triangles` triangles (a grid) with a 1024² texture, written as glTF + bin + PNG
-/// into `dir` under `name`.
+/// A scene of `triangles` triangles (a grid) with a 1024² PNG texture, written as one GLB
+/// (`dir/name.glb`), so that the read stage reads every byte.
 fn write_grid_scene(dir: &Path, name: &str, triangles: u32) -> Result<(), String> {
     let quads = (triangles / 2).max(1);
     let side = (quads as f32).sqrt().ceil() as u32;
@@ -329,14 +329,24 @@ fn write_grid_scene(dir: &Path, name: &str, triangles: u32) -> Result<(), String
     }
     let verts = n * n;
     let indices = count * 3;
-    std::fs::write(dir.join(format!("{name}.bin")), &bin).map_err(|e| e.to_string())?;
     let mut tex = Canvas::new(1024, 1024, [0, 0, 0]);
     for y in 0..1024 {
         for x in 0..1024 {
             tex.put(x, y, [(x / 4) as u8, (y / 4) as u8, ((x ^ y) & 255) as u8]);
         }
     }
-    tex.save_png(dir.join(format!("{name}.png")))?;
+    let png_path = dir.join(format!("{name}-texture.png"));
+    tex.save_png(&png_path)?;
+    let png = std::fs::read(&png_path).map_err(|e| e.to_string())?;
+    std::fs::remove_file(&png_path).ok();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let png_at = bin.len();
+    bin.extend_from_slice(&png);
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
     let doc = serde_json::json!({
         "asset": {"version": "2.0"},
         "scene": 0,
@@ -345,13 +355,14 @@ fn write_grid_scene(dir: &Path, name: &str, triangles: u32) -> Result<(), String
         "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}, "indices": 3, "material": 0}]}],
         "materials": [{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0.0}}],
         "textures": [{"source": 0}],
-        "images": [{"uri": format!("{name}.png")}],
-        "buffers": [{"uri": format!("{name}.bin"), "byteLength": bin.len()}],
+        "images": [{"bufferView": 4, "mimeType": "image/png"}],
+        "buffers": [{"byteLength": bin.len()}],
         "bufferViews": [
             {"buffer": 0, "byteOffset": 0, "byteLength": normals_at},
             {"buffer": 0, "byteOffset": normals_at, "byteLength": uv_at - normals_at},
             {"buffer": 0, "byteOffset": uv_at, "byteLength": idx_at - uv_at},
-            {"buffer": 0, "byteOffset": idx_at, "byteLength": bin.len() - idx_at}
+            {"buffer": 0, "byteOffset": idx_at, "byteLength": indices as usize * 4},
+            {"buffer": 0, "byteOffset": png_at, "byteLength": png.len()}
         ],
         "accessors": [
             {"bufferView": 0, "componentType": 5126, "count": verts, "type": "VEC3",
@@ -361,7 +372,8 @@ fn write_grid_scene(dir: &Path, name: &str, triangles: u32) -> Result<(), String
             {"bufferView": 3, "componentType": 5125, "count": indices, "type": "SCALAR"}
         ]
     });
-    std::fs::write(dir.join(format!("{name}.gltf")), doc.to_string()).map_err(|e| e.to_string())
+    let glb = engine_core::gltf::glb_bytes(doc.to_string().as_bytes(), &bin);
+    std::fs::write(dir.join(format!("{name}.glb")), glb).map_err(|e| e.to_string())
 }
 
 /// `game stream-bench`: time from request to drawn for scenes of 10k, 100k and 1M triangles
@@ -371,8 +383,8 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
     let profile = crate::render::profile_named(profile)?;
     let ctx = GpuContext::new(&ContextOptions::default()).map_err(|e| e.to_string())?;
     println!("Device: {}\n", ctx.device_name);
-    println!("| triangles | file MB | read ms | parse + decode ms | BVH ms | render prep ms | upload MB | upload frames | request → drawn ms | steady frame ms | worst frame ms |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| triangles | file MB | read ms | parse + decode ms | BVH ms | render prep ms | upload MB | upload frames | request → drawn ms | steady frame ms | worst frame while loading ms | worst frame while uploading ms | steady frame with the scene ms |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for triangles in [10_000u32, 100_000, 1_000_000] {
         let dir = std::env::temp_dir().join(format!(
             "alone-stream-bench-{triangles}-{}",
@@ -385,10 +397,10 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
         std::fs::copy(&hub, dir.join("hub.gltf")).map_err(|e| e.to_string())?;
         std::fs::write(
             dir.join("level.json"),
-            r#"{"scenes": [{"name": "hub", "file": "hub.gltf", "start": true}, {"name": "big", "file": "big.gltf"}]}"#,
+            r#"{"scenes": [{"name": "hub", "file": "hub.gltf", "start": true}, {"name": "big", "file": "big.glb"}]}"#,
         )
         .map_err(|e| e.to_string())?;
-        let mut results: Vec<[f64; 10]> = Vec::new();
+        let mut results: Vec<[f64; 12]> = Vec::new();
         for _ in 0..runs.max(1) {
             let manifest =
                 LevelManifest::load(&dir.join("level.json")).map_err(|e| e.to_string())?;
@@ -437,15 +449,28 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
             let steady_ms = steady[steady.len() / 2];
             let start = Instant::now();
             world.streamer.request_load("big");
-            let mut worst = 0.0f64;
+            let (mut worst_loading, mut worst) = (0.0f64, 0.0f64);
             let mut upload_frames = 0;
             loop {
+                let loading = !world.active.iter().any(|a| a.name == "big");
                 let ms = frame(&mut world, &mut renderer)?;
-                worst = worst.max(ms);
+                if loading {
+                    worst_loading = worst_loading.max(ms);
+                } else {
+                    worst = worst.max(ms);
+                }
                 if let Some(a) = world.active.iter().find(|a| a.name == "big") {
                     upload_frames += 1;
                     if a.render.is_some_and(|id| renderer.is_ready(id)) {
                         let t = start.elapsed().as_secs_f64() * 1e3;
+                        // The steady frame with the new scene in it, for comparison.
+                        let mut after = Vec::new();
+                        for _ in 0..7 {
+                            after.push(frame(&mut world, &mut renderer)?);
+                        }
+                        after.sort_by(f64::total_cmp);
+                        let after_ms = after[after.len() / 2];
+                        let a = world.active.iter().find(|a| a.name == "big").expect("active");
                         results.push([
                             a.times.bytes as f64 / 1e6,
                             a.times.read_ms,
@@ -456,7 +481,9 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
                             upload_frames as f64,
                             t,
                             steady_ms,
+                            worst_loading,
                             worst,
+                            after_ms,
                         ]);
                         break;
                     }
@@ -472,8 +499,8 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
             v[v.len() / 2]
         };
         println!(
-            "| {triangles} | {:.1} | {:.1} | {:.0} | {:.0} | {:.0} | {:.1} | {:.0} | {:.0} | {:.1} | {:.1} |",
-            med(0), med(1), med(2), med(3), med(4), med(5), med(6), med(7), med(8), med(9)
+            "| {triangles} | {:.1} | {:.1} | {:.0} | {:.0} | {:.0} | {:.1} | {:.0} | {:.0} | {:.1} | {:.1} | {:.1} | {:.1} |",
+            med(0), med(1), med(2), med(3), med(4), med(5), med(6), med(7), med(8), med(9), med(10), med(11)
         );
         std::fs::remove_dir_all(&dir).ok();
     }

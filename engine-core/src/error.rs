@@ -33,6 +33,15 @@ pub enum ImportError {
     #[error("buffer {buffer}: URI '{uri}' uses a scheme this engine does not load (only relative file paths and base64 data URIs)")]
     UnsupportedUri { buffer: usize, uri: String },
 
+    /// A relative URI that, once percent-decoded, leaves the asset root (`..`, an absolute
+    /// path, a link out of it). Nothing outside was read.
+    #[error("{what}: the path '{uri}' leaves the asset root {} (files are read only inside it)", root.display())]
+    OutsideAssetRoot {
+        what: String,
+        uri: String,
+        root: PathBuf,
+    },
+
     #[error("buffer {buffer}: the external file '{uri}' was not found (looked for {})", path.display())]
     MissingExternalFile {
         buffer: usize,

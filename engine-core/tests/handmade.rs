@@ -565,3 +565,80 @@ fn a_glb_built_from_the_specification_imports() {
     small_bin[at..at + 4].copy_from_slice(&le32(40));
     assert!(gltf::load_slice(&small_bin, None, "spec.glb").is_err());
 }
+
+/// External files are read only inside the asset root (the opened file's folder by default),
+/// checked after percent-decoding; nothing outside is read, and no message quotes a file that
+/// was not a valid asset.
+#[test]
+fn external_files_stay_inside_the_asset_root() {
+    let top = temp_dir("asset-root");
+    let level = top.join("level");
+    let shared = top.join("shared");
+    std::fs::create_dir_all(level.join("sub")).unwrap();
+    std::fs::create_dir_all(&shared).unwrap();
+    let mut bin = Bin::default();
+    let doc = base_doc(&mut bin);
+    std::fs::write(level.join("quad.bin"), &bin.data).unwrap();
+    std::fs::write(shared.join("quad.bin"), &bin.data).unwrap();
+    std::fs::write(top.join("secret.bin"), b"TOPSECRET-TOPSECRET-TOPSECRET").unwrap();
+    let with_uri = |uri: &str| {
+        let mut d = doc.clone();
+        bin.external(&mut d, &level, "quad.bin");
+        d["buffers"][0]["uri"] = json!(uri);
+        let path = level.join("t.gltf");
+        std::fs::write(&path, serde_json::to_vec(&d).unwrap()).unwrap();
+        path
+    };
+    // Inside: plain, through a subfolder and back.
+    for ok in ["quad.bin", "sub/../quad.bin", "./quad.bin"] {
+        let r = gltf::load_file(with_uri(ok));
+        assert!(r.is_ok(), "{ok}: {:?}", r.err());
+    }
+    // Outside, however spelled.
+    for bad in [
+        "../secret.bin",
+        "%2E%2E/secret.bin",
+        "..%2Fsecret.bin",
+        "%2E%2E%2Fsecret.bin",
+        "sub/../../secret.bin",
+        "%2Fetc%2Fpasswd",
+        "%2F..%2Fsecret.bin",
+        "../shared/quad.bin",
+    ] {
+        match gltf::load_file(with_uri(bad)) {
+            Err(ImportError::OutsideAssetRoot { uri, .. }) => {
+                assert!(!uri.contains('%'), "the decoded path is reported: {uri}")
+            }
+            other => panic!("{bad}: {other:?}"),
+        }
+    }
+    // A shared root lets the level use the shared folder, and still nothing above it.
+    assert!(gltf::load_file_in(with_uri("../shared/quad.bin"), Some(&top)).is_ok());
+    let e = gltf::load_file_in(with_uri("../../x.bin"), Some(&top)).unwrap_err();
+    assert!(matches!(e, ImportError::OutsideAssetRoot { .. }), "{e:?}");
+    // A link inside the level that points outside is refused too.
+    #[cfg(unix)]
+    {
+        std::os::unix::fs::symlink(top.join("secret.bin"), level.join("link.bin")).unwrap();
+        let e = gltf::load_file(with_uri("link.bin")).unwrap_err();
+        assert!(matches!(e, ImportError::OutsideAssetRoot { .. }), "{e:?}");
+        assert!(!e.to_string().contains("TOPSECRET"), "{e}");
+    }
+    // Images follow the same rule.
+    let mut d = doc.clone();
+    bin.external(&mut d, &level, "quad.bin");
+    d["images"] = json!([{"uri": "..%2Fsecret.bin"}]);
+    d["textures"] = json!([{"source": 0}]);
+    d["materials"] = json!([{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}]);
+    d["meshes"][0]["primitives"][0]["material"] = json!(0);
+    let path = level.join("img.gltf");
+    std::fs::write(&path, serde_json::to_vec(&d).unwrap()).unwrap();
+    match gltf::load_file(&path) {
+        Err(e @ ImportError::OutsideAssetRoot { .. }) => {
+            assert!(e.to_string().starts_with("image 0:"), "{e}");
+            assert!(!e.to_string().contains("TOPSECRET"));
+        }
+        other => panic!("{other:?}"),
+    }
+    std::fs::remove_dir_all(&top).ok();
+}

@@ -81,8 +81,7 @@ struct PointJson<'a> {
 }
 
 pub fn load(file: &Path) -> Result<GravityLevel, String> {
-    let asset =
-        engine_core::gltf::load_file(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let asset = crate::load_scene_file(file).map_err(|e| format!("{}: {e}", file.display()))?;
     let scene = asset
         .main_scene()
         .ok_or_else(|| format!("{}: the file has no scene", file.display()))?;

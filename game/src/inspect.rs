@@ -20,8 +20,7 @@ struct WarningJson<'a> {
 }
 
 pub fn run(file: &Path, json: bool) -> Result<(), String> {
-    let asset =
-        engine_core::gltf::load_file(file).map_err(|e| format!("{}: {e}", file.display()))?;
+    let asset = crate::load_scene_file(file).map_err(|e| format!("{}: {e}", file.display()))?;
     let scenes: Vec<SceneSummary> = asset
         .scenes
         .iter()

@@ -22,8 +22,23 @@ use clap::{Parser, Subcommand};
     about = "Alone: a gravity-puzzle game on the Alone engine"
 )]
 struct Cli {
+    /// Folder external files (buffers, textures) of the scenes read must lie in (default: each
+    /// scene file's own folder). Paths leaving it are refused.
+    #[arg(long, global = true)]
+    asset_root: Option<std::path::PathBuf>,
     #[command(subcommand)]
     command: Command,
+}
+
+/// The `--asset-root` of this run.
+static ASSET_ROOT: std::sync::OnceLock<Option<std::path::PathBuf>> = std::sync::OnceLock::new();
+
+/// Imports a scene file inside this run's asset root.
+pub fn load_scene_file(
+    path: &std::path::Path,
+) -> Result<engine_core::scene::SceneAsset, engine_core::ImportError> {
+    let root = ASSET_ROOT.get().and_then(|r| r.as_deref());
+    engine_core::gltf::load_file_in(path, root)
 }
 
 #[derive(Subcommand)]
@@ -203,6 +218,7 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let _ = ASSET_ROOT.set(cli.asset_root.clone());
     let result = match cli.command {
         Command::Inspect { file, json } => inspect::run(&file, json),
         Command::IkDemo {

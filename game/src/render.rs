@@ -57,8 +57,7 @@ pub fn profile_named(name: &str) -> Result<&'static dyn engine_render::profile::
 
 /// A scene file that must have a scene to draw.
 pub fn load_drawable(path: &Path) -> Result<engine_core::scene::SceneAsset, String> {
-    let asset =
-        engine_core::gltf::load_file(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let asset = crate::load_scene_file(path).map_err(|e| format!("{}: {e}", path.display()))?;
     if asset.main_scene().is_none() {
         return Err(format!("{}: the file has no scene", path.display()));
     }

@@ -470,7 +470,11 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
                         }
                         after.sort_by(f64::total_cmp);
                         let after_ms = after[after.len() / 2];
-                        let a = world.active.iter().find(|a| a.name == "big").expect("active");
+                        let a = world
+                            .active
+                            .iter()
+                            .find(|a| a.name == "big")
+                            .expect("active");
                         results.push([
                             a.times.bytes as f64 / 1e6,
                             a.times.read_ms,

@@ -115,3 +115,44 @@ fn bad_input_exits_non_zero_with_a_message() {
     }
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn asset_root_confines_and_widens_where_external_files_are_read() {
+    // A scene whose buffer lives in a sibling folder: refused by default (it leaves the
+    // scene's folder), read with --asset-root set to their common parent.
+    let top = std::env::temp_dir().join(format!("alone-inspect-root-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&top);
+    std::fs::create_dir_all(top.join("scene")).unwrap();
+    std::fs::create_dir_all(top.join("data")).unwrap();
+    let src = assets().join("gltf/Triangle/Triangle.gltf");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&src).unwrap()).unwrap();
+    let uri = doc["buffers"][0]["uri"].as_str().unwrap().to_string();
+    let payload = uri.split_once(',').unwrap().1;
+    use base64::Engine;
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(payload)
+        .unwrap();
+    std::fs::write(top.join("data/tri.bin"), bytes).unwrap();
+    doc["buffers"][0]["uri"] = serde_json::json!("../data/tri.bin");
+    let scene = top.join("scene/tri.gltf");
+    std::fs::write(&scene, doc.to_string()).unwrap();
+    let out = inspect(&[scene.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("leaves the asset root"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = inspect(&[
+        scene.to_str().unwrap(),
+        "--asset-root",
+        top.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::remove_dir_all(&top).ok();
+}

@@ -12,16 +12,24 @@ use crate::error::ImportError;
 pub(crate) struct Buffers<'a> {
     root: &'a json::Root,
     base_dir: Option<&'a Path>,
+    /// External files must resolve inside this folder (the asset root).
+    pub(crate) asset_root: Option<&'a Path>,
     blob: Option<&'a [u8]>,
     /// The GLB binary chunk is borrowed, not copied.
     loaded: Vec<Option<std::borrow::Cow<'a, [u8]>>>,
 }
 
 impl<'a> Buffers<'a> {
-    pub fn new(root: &'a json::Root, base_dir: Option<&'a Path>, blob: Option<&'a [u8]>) -> Self {
+    pub fn new(
+        root: &'a json::Root,
+        base_dir: Option<&'a Path>,
+        asset_root: Option<&'a Path>,
+        blob: Option<&'a [u8]>,
+    ) -> Self {
         Self {
             root,
             base_dir,
+            asset_root: asset_root.or(base_dir),
             blob,
             loaded: vec![None; root.buffers.len()],
         }
@@ -45,9 +53,14 @@ impl<'a> Buffers<'a> {
                 Some(b) => std::borrow::Cow::Borrowed(b),
                 None => return Err(ImportError::MissingBinChunk { buffer: index }),
             },
-            Some(uri) => load_uri(uri, self.base_dir, &format!("buffer {index}"))
-                .map(std::borrow::Cow::Owned)
-                .map_err(|e| e.into_error(index, uri))?,
+            Some(uri) => load_uri(
+                uri,
+                self.base_dir,
+                self.asset_root,
+                &format!("buffer {index}"),
+            )
+            .map(std::borrow::Cow::Owned)
+            .map_err(|e| e.into_error(index, uri))?,
         };
         if (data.len() as u64) < declared {
             return Err(ImportError::BufferTooShort {
@@ -93,6 +106,8 @@ impl<'a> Buffers<'a> {
 
 pub(crate) enum UriError {
     Unsupported,
+    /// The decoded path leaves the asset root (`..`, an absolute path): nothing was read.
+    OutsideRoot(String, PathBuf),
     NotFound(PathBuf),
     Io(PathBuf, String),
     Base64(String),
@@ -111,6 +126,11 @@ impl UriError {
                 path,
             },
             UriError::Io(path, message) => ImportError::Io { path, message },
+            UriError::OutsideRoot(decoded, root) => ImportError::OutsideAssetRoot {
+                what: format!("buffer {buffer}"),
+                uri: decoded,
+                root,
+            },
             UriError::Base64(message) => ImportError::InvalidDataUri {
                 what: format!("buffer {buffer}"),
                 message,
@@ -133,6 +153,7 @@ pub(crate) fn shorten(uri: &str) -> String {
 pub(crate) fn load_uri(
     uri: &str,
     base_dir: Option<&Path>,
+    root: Option<&Path>,
     what: &str,
 ) -> Result<Vec<u8>, UriError> {
     if let Some(rest) = uri.strip_prefix("data:") {
@@ -158,15 +179,69 @@ pub(crate) fn load_uri(
     if has_scheme || uri.starts_with('/') || uri.starts_with('\\') || uri.is_empty() {
         return Err(UriError::Unsupported);
     }
+    // The checks apply to the decoded path: `%2F..%2F` is `/../`.
     let decoded = percent_decode(uri);
-    let path = match base_dir {
-        Some(d) => d.join(&decoded),
-        None => PathBuf::from(&decoded),
+    let Some(base) = base_dir else {
+        return Err(UriError::NotFound(PathBuf::from(&decoded)));
     };
-    if base_dir.is_none() || !path.is_file() {
+    let root = root.unwrap_or(base);
+    let path = confine(&decoded, base, root)?;
+    if !path.is_file() {
         return Err(UriError::NotFound(path));
     }
+    // Symbolic links may still lead out: compare the real paths too.
+    if let (Ok(real), Ok(real_root)) = (path.canonicalize(), root.canonicalize()) {
+        if !real.starts_with(&real_root) {
+            return Err(UriError::OutsideRoot(decoded, root.to_path_buf()));
+        }
+    }
     std::fs::read(&path).map_err(|e| UriError::Io(path, e.to_string()))
+}
+
+/// `base/decoded`, lexically normalised, if it stays inside `root` (both normalised the same
+/// way): no absolute path, no drive or root component, no NUL, and no `..` that climbs out.
+fn confine(decoded: &str, base: &Path, root: &Path) -> Result<PathBuf, UriError> {
+    use std::path::Component;
+    let outside = || UriError::OutsideRoot(decoded.to_string(), root.to_path_buf());
+    if decoded.contains('\0') || decoded.starts_with('/') || decoded.starts_with('\\') {
+        return Err(outside());
+    }
+    let normal = |p: &Path| -> Option<Vec<std::ffi::OsString>> {
+        let mut out: Vec<std::ffi::OsString> = Vec::new();
+        for c in p.components() {
+            match c {
+                Component::Normal(n) => out.push(n.to_os_string()),
+                Component::CurDir => {}
+                Component::ParentDir => {
+                    out.pop()?;
+                }
+                Component::RootDir => out.push("/".into()),
+                Component::Prefix(_) => return None,
+            }
+        }
+        Some(out)
+    };
+    let rel = Path::new(decoded);
+    if rel.is_absolute()
+        || rel
+            .components()
+            .any(|c| matches!(c, Component::RootDir | Component::Prefix(_)))
+    {
+        return Err(outside());
+    }
+    let absolute = |p: &Path| {
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            std::env::current_dir().unwrap_or_default().join(p)
+        }
+    };
+    let full = normal(&absolute(&base.join(rel))).ok_or_else(outside)?;
+    let root_n = normal(&absolute(root)).ok_or_else(outside)?;
+    if full.len() < root_n.len() || full[..root_n.len()] != root_n[..] {
+        return Err(outside());
+    }
+    Ok(base.join(rel))
 }
 
 /// Decodes `%XX` escapes (URIs in glTF are RFC 3986; spaces arrive as `%20`). Invalid escapes
@@ -206,31 +281,31 @@ mod tests {
     #[test]
     fn data_uris() {
         assert_eq!(
-            load_uri("data:application/octet-stream;base64,AAEC", None, "b").ok(),
+            load_uri("data:application/octet-stream;base64,AAEC", None, None, "b").ok(),
             Some(vec![0, 1, 2])
         );
         assert!(matches!(
-            load_uri("data:application/octet-stream;base64,@@@", None, "b"),
+            load_uri("data:application/octet-stream;base64,@@@", None, None, "b"),
             Err(UriError::Base64(_))
         ));
         assert!(matches!(
-            load_uri("data:text/plain,hello", None, "b"),
+            load_uri("data:text/plain,hello", None, None, "b"),
             Err(UriError::Base64(_))
         ));
         assert!(matches!(
-            load_uri("data:nocomma", None, "b"),
+            load_uri("data:nocomma", None, None, "b"),
             Err(UriError::Base64(_))
         ));
         assert!(matches!(
-            load_uri("http://example.com/a.bin", None, "b"),
+            load_uri("http://example.com/a.bin", None, None, "b"),
             Err(UriError::Unsupported)
         ));
         assert!(matches!(
-            load_uri("/etc/passwd", None, "b"),
+            load_uri("/etc/passwd", None, None, "b"),
             Err(UriError::Unsupported)
         ));
         assert!(matches!(
-            load_uri("a.bin", Some(Path::new("/nonexistent-dir")), "b"),
+            load_uri("a.bin", Some(Path::new("/nonexistent-dir")), None, "b"),
             Err(UriError::NotFound(_))
         ));
         assert_eq!(

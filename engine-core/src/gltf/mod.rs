@@ -33,8 +33,18 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
 ];
 
 /// Imports a `.gltf` or `.glb` file. External buffers and images are resolved relative to the
-/// file's folder; the file name is the identity used for derived GUIDs.
+/// file's folder and must stay inside it (the asset root); the file name is the identity used
+/// for derived GUIDs.
 pub fn load_file(path: impl AsRef<Path>) -> Result<SceneAsset, ImportError> {
+    load_file_in(path, None)
+}
+
+/// [`load_file`] with another asset root (a project's shared textures folder): external files
+/// may be anywhere inside `asset_root`, nowhere else. `None`: the file's folder.
+pub fn load_file_in(
+    path: impl AsRef<Path>,
+    asset_root: Option<&Path>,
+) -> Result<SceneAsset, ImportError> {
     let path = path.as_ref();
     let bytes = std::fs::read(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => ImportError::FileNotFound {
@@ -56,7 +66,7 @@ pub fn load_file(path: impl AsRef<Path>) -> Result<SceneAsset, ImportError> {
             p
         }
     });
-    load_slice(&bytes, base, &identity)
+    load_slice_in(&bytes, base, asset_root, &identity)
 }
 
 /// Imports glTF or GLB bytes. `base_dir` resolves relative URIs (none: only embedded data is
@@ -64,6 +74,16 @@ pub fn load_file(path: impl AsRef<Path>) -> Result<SceneAsset, ImportError> {
 pub fn load_slice(
     bytes: &[u8],
     base_dir: Option<&Path>,
+    identity: &str,
+) -> Result<SceneAsset, ImportError> {
+    load_slice_in(bytes, base_dir, None, identity)
+}
+
+/// [`load_slice`] with external files confined to `asset_root` (`None`: `base_dir`).
+pub fn load_slice_in(
+    bytes: &[u8],
+    base_dir: Option<&Path>,
+    asset_root: Option<&Path>,
     identity: &str,
 ) -> Result<SceneAsset, ImportError> {
     // gltf 1.4 subtracts the 12-byte header from the GLB's declared length unchecked (an
@@ -135,7 +155,7 @@ pub fn load_slice(
     let root = gltf::Document::from_json(root)
         .map_err(parse_error)?
         .into_json();
-    Importer::new(&root, base_dir, blob.as_deref(), identity).run()
+    Importer::new(&root, base_dir, asset_root, blob.as_deref(), identity).run()
 }
 
 /// Packs a JSON document and a binary buffer into a GLB container (glTF 2.0 section 4.4):
@@ -228,13 +248,14 @@ impl<'a> Importer<'a> {
     fn new(
         root: &'a json::Root,
         base_dir: Option<&'a Path>,
+        asset_root: Option<&'a Path>,
         blob: Option<&'a [u8]>,
         identity: &'a str,
     ) -> Self {
         Self {
             root,
             base_dir,
-            buffers: buffers::Buffers::new(root, base_dir, blob),
+            buffers: buffers::Buffers::new(root, base_dir, asset_root, blob),
             identity,
             warnings: Vec::new(),
         }

@@ -484,6 +484,12 @@ impl<'a> MaterialBuilder<'a> {
 /// Packs the MOES mask. Returns the mask image, the emissive hue (linear RGB whose product with
 /// the mask's B channel reproduces the emissive texture) and the largest per-channel linear
 /// error of that factorisation.
+///
+/// The mask takes the size of the source with the most pixels (not the widest and the tallest
+/// of different sources: a 16384×1 and a 1×16384 image make a 16384×1 mask, not 16384²); the
+/// other sources are sampled bilinearly on the fly, and the emissive colour is evaluated per
+/// pixel in two passes, so the only allocation is the output itself (4 bytes a pixel, bounded
+/// by the decoders' 16384² limit).
 pub(crate) fn pack_mask(
     mr: Option<&Image>,
     occ: Option<&Image>,
@@ -491,76 +497,85 @@ pub(crate) fn pack_mask(
     source: String,
 ) -> (Image, Vec3, f32) {
     let present = [mr, occ, em];
-    let width = present
+    let (width, height) = present
         .iter()
         .flatten()
-        .map(|i| i.width)
-        .max()
-        .unwrap_or(1)
-        .max(1);
-    let height = present
-        .iter()
-        .flatten()
-        .map(|i| i.height)
-        .max()
-        .unwrap_or(1)
-        .max(1);
-    fn fit(img: Option<&Image>, width: u32, height: u32) -> Option<std::borrow::Cow<'_, [u8]>> {
-        let img = img?;
-        if img.width == width && img.height == height {
-            return Some(std::borrow::Cow::Borrowed(&img.pixels[..]));
-        }
-        let buf = image::RgbaImage::from_raw(img.width, img.height, img.pixels.clone())?;
-        let r = image::imageops::resize(&buf, width, height, image::imageops::FilterType::Triangle);
-        Some(std::borrow::Cow::Owned(r.into_raw()))
-    }
-    let (mr, occ, em) = (
-        fit(mr, width, height),
-        fit(occ, width, height),
-        fit(em, width, height),
-    );
-    let n = (width * height) as usize;
-    let mut pixels = vec![0u8; n * 4];
-    // Emissive: linear colour per pixel, mask = max channel, hue = mask-weighted mean of c/mask.
-    let mut lin = Vec::new();
-    let mut hue_sum = Vec3::ZERO;
-    let mut weight = 0.0f32;
-    if let Some(em) = &em {
-        lin.reserve(n);
-        for px in em.chunks_exact(4) {
-            let c = Vec3::new(
-                srgb_to_linear(px[0] as f32 / 255.0),
-                srgb_to_linear(px[1] as f32 / 255.0),
-                srgb_to_linear(px[2] as f32 / 255.0),
-            );
-            let m = c.max_element();
-            if m > 0.0 {
-                hue_sum += c; // (c / m) * m
-                weight += m;
+        .fold(None::<(u32, u32)>, |best, i| match best {
+            Some((w, h)) if (w as u64 * h as u64) >= (i.width as u64 * i.height as u64) => {
+                Some((w, h))
             }
-            lin.push(c);
+            _ => Some((i.width.max(1), i.height.max(1))),
+        })
+        .unwrap_or((1, 1));
+    // Channel `c` of `img` at output pixel (x, y): the image itself at its size, else a
+    // bilinear sample at the pixel's centre.
+    let sample = |img: &Image, x: u32, y: u32, c: usize| -> u8 {
+        if img.width == width && img.height == height {
+            return img.pixels[((y * width + x) * 4) as usize + c];
+        }
+        let (iw, ih) = (img.width.max(1), img.height.max(1));
+        let fx = ((x as f32 + 0.5) * iw as f32 / width as f32 - 0.5).clamp(0.0, (iw - 1) as f32);
+        let fy = ((y as f32 + 0.5) * ih as f32 / height as f32 - 0.5).clamp(0.0, (ih - 1) as f32);
+        let (x0, y0) = (fx.floor() as u32, fy.floor() as u32);
+        let (x1, y1) = ((x0 + 1).min(iw - 1), (y0 + 1).min(ih - 1));
+        let (tx, ty) = (fx - x0 as f32, fy - y0 as f32);
+        let at = |x: u32, y: u32| img.pixels[((y * iw + x) * 4) as usize + c] as f32;
+        let top = at(x0, y0) * (1.0 - tx) + at(x1, y0) * tx;
+        let bottom = at(x0, y1) * (1.0 - tx) + at(x1, y1) * tx;
+        (top * (1.0 - ty) + bottom * ty).round().clamp(0.0, 255.0) as u8
+    };
+    // sRGB to linear for every byte value.
+    let to_linear: Vec<f32> = (0..256).map(|v| srgb_to_linear(v as f32 / 255.0)).collect();
+    let emissive = |x: u32, y: u32| -> Option<Vec3> {
+        let em = em?;
+        Some(Vec3::new(
+            to_linear[sample(em, x, y, 0) as usize],
+            to_linear[sample(em, x, y, 1) as usize],
+            to_linear[sample(em, x, y, 2) as usize],
+        ))
+    };
+    // Pass 1: hue = mask-weighted mean of c / mask, with mask = max channel.
+    let mut hue_sum = Vec3::ZERO;
+    let mut weight = 0.0f64;
+    if em.is_some() {
+        for y in 0..height {
+            for x in 0..width {
+                let c = emissive(x, y).expect("em is present");
+                let m = c.max_element();
+                if m > 0.0 {
+                    hue_sum += c; // (c / m) * m
+                    weight += m as f64;
+                }
+            }
         }
     }
     let hue = if weight > 0.0 {
-        hue_sum / weight
+        hue_sum / weight as f32
     } else {
         Vec3::ONE
     };
+    // Pass 2: the mask.
+    let n = width as usize * height as usize;
+    let mut pixels = vec![0u8; n * 4];
     let mut max_error = 0.0f32;
-    for (i, px) in pixels.chunks_exact_mut(4).enumerate() {
-        let o = i * 4;
-        px[0] = mr.as_ref().map_or(255, |m| m[o + 2]);
-        px[1] = occ.as_ref().map_or(255, |m| m[o]);
-        px[2] = if let Some(&c) = lin.get(i) {
-            let m = c.max_element();
-            let q = (m * 255.0).round().clamp(0.0, 255.0) as u8;
-            let approx = hue * (q as f32 / 255.0);
-            max_error = max_error.max((approx - c).abs().max_element());
-            q
-        } else {
-            255
-        };
-        px[3] = mr.as_ref().map_or(0, |m| 255 - m[o + 1]);
+    for y in 0..height {
+        for x in 0..width {
+            let o = ((y * width + x) * 4) as usize;
+            let px = &mut pixels[o..o + 4];
+            px[0] = mr.map_or(255, |m| sample(m, x, y, 2));
+            px[1] = occ.map_or(255, |m| sample(m, x, y, 0));
+            px[2] = match emissive(x, y) {
+                Some(c) => {
+                    let m = c.max_element();
+                    let q = (m * 255.0).round().clamp(0.0, 255.0) as u8;
+                    let approx = hue * (q as f32 / 255.0);
+                    max_error = max_error.max((approx - c).abs().max_element());
+                    q
+                }
+                None => 255,
+            };
+            px[3] = mr.map_or(0, |m| 255 - sample(m, x, y, 1));
+        }
     }
     (
         Image {
@@ -634,6 +649,21 @@ mod tests {
         let (_, hue, err) = pack_mask(None, None, Some(&em), "m".into());
         assert!((hue - Vec3::new(0.5, 0.5, 0.0)).length() < 1e-6, "{hue}");
         assert!(err > 0.4, "{err}");
+    }
+
+    #[test]
+    fn a_wide_and_a_tall_source_make_a_mask_of_one_of_them_not_their_product() {
+        // The abort the hardening review found: 16384×1 and 1×16384 made a 16384² mask (1 GiB
+        // plus a float copy). Now the mask is the larger source's size (here the first).
+        let wide = img(16384, 1, |_, _| [0, 64, 200, 255]);
+        let tall = img(1, 16384, |_, _| [30, 0, 0, 255]);
+        let (m, _, _) = pack_mask(Some(&wide), Some(&tall), None, "m".into());
+        assert_eq!((m.width, m.height), (16384, 1));
+        assert_eq!(m.pixels.len(), 16384 * 4);
+        assert!(m
+            .pixels
+            .chunks_exact(4)
+            .all(|p| p == [200, 30, 255, 255 - 64]));
     }
 
     #[test]

@@ -146,6 +146,47 @@ fn main() {
         t * 1e3,
         glb.len() as f64 / t / 1e6
     );
+    // Hierarchies: import time per node must not grow with depth (derived GUIDs continue their
+    // parent's hash state) or width.
+    println!();
+    println!(
+        "{:<28} {:>10} {:>12} {:>14}",
+        "hierarchy", "nodes", "import ms", "µs per node"
+    );
+    for n in [10_000usize, 100_000] {
+        for deep in [true, false] {
+            let nodes: Vec<String> = (0..n)
+                .map(|i| {
+                    if deep && i + 1 < n {
+                        format!(r#"{{"name":"n","children":[{}]}}"#, i + 1)
+                    } else {
+                        r#"{"name":"n"}"#.to_string()
+                    }
+                })
+                .collect();
+            let roots: Vec<String> = if deep {
+                vec!["0".into()]
+            } else {
+                (0..n).map(|i| i.to_string()).collect()
+            };
+            let doc = format!(
+                r#"{{"asset":{{"version":"2.0"}},"scenes":[{{"nodes":[{}]}}],"nodes":[{}]}}"#,
+                roots.join(","),
+                nodes.join(",")
+            );
+            let t = time_import(doc.as_bytes(), None, 3);
+            let label = if deep {
+                "chain (each node the child of the last)"
+            } else {
+                "flat (all roots, one name)"
+            };
+            println!(
+                "{label:<28} {n:>10} {:>12.1} {:>14.2}",
+                t * 1e3,
+                t * 1e6 / n as f64
+            );
+        }
+    }
     println!();
     println!(
         "{:<20} {:>12} {:>14} {:>16} {:>18}",

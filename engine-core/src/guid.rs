@@ -20,14 +20,51 @@ impl Guid {
 
     /// FNV-1a 128 of the parts, each followed by a 0 byte so that ("ab","c") != ("a","bc").
     pub fn derive(parts: &[&str]) -> Guid {
-        let mut h = FNV_OFFSET;
-        for part in std::iter::once(&"alone-guid-v1").chain(parts.iter()) {
-            for &b in part.as_bytes().iter().chain(std::iter::once(&0u8)) {
-                h ^= b as u128;
-                h = h.wrapping_mul(FNV_PRIME);
-            }
+        let mut h = GuidHasher::new();
+        for part in parts {
+            h.update(part.as_bytes());
+            h.end_part();
         }
-        Guid(h)
+        Guid(h.0)
+    }
+}
+
+/// [`Guid::derive`] fed piece by piece: a state can be cloned and continued, so that the GUIDs
+/// of a deep hierarchy's paths are derived in time linear in the names, each child continuing
+/// its parent's state (`GuidHasher::new()` has already absorbed the "alone-guid-v1" prefix).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GuidHasher(u128);
+
+impl Default for GuidHasher {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl GuidHasher {
+    pub fn new() -> GuidHasher {
+        let mut h = GuidHasher(FNV_OFFSET);
+        h.update(b"alone-guid-v1");
+        h.end_part();
+        h
+    }
+
+    pub fn update(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= b as u128;
+            self.0 = self.0.wrapping_mul(FNV_PRIME);
+        }
+    }
+
+    /// The zero byte that ends a part.
+    pub fn end_part(&mut self) {
+        self.update(&[0]);
+    }
+
+    /// The GUID of what was fed, with the current part ended.
+    pub fn finish(mut self) -> Guid {
+        self.end_part();
+        Guid(self.0)
     }
 }
 
@@ -78,6 +115,19 @@ impl FromStr for Guid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_incremental_hasher_derives_the_same_guids() {
+        let mut h = GuidHasher::new();
+        h.update(b"level.gltf");
+        h.end_part();
+        let mut child = h;
+        child.update(b"root");
+        child.update(b"/");
+        child.update(b"leaf");
+        assert_eq!(child.finish(), Guid::derive(&["level.gltf", "root/leaf"]));
+        assert_ne!(Guid::derive(&["ab", "c"]), Guid::derive(&["a", "bc"]));
+    }
 
     #[test]
     fn display_parse_round_trip() {

@@ -642,3 +642,49 @@ fn external_files_stay_inside_the_asset_root() {
     }
     std::fs::remove_dir_all(&top).ok();
 }
+
+/// Derived GUIDs: injective over sibling names (`a`, `a`, `a[1]` were two "a[1]"s and a
+/// duplicate-GUID error), equal to the documented derivation (checked by hand on a chain), and
+/// derived in linear time for deep chains (100,000 nested nodes; the bench has the timing).
+#[test]
+fn derived_guids_are_injective_documented_and_linear() {
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0, 1, 2]}],
+        "nodes": [{"name": "a"}, {"name": "a"}, {"name": "a[1]", "children": [3]}, {"name": "b/c"}],
+    });
+    let asset = load_json(&doc).unwrap();
+    let s = &asset.scenes[0];
+    let guid_of = |gltf: usize| s.nodes.iter().find(|n| n.gltf_index == gltf).unwrap().guid;
+    let ids: Vec<_> = (0..4).map(guid_of).collect();
+    assert_eq!(
+        ids.iter().collect::<std::collections::HashSet<_>>().len(),
+        4
+    );
+    // By the documented rule (docs/scene-model.md): file name, then the path of labels.
+    let file = asset.source.clone();
+    assert_eq!(ids[0], Guid::derive(&[&file, "a"]));
+    assert_eq!(ids[1], Guid::derive(&[&file, "a[1]"]));
+    assert_eq!(ids[2], Guid::derive(&[&file, "a\\[1]"]));
+    assert_eq!(ids[3], Guid::derive(&[&file, "a\\[1]/b\\/c"]));
+    // A chain of 100,000 nodes imports, and its deepest node's GUID follows the rule.
+    let n = 100_000;
+    let nodes: Vec<serde_json::Value> = (0..n)
+        .map(|i| {
+            if i + 1 < n {
+                json!({"name": "n", "children": [i + 1]})
+            } else {
+                json!({"name": "n"})
+            }
+        })
+        .collect();
+    let doc = json!({"asset": {"version": "2.0"}, "scenes": [{"nodes": [0]}], "nodes": nodes});
+    let asset = load_json(&doc).unwrap();
+    let deepest = asset.scenes[0]
+        .nodes
+        .iter()
+        .find(|x| x.gltf_index == n - 1)
+        .unwrap();
+    let path = vec!["n"; n].join("/");
+    assert_eq!(deepest.guid, Guid::derive(&[&asset.source, &path]));
+}

@@ -69,7 +69,9 @@ pub(crate) fn analyse(
         });
     }
 
-    // Path labels: name (or "node"), with "[k]" for the k-th sibling of the same label.
+    // Path labels: name (or "node"), with "[k]" for the k-th sibling of the same label. `\`,
+    // `/` and `[` in names are escaped, so labels are injective: siblings named `a`, `a` and
+    // `a[1]` get `a`, `a[1]` and `a\[1]`.
     let mut labels = vec![String::new(); n];
     let mut label_siblings = |siblings: &mut dyn Iterator<Item = usize>| {
         let mut seen: HashMap<String, usize> = HashMap::new();
@@ -79,7 +81,8 @@ pub(crate) fn analyse(
                 .as_deref()
                 .unwrap_or("node")
                 .replace('\\', "\\\\")
-                .replace('/', "\\/");
+                .replace('/', "\\/")
+                .replace('[', "\\[");
             let k = seen.entry(base.clone()).or_insert(0);
             labels[i] = if *k == 0 {
                 base
@@ -92,6 +95,27 @@ pub(crate) fn analyse(
     label_siblings(&mut (0..n).filter(|&i| parent[i].is_none()));
     for node in &root.nodes {
         label_siblings(&mut node.children.iter().flatten().map(|c| c.value()));
+    }
+
+    // The hash state after each node's path (root first, `/`-joined): a child continues its
+    // parent's, so deriving every GUID is linear in the labels' length, however deep the tree.
+    let mut file = crate::guid::GuidHasher::new();
+    file.update(identity.as_bytes());
+    file.end_part();
+    let mut path_states: Vec<Option<crate::guid::GuidHasher>> = vec![None; n];
+    let mut stack: Vec<usize> = (0..n).filter(|&i| parent[i].is_none()).collect();
+    while let Some(i) = stack.pop() {
+        let mut h = match parent[i] {
+            Some(p) => {
+                let mut h = path_states[p].expect("parents are visited first");
+                h.update(b"/");
+                h
+            }
+            None => file,
+        };
+        h.update(labels[i].as_bytes());
+        path_states[i] = Some(h);
+        stack.extend(root.nodes[i].children.iter().flatten().map(|c| c.value()));
     }
 
     let mut infos = Vec::with_capacity(n);
@@ -118,16 +142,9 @@ pub(crate) fn analyse(
                     message: format!("must be a string, found {other}"),
                 })
             }
-            None => {
-                let mut path = vec![labels[i].as_str()];
-                let mut p = parent[i];
-                while let Some(q) = p {
-                    path.push(labels[q].as_str());
-                    p = parent[q];
-                }
-                path.reverse();
-                Guid::derive(&[identity, &path.join("/")])
-            }
+            None => path_states[i]
+                .expect("every node is reached from a root")
+                .finish(),
         };
         if let Some(&first) = guids.get(&guid) {
             return Err(ImportError::DuplicateGuid {

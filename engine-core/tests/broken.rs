@@ -582,3 +582,48 @@ fn mutated_samples_never_panic_and_what_imports_is_consistent() {
     // Both outcomes occur: the mutations are neither all fatal nor all harmless.
     assert!(ok > 50 && err > 50, "ok {ok}, err {err}");
 }
+
+/// Output that used to pass silently wrong: duplicate scene roots, world transforms that
+/// overflow although every local one is finite, a camera whose znear is infinite, and a
+/// rotation with huge components (it must normalise to the same rotation, not identity).
+#[test]
+fn silently_wrong_transforms_and_cameras_are_errors_or_right() {
+    let base = |nodes: Value, roots: Value| json!({"asset": {"version": "2.0"}, "scenes": [{"nodes": roots}], "nodes": nodes});
+    let e = load_json(&base(json!([{"name": "a"}]), json!([0, 0]))).unwrap_err();
+    assert!(e.to_string().contains("node 0 is listed twice"), "{e}");
+    // 1e20 × 1e20 is finite in each node, infinite in the child's world matrix.
+    let e = load_json(&base(
+        json!([{"name": "big", "scale": [1e20, 1e20, 1e20], "children": [1]}, {"name": "bigger", "scale": [1e20, 1e20, 1e20]}]),
+        json!([0]),
+    ))
+    .unwrap_err();
+    assert!(
+        matches!(&e, ImportError::WorldTransformOverflow { node: 1, name } if name == "bigger"),
+        "{e:?}"
+    );
+    let cam = |znear: Value| {
+        let mut d = base(json!([{"camera": 0}]), json!([0]));
+        d["cameras"] =
+            json!([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": znear}}]);
+        load_json(&d)
+    };
+    assert!(cam(json!(0.1)).is_ok());
+    // JSON cannot write infinity; 1e39 parses to f32 infinity.
+    assert!(matches!(
+        cam(json!(1e39)),
+        Err(ImportError::Validation { .. })
+    ));
+    // A quarter turn about Y written with huge components: the same quarter turn.
+    let s = 3e30f64;
+    let a = load_json(&base(json!([{"rotation": [0.0, s, 0.0, s]}]), json!([0]))).unwrap();
+    let q = a.scenes[0].nodes[0].transform.rotation;
+    let want = engine_core::math::Quat::from_rotation_y(std::f32::consts::FRAC_PI_2);
+    assert!(
+        (q.dot(want).abs() - 1.0).abs() < 1e-6 && (q - want).length() < 1e-6,
+        "{q:?}"
+    );
+    assert!(a
+        .warnings
+        .iter()
+        .any(|w| matches!(w, engine_core::ImportWarning::NormalisedRotation { .. })));
+}

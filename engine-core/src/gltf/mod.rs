@@ -279,7 +279,15 @@ impl<'a> Importer<'a> {
         for (si, scene) in root.scenes.iter().enumerate() {
             let mut order = Vec::new();
             let mut stack: Vec<usize> = scene.nodes.iter().rev().map(|i| i.value()).collect();
-            for &r in &stack {
+            for (k, &r) in stack.iter().enumerate() {
+                // Listed twice, the node would be imported twice (and its gravity source, say,
+                // counted twice).
+                if stack[..k].contains(&r) {
+                    return Err(ImportError::Validation {
+                        path: format!("scenes[{si}].nodes"),
+                        problem: format!("node {r} is listed twice as a root of the scene"),
+                    });
+                }
                 if infos.get(r).is_some_and(|i| i.parent.is_some()) {
                     return Err(ImportError::Validation {
                         path: format!("scenes[{si}].nodes"),
@@ -433,6 +441,12 @@ impl<'a> Importer<'a> {
                 let info = &infos[g];
                 let parent = info.parent.and_then(|p| local_id.get(&p).copied());
                 let world = parent.map_or(Mat4::IDENTITY, |p| out_nodes[p].world) * info.local;
+                if !world.is_finite() {
+                    return Err(ImportError::WorldTransformOverflow {
+                        node: g,
+                        name: node.name.clone().unwrap_or_default(),
+                    });
+                }
                 out_nodes.push(Node {
                     name: node.name.clone(),
                     guid: info.guid,
@@ -510,10 +524,11 @@ fn camera(root: &json::Root, i: usize) -> Result<Camera, ImportError> {
             let valid = p.yfov > 0.0
                 && p.yfov < std::f32::consts::PI
                 && p.znear > 0.0
+                && p.znear.is_finite()
                 && p.zfar.is_none_or(|f| f > p.znear)
                 && p.aspect_ratio.is_none_or(|a| a > 0.0 && a.is_finite());
             if !valid {
-                return Err(invalid_value(path, "a perspective camera needs 0 < yfov < pi, znear > 0, zfar > znear and aspectRatio > 0"));
+                return Err(invalid_value(path, "a perspective camera needs 0 < yfov < pi, a finite znear > 0, zfar > znear and aspectRatio > 0"));
             }
             Ok(Camera::Perspective {
                 yfov: p.yfov,

@@ -216,15 +216,19 @@ fn transform_of(
     if !translation.is_finite() || !scale.is_finite() || !q.is_finite() {
         return Err(non_finite());
     }
+    // Scale by the largest component first: |q|² overflows f32 for components above ~1.8e19,
+    // and the direction of q is what matters.
     let len = q.length();
-    let rotation = if len < 1e-6 {
+    let big = abs_max(q);
+    let rotation = if big == 0.0 || (len.is_finite() && len < 1e-6) {
         warnings.push(ImportWarning::NormalisedRotation { node: i });
         Quat::IDENTITY
     } else {
-        if (len - 1.0).abs() > 1e-3 {
+        if !len.is_finite() || (len - 1.0).abs() > 1e-3 {
             warnings.push(ImportWarning::NormalisedRotation { node: i });
         }
-        q / len
+        let scaled = q / big;
+        scaled / scaled.length()
     };
     let t = Transform {
         translation,
@@ -232,4 +236,9 @@ fn transform_of(
         scale,
     };
     Ok((t, t.to_matrix()))
+}
+
+/// The largest |component| of a quaternion.
+fn abs_max(q: Quat) -> f32 {
+    q.to_array().iter().fold(0.0f32, |m, c| m.max(c.abs()))
 }

@@ -688,3 +688,35 @@ fn derived_guids_are_injective_documented_and_linear() {
     let path = vec!["n"; n].join("/");
     assert_eq!(deepest.guid, Guid::derive(&[&asset.source, &path]));
 }
+
+/// An accessor without a bufferView is valid glTF: all zeros (it was refused as "a required
+/// property is missing"). Sparse values patch it as usual.
+#[test]
+fn an_accessor_without_a_buffer_view_reads_as_zeros() {
+    let mut bin = Bin::default();
+    let values = bin.vec3(&[[1.0, 2.0, 3.0]]);
+    let indices = bin.view(&[2u16, 0].iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
+    let mut doc = json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"mesh": 0}],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 1}}]}],
+    });
+    bin.embed(&mut doc);
+    let value_view = doc["accessors"][values]["bufferView"].clone();
+    let accessors = doc["accessors"].as_array_mut().unwrap();
+    accessors.push(json!({"componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 2, 3],
+        "sparse": {"count": 1, "indices": {"bufferView": indices, "componentType": 5123}, "values": {"bufferView": value_view}}}));
+    let last = accessors.len() - 1;
+    doc["meshes"][0]["primitives"][0]["attributes"]["POSITION"] = json!(last);
+    let asset = load_json(&doc).unwrap();
+    assert_eq!(
+        asset.meshes[0].primitives[0].positions,
+        vec![Vec3::ZERO, Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0)]
+    );
+    // Without sparse: three zeros.
+    doc["accessors"][last].as_object_mut().unwrap().remove("sparse");
+    doc["accessors"][last]["max"] = json!([0, 0, 0]);
+    let asset = load_json(&doc).unwrap();
+    assert_eq!(asset.meshes[0].primitives[0].positions, vec![Vec3::ZERO; 3]);
+}

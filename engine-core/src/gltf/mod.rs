@@ -152,9 +152,27 @@ pub fn load_slice_in(
             }
         }
     }
-    let root = gltf::Document::from_json(root)
-        .map_err(parse_error)?
-        .into_json();
+    // The crate's validator, except one rule the specification does not have: an accessor
+    // without a bufferView (and without sparse) is valid glTF — all zeros — and is read as such
+    // (within the accessor module's cap), not refused as "a required property is missing".
+    {
+        use gltf::json::validation::Validate;
+        let mut errors = Vec::new();
+        root.validate(&root, json::Path::new, &mut |path, error| {
+            errors.push((path(), error))
+        });
+        errors.retain(|(path, error)| {
+            let p = path.as_str();
+            let zeros = *error == json::validation::Error::Missing
+                && p.starts_with("accessors[")
+                && p.ends_with("].bufferView");
+            !zeros
+        });
+        if !errors.is_empty() {
+            return Err(parse_error(gltf::Error::Validation(errors)));
+        }
+    }
+    let root = gltf::Document::from_json_without_validation(root).into_json();
     Importer::new(&root, base_dir, asset_root, blob.as_deref(), identity).run()
 }
 

@@ -107,6 +107,9 @@ pub enum ImportError {
     #[error("node {node} ('{name}'): its transform contains NaN or infinite values")]
     NonFiniteTransform { node: usize, name: String },
 
+    #[error("{what}: its extras cannot be read ({message})")]
+    InvalidExtras { what: String, message: String },
+
     /// Every local transform is finite but their product down to this node is not (huge scales
     /// or translations compounding through the hierarchy).
     #[error("node {node} ('{name}'): its world transform overflows (the product of its ancestors' transforms is not finite)")]

@@ -627,3 +627,62 @@ fn silently_wrong_transforms_and_cameras_are_errors_or_right() {
         .iter()
         .any(|w| matches!(w, engine_core::ImportWarning::NormalisedRotation { .. })));
 }
+
+/// Values that used to pass silently: material factors out of their schema range or not
+/// finite, and node extras nested deeper than the JSON reader allows (they were dropped, a
+/// gravity source with them). Each is an error naming the object and the field as written.
+#[test]
+fn material_factors_and_unreadable_extras_are_errors_naming_the_field() {
+    let with_material = |m: Value| {
+        let (mut doc, bin) = good();
+        bin.embed(&mut doc);
+        doc["materials"] = json!([m]);
+        doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+        load_json(&doc)
+    };
+    assert!(
+        with_material(json!({"pbrMetallicRoughness": {"baseColorFactor": [1, 0.5, 0, 1]}})).is_ok()
+    );
+    for (m, field) in [
+        (
+            json!({"pbrMetallicRoughness": {"baseColorFactor": [1.5, 0, 0, 1]}}),
+            "materials[0].pbrMetallicRoughness.baseColorFactor",
+        ),
+        (
+            json!({"pbrMetallicRoughness": {"baseColorFactor": [1e39, 0, 0, 1]}}),
+            "materials[0].pbrMetallicRoughness.baseColorFactor",
+        ),
+        (
+            json!({"pbrMetallicRoughness": {"metallicFactor": -0.1}}),
+            "materials[0].pbrMetallicRoughness.metallicFactor",
+        ),
+        (
+            json!({"pbrMetallicRoughness": {"roughnessFactor": 2}}),
+            "materials[0].pbrMetallicRoughness.roughnessFactor",
+        ),
+        (
+            json!({"emissiveFactor": [1, 1, 1], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 1e39}}}),
+            "materials[0].emissiveFactor",
+        ),
+    ] {
+        match with_material(m.clone()) {
+            Err(ImportError::Validation { path, .. }) => assert_eq!(path, field, "{m}"),
+            other => panic!("{m}: {other:?}"),
+        }
+    }
+    // Extras 200 levels deep: an error naming the node, not a silent loss.
+    let deep = "[".repeat(200) + &"]".repeat(200);
+    let text = format!(
+        r#"{{"asset":{{"version":"2.0"}},"scenes":[{{"nodes":[0]}}],"nodes":[{{"name":"lift","extras":{{"gravity":{deep}}}}}]}}"#
+    );
+    match gltf::load_slice(text.as_bytes(), None, "deep.gltf") {
+        Err(e @ ImportError::InvalidExtras { .. }) => {
+            assert!(
+                e.to_string()
+                    .starts_with("node 0 ('lift'): its extras cannot be read"),
+                "{e}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+}

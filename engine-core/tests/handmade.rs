@@ -695,7 +695,12 @@ fn derived_guids_are_injective_documented_and_linear() {
 fn an_accessor_without_a_buffer_view_reads_as_zeros() {
     let mut bin = Bin::default();
     let values = bin.vec3(&[[1.0, 2.0, 3.0]]);
-    let indices = bin.view(&[2u16, 0].iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
+    let indices = bin.view(
+        &[2u16, 0]
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    );
     let mut doc = json!({
         "asset": {"version": "2.0"},
         "scenes": [{"nodes": [0]}],
@@ -715,7 +720,10 @@ fn an_accessor_without_a_buffer_view_reads_as_zeros() {
         vec![Vec3::ZERO, Vec3::ZERO, Vec3::new(1.0, 2.0, 3.0)]
     );
     // Without sparse: three zeros.
-    doc["accessors"][last].as_object_mut().unwrap().remove("sparse");
+    doc["accessors"][last]
+        .as_object_mut()
+        .unwrap()
+        .remove("sparse");
     doc["accessors"][last]["max"] = json!([0, 0, 0]);
     let asset = load_json(&doc).unwrap();
     assert_eq!(asset.meshes[0].primitives[0].positions, vec![Vec3::ZERO; 3]);

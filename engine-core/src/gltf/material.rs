@@ -452,6 +452,53 @@ impl<'a> MaterialBuilder<'a> {
         }
 
         let [r, g, b, a] = pbr.base_color_factor.0;
+        // Factors the schema bounds (glTF 2.0 material.schema.json): out of range or not
+        // finite is an error naming the field as written in the file.
+        let field = |name: &str, problem: String| ImportError::Validation {
+            path: format!("materials[{index}].{name}"),
+            problem,
+        };
+        let unit = |v: f32| v.is_finite() && (0.0..=1.0).contains(&v);
+        if ![r, g, b, a].into_iter().all(unit) {
+            return Err(field(
+                "pbrMetallicRoughness.baseColorFactor",
+                format!("{:?} must be four numbers in [0, 1]", [r, g, b, a]),
+            ));
+        }
+        for (name, v) in [
+            ("pbrMetallicRoughness.metallicFactor", pbr.metallic_factor.0),
+            (
+                "pbrMetallicRoughness.roughnessFactor",
+                pbr.roughness_factor.0,
+            ),
+        ] {
+            if !unit(v) {
+                return Err(field(name, format!("{v} must be in [0, 1]")));
+            }
+        }
+        if !emissive.is_finite() || emissive.min_element() < 0.0 {
+            return Err(field(
+                "emissiveFactor",
+                format!(
+                    "the emission {emissive} (emissiveFactor × KHR_materials_emissive_strength) must be finite and not negative"
+                ),
+            ));
+        }
+        for (name, r) in [
+            ("pbrMetallicRoughness.baseColorTexture", &base_texture),
+            ("normalTexture", &normal_texture),
+        ] {
+            if let Some(t) = r {
+                let u = t.transform;
+                let ok = u.offset.is_finite() && u.rotation.is_finite() && u.scale.is_finite();
+                if !ok {
+                    return Err(field(
+                        &format!("{name}.extensions.KHR_texture_transform"),
+                        "offset, rotation and scale must be finite".into(),
+                    ));
+                }
+            }
+        }
         let alpha_mode = match m.alpha_mode {
             Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask,
             Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,

@@ -122,10 +122,18 @@ pub(crate) fn analyse(
     let mut guids: HashMap<Guid, usize> = HashMap::new();
     for (i, node) in root.nodes.iter().enumerate() {
         let (transform, local) = transform_of(i, node, warnings)?;
-        let extras: Option<serde_json::Value> = node
-            .extras
-            .as_ref()
-            .and_then(|raw| serde_json::from_str(raw.get()).ok());
+        // Extras that do not parse (nested deeper than the JSON reader's 128 levels, say) are
+        // an error naming the node: dropping them would lose a gravity source or a GUID.
+        let extras: Option<serde_json::Value> =
+            match node.extras.as_ref() {
+                Some(raw) => Some(serde_json::from_str(raw.get()).map_err(|e| {
+                    ImportError::InvalidExtras {
+                        what: format!("node {i} ('{}')", name_of(node)),
+                        message: e.to_string(),
+                    }
+                })?),
+                None => None,
+            };
         let authored = extras.as_ref().and_then(|e| e.get("guid"));
         let guid = match authored {
             Some(serde_json::Value::String(s)) => {

@@ -109,7 +109,7 @@ fn settings() -> FrameSettings {
     }
 }
 
-fn world<'a>(assets: &'a [SceneAsset], ids: &[SceneId]) -> Vec<WorldScene<'a>> {
+fn world_of<'a>(assets: &'a [SceneAsset], ids: &[SceneId]) -> Vec<WorldScene<'a>> {
     assets
         .iter()
         .zip(ids)
@@ -138,7 +138,7 @@ fn streamed_scenes_stay_in_budget_and_end_identical_to_synchronous_ones() {
         .map(|a| sync.add_scene(a, a.main_scene().unwrap()).unwrap())
         .collect();
     let want = sync
-        .render_world(&world(&assets, &ids), &camera(), &settings())
+        .render_world(&world_of(&assets, &ids), &camera(), &settings())
         .unwrap();
     assert_eq!(want.stats.scenes_drawn, 3);
     assert_eq!(want.stats.uploaded_bytes, 0, "nothing streamed");
@@ -174,7 +174,7 @@ fn streamed_scenes_stay_in_budget_and_end_identical_to_synchronous_ones() {
     let mut drawn_before_all = false;
     loop {
         let f = streamed
-            .render_world(&world(&assets, &ids), &camera(), &settings())
+            .render_world(&world_of(&assets, &ids), &camera(), &settings())
             .unwrap();
         frames += 1;
         // The budget, plus at most one texture row (300 px) when a row does not fit.
@@ -208,7 +208,7 @@ fn streamed_scenes_stay_in_budget_and_end_identical_to_synchronous_ones() {
     assert!(!streamed.remove_scene(ids[1]), "removed once");
     let two = streamed
         .render_world(
-            &[world(&assets, &ids)[0], world(&assets, &ids)[2]],
+            &[world_of(&assets, &ids)[0], world_of(&assets, &ids)[2]],
             &camera(),
             &settings(),
         )
@@ -252,6 +252,83 @@ fn streamed_scenes_stay_in_budget_and_end_identical_to_synchronous_ones() {
         "back to the empty renderer's memory"
     );
     drop((sync, streamed, other));
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}
+
+/// Two scene files that both have the same mesh with the same material (as two exports of one
+/// prop would): their objects are one instanced draw, and the picture equals the one scene
+/// holding all of them. Removing the scene that owns the shared data leaves the other drawing
+/// from its own.
+#[test]
+fn equal_objects_of_different_scenes_are_instanced_together() {
+    let crates = |name: &str, xs: &[f32]| {
+        let mut b = SceneBuilder::new(name);
+        let m = b.material(Material {
+            base_color: Vec4::new(0.7, 0.5, 0.3, 1.0),
+            ..Default::default()
+        });
+        let c = b.mesh(cuboid(Vec3::splat(0.4)), Some(m));
+        for x in xs {
+            b.node(Some(c), Mat4::from_translation(Vec3::new(*x, 0.4, 0.0)));
+        }
+        b.build()
+    };
+    let (west, east) = (crates("west", &[-3.0, -1.5]), crates("east", &[1.5, 3.0]));
+    let both = crates("both", &[-3.0, -1.5, 1.5, 3.0]);
+    let ctx = GpuContext::new(&ContextOptions {
+        validation: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let messages = ctx.validation_messages();
+    let mut r = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
+    let w = r.add_scene(&west, west.main_scene().unwrap()).unwrap();
+    let e = r.add_scene(&east, east.main_scene().unwrap()).unwrap();
+    fn world<'a>(ids: &[(SceneId, &'a SceneAsset)]) -> Vec<WorldScene<'a>> {
+        ids.iter()
+            .map(|(id, a)| WorldScene {
+                id: *id,
+                asset: a,
+                scene: a.main_scene().unwrap(),
+            })
+            .collect()
+    }
+    let f = r
+        .render_world(&world(&[(w, &west), (e, &east)]), &camera(), &settings())
+        .unwrap();
+    assert_eq!(
+        (f.stats.draws, f.stats.instances),
+        (1, 4),
+        "one instanced draw"
+    );
+    let mut one = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
+    let b = one.add_scene(&both, both.main_scene().unwrap()).unwrap();
+    let want = one
+        .render_world(&world(&[(b, &both)]), &camera(), &settings())
+        .unwrap();
+    assert_eq!(f.ldr.pixels, want.ldr.pixels);
+    // The west scene owns the shared data; without it the east crates draw from their own.
+    r.remove_scene(w);
+    let f = r
+        .render_world(&world(&[(e, &east)]), &camera(), &settings())
+        .unwrap();
+    assert_eq!((f.stats.draws, f.stats.instances), (1, 2));
+    let mut alone = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
+    let e2 = alone.add_scene(&east, east.main_scene().unwrap()).unwrap();
+    let want = alone
+        .render_world(&world(&[(e2, &east)]), &camera(), &settings())
+        .unwrap();
+    assert_eq!(f.ldr.pixels, want.ldr.pixels);
+    // A different material is not merged.
+    let mut red = crates("red", &[0.0]);
+    red.materials[0].base_color = Vec4::new(1.0, 0.0, 0.0, 1.0);
+    let rd = r.add_scene(&red, red.main_scene().unwrap()).unwrap();
+    let f = r
+        .render_world(&world(&[(e, &east), (rd, &red)]), &camera(), &settings())
+        .unwrap();
+    assert_eq!(f.stats.draws, 2);
+    drop((r, one, alone));
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }

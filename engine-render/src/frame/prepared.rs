@@ -33,6 +33,9 @@ pub struct PreparedScene {
     pub(crate) textures: Vec<PreparedTexture>,
     pub(crate) geometry: PreparedGeometry,
     pub(crate) lighting: Lighting,
+    /// Per material of the asset (default last): FNV-1a 128 of what makes it draw the same —
+    /// kind, parameter block, double-sidedness, its textures' pixels and samplers.
+    pub(crate) material_content: Vec<u128>,
 }
 
 impl PreparedScene {
@@ -145,10 +148,43 @@ pub fn prepare_scene(
             pixels: px,
         });
     }
+    // Material identity for instancing across scenes.
+    let texture_hash = |t: usize| -> u128 {
+        let mut h = engine_core::guid::GuidHasher::new();
+        if let Some(p) = textures.iter().find(|p| p.texture == t) {
+            h.update(&p.width.to_le_bytes());
+            h.update(&p.height.to_le_bytes());
+            h.update(&[p.srgb as u8]);
+            h.update(format!("{:?}", p.sampler).as_bytes());
+            h.update(&p.pixels);
+        }
+        h.finish().0
+    };
+    let material_content = materials
+        .iter()
+        .enumerate()
+        .map(|(mi, g)| {
+            let mut h = engine_core::guid::GuidHasher::new();
+            h.update(&g.kind.0.to_le_bytes());
+            h.update(&[g.double_sided as u8]);
+            if let Some(slot) = g.slot {
+                h.update(bytemuck::bytes_of(&blocks[slot as usize]));
+            }
+            for (m, mask, refs) in set_keys.iter().filter(|k| k.0 == mi) {
+                let _ = m;
+                h.update(&[*mask]);
+                for r in refs.iter().flatten() {
+                    h.update(&texture_hash(*r).to_le_bytes());
+                }
+            }
+            h.finish().0
+        })
+        .collect();
     Ok(PreparedScene {
         materials,
         blocks,
         set_keys,
+        material_content,
         textures,
         geometry: PreparedGeometry::new(asset, &used, kinds),
         lighting: Lighting::from_scene(asset, scene),

@@ -92,6 +92,9 @@ pub struct WorldScene<'s> {
     pub scene: &'s Scene,
 }
 
+/// A (primitive, material) of a scene slot: (slot, (mesh, primitive), material).
+type DrawRef = (u32, (usize, usize), usize);
+
 /// One scene's GPU data.
 struct SceneSlot {
     materials: Materials,
@@ -102,6 +105,11 @@ struct SceneSlot {
     set0: Vec<vk::DescriptorSet>,
     /// Uploads still to do (a streamed scene is drawn once they are done).
     jobs: VecDeque<Job>,
+    /// Per material of its asset: its content identity (see `PreparedScene`).
+    material_content: Vec<u128>,
+    /// Primitives whose content (geometry and material) another scene slot also has: drawn
+    /// from that slot's data, so that equal objects of different scenes are one instanced draw.
+    aliases: HashMap<((usize, usize), usize), DrawRef>,
 }
 
 /// Scenes on the GPU, ready to draw frames of.
@@ -306,6 +314,8 @@ impl<'a> Renderer<'a> {
             pool,
             set0,
             jobs,
+            material_content: p.material_content,
+            aliases: HashMap::new(),
         };
         let id = match self.scenes.iter().position(|s| s.is_none()) {
             Some(i) => {
@@ -317,7 +327,38 @@ impl<'a> Renderer<'a> {
                 self.scenes.len() - 1
             }
         };
+        self.relink_aliases();
         Ok(SceneId(id as u32))
+    }
+
+    /// Recomputes which primitives are drawn from another scene slot: for each (geometry,
+    /// material) content, the lowest slot that has it owns it, and the others alias to it.
+    fn relink_aliases(&mut self) {
+        let mut owner: HashMap<(u128, u128), DrawRef> = HashMap::new();
+        let mut keys: Vec<(DrawRef, (u128, u128))> = Vec::new();
+        for (si, s) in self.scenes.iter().enumerate() {
+            let Some(s) = s else { continue };
+            let mut prims: Vec<_> = s.gpu.prims.iter().collect();
+            prims.sort_by_key(|(k, _)| **k);
+            for (&pk, p) in prims {
+                if let Some(mc) = s.material_content.get(p.material) {
+                    keys.push(((si as u32, pk, p.material), (p.content, *mc)));
+                }
+            }
+        }
+        for &(r, c) in &keys {
+            owner.entry(c).or_insert(r);
+        }
+        for (si, s) in self.scenes.iter_mut().enumerate() {
+            let Some(s) = s else { continue };
+            s.aliases.clear();
+            for &((ki, pk, mi), c) in keys.iter().filter(|k| k.0 .0 == si as u32) {
+                let o = owner[&c];
+                if o.0 != ki {
+                    s.aliases.insert((pk, mi), o);
+                }
+            }
+        }
     }
 
     /// Whether the scene's uploads are done (it is drawn).
@@ -344,6 +385,8 @@ impl<'a> Renderer<'a> {
         slot.materials.release(&mut self.t);
         slot.gpu.release(&mut self.t);
         self.t.release_pool(slot.pool);
+        // Scenes that drew from this one draw from their own data (or a new owner) again.
+        self.relink_aliases();
         true
     }
 
@@ -390,7 +433,18 @@ impl<'a> Renderer<'a> {
             .get_mut(scene.0 as usize)
             .and_then(|s| s.as_mut())
             .ok_or(MaterialEditError::NoSuchMaterial(id))?;
-        slot.materials.update(&mut self.t, &self.kinds, id, m)
+        slot.materials.update(&mut self.t, &self.kinds, id, m)?;
+        // An edited material is its own from now on: no scene draws through it, and it draws
+        // through no other scene's.
+        if let Some(c) = slot.material_content.get_mut(id) {
+            let mut h = engine_core::guid::GuidHasher::new();
+            h.update(b"edited");
+            h.update(&scene.0.to_le_bytes());
+            h.update(&(id as u64).to_le_bytes());
+            *c = h.finish().0;
+        }
+        self.relink_aliases();
+        Ok(())
     }
 
     /// Total material bytes written to the GPU since creation, over every scene present.
@@ -890,6 +944,22 @@ impl<'a> Renderer<'a> {
                 self.development,
                 &mut stats,
             );
+        }
+        // Equal objects of different scenes: draw them from one owner's data, so they merge.
+        for item in items.iter_mut() {
+            let aliased = self.scenes[item.scene as usize]
+                .as_ref()
+                .and_then(|s| s.aliases.get(&(item.prim, item.material)));
+            if let Some(&(owner, prim, material)) = aliased {
+                let ready = self.scenes[owner as usize]
+                    .as_ref()
+                    .is_some_and(|o| o.jobs.is_empty());
+                if ready {
+                    item.scene = owner;
+                    item.prim = prim;
+                    item.material = material;
+                }
+            }
         }
         draw_list::sort(&mut items);
         if items.len() as u32 > self.slots.capacity {

@@ -17,6 +17,11 @@ use crate::vk::{GpuError, Tracker};
 /// Where one primitive lives in its layout's buffers.
 pub(crate) struct PrimGpu {
     pub layout: VertexLayout,
+    /// FNV-1a 128 of the layout and the primitive's interleaved vertex and index bytes: equal
+    /// content in two scenes is drawn from one of them (instanced across scenes).
+    pub content: u128,
+    /// The material it is drawn with (the asset's index; the default material last).
+    pub material: usize,
     pub first_index: u32,
     pub index_count: u32,
     pub vertex_offset: i32,
@@ -94,10 +99,27 @@ impl PreparedGeometry {
                 }
             }
             indices.extend_from_slice(&p.indices);
+            let mut h = engine_core::guid::GuidHasher::new();
+            h.update(&[
+                layout.uv0 as u8,
+                layout.uv1 as u8,
+                layout.tangent as u8,
+                layout.color as u8,
+            ]);
+            for f in &vertices[base * layout.floats()..] {
+                h.update(&f.to_bits().to_le_bytes());
+            }
+            h.end_part();
+            for i in &p.indices {
+                h.update(&i.to_le_bytes());
+            }
+            let content = h.finish().0;
             prims.insert(
                 (mi, pi),
                 PrimGpu {
                     layout,
+                    content,
+                    material: Materials::index_of(asset, p),
                     first_index: first,
                     index_count: p.indices.len() as u32,
                     vertex_offset: base as i32,

@@ -530,3 +530,59 @@ fn cases(default: u32) -> u32 {
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
 }
+
+/// The Slow preset pre-splits large triangles' boxes, so a triangle can sit in several BVH
+/// leaves; every query must still report it once, under its input index.
+#[test]
+fn split_leaves_report_each_triangle_once_by_input_index() {
+    // A few long diagonal slivers over many small triangles: the case pre-splitting is made
+    // for (a diagonal's box is mostly empty, halving it halves the box area).
+    let mut tris = Vec::new();
+    for k in 0..4 {
+        let z = 2.0 + k as f32;
+        tris.push([
+            Vec3::new(-100.0, -100.0, z),
+            Vec3::new(100.0, 100.0, z),
+            Vec3::new(99.0, 101.0, z),
+        ]);
+    }
+    for i in 0..200 {
+        let c = Vec3::new(
+            (i % 20) as f32 * 5.0 - 50.0,
+            (i / 20) as f32 * 5.0 - 25.0,
+            1.0,
+        );
+        tris.push([c, c + Vec3::X * 0.3, c + Vec3::Y * 0.3]);
+    }
+    let g = SceneGeometry::from_triangles(tris.clone(), vec![], BuildPreset::Slow);
+    assert!(
+        g.leaf_entries() > g.triangle_count(),
+        "this scene must exercise split leaves ({} entries, {} triangles)",
+        g.leaf_entries(),
+        g.triangle_count()
+    );
+    assert_eq!(g.triangle_count(), tris.len());
+    // Ids are input indices: triangle(i) and source(i) are the i-th input.
+    for (i, t) in tris.iter().enumerate() {
+        assert_eq!(g.triangle(i as u32), *t);
+        assert_eq!(g.source(i as u32).index, i as u32);
+    }
+    let mut env = EnvironmentQueries::new();
+    env.add(g);
+    // A sphere holding everything returns every id exactly once.
+    let all = env.overlap(Vec3::ZERO, 1e4);
+    let ids: Vec<u32> = all.iter().map(|t| t.triangle).collect();
+    assert_eq!(ids, (0..tris.len() as u32).collect::<Vec<_>>());
+    // A ray straight down onto the slivers' middle hits the top one (input index 3, z = 5).
+    let hit = env
+        .ray_cast(Vec3::new(-0.25, 0.25, 50.0), -Vec3::Z, 1e3)
+        .unwrap();
+    assert!((hit.point.z - 5.0).abs() < 1e-4, "{:?}", hit.point);
+    assert_eq!(hit.triangle.triangle, 3);
+    // A point beside a sliver's far end is closest to that sliver.
+    let c = env
+        .closest_point(Vec3::new(99.5, 100.5, 6.0), 10.0)
+        .unwrap();
+    assert_eq!(c.triangle.triangle, 3);
+    assert!((c.distance - 1.0).abs() < 1e-4, "{}", c.distance);
+}

@@ -74,12 +74,22 @@ impl BuildPreset {
 }
 
 /// One scene's triangles in BVH order with the BVH's nodes.
+///
+/// A triangle's id is its index among the kept (non-degenerate) input triangles, in input
+/// order. The BVH's leaf order may hold a triangle more than once (the `Slow` preset
+/// pre-splits large triangles' boxes, so one triangle can sit in several leaves); `original`
+/// maps each leaf entry back to its id so that every query reports each triangle under one id.
 #[derive(Debug, Clone)]
 pub struct SceneGeometry {
     /// Corners, in BVH leaf order (the hot data of every query, kept compact).
     pub(crate) corners: Vec<[Vec3; 3]>,
     /// Normals, same order (read once per answer).
     pub(crate) tris: Vec<Tri>,
+    /// Leaf entry -> triangle id.
+    pub(crate) original: Vec<u32>,
+    /// Triangle id -> one leaf entry holding it.
+    pub(crate) first: Vec<u32>,
+    /// Sources, by triangle id.
     pub(crate) sources: Vec<TriangleSource>,
     pub(crate) nodes: Vec<Bvh2Node>,
     /// obvhs's traversal stack bound for this BVH.
@@ -179,6 +189,8 @@ impl SceneGeometry {
             return SceneGeometry {
                 corners: Vec::new(),
                 tris,
+                original: Vec::new(),
+                first: Vec::new(),
                 sources: kept_sources,
                 nodes: Vec::new(),
                 max_depth: 0,
@@ -197,14 +209,26 @@ impl SceneGeometry {
         let mut build_time = Duration::ZERO;
         let bvh = obvhs::bvh2::builder::build_bvh2_from_tris(&ob, preset.params(), &mut build_time);
         // Store triangles in the BVH's leaf order so that a leaf's range indexes them directly.
-        let order = &bvh.primitive_indices;
+        let order = bvh.primitive_indices;
         let tris_ordered = order.iter().map(|&i| tris[i as usize]).collect();
         let corners_ordered = order.iter().map(|&i| kept[i as usize]).collect();
-        let sources_ordered = order.iter().map(|&i| kept_sources[i as usize]).collect();
+        let mut first = vec![u32::MAX; kept.len()];
+        for (entry, &id) in order.iter().enumerate() {
+            let f = &mut first[id as usize];
+            if *f == u32::MAX {
+                *f = entry as u32;
+            }
+        }
+        debug_assert!(
+            first.iter().all(|&f| f != u32::MAX),
+            "every triangle in a leaf"
+        );
         SceneGeometry {
             corners: corners_ordered,
             tris: tris_ordered,
-            sources: sources_ordered,
+            original: order,
+            first,
+            sources: kept_sources,
             nodes: bvh.nodes,
             max_depth: bvh.max_depth,
             bounds,
@@ -231,23 +255,35 @@ impl SceneGeometry {
         deepest
     }
 
+    /// Triangles kept (ids are `0..triangle_count()`).
     pub fn triangle_count(&self) -> usize {
-        self.tris.len()
+        self.first.len()
     }
 
-    /// Corners of triangle `i` (in this geometry's order, as queries report it).
+    /// BVH leaf entries (at least [`Self::triangle_count`]; more where the build split boxes).
+    pub fn leaf_entries(&self) -> usize {
+        self.original.len()
+    }
+
+    /// Corners of triangle `i` (the id queries report).
     pub fn triangle(&self, i: u32) -> [Vec3; 3] {
-        self.corners[i as usize]
+        self.corners[self.first[i as usize] as usize]
+    }
+
+    /// Normals of triangle `i`.
+    pub(crate) fn tri(&self, i: u32) -> &Tri {
+        &self.tris[self.first[i as usize] as usize]
     }
 
     pub fn source(&self, i: u32) -> TriangleSource {
         self.sources[i as usize]
     }
 
-    /// Heap bytes held (triangles, sources, nodes).
+    /// Heap bytes held (triangles, id maps, sources, nodes).
     pub fn heap_bytes(&self) -> usize {
         self.corners.capacity() * std::mem::size_of::<[Vec3; 3]>()
             + self.tris.capacity() * std::mem::size_of::<Tri>()
+            + (self.original.capacity() + self.first.capacity()) * std::mem::size_of::<u32>()
             + self.sources.capacity() * std::mem::size_of::<TriangleSource>()
             + self.nodes.capacity() * std::mem::size_of::<Bvh2Node>()
     }

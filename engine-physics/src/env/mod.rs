@@ -161,7 +161,8 @@ fn walk_with(
         let node = &g.nodes[n as usize];
         if node.is_leaf() {
             for i in node.first_index..node.first_index + node.prim_count {
-                leaf(i, &g.corners[i as usize]);
+                // Report the triangle's id, not its leaf entry (an entry may repeat a triangle).
+                leaf(g.original[i as usize], &g.corners[i as usize]);
             }
             continue;
         }
@@ -263,7 +264,7 @@ impl EnvironmentQueries {
                         scene: slot,
                         triangle: i,
                     },
-                    g.tris[i as usize],
+                    *g.tri(i),
                 ));
             }
         }
@@ -285,7 +286,8 @@ impl EnvironmentQueries {
         let mut best: Option<ClosestHit> = None;
         let mut best_d2 = max_distance * max_distance;
         for (slot, g) in self.scenes() {
-            for (i, (t, n)) in g.corners.iter().zip(&g.tris).enumerate() {
+            for i in 0..g.triangle_count() {
+                let (t, n) = (g.triangle(i as u32), g.tri(i as u32));
                 let (q, f) = tri::closest_point(p, t[0], t[1], t[2]);
                 let d2 = p.distance_squared(q);
                 if d2 < best_d2 || (d2 == best_d2 && best.is_none()) {
@@ -334,7 +336,7 @@ impl EnvironmentQueries {
                                     scene: slot,
                                     triangle: i,
                                 },
-                                g.tris[i as usize].normal,
+                                g.tri(i).normal,
                             ));
                             if any {
                                 done.set(true);
@@ -377,7 +379,8 @@ impl EnvironmentQueries {
         let mut best: Option<RayHit> = None;
         let mut best_t = max_t;
         for (slot, g) in self.scenes() {
-            for (i, t) in g.corners.iter().enumerate() {
+            for i in 0..g.triangle_count() {
+                let t = g.triangle(i as u32);
                 if let Some(h) = tri::ray(origin, dir, best_t, t[0], t[1], t[2]) {
                     if best.is_none() || h < best_t {
                         best_t = h;
@@ -385,7 +388,7 @@ impl EnvironmentQueries {
                             t: h,
                             point: origin + dir * h,
                             normal: {
-                                let n = g.tris[i].normal;
+                                let n = g.tri(i as u32).normal;
                                 if n.dot(dir) > 0.0 {
                                     -n
                                 } else {
@@ -463,7 +466,8 @@ impl EnvironmentQueries {
         let mut best: Option<SweepHit> = None;
         let mut best_t = max_t;
         for (slot, g) in self.scenes() {
-            for (i, t) in g.corners.iter().enumerate() {
+            for i in 0..g.triangle_count() {
+                let t = g.triangle(i as u32);
                 if let Some((h, n)) =
                     tri::sphere_sweep(centre, radius, dir, best_t, t[0], t[1], t[2])
                 {
@@ -513,13 +517,15 @@ impl EnvironmentQueries {
             );
         }
         out.sort();
+        out.dedup();
         out
     }
 
     pub fn overlap_brute(&self, p: Vec3, radius: f32) -> Vec<TriangleId> {
         let mut out = Vec::new();
         for (slot, g) in self.scenes() {
-            for (i, t) in g.corners.iter().enumerate() {
+            for i in 0..g.triangle_count() {
+                let t = g.triangle(i as u32);
                 let (q, _) = tri::closest_point(p, t[0], t[1], t[2]);
                 if p.distance_squared(q) <= radius * radius {
                     out.push(TriangleId {
@@ -530,6 +536,7 @@ impl EnvironmentQueries {
             }
         }
         out.sort();
+        out.dedup();
         out
     }
 }

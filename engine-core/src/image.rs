@@ -73,8 +73,18 @@ impl HdrImage {
     pub fn decode_exr(bytes: &[u8]) -> Result<HdrImage, String> {
         use exr::prelude::*;
         // Check the declared size before the pixel storage is allocated from it.
+        // The exr crate swaps an inverted data window's corners silently; read the windows as
+        // written and refuse one whose maximum lies before its minimum.
+        for [x0, y0, x1, y1] in raw_data_windows(bytes)? {
+            if x1 < x0 || y1 < y0 {
+                return Err(format!(
+                    "the data window is inverted (min {x0},{y0}, max {x1},{y1}): the maximum corner must not lie before the minimum"
+                ));
+            }
+        }
         let meta = exr::meta::MetaData::read_from_buffered(std::io::Cursor::new(bytes), false)
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| format!("not a readable OpenEXR file ({e})"))?;
+        let mut chunks = 0usize;
         for header in &meta.headers {
             let size = header.layer_size;
             if size.width() > MAX_DIMENSION as usize || size.height() > MAX_DIMENSION as usize {
@@ -84,6 +94,27 @@ impl HdrImage {
                     size.height()
                 ));
             }
+            let decoded = size.area().saturating_mul(std::mem::size_of::<[f32; 4]>());
+            if decoded > MAX_HDR_BYTES {
+                return Err(format!(
+                    "{}x{} decodes to {} MiB of RGBA floats, over the {} MiB budget for one HDR image",
+                    size.width(),
+                    size.height(),
+                    decoded >> 20,
+                    MAX_HDR_BYTES >> 20
+                ));
+            }
+            chunks = chunks.saturating_add(header.chunk_count);
+        }
+        // Every chunk has an 8-byte offset-table entry and at least an 8-byte header of its
+        // own: a file shorter than that cannot hold the pixels it declares (checked before the
+        // pixel storage is allocated from the declared size).
+        let least = chunks.saturating_mul(16);
+        if bytes.len() < least {
+            return Err(format!(
+                "the file is {} bytes but its header declares {chunks} blocks of pixels, which need at least {least} bytes: it is truncated",
+                bytes.len()
+            ));
         }
         let image = read()
             .no_deep_data()
@@ -121,6 +152,58 @@ impl HdrImage {
         })
         .map_err(|e| e.to_string())
     }
+}
+
+/// The largest decoded OpenEXR image, in bytes of RGBA `f32` (1 GiB: 16384 × 4096 or 8192²);
+/// checked before anything is allocated from the file's declared size.
+pub const MAX_HDR_BYTES: usize = 1 << 30;
+
+/// The data windows of every header of an OpenEXR file as written (xMin, yMin, xMax, yMax),
+/// read without the exr crate (which normalises them). Bounded by the bytes present.
+fn raw_data_windows(bytes: &[u8]) -> Result<Vec<[i32; 4]>, String> {
+    const MAGIC: [u8; 4] = [0x76, 0x2f, 0x31, 0x01];
+    let truncated = || "the file ends inside its header: it is truncated".to_string();
+    if bytes.len() < 8 || bytes[..4] != MAGIC {
+        return Err("not an OpenEXR file (no OpenEXR signature)".into());
+    }
+    let flags = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
+    let multipart = flags & 0x1000 != 0;
+    let cstr = |at: usize| -> Result<(&[u8], usize), String> {
+        let rest = bytes.get(at..).ok_or_else(truncated)?;
+        let n = rest.iter().position(|&b| b == 0).ok_or_else(truncated)?;
+        Ok((&rest[..n], at + n + 1))
+    };
+    let mut windows = Vec::new();
+    let mut at = 8;
+    loop {
+        // One header: attributes until an empty name.
+        let mut window = None;
+        loop {
+            let (name, next) = cstr(at)?;
+            if name.is_empty() {
+                at = next;
+                break;
+            }
+            let (kind, next) = cstr(next)?;
+            let size = bytes.get(next..next + 4).ok_or_else(truncated)?;
+            let size = i32::from_le_bytes([size[0], size[1], size[2], size[3]]);
+            let size = usize::try_from(size).map_err(|_| "an attribute has a negative size")?;
+            let value = bytes.get(next + 4..next + 4 + size).ok_or_else(truncated)?;
+            if name == b"dataWindow" && kind == b"box2i" && value.len() == 16 {
+                let v = |k: usize| {
+                    i32::from_le_bytes([value[k], value[k + 1], value[k + 2], value[k + 3]])
+                };
+                window = Some([v(0), v(4), v(8), v(12)]);
+            }
+            at = next + 4 + size;
+        }
+        windows.extend(window);
+        // Multi-part files list headers until an empty one.
+        if !multipart || bytes.get(at) == Some(&0) || bytes.get(at).is_none() {
+            break;
+        }
+    }
+    Ok(windows)
 }
 
 /// sRGB electro-optical transfer: encoded [0,1] -> linear.
@@ -249,5 +332,68 @@ mod tests {
         let bytes = std::fs::read(&path).unwrap();
         assert!(HdrImage::decode_exr(&bytes[..bytes.len() / 2]).is_err());
         std::fs::remove_dir_all(&dir).ok();
+    }
+
+    /// Overwrites a box2i attribute's value in an EXR file's header.
+    fn patch_window(bytes: &mut [u8], name: &[u8], v: [i32; 4]) {
+        let pos = bytes.windows(name.len()).position(|w| w == name).unwrap();
+        let at = pos + name.len() + b"box2i\0".len() + 4;
+        for (k, x) in v.iter().enumerate() {
+            bytes[at + 4 * k..at + 4 * k + 4].copy_from_slice(&x.to_le_bytes());
+        }
+    }
+
+    fn small_exr() -> Vec<u8> {
+        let dir = std::env::temp_dir().join(format!("alone-exr-w-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let img = HdrImage {
+            width: 4,
+            height: 3,
+            pixels: vec![[1.0, 2.0, 3.0, 1.0]; 12],
+        };
+        img.save_exr(dir.join("t.exr")).unwrap();
+        let b = std::fs::read(dir.join("t.exr")).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        b
+    }
+
+    /// An inverted data window was read as if its corners were swapped (the exr crate
+    /// normalises it): it is an error saying so.
+    #[test]
+    fn exr_inverted_data_window_is_an_error() {
+        let good = small_exr();
+        assert_eq!(raw_data_windows(&good).unwrap(), vec![[0, 0, 3, 2]]);
+        let mut inv = good.clone();
+        patch_window(&mut inv, b"dataWindow\0", [3, 2, 0, 0]);
+        let e = HdrImage::decode_exr(&inv).unwrap_err();
+        assert!(e.contains("data window is inverted"), "{e}");
+        let mut inv_y = good.clone();
+        patch_window(&mut inv_y, b"dataWindow\0", [0, 2, 3, 0]);
+        assert!(HdrImage::decode_exr(&inv_y)
+            .unwrap_err()
+            .contains("inverted"));
+        // A header cut short is a truncation, not a panic.
+        for n in [0, 4, 8, 20, 40, 80] {
+            assert!(HdrImage::decode_exr(&good[..n]).is_err(), "{n} bytes");
+        }
+    }
+
+    /// A header declaring 16384² pixels with no pixel data is refused from the sizes alone,
+    /// before the decoder allocates the image; one within the dimension limit but over the HDR
+    /// budget is refused with the budget named.
+    #[test]
+    fn exr_declared_size_is_checked_against_data_and_budget() {
+        let good = small_exr();
+        let mut huge = good.clone();
+        patch_window(&mut huge, b"dataWindow\0", [0, 0, 16383, 16383]);
+        patch_window(&mut huge, b"displayWindow\0", [0, 0, 16383, 16383]);
+        let e = HdrImage::decode_exr(&huge).unwrap_err();
+        assert!(e.contains("budget"), "{e}");
+        let mut wide = good.clone();
+        // 16384 × 2048: 512 MiB, within the budget, but 2048 rows of blocks are not there.
+        patch_window(&mut wide, b"dataWindow\0", [0, 0, 16383, 2047]);
+        patch_window(&mut wide, b"displayWindow\0", [0, 0, 16383, 2047]);
+        let e = HdrImage::decode_exr(&wide).unwrap_err();
+        assert!(e.contains("truncated"), "{e}");
     }
 }

@@ -686,3 +686,85 @@ fn material_factors_and_unreadable_extras_are_errors_naming_the_field() {
         other => panic!("{other:?}"),
     }
 }
+
+/// KHR_texture_transform is one schema on every texture: on normal and occlusion textures
+/// (which the glTF crate keeps as raw JSON) a wrongly typed field is an error naming the
+/// field, as it is on base colour (it was silently defaulted), and every slot's transform must
+/// be finite.
+#[test]
+fn texture_transforms_are_checked_on_every_texture() {
+    use base64::Engine as _;
+    let mut png = Vec::new();
+    image::RgbaImage::from_pixel(1, 1, image::Rgba([128, 128, 255, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let uri = format!(
+        "data:image/png;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(&png)
+    );
+    let with_material = |m: Value| {
+        let (mut doc, bin) = good();
+        bin.embed(&mut doc);
+        doc["images"] = json!([{"uri": uri}]);
+        doc["textures"] = json!([{"source": 0}]);
+        doc["materials"] = json!([m]);
+        doc["meshes"][0]["primitives"][0]["material"] = json!(0);
+        doc["extensionsUsed"] = json!(["KHR_texture_transform"]);
+        load_json(&doc)
+    };
+    let tt = |t: Value| json!({"index": 0, "extensions": {"KHR_texture_transform": t}});
+    // A valid transform on a normal texture is read, texCoord override included.
+    let ok = with_material(json!({"normalTexture":
+        tt(json!({"offset": [0.25, 0.5], "rotation": 0.5, "scale": [2, 3], "texCoord": 1}))}))
+    .unwrap();
+    let n = ok.materials[0].normal_texture.unwrap();
+    assert_eq!(n.tex_coord, 1);
+    assert_eq!(n.transform.offset.to_array(), [0.25, 0.5]);
+    assert_eq!(n.transform.rotation, 0.5);
+    assert_eq!(n.transform.scale.to_array(), [2.0, 3.0]);
+    for (slot, t, field) in [
+        ("normalTexture", json!({"offset": "half"}), "normalTexture"),
+        ("normalTexture", json!({"scale": [1]}), "normalTexture"),
+        (
+            "occlusionTexture",
+            json!({"rotation": [1, 2]}),
+            "occlusionTexture",
+        ),
+        (
+            "occlusionTexture",
+            json!({"texCoord": -1}),
+            "occlusionTexture",
+        ),
+        (
+            "occlusionTexture",
+            json!({"offset": [1e39, 0]}),
+            "occlusionTexture",
+        ),
+        (
+            "emissiveTexture",
+            json!({"scale": [1e39, 1]}),
+            "emissiveTexture",
+        ),
+    ] {
+        let m = match slot {
+            "emissiveTexture" => json!({"emissiveFactor": [1, 1, 1], slot: tt(t.clone())}),
+            _ => json!({slot: tt(t.clone())}),
+        };
+        match with_material(m) {
+            Err(ImportError::Validation { path, problem }) => {
+                assert_eq!(
+                    path,
+                    format!("materials[0].{field}.extensions.KHR_texture_transform"),
+                    "{t}"
+                );
+                assert!(!problem.is_empty());
+            }
+            other => panic!("{slot} {t}: {other:?}"),
+        }
+    }
+    // The same typo on base colour is refused too (by the glTF crate's schema).
+    assert!(with_material(
+        json!({"pbrMetallicRoughness": {"baseColorTexture": tt(json!({"offset": "half"}))}})
+    )
+    .is_err());
+}

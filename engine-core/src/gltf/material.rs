@@ -54,26 +54,29 @@ fn transform_from_info(info: &json::texture::Info) -> (UvTransform, Option<u32>)
     }
 }
 
-/// KHR_texture_transform on normal and occlusion textures, which gltf-json keeps as raw JSON.
-fn transform_from_value(v: Option<&serde_json::Value>) -> (UvTransform, Option<u32>) {
+/// KHR_texture_transform on normal and occlusion textures, which gltf-json keeps as raw JSON:
+/// parsed with the same schema type as on the other textures, so a wrongly typed field is the
+/// same error wherever it is written (it was silently defaulted here).
+fn transform_from_value(
+    v: Option<&serde_json::Value>,
+    path: impl FnOnce() -> String,
+) -> Result<(UvTransform, Option<u32>), ImportError> {
     let Some(v) = v else {
-        return (UvTransform::default(), None);
+        return Ok((UvTransform::default(), None));
     };
-    let pair = |key: &str, default: [f32; 2]| -> [f32; 2] {
-        v.get(key)
-            .and_then(|a| a.as_array())
-            .filter(|a| a.len() == 2)
-            .and_then(|a| Some([a[0].as_f64()? as f32, a[1].as_f64()? as f32]))
-            .unwrap_or(default)
-    };
-    (
+    let t: json::extensions::texture::TextureTransform = serde_json::from_value(v.clone())
+        .map_err(|e| ImportError::Validation {
+            path: path(),
+            problem: format!("not a valid KHR_texture_transform: {e}"),
+        })?;
+    Ok((
         UvTransform {
-            offset: Vec2::from_array(pair("offset", [0.0, 0.0])),
-            rotation: v.get("rotation").and_then(|r| r.as_f64()).unwrap_or(0.0) as f32,
-            scale: Vec2::from_array(pair("scale", [1.0, 1.0])),
+            offset: Vec2::from_array(t.offset.0),
+            rotation: t.rotation.0,
+            scale: Vec2::from_array(t.scale.0),
         },
-        v.get("texCoord").and_then(|t| t.as_u64()).map(|t| t as u32),
-    )
+        t.tex_coord,
+    ))
 }
 
 fn slot(
@@ -88,28 +91,60 @@ fn slot(
     }
 }
 
-pub(crate) fn slots(m: &json::Material) -> Slots {
+pub(crate) fn slots(index: usize, m: &json::Material) -> Result<Slots, ImportError> {
     let info = |i: &json::texture::Info| slot(i.index.value(), i.tex_coord, transform_from_info(i));
     let pbr = &m.pbr_metallic_roughness;
-    Slots {
+    let path = |name: &str| {
+        let name = name.to_owned();
+        move || format!("materials[{index}].{name}.extensions.KHR_texture_transform")
+    };
+    let normal = match &m.normal_texture {
+        Some(n) => {
+            let ext = n.extensions.as_ref();
+            let ext = ext.and_then(|e| e.others.get("KHR_texture_transform"));
+            let t = transform_from_value(ext, path("normalTexture"))?;
+            Some(slot(n.index.value(), n.tex_coord, t))
+        }
+        None => None,
+    };
+    let occlusion = match &m.occlusion_texture {
+        Some(n) => {
+            let ext = n.extensions.as_ref();
+            let ext = ext.and_then(|e| e.others.get("KHR_texture_transform"));
+            let t = transform_from_value(ext, path("occlusionTexture"))?;
+            Some(slot(n.index.value(), n.tex_coord, t))
+        }
+        None => None,
+    };
+    let s = Slots {
         base: pbr.base_color_texture.as_ref().map(info),
         metallic_roughness: pbr.metallic_roughness_texture.as_ref().map(info),
         emissive: m.emissive_texture.as_ref().map(info),
-        normal: m.normal_texture.as_ref().map(|n| {
-            let ext = n
-                .extensions
-                .as_ref()
-                .and_then(|e| e.others.get("KHR_texture_transform"));
-            slot(n.index.value(), n.tex_coord, transform_from_value(ext))
-        }),
-        occlusion: m.occlusion_texture.as_ref().map(|n| {
-            let ext = n
-                .extensions
-                .as_ref()
-                .and_then(|e| e.others.get("KHR_texture_transform"));
-            slot(n.index.value(), n.tex_coord, transform_from_value(ext))
-        }),
+        normal,
+        occlusion,
+    };
+    // Every slot's transform must be finite (a NaN offset samples garbage on every pixel).
+    for (name, slot) in [
+        ("pbrMetallicRoughness.baseColorTexture", &s.base),
+        (
+            "pbrMetallicRoughness.metallicRoughnessTexture",
+            &s.metallic_roughness,
+        ),
+        ("emissiveTexture", &s.emissive),
+        ("normalTexture", &s.normal),
+        ("occlusionTexture", &s.occlusion),
+    ] {
+        if let Some(t) = slot {
+            let u = t.transform;
+            if !(u.offset.is_finite() && u.rotation.is_finite() && u.scale.is_finite()) {
+                return Err(ImportError::Validation {
+                    path: path(name)(),
+                    problem: "offset, rotation and scale must be finite".into(),
+                });
+            }
+        }
     }
+    Ok(s)
 }
 
 /// The glTF image a texture samples.
@@ -370,7 +405,7 @@ impl<'a> MaterialBuilder<'a> {
         warnings: &mut Vec<ImportWarning>,
     ) -> Result<Material, ImportError> {
         let m = &self.root.materials[index];
-        let s = slots(m);
+        let s = slots(index, m)?;
         let pbr = &m.pbr_metallic_roughness;
         let strength = m
             .extensions
@@ -483,21 +518,6 @@ impl<'a> MaterialBuilder<'a> {
                     "the emission {emissive} (emissiveFactor × KHR_materials_emissive_strength) must be finite and not negative"
                 ),
             ));
-        }
-        for (name, r) in [
-            ("pbrMetallicRoughness.baseColorTexture", &base_texture),
-            ("normalTexture", &normal_texture),
-        ] {
-            if let Some(t) = r {
-                let u = t.transform;
-                let ok = u.offset.is_finite() && u.rotation.is_finite() && u.scale.is_finite();
-                if !ok {
-                    return Err(field(
-                        &format!("{name}.extensions.KHR_texture_transform"),
-                        "offset, rotation and scale must be finite".into(),
-                    ));
-                }
-            }
         }
         let alpha_mode = match m.alpha_mode {
             Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask,
@@ -726,11 +746,20 @@ mod tests {
     #[test]
     fn texture_transform_from_raw_json() {
         let v = serde_json::json!({"offset": [0.5, 0.25], "rotation": 1.5, "scale": [2, 3], "texCoord": 1});
-        let (t, uv) = transform_from_value(Some(&v));
+        let (t, uv) = transform_from_value(Some(&v), String::new).unwrap();
         assert_eq!(t.offset, Vec2::new(0.5, 0.25));
         assert_eq!(t.rotation, 1.5);
         assert_eq!(t.scale, Vec2::new(2.0, 3.0));
         assert_eq!(uv, Some(1));
-        assert_eq!(transform_from_value(None), (UvTransform::default(), None));
+        assert_eq!(
+            transform_from_value(None, String::new).unwrap(),
+            (UvTransform::default(), None)
+        );
+        // Wrong types are errors carrying the path given.
+        let bad = serde_json::json!({"scale": "big"});
+        match transform_from_value(Some(&bad), || "here".into()) {
+            Err(ImportError::Validation { path, .. }) => assert_eq!(path, "here"),
+            other => panic!("{other:?}"),
+        }
     }
 }

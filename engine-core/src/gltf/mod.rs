@@ -372,7 +372,7 @@ impl<'a> Importer<'a> {
         // Decode exactly the images those materials sample, in parallel.
         let mut needed_images: Vec<usize> = Vec::new();
         for &m in &materials.order {
-            let s = material::slots(&root.materials[m]);
+            let s = material::slots(m, &root.materials[m])?;
             for slot in [
                 s.base,
                 s.normal,

@@ -83,6 +83,15 @@ pub enum ImportError {
     #[error("accessor {accessor}: {reason}")]
     InvalidAccessor { accessor: usize, reason: String },
 
+    #[error(
+        "accessor {accessor}: reading it would bring the file's decoded geometry to {} MiB, over the budget of {} MiB per file (an accessor shared by several primitives is decoded once for each)", .needed.div_ceil(1 << 20), .budget >> 20
+    )]
+    GeometryBudget {
+        accessor: usize,
+        needed: u64,
+        budget: u64,
+    },
+
     #[error("accessor {accessor}: contains a NaN or infinite value (element {element})")]
     NonFiniteData { accessor: usize, element: usize },
 

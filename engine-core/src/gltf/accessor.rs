@@ -13,6 +13,11 @@ use crate::error::ImportError;
 /// allocate without bound.
 pub const MAX_DATALESS_ELEMENTS: u64 = 1 << 24;
 
+/// Largest total of decoded accessor data (positions, attributes, indices as `f32` / `u32`)
+/// one file may produce: 1 GiB, ~20 million fully attributed vertices. Checked before each
+/// accessor is allocated, summed over the file.
+pub const MAX_DECODED_BYTES: u64 = 1 << 30;
+
 fn component_size(c: ComponentType) -> usize {
     match c {
         ComponentType::I8 | ComponentType::U8 => 1,
@@ -105,6 +110,11 @@ fn layout(root: &json::Root, index: usize) -> Result<Layout<'_>, ImportError> {
     })
 }
 
+/// Bytes an accessor decodes to (`f32` or `u32` components).
+fn decoded_bytes(l: &Layout) -> u64 {
+    (l.count as u64).saturating_mul(l.dims as u64 * 4)
+}
+
 /// Checks that `count` elements of `elem` bytes at `offset` with `stride` fit in `len` bytes.
 fn check_range(
     accessor: usize,
@@ -133,7 +143,9 @@ fn check_range(
 }
 
 /// Reads the raw element bytes of an accessor (dense part, then sparse substitution), calling
-/// `put(element, bytes_of_that_element)` in order. Returns the element count.
+/// `put(element, bytes_of_that_element)` in order. Once the declared range is known to exist,
+/// the decoded size (4 bytes a component) is charged to the file's budget before the first
+/// `put` (the callers allocate on it).
 fn for_each_element(
     buffers: &mut Buffers,
     index: usize,
@@ -160,11 +172,14 @@ fn for_each_element(
             l.count as u64,
             data.len() as u64,
         )?;
+        buffers.charge(index, decoded_bytes(l))?;
+        let (data, _) = buffers.view(view.value())?;
         for i in 0..l.count {
             let s = offset as usize + i * stride;
             put(i, &data[s..s + elem]);
         }
     } else {
+        buffers.charge(index, decoded_bytes(l))?;
         let zeros = vec![0u8; elem];
         for i in 0..l.count {
             put(i, &zeros);
@@ -339,5 +354,59 @@ mod tests {
         assert!(check_range(0, 0, 12, 12, 3, 36).is_ok());
         assert!(check_range(0, 4, 12, 12, 3, 36).is_err());
         assert!(check_range(0, 1000, 12, 12, 0, 36).is_ok());
+    }
+
+    /// One budget per file: an accessor read again and again (shared by many primitives)
+    /// is charged each time, and the read that would pass the budget fails before it
+    /// allocates; an out-of-range accessor is still reported as out of range.
+    #[test]
+    fn decoded_geometry_is_charged_to_one_budget_per_file() {
+        let root: json::Root = serde_json::from_value(serde_json::json!({
+            "asset": {"version": "2.0"},
+            "buffers": [{"byteLength": 12}],
+            "bufferViews": [{"buffer": 0, "byteLength": 12}],
+            "accessors": [
+                {"componentType": 5126, "count": 1000, "type": "VEC3"},
+                {"componentType": 5126, "count": 1000, "type": "VEC3", "bufferView": 0}
+            ]
+        }))
+        .unwrap();
+        let blob = [0u8; 12];
+        let mut b = Buffers::new(&root, None, None, Some(&blob)).with_budget(50_000);
+        // 1000 × 3 × 4 = 12,000 bytes a read: four fit, the fifth does not.
+        for _ in 0..4 {
+            let (v, dims) = read_floats(&root, &mut b, 0, &[3]).unwrap();
+            assert_eq!((v.len(), dims), (3000, 3));
+            assert!(v.iter().all(|&x| x == 0.0));
+        }
+        match read_floats(&root, &mut b, 0, &[3]) {
+            Err(ImportError::GeometryBudget {
+                accessor,
+                needed,
+                budget,
+            }) => {
+                assert_eq!((accessor, needed, budget), (0, 60_000, 50_000))
+            }
+            other => panic!("{other:?}"),
+        }
+        // Declared beyond the data: out of range, whatever the budget.
+        let mut fresh = Buffers::new(&root, None, None, Some(&blob));
+        assert!(matches!(
+            read_floats(&root, &mut fresh, 1, &[3]),
+            Err(ImportError::AccessorOutOfRange { .. })
+        ));
+        // Indices are charged too.
+        let idx: json::Root = serde_json::from_value(serde_json::json!({
+            "asset": {"version": "2.0"},
+            "accessors": [{"componentType": 5125, "count": 26, "type": "SCALAR"}]
+        }))
+        .unwrap();
+        let mut tb = Buffers::new(&idx, None, None, None).with_budget(100);
+        assert!(matches!(
+            read_indices(&idx, &mut tb, 0),
+            Err(ImportError::GeometryBudget { needed: 104, .. })
+        ));
+        let mut ok = Buffers::new(&idx, None, None, None).with_budget(104);
+        assert_eq!(read_indices(&idx, &mut ok, 0).unwrap(), vec![0; 26]);
     }
 }

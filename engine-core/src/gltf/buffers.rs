@@ -17,6 +17,9 @@ pub(crate) struct Buffers<'a> {
     blob: Option<&'a [u8]>,
     /// The GLB binary chunk is borrowed, not copied.
     loaded: Vec<Option<std::borrow::Cow<'a, [u8]>>>,
+    /// Bytes of geometry decoded from accessors so far (charged before each allocation).
+    decoded: u64,
+    budget: u64,
 }
 
 impl<'a> Buffers<'a> {
@@ -32,7 +35,31 @@ impl<'a> Buffers<'a> {
             asset_root: asset_root.or(base_dir),
             blob,
             loaded: vec![None; root.buffers.len()],
+            decoded: 0,
+            budget: super::accessor::MAX_DECODED_BYTES,
         }
+    }
+
+    /// Charges `bytes` of decoded accessor data to the file's budget, before they are
+    /// allocated: one budget per file, so neither one huge accessor nor one accessor shared by
+    /// many primitives (each decodes its own copy) can exhaust memory.
+    pub fn charge(&mut self, accessor: usize, bytes: u64) -> Result<(), ImportError> {
+        let needed = self.decoded.saturating_add(bytes);
+        if needed > self.budget {
+            return Err(ImportError::GeometryBudget {
+                accessor,
+                needed,
+                budget: self.budget,
+            });
+        }
+        self.decoded = needed;
+        Ok(())
+    }
+
+    #[cfg(test)]
+    pub fn with_budget(mut self, budget: u64) -> Self {
+        self.budget = budget;
+        self
     }
 
     fn ensure(&mut self, index: usize) -> Result<(), ImportError> {

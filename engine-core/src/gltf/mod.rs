@@ -14,6 +14,8 @@ mod material;
 mod mesh;
 mod nodes;
 
+pub use accessor::{MAX_DATALESS_ELEMENTS, MAX_DECODED_BYTES};
+
 use std::collections::HashMap;
 use std::path::Path;
 

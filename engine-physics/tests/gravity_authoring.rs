@@ -245,3 +245,38 @@ fn global_direction_follows_the_node() {
     let g = level.field.global.unwrap();
     assert!((g - Vec3::new(3.0, 0.0, 0.0)).length() < 1e-5, "{g}");
 }
+
+/// Strengths beyond ±1e4 m/s² and lengths that overflow once multiplied by the node's scale
+/// are authoring errors (they overflowed the field: `up` became zero, magnitudes infinite).
+#[test]
+fn strengths_and_scaled_lengths_that_overflow_are_errors() {
+    assert!(
+        level_of(r#"{"extras":{"gravity":{"shape":"plane","strength":1e4,"range":1}}}"#).is_ok()
+    );
+    let p = problem(r#"{"extras":{"gravity":{"shape":"plane","strength":1.5e4,"range":1}}}"#);
+    assert!(p.contains("within ±10000"), "{p}");
+    let p = problem(r#"{"extras":{"gravity":{"shape":"plane","strength":-1e30,"range":1}}}"#);
+    assert!(p.contains("strength"), "{p}");
+    // Each length finite, times the node's scale not.
+    let p = problem(
+        r#"{"scale":[1e12,1e12,1e12],"extras":{"gravity":{"shape":"sphere","strength":1,"outer":1e30,"outer_falloff":1e30}}}"#,
+    );
+    assert!(
+        p.contains("after the node's scale") && p.contains("outer"),
+        "{p}"
+    );
+    // A large but representable scale is fine and multiplies every length.
+    let level = level_of(
+        r#"{"scale":[1e3,1e3,1e3],"extras":{"gravity":{"shape":"sphere","strength":1,"outer":2,"outer_falloff":3}}}"#,
+    )
+    .unwrap();
+    assert_eq!(
+        level.field.sources()[0].shape,
+        Shape::Sphere {
+            inner_falloff: 0.0,
+            inner: 0.0,
+            outer: 2000.0,
+            outer_falloff: 3000.0
+        }
+    );
+}

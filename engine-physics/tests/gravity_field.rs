@@ -303,3 +303,38 @@ fn rotation_is_honoured_by_a_box() {
     let s = f.sample(Vec3::new(8.5, 0.0, 0.0), Vec3::Y);
     assert!(s.acceleration.z.abs() > 0.1, "{}", s.acceleration);
 }
+
+/// `up` is a unit vector whatever the magnitudes: a sum whose components are finite but whose
+/// length overflows f32 (it gave up = 0), and a huge previous up (it was replaced by +Y).
+#[test]
+fn up_is_a_unit_vector_even_where_lengths_overflow() {
+    let mut f = GravityField::new();
+    // Two planes pulling along -X and -Y with 3e38 m/s² each: |sum| = 4.2e38 > f32::MAX.
+    f.add(GravitySource::new(Shape::Plane { range: 10.0 }, 3e38).at(
+        Vec3::ZERO,
+        Quat::from_rotation_z(-std::f32::consts::FRAC_PI_2),
+    ));
+    f.add(GravitySource::new(Shape::Plane { range: 10.0 }, 3e38));
+    let s = f.sample(Vec3::new(-1.0, -1.0, 0.0), Vec3::Z);
+    assert_eq!(s.applying, 2);
+    assert!(s.acceleration.is_finite(), "{}", s.acceleration);
+    let expected = Vec3::new(1.0, 1.0, 0.0).normalize();
+    assert!((s.up - expected).length() < 1e-6, "{}", s.up);
+    assert!((s.up.length() - 1.0).abs() < 1e-6);
+    // Same through the linear reference.
+    let l = f.sample_linear(Vec3::new(-1.0, -1.0, 0.0), Vec3::Z);
+    assert!((l.up - expected).length() < 1e-6, "{}", l.up);
+    // No source: the previous up, normalised even when its length overflows.
+    let empty = GravityField::new();
+    let s = empty.sample(Vec3::ZERO, Vec3::new(1e30, 0.0, 1e30));
+    assert!(
+        (s.up - Vec3::new(1.0, 0.0, 1.0).normalize()).length() < 1e-6,
+        "{}",
+        s.up
+    );
+    let s = empty.sample(Vec3::ZERO, Vec3::new(1e-40, 0.0, 0.0));
+    assert_eq!(s.up, Vec3::X);
+    for bad in [Vec3::ZERO, Vec3::NAN, Vec3::new(f32::INFINITY, 0.0, 0.0)] {
+        assert_eq!(empty.sample(Vec3::ZERO, bad).up, Vec3::Y, "{bad}");
+    }
+}

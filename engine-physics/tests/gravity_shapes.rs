@@ -552,3 +552,116 @@ fn finite_plane_is_continuous_inside_and_stops_at_its_edges() {
     assert!(j < JUMP, "jump {j}");
     assert_eq!(f.eval(Vec3::new(2.0001, 0.5, 0.0)), None);
 }
+
+/// The boundary decisions docs/gravity.md states ("Boundaries"), each at the exact boundary
+/// and just past it, against hand-computed values.
+#[test]
+fn boundaries_behave_as_documented() {
+    // A point exactly on a cylinder's side is inside the solid: the source does not apply;
+    // 1 mm out it pulls at full strength toward the axis.
+    let cyl = |radius: f32| Shape::Cylinder {
+        radius,
+        half_height: 2.0,
+        outer: 1.0,
+        outer_falloff: 3.0,
+        caps: false,
+    };
+    assert_eq!(cyl(1.0).eval(Vec3::new(1.0, 0.0, 0.0)), None);
+    assert!(close(
+        cyl(1.0).eval(Vec3::new(1.001, 0.0, 0.0)).unwrap(),
+        -Vec3::X
+    ));
+    // A zero-radius cylinder is a line: the line is its (inside) surface, so the source does
+    // not apply on it; beside it, it pulls toward it.
+    assert_eq!(cyl(0.0).eval(Vec3::new(0.0, 1.5, 0.0)), None);
+    assert!(close(
+        cyl(0.0).eval(Vec3::new(0.0, 1.5, 0.5)).unwrap(),
+        -Vec3::Z
+    ));
+    // Without caps, the end planes belong to the region; past them it does not apply.
+    assert!(close(
+        cyl(1.0).eval(Vec3::new(1.5, 2.0, 0.0)).unwrap(),
+        -Vec3::X
+    ));
+    assert_eq!(cyl(1.0).eval(Vec3::new(1.5, 2.001, 0.0)), None);
+
+    // A point exactly on a box's face is inside: the nearest face at distance 0, full inner
+    // strength toward it.
+    let b = |faces: Faces| Shape::Box {
+        half: Vec3::ONE,
+        inner: 0.5,
+        inner_falloff: 1.0,
+        outer: 1.0,
+        outer_falloff: 3.0,
+        faces,
+    };
+    assert!(close(
+        b(Faces::ALL).eval(Vec3::new(1.0, 0.2, 0.0)).unwrap(),
+        Vec3::X
+    ));
+    // Past only disabled faces: the box does not apply, even within the outer band.
+    let top = Faces::face(1, true);
+    assert_eq!(b(top).eval(Vec3::new(1.5, 0.5, 0.0)), None);
+    // Past a disabled (+X) and an enabled (+Y) face: only the enabled face's component, at
+    // the strength of the full distance to the box: d = |(0.5, 0.5)|, 1 - (d - 1) / 2.
+    let d = (0.5f32 * 0.5 + 0.5 * 0.5).sqrt();
+    let got = b(top).eval(Vec3::new(1.5, 1.5, 0.0)).unwrap();
+    assert!(close(got, Vec3::new(0.0, -1.0, 0.0)), "{got}"); // d < outer: full
+    let far = b(top).eval(Vec3::new(2.5, 2.5, 0.0)).unwrap();
+    let d_far = (1.5f32 * 1.5 * 2.0).sqrt();
+    assert!(
+        close(far, Vec3::new(0.0, -(1.0 - (d_far - 1.0) / 2.0), 0.0)),
+        "{far}"
+    );
+    assert!(d < 1.0);
+
+    // A finite plane's footprint edges and its range belong to it.
+    let fp = Shape::FinitePlane {
+        half: Vec2::new(1.0, 1.0),
+        range: 2.0,
+    };
+    assert!(close(
+        fp.eval(Vec3::new(1.0, 0.5, -1.0)).unwrap(),
+        Vec3::new(0.0, -0.75, 0.0)
+    ));
+    assert_eq!(fp.eval(Vec3::new(1.0001, 0.5, 0.0)), None);
+    assert_eq!(fp.eval(Vec3::new(0.0, 2.0, 0.0)), Some(Vec3::ZERO)); // applies, zero pull
+    assert_eq!(fp.eval(Vec3::new(0.0, 2.001, 0.0)), None);
+
+    // l_inside on its axis: 'radius' from the surface. Within the band (range > radius) the
+    // source applies with zero pull (no direction there); beyond it, it does not apply.
+    let l = |radius: f32, range: f32| Shape::LShape {
+        radius,
+        floor: 2.0,
+        wall: 2.0,
+        half_depth: 1.0,
+        range,
+        side: LSide::Inside,
+    };
+    assert_eq!(l(1.0, 2.0).eval(Vec3::ZERO), Some(Vec3::ZERO));
+    assert_eq!(l(2.0, 1.0).eval(Vec3::ZERO), None);
+    // Just off the axis in the corner quadrant it pulls outward, toward the arc:
+    // strength 1 - (radius - r) / range.
+    let p = Vec3::new(-0.3, -0.4, 0.0); // r = 0.5
+    let got = l(1.0, 2.0).eval(p).unwrap();
+    assert!(close(got, Vec3::new(-0.6, -0.8, 0.0) * 0.75), "{got}");
+
+    // The 1e-6 cut-offs: closer than 1e-6 m to a centre there is no direction (zero pull,
+    // the region still applies); a band narrower than 1e-6 m is a step at its start.
+    let sphere = Shape::Sphere {
+        inner_falloff: 0.0,
+        inner: 0.0,
+        outer: 2.0,
+        outer_falloff: 2.0,
+    };
+    assert_eq!(sphere.eval(Vec3::new(5e-7, 0.0, 0.0)), Some(Vec3::ZERO));
+    assert!(close(
+        sphere.eval(Vec3::new(2e-6, 0.0, 0.0)).unwrap(),
+        -Vec3::X
+    ));
+    assert!(close(
+        sphere.eval(Vec3::new(2.0, 0.0, 0.0)).unwrap(),
+        -Vec3::X
+    )); // step: full
+    assert_eq!(sphere.eval(Vec3::new(2.001, 0.0, 0.0)), None);
+}

@@ -45,7 +45,7 @@ fn a_sphere_slice_shows_the_pull_toward_its_centre() {
         size: 100,
     };
     assert_eq!(spec.dimensions(), (100, 100));
-    let pic = slice::render(&field, &spec);
+    let pic = slice::render(&field, &spec).unwrap();
     assert_eq!((pic.canvas.width, pic.canvas.height), (100, 100));
     assert!((pic.max_magnitude - 9.81).abs() < 1e-4);
     // Pixel centres: i -> u = -5 + (i + 0.5) / 10.
@@ -111,4 +111,36 @@ fn framing_covers_the_sources_crossing_the_plane() {
     // Nothing crosses: a default 20 m square (plus margin).
     let empty = Slice::framing(&GravityField::new(), Axis::Y, 0.0, 64);
     assert!(empty.min.x < -10.0 && empty.max.x > 10.0);
+}
+
+/// A slice that cannot be drawn is an error before any sample: non-finite corners, a span
+/// that overflows although both corners are finite, inverted or empty ranges, sizes out of
+/// 1..=8192.
+#[test]
+fn invalid_slices_are_errors() {
+    let field = GravityField::new();
+    let good = Slice {
+        axis: Axis::Y,
+        offset: 0.0,
+        min: Vec2::new(-1.0, -1.0),
+        max: Vec2::new(1.0, 1.0),
+        size: 8,
+    };
+    assert!(slice::render(&field, &good).is_ok());
+    let with = |f: &dyn Fn(&mut Slice)| {
+        let mut s = good;
+        f(&mut s);
+        slice::render(&field, &s).err().unwrap_or_default()
+    };
+    assert!(with(&|s| s.min.x = -3e38).is_empty()); // span 3e38 + 1: finite
+    assert!(with(&|s| {
+        s.min.x = -3e38;
+        s.max.x = 3e38
+    })
+    .contains("overflows"));
+    assert!(with(&|s| s.max.y = f32::NAN).contains("finite"));
+    assert!(with(&|s| s.offset = f32::INFINITY).contains("finite"));
+    assert!(with(&|s| s.max.x = -1.0).contains("u0 < u1"));
+    assert!(with(&|s| s.size = 0).contains("1..=8192"));
+    assert!(with(&|s| s.size = 8193).contains("1..=8192"));
 }

@@ -50,6 +50,10 @@ pub fn parse_extent(s: &str) -> Result<(Vec2, Vec2), String> {
         .collect::<Option<_>>()
         .ok_or_else(|| format!("extent {s:?}: expected four finite numbers u0,v0,u1,v1"))?;
     match v.as_slice() {
+        [a, b, c, d] if !((c - a).is_finite() && (d - b).is_finite()) => Err(format!(
+            "extent {s:?}: u1 - u0 and v1 - v0 overflow; each side must be below {:e} m",
+            f32::MAX
+        )),
         [a, b, c, d] if a < c && b < d => Ok((Vec2::new(*a, *b), Vec2::new(*c, *d))),
         _ => Err(format!(
             "extent {s:?}: expected u0,v0,u1,v1 with u0 < u1 and v0 < v1"
@@ -150,7 +154,7 @@ pub fn run(
             spec.min = min;
             spec.max = max;
         }
-        let pic = slice::render(&level.field, &spec);
+        let pic = slice::render(&level.field, &spec)?;
         pic.canvas.save_png(&a.out)?;
         eprintln!(
             "wrote {} ({}x{} px, u {}..{}, v {}..{}, full brightness = {:.3} m/s²)",

@@ -103,6 +103,17 @@ fn bad_arguments_are_clear_errors() {
             ],
             "u0 < u1",
         ),
+        (
+            vec![
+                "--slice",
+                "y=0",
+                "--out",
+                "/tmp/x.png",
+                "--extent",
+                "-3e38,0,3e38,1",
+            ],
+            "overflow",
+        ),
         (vec![], "nothing to do"),
     ] {
         let out = gravity(&args);

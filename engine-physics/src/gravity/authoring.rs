@@ -159,6 +159,10 @@ enum Spec {
     Global,
 }
 
+/// The largest |strength| an authored source may have, m/s² (1,000 g). Bounded so that a sum of
+/// sources cannot overflow f32 (it would lose its direction).
+pub const MAX_STRENGTH: f32 = 1e4;
+
 struct Common {
     strength: f32,
     tier: Tier,
@@ -172,8 +176,10 @@ fn take_common(obj: &mut Map<String, Value>) -> Result<Common, String> {
         Some(other) => return Err(format!("strength must be a number, got {other}")),
         None => return Err("missing field `strength` (m/s²)".into()),
     };
-    if !strength.is_finite() {
-        return Err(format!("strength must be finite, got {strength}"));
+    if !strength.is_finite() || strength.abs() > MAX_STRENGTH {
+        return Err(format!(
+            "strength must be a finite number of m/s² within ±{MAX_STRENGTH}, got {strength}"
+        ));
     }
     let tier = match obj.remove("tier") {
         None => Tier::Normal,
@@ -339,7 +345,16 @@ pub fn level_from_scene(scene: &Scene) -> Result<GravityLevel, AuthoringError> {
                         second: label,
                     });
                 }
-                let mut source = GravitySource::new(shape.scaled(s), common.strength)
+                // The node's scale multiplies every length; a product that overflows is an
+                // authoring error, like an authored infinite length.
+                let shape = shape.scaled(s);
+                shape
+                    .validate()
+                    .map_err(|problem| AuthoringError::Invalid {
+                        node: label.clone(),
+                        problem: format!("after the node's scale {s}: {problem}"),
+                    })?;
+                let mut source = GravitySource::new(shape, common.strength)
                     .at(translation, rotation.normalize());
                 source.tier = common.tier;
                 source.enabled = common.enabled;

@@ -308,17 +308,36 @@ fn finish(acceleration: Vec3, tier: Applied, applying: u32, previous_up: Vec3) -
     } else {
         Vec3::ZERO
     };
-    let m = acceleration.length();
-    let up = if m > MIN_ACCELERATION {
-        -acceleration / m
+    // Normalised after dividing by the largest component, so a sum whose length overflows
+    // f32 (finite components, infinite length) still gives a unit `up` (it gave zero).
+    let big = acceleration.abs().max_element();
+    let scaled = if big > 0.0 {
+        acceleration / big
     } else {
-        previous_up.try_normalize().unwrap_or(Vec3::Y)
+        Vec3::ZERO
+    };
+    let scaled_len = scaled.length(); // in [1, √3] when big > 0
+    let up = if big > 0.0 && big * scaled_len > MIN_ACCELERATION {
+        -scaled / scaled_len
+    } else {
+        unit_or_y(previous_up)
     };
     GravitySample {
         acceleration,
         up,
         tier,
         applying,
+    }
+}
+
+/// `v` normalised (dividing by its largest component first, so huge vectors work), or +Y
+/// where it has no direction.
+fn unit_or_y(v: Vec3) -> Vec3 {
+    let big = v.abs().max_element();
+    if big.is_finite() && big > 0.0 {
+        (v / big).normalize()
+    } else {
+        Vec3::Y
     }
 }
 

@@ -102,6 +102,42 @@ impl Slice {
         }
     }
 
+    /// Checks that the slice can be drawn: finite offset and corners, `min < max` with a
+    /// finite span on both axes (`u1 - u0` can overflow although both are finite), and a size
+    /// of 1..=8192 pixels.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(self.offset.is_finite() && self.min.is_finite() && self.max.is_finite()) {
+            return Err(format!(
+                "the slice must be finite (offset {}, u {}..{}, v {}..{})",
+                self.offset, self.min.x, self.max.x, self.min.y, self.max.y
+            ));
+        }
+        let span = self.max - self.min;
+        if !span.is_finite() {
+            return Err(format!(
+                "the slice's span overflows (u {}..{}, v {}..{}): each side must be below {:e} m",
+                self.min.x,
+                self.max.x,
+                self.min.y,
+                self.max.y,
+                f32::MAX
+            ));
+        }
+        if !(span.x > 0.0 && span.y > 0.0) {
+            return Err(format!(
+                "the slice needs u0 < u1 and v0 < v1 (u {}..{}, v {}..{})",
+                self.min.x, self.max.x, self.min.y, self.max.y
+            ));
+        }
+        if self.size == 0 || self.size > 8192 {
+            return Err(format!(
+                "the slice size must be 1..=8192 pixels, got {}",
+                self.size
+            ));
+        }
+        Ok(())
+    }
+
     /// Picture size in pixels (the longer side is `size`, the other keeps the aspect).
     pub fn dimensions(&self) -> (u32, u32) {
         let e = (self.max - self.min).max(Vec2::splat(1e-6));
@@ -133,7 +169,9 @@ pub struct Picture {
 /// Spacing of the arrow grid, in pixels.
 pub const ARROW_SPACING: u32 = 24;
 
-pub fn render(field: &GravityField, slice: &Slice) -> Picture {
+/// Draws the slice; an invalid one ([`Slice::validate`]) is an error, nothing is drawn.
+pub fn render(field: &GravityField, slice: &Slice) -> Result<Picture, String> {
+    slice.validate()?;
     let (w, h) = slice.dimensions();
     let (bu, bv) = slice.axis.basis();
     let mut samples = Vec::with_capacity((w * h) as usize);
@@ -211,8 +249,8 @@ pub fn render(field: &GravityField, slice: &Slice) -> Picture {
             canvas.line(tip, tip - d * 4.0 - side * 3.0, BLACK);
         }
     }
-    Picture {
+    Ok(Picture {
         canvas,
         max_magnitude,
-    }
+    })
 }

@@ -586,3 +586,70 @@ fn split_leaves_report_each_triangle_once_by_input_index() {
     assert_eq!(c.triangle.triangle, 3);
     assert!((c.distance - 1.0).abs() < 1e-4, "{}", c.distance);
 }
+
+/// Exactness at level scale, with the default (Slow) preset: a 10^4-triangle terrain with a
+/// field of boxes standing on it (thin walls, many coincident edges and vertices), and a
+/// 10^5-triangle terrain; points near the surface and far from it. Every query is checked
+/// against brute force and against the independent f64 references.
+#[test]
+fn level_sized_meshes_equal_brute_force_and_the_f64_reference() {
+    use engine_physics::env::shapes::terrain;
+    let mut r = 0x9e37_79b9_7f4a_7c15u64;
+    let mut f = move || {
+        r = r
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        ((r >> 40) as f32) / (1u64 << 24) as f32
+    };
+    // 10^4: terrain 100 m square plus 40 boxes, some of them 2 cm thin walls, sharing edges.
+    let mut tris = terrain(70, 100.0);
+    for k in 0..40 {
+        let c = Vec3::new(
+            10.0 + (k % 8) as f32 * 10.0,
+            1.0,
+            10.0 + (k / 8) as f32 * 15.0,
+        );
+        let half = if k % 3 == 0 {
+            Vec3::new(2.0, 1.5, 0.01)
+        } else {
+            Vec3::new(1.0, 1.0, 1.0)
+        };
+        tris.extend(cube(c, half));
+        // A neighbour sharing a face plane and an edge.
+        tris.extend(cube(c + Vec3::new(half.x * 2.0, 0.0, 0.0), half));
+    }
+    let n_small = tris.len();
+    assert!(n_small > 10_000, "{n_small}");
+    let env = world(tris);
+    let mut checked = 0;
+    for i in 0..60 {
+        let near = i % 2 == 0;
+        let p = Vec3::new(
+            f() * 100.0,
+            if near {
+                f() * 3.0 - 1.0
+            } else {
+                20.0 + f() * 200.0
+            },
+            f() * 100.0,
+        );
+        let d = Vec3::new(f() - 0.5, f() - 0.5, f() - 0.5).normalize();
+        check_all(&env, p, d).unwrap();
+        checked += 1;
+    }
+    // 10^5: fewer points (each independent check is a pass over every triangle in f64).
+    let big = terrain(224, 100.0);
+    assert!(big.len() > 100_000);
+    let env = world(big);
+    for i in 0..6 {
+        let p = Vec3::new(
+            f() * 100.0,
+            if i % 2 == 0 { 0.5 } else { 50.0 },
+            f() * 100.0,
+        );
+        let d = Vec3::new(f() - 0.5, -0.5 - f(), f() - 0.5).normalize();
+        check_all(&env, p, d).unwrap();
+        checked += 1;
+    }
+    assert_eq!(checked, 66);
+}

@@ -45,6 +45,44 @@ impl CameraSetup {
             position,
         }
     }
+
+    /// [`Self::auto`], or why the geometry cannot be framed: positions are `f32` world
+    /// coordinates, so where the geometry's radius is under [`AUTO_MIN_ULPS`] times the f32
+    /// spacing at its distance from the origin (a 2 m crate 1e20 m away: the spacing there is
+    /// 8.8e12 m), or where its size overflows, every vertex collapses and nothing would be
+    /// drawn. The engine does not rebase coordinates; the level must be moved nearer the origin.
+    pub fn auto_checked(bounds: &Aabb, aspect: f32) -> Result<CameraSetup, CameraError> {
+        let empty = bounds.is_empty() || !bounds.min.is_finite() || !bounds.max.is_finite();
+        if !empty {
+            let (c, r) = (bounds.center(), bounds.radius());
+            let distance = r / AUTO_HALF_FOV.sin();
+            let far = c.abs().max_element() + distance;
+            let spacing = f32_spacing(far);
+            if !(c.is_finite() && r.is_finite() && far.is_finite())
+                || r.max(1e-3) < AUTO_MIN_ULPS * spacing
+            {
+                return Err(CameraError::Unframeable {
+                    centre: c.to_array(),
+                    radius: r,
+                    spacing,
+                });
+            }
+        }
+        Ok(Self::auto(bounds, aspect))
+    }
+}
+
+/// The automatic camera refuses geometry whose radius is below this many f32 spacings at its
+/// distance from the origin (below it the picture is a few blocky steps across, then nothing).
+pub const AUTO_MIN_ULPS: f32 = 16.0;
+
+/// The gap between `x` and the next larger f32 (infinite for infinite `x`).
+fn f32_spacing(x: f32) -> f32 {
+    let x = x.abs();
+    if !x.is_finite() {
+        return f32::INFINITY;
+    }
+    f32::from_bits(x.to_bits() + 1) - x
 }
 
 /// Why a scene camera cannot be used.
@@ -54,6 +92,14 @@ pub enum CameraError {
     NoSuchCamera { index: usize, count: usize },
     #[error("camera {index}: {why}")]
     Invalid { index: usize, why: String },
+    #[error(
+        "the automatic camera cannot frame this geometry: its centre {centre:?} is so far from the origin that f32 positions there are {spacing:e} m apart, and its radius is {radius} m (at least 16 spacings are needed, or the size overflows); move the level nearer the origin"
+    )]
+    Unframeable {
+        centre: [f32; 3],
+        radius: f32,
+        spacing: f32,
+    },
 }
 
 impl CameraSetup {
@@ -221,6 +267,59 @@ mod tests {
             CameraSetup::auto(&Aabb::EMPTY, f32::NAN).position,
             Vec3::new(0.0, 0.0, 1.0 / AUTO_HALF_FOV.sin())
         );
+    }
+
+    /// Geometry far from the origin: framed while f32 still resolves it (the corners project
+    /// inside the frame), refused with the reason where it does not.
+    #[test]
+    fn auto_camera_far_from_the_origin_frames_or_says_why() {
+        let cube = |c: Vec3, h: f32| Aabb {
+            min: c - h,
+            max: c + h,
+        };
+        // 1e20 m away, 1 m across: spacing 8.8e12 m there. And 1e7 m away, 1 m across:
+        // spacing 1 m, refused too.
+        assert!(CameraSetup::auto_checked(&cube(Vec3::new(1e7, 0.0, 0.0), 0.5), 1.0).is_err());
+        match CameraSetup::auto_checked(&cube(Vec3::splat(1e20), 0.5), 1.0) {
+            Err(CameraError::Unframeable {
+                spacing, radius, ..
+            }) => {
+                assert_eq!(spacing, 2f32.powi(66 - 23));
+                // The box itself collapses in f32 there (1e20 ± 0.5 is 1e20).
+                assert_eq!(radius, 0.0);
+            }
+            other => panic!("{other:?}"),
+        }
+        // Sizes that overflow.
+        let huge = Aabb {
+            min: Vec3::splat(-3e38),
+            max: Vec3::splat(3e38),
+        };
+        assert!(CameraSetup::auto_checked(&huge, 1.0).is_err());
+        // Near the origin, and 1e20 m away at 1e17 m across: framed, every corner in view.
+        for b in [
+            cube(Vec3::new(1.0, 2.0, 3.0), 1.0),
+            cube(Vec3::new(1e5, 0.0, -1e5), 2.0),
+            cube(Vec3::splat(1e20), 5e16),
+        ] {
+            let cam = CameraSetup::auto_checked(&b, 1.0).unwrap();
+            let clip = cam.proj * cam.view;
+            for k in 0..8 {
+                let p = Vec3::new(
+                    if k & 1 == 0 { b.min.x } else { b.max.x },
+                    if k & 2 == 0 { b.min.y } else { b.max.y },
+                    if k & 4 == 0 { b.min.z } else { b.max.z },
+                );
+                let q = clip * p.extend(1.0);
+                let n = q.truncate() / q.w;
+                assert!(
+                    n.x.abs() <= 1.0 && n.y.abs() <= 1.0 && (0.0..=1.0).contains(&n.z),
+                    "{b:?} corner {p}: ndc {n}"
+                );
+            }
+        }
+        // Empty input still frames the unit sphere.
+        assert!(CameraSetup::auto_checked(&Aabb::EMPTY, 1.0).is_ok());
     }
 
     #[test]

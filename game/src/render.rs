@@ -79,8 +79,10 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
     let aspect = w as f32 / h as f32;
     let has_camera = scene.nodes.iter().any(|n| n.camera.is_some());
     let camera = match a.camera {
-        Some("auto") => CameraSetup::auto(&scene.world_aabb(&asset), aspect),
-        None if !has_camera => CameraSetup::auto(&scene.world_aabb(&asset), aspect),
+        Some("auto") => CameraSetup::auto_checked(&scene.world_aabb(&asset), aspect)
+            .map_err(|e| e.to_string())?,
+        None if !has_camera => CameraSetup::auto_checked(&scene.world_aabb(&asset), aspect)
+            .map_err(|e| e.to_string())?,
         None => CameraSetup::from_scene(&asset, scene, 0, aspect).map_err(|e| e.to_string())?,
         Some(n) => {
             let index = n

@@ -406,7 +406,8 @@ pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
     let messages = ctx.validation_messages();
     // Start where `game render --camera auto` looks from, moving at a tenth of the scene a second.
     let bounds = scene.world_aabb(&asset);
-    let auto = CameraSetup::auto(&bounds, a.size.0 as f32 / a.size.1.max(1) as f32);
+    let auto = CameraSetup::auto_checked(&bounds, a.size.0 as f32 / a.size.1.max(1) as f32)
+        .map_err(|e| e.to_string())?;
     let radius = if bounds.is_empty() {
         1.0
     } else {

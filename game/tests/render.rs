@@ -192,5 +192,19 @@ fn cameras_skies_and_their_errors() {
     let out = render(&triangle, &["--sky-exr", "/no/such/sky.exr"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("/no/such/sky.exr"));
+    // The quad moved 1e20 m from the origin: the automatic camera says why it cannot frame it
+    // (f32 positions there are 8.8e12 m apart) instead of drawing nothing.
+    let mut far: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&cameras).unwrap()).unwrap();
+    far["nodes"][0]["translation"] = serde_json::json!([1e20, 1e20, 1e20]);
+    let far_path = dir.join("far.gltf");
+    std::fs::write(&far_path, far.to_string()).unwrap();
+    let out = render(&far_path, &["--camera", "auto"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("cannot frame") && err.contains("nearer the origin"),
+        "{err}"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -127,6 +127,13 @@ pub enum ImportError {
     #[error("node {node} ('{name}') is its own ancestor: the node hierarchy has a cycle")]
     NodeCycle { node: usize, name: String },
 
+    #[error("node {parent} lists node {node} ('{name}') twice in its children; each child may be listed once")]
+    DuplicateChild {
+        node: usize,
+        name: String,
+        parent: usize,
+    },
+
     #[error("node {node} ('{name}') has more than one parent (nodes {first} and {second}); glTF requires a tree")]
     NodeHasTwoParents {
         node: usize,

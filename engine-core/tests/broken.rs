@@ -196,10 +196,18 @@ fn accessor_problems_and_absurd_counts() {
         embedded(|d| d["bufferViews"][0]["byteStride"] = json!(4)),
         ImportError::Validation { .. } | ImportError::InvalidAccessor { .. }
     );
-    expect!(
-        embedded(|d| d["accessors"][0]["type"] = json!("VEC2")),
-        ImportError::InvalidAccessor { accessor: 0, .. }
-    );
+    // A type error names the mesh, primitive and attribute that read the accessor.
+    match embedded(|d| d["accessors"][0]["type"] = json!("VEC2")) {
+        Err(e @ ImportError::InvalidAccessor { accessor: 0, .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.starts_with("accessor 0: has 2 components, expected one of [3]")
+                    && m.ends_with("(read as POSITION of mesh 0 ('Quad') primitive 0)"),
+                "{m}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
     expect!(
         embedded(|d| d["accessors"][0]["type"] = json!("MAT4")),
         ImportError::InvalidAccessor { accessor: 0, .. }
@@ -378,6 +386,18 @@ fn graph_problems() {
             ..
         } | ImportError::Validation { .. }
     );
+    // A child listed twice by the same parent says so (it read "nodes 0 and 0").
+    match embedded(|d| d["nodes"] = json!([{"children": [1, 1]}, {"name": "b", "mesh": 0}])) {
+        Err(
+            e @ ImportError::DuplicateChild {
+                node: 1, parent: 0, ..
+            },
+        ) => assert_eq!(
+            e.to_string(),
+            "node 0 lists node 1 ('b') twice in its children; each child may be listed once"
+        ),
+        other => panic!("{other:?}"),
+    }
     expect!(
         embedded(|d| d["nodes"][0]["children"] = json!([7])),
         ImportError::Validation { .. }

@@ -324,8 +324,214 @@ fn main() {
     println!("\nMean error after k iterations (reachable): FABRIK {:.2e} @5 {:.2e} @10 {:.2e} @20; CCD {:.2e} @5 {:.2e} @10 {:.2e} @20", f_r[5], f_r[10], f_r[20], c_r[5], c_r[10], c_r[20]);
     println!("Plots: {OUT}/error-vs-iterations.png, {OUT}/error-vs-time.png");
 
+    sensitivity(&reach, &unreach);
     robot_leg();
     locomotion();
+}
+
+/// Where a solve starts.
+#[derive(Clone, Copy)]
+enum Start {
+    /// The straight rest pose (the base protocol).
+    Straight,
+    /// Every bone in a random direction (seeded; the same poses for both solvers).
+    Random,
+    /// The previous target's solution (the first from straight).
+    Warm,
+}
+
+fn random_pose(c: &Chain, r: &mut Rng) -> engine_ik::Pose {
+    let mut pose = c.rest_pose(Vec3::ZERO, Quat::IDENTITY);
+    for i in 0..BONES {
+        let d = r.dir();
+        pose.joints[i + 1] = pose.joints[i] + d;
+        pose.dirs[i] = d;
+    }
+    pose
+}
+
+/// Iterations (mean), µs per solve (median of 5 timed runs after one warm-up, with min and
+/// max) and mean error of one solver under one protocol variant.
+fn variant(
+    solver: Solver,
+    targets: &[Vec3],
+    reachable: bool,
+    start: Start,
+    tolerance: f32,
+    stall: f32,
+) -> (f64, [f64; 3], f64) {
+    let c = chain();
+    let opts = SolveOptions {
+        tolerance,
+        max_iterations: 10_000,
+        stall: if reachable { f32::NEG_INFINITY } else { stall },
+        closed_form_unreachable: false,
+        ..Default::default()
+    };
+    let once = || {
+        let mut r = Rng(99);
+        let mut prev = c.rest_pose(Vec3::ZERO, Quat::IDENTITY);
+        let (mut it, mut err) = (0u64, 0.0f64);
+        let t = Instant::now();
+        for &target in targets {
+            let mut pose = match start {
+                Start::Straight => c.rest_pose(Vec3::ZERO, Quat::IDENTITY),
+                Start::Random => random_pose(&c, &mut r),
+                Start::Warm => prev.clone(),
+            };
+            let rep = solver(
+                &c,
+                &mut pose,
+                Vec3::ZERO,
+                Quat::IDENTITY,
+                black_box(target),
+                &opts,
+            )
+            .unwrap();
+            it += rep.iterations as u64;
+            err += pose.tip().distance(target.clamp_length_max(c.reach())) as f64;
+            prev = pose;
+        }
+        (t.elapsed().as_secs_f64(), it, err)
+    };
+    once();
+    let mut times = Vec::new();
+    let mut last = (0u64, 0.0f64);
+    for _ in 0..5 {
+        let (t, it, err) = once();
+        times.push(t * 1e6 / targets.len() as f64);
+        last = (it, err);
+    }
+    times.sort_by(f64::total_cmp);
+    let n = targets.len() as f64;
+    (
+        last.0 as f64 / n,
+        [times[2], times[0], times[4]],
+        last.1 / n,
+    )
+}
+
+/// How much the Table 1 numbers depend on the protocol's choices: each row changes one
+/// choice from the base (straight start, 95% ball, tolerance 1e-2, unreachable stall 1% of
+/// the tolerance).
+fn sensitivity(reach: &[Vec3], unreach: &[Vec3]) {
+    println!("\n## Sensitivity of the Table 1 protocol (our choices), 1,000 targets each\n");
+    println!("| variant | FABRIK iterations | FABRIK µs per solve, median [min–max] | FABRIK mean error | CCD iterations | CCD µs per solve, median [min–max] | CCD mean error | CCD ÷ FABRIK iterations |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    let ball = |f: f32| -> Vec<Vec3> {
+        let mut r = Rng(7);
+        (0..1000)
+            .map(|_| r.dir() * BONES as f32 * f * r.f().cbrt())
+            .collect()
+    };
+    let ball50 = ball(0.5);
+    let ball99 = ball(0.99);
+    let rows: Vec<(&str, &[Vec3], bool, Start, f32, f32)> = vec![
+        ("reachable, base", reach, true, Start::Straight, TOL, 0.0),
+        (
+            "reachable, tolerance 1e-3",
+            reach,
+            true,
+            Start::Straight,
+            1e-3,
+            0.0,
+        ),
+        (
+            "reachable, tolerance 1e-4",
+            reach,
+            true,
+            Start::Straight,
+            1e-4,
+            0.0,
+        ),
+        (
+            "reachable, random start pose",
+            reach,
+            true,
+            Start::Random,
+            TOL,
+            0.0,
+        ),
+        (
+            "reachable, warm start (previous solution)",
+            reach,
+            true,
+            Start::Warm,
+            TOL,
+            0.0,
+        ),
+        (
+            "reachable, ball 50% of reach",
+            &ball50,
+            true,
+            Start::Straight,
+            TOL,
+            0.0,
+        ),
+        (
+            "reachable, ball 99% of reach",
+            &ball99,
+            true,
+            Start::Straight,
+            TOL,
+            0.0,
+        ),
+        (
+            "unreachable, base (stall 1e-4)",
+            unreach,
+            false,
+            Start::Straight,
+            TOL,
+            TOL * 0.01,
+        ),
+        (
+            "unreachable, stall 1e-2",
+            unreach,
+            false,
+            Start::Straight,
+            TOL,
+            1e-2,
+        ),
+        (
+            "unreachable, stall 1e-6",
+            unreach,
+            false,
+            Start::Straight,
+            TOL,
+            1e-6,
+        ),
+        (
+            "unreachable, random start pose",
+            unreach,
+            false,
+            Start::Random,
+            TOL,
+            TOL * 0.01,
+        ),
+        (
+            "unreachable, warm start",
+            unreach,
+            false,
+            Start::Warm,
+            TOL,
+            TOL * 0.01,
+        ),
+    ];
+    for (name, ts, reachable, start, tol, stall) in rows {
+        let f = variant(fabrik, ts, reachable, start, tol, stall);
+        let c = variant(ccd, ts, reachable, start, tol, stall);
+        let us = |t: [f64; 3]| format!("{:.2} [{:.2}–{:.2}]", t[0], t[1], t[2]);
+        println!(
+            "| {name} | {:.2} | {} | {:.2e} | {:.2} | {} | {:.2e} | {:.1} |",
+            f.0,
+            us(f.1),
+            f.2,
+            c.0,
+            us(c.1),
+            c.2,
+            c.0 / f.0.max(1e-9)
+        );
+    }
 }
 
 /// µs per solve of one robot leg (hip ellipse + two knee hinges, pole plane) to random feet

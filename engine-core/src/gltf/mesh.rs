@@ -37,6 +37,21 @@ pub(crate) struct PrimitiveContext<'a> {
 }
 
 impl PrimitiveContext<'_> {
+    /// An accessor's error, placed: which mesh, primitive and attribute read it.
+    fn placed(&self, attribute: &str) -> impl Fn(ImportError) -> ImportError + '_ {
+        let attribute = attribute.to_owned();
+        move |e| match e {
+            ImportError::InvalidAccessor { accessor, reason } => ImportError::InvalidAccessor {
+                accessor,
+                reason: format!(
+                    "{reason} (read as {attribute} of mesh {} ('{}') primitive {})",
+                    self.mesh, self.mesh_name, self.primitive
+                ),
+            },
+            other => other,
+        }
+    }
+
     fn invalid(&self, reason: impl Into<String>) -> ImportError {
         ImportError::InvalidPrimitive {
             mesh: self.mesh,
@@ -87,28 +102,47 @@ pub(crate) fn build_primitive(
             }
         }
     }
-    let (p, _) = accessor::read_floats(root, buffers, pos_acc, &[3])?;
+    let (p, _) =
+        accessor::read_floats(root, buffers, pos_acc, &[3]).map_err(ctx.placed("POSITION"))?;
     let mut positions = vec3s(&p);
     let n = positions.len();
     let mut normals = match attr(Semantic::Normals) {
-        Some(i) => Some(vec3s(&accessor::read_floats(root, buffers, i, &[3])?.0)),
+        Some(i) => Some(vec3s(
+            &accessor::read_floats(root, buffers, i, &[3])
+                .map_err(ctx.placed("NORMAL"))?
+                .0,
+        )),
         None => None,
     };
     let mut tangents = match attr(Semantic::Tangents) {
-        Some(i) => Some(vec4s(&accessor::read_floats(root, buffers, i, &[4])?.0, 4)),
+        Some(i) => Some(vec4s(
+            &accessor::read_floats(root, buffers, i, &[4])
+                .map_err(ctx.placed("TANGENT"))?
+                .0,
+            4,
+        )),
         None => None,
     };
     let mut uv0 = match attr(Semantic::TexCoords(0)) {
-        Some(i) => Some(vec2s(&accessor::read_floats(root, buffers, i, &[2])?.0)),
+        Some(i) => Some(vec2s(
+            &accessor::read_floats(root, buffers, i, &[2])
+                .map_err(ctx.placed("TEXCOORD_0"))?
+                .0,
+        )),
         None => None,
     };
     let mut uv1 = match attr(Semantic::TexCoords(1)) {
-        Some(i) => Some(vec2s(&accessor::read_floats(root, buffers, i, &[2])?.0)),
+        Some(i) => Some(vec2s(
+            &accessor::read_floats(root, buffers, i, &[2])
+                .map_err(ctx.placed("TEXCOORD_1"))?
+                .0,
+        )),
         None => None,
     };
     let mut colors = match attr(Semantic::Colors(0)) {
         Some(i) => {
-            let (c, dims) = accessor::read_floats(root, buffers, i, &[3, 4])?;
+            let (c, dims) =
+                accessor::read_floats(root, buffers, i, &[3, 4]).map_err(ctx.placed("COLOR_0"))?;
             Some(vec4s(&c, dims))
         }
         None => None,
@@ -116,7 +150,9 @@ pub(crate) fn build_primitive(
 
     // Indices: authored (range-checked) or generated.
     let raw: Vec<u32> = match prim.indices {
-        Some(i) => accessor::read_indices(root, buffers, i.value())?,
+        Some(i) => {
+            accessor::read_indices(root, buffers, i.value()).map_err(ctx.placed("indices"))?
+        }
         None => (0..n as u32).collect(),
     };
     if let Some((position, &index)) = raw.iter().enumerate().find(|(_, &i)| i as usize >= n) {

@@ -44,6 +44,13 @@ pub(crate) fn analyse(
                     name: name_of(&root.nodes[c]),
                 });
             }
+            if parent[c] == Some(p) {
+                return Err(ImportError::DuplicateChild {
+                    node: c,
+                    name: name_of(&root.nodes[c]),
+                    parent: p,
+                });
+            }
             if let Some(first) = parent[c] {
                 return Err(ImportError::NodeHasTwoParents {
                     node: c,

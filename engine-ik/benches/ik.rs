@@ -329,6 +329,9 @@ fn main() {
     locomotion();
 }
 
+/// A protocol variant: name, targets, reachable, start pose, tolerance, stall threshold.
+type Variant<'a> = (&'a str, &'a [Vec3], bool, Start, f32, f32);
+
 /// Where a solve starts.
 #[derive(Clone, Copy)]
 enum Start {
@@ -426,7 +429,7 @@ fn sensitivity(reach: &[Vec3], unreach: &[Vec3]) {
     };
     let ball50 = ball(0.5);
     let ball99 = ball(0.99);
-    let rows: Vec<(&str, &[Vec3], bool, Start, f32, f32)> = vec![
+    let rows: Vec<Variant> = vec![
         ("reachable, base", reach, true, Start::Straight, TOL, 0.0),
         (
             "reachable, tolerance 1e-3",

@@ -788,3 +788,18 @@ fn texture_transforms_are_checked_on_every_texture() {
     )
     .is_err());
 }
+
+/// Validator paths are written as the file writes them: the extension's name, not the glTF
+/// crate's field (`extensions.khrLightsPunctual` before).
+#[test]
+fn validation_paths_name_extensions_as_written() {
+    match embedded(|d| {
+        d["extensionsUsed"] = json!(["KHR_lights_punctual"]);
+        d["extensions"] = json!({"KHR_lights_punctual": {"lights": [{"type": "spot"}]}});
+    }) {
+        Err(ImportError::Validation { path, .. }) => {
+            assert_eq!(path, "extensions.KHR_lights_punctual.lights[0].spot")
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -4,7 +4,8 @@
 //! obvhs preset; closest-point queries per second with the BVH, by brute force and with
 //! parry3d's `TriMesh::project_local_point` (the baseline of the design, used here only), and
 //! the largest distance disagreement between them (the exactness check); ray casts and sphere
-//! sweeps per second.
+//! sweeps per second. Then protocol B against parry3d (best layouts, near and far points,
+//! level-like geometry, medians of 7 passes); `-- parry` runs that alone.
 
 use std::hint::black_box;
 use std::time::Instant;
@@ -37,6 +38,11 @@ fn per_second(n: usize, secs: f64) -> String {
 }
 
 fn main() {
+    // `cargo bench -p engine-physics --bench env -- parry` runs protocol B only.
+    if std::env::args().any(|a| a == "parry") {
+        against_parry();
+        return;
+    }
     println!("## Build, per preset\n");
     println!("| triangles | preset | build ms | bytes per triangle | BVH depth | closest µs |");
     println!("|---:|---|---:|---:|---:|---:|");
@@ -164,6 +170,137 @@ fn main() {
                 "\nOn {count} triangles: ray casts {} /s, sphere sweeps (r = 0.25 m) {} /s.",
                 per_second(rays.len(), ray_s),
                 per_second(rays.len(), sweep_s)
+            );
+        }
+    }
+
+    against_parry();
+}
+
+/// Median, min and max of `runs` timed passes (after one warm-up pass) of `f`, in seconds.
+fn timed(runs: usize, mut f: impl FnMut()) -> [f64; 3] {
+    f();
+    let mut t: Vec<f64> = (0..runs)
+        .map(|_| {
+            let s = Instant::now();
+            f();
+            s.elapsed().as_secs_f64()
+        })
+        .collect();
+    t.sort_by(f64::total_cmp);
+    [t[runs / 2], t[0], t[runs - 1]]
+}
+
+/// Protocol B (ours): each library in its best layout — our BVH (Slow preset) over the
+/// triangle soup, parry3d's `TriMesh` over an indexed mesh welded by exact position — on
+/// terrain and on level-like geometry (boxes with 2 cm walls sharing faces and edges, on a
+/// terrain), query points near the surface (within 0.5 m of a random triangle) and far from it
+/// (20-200 m above); closest point, 20,000 points a pass, median of 7 passes after a warm-up,
+/// with min and max; and the largest distance disagreement.
+fn against_parry() {
+    use std::collections::HashMap;
+    println!("\n## Closest point against parry3d (protocol B: best layouts, near and far points, medians of 7)\n");
+    println!("| mesh | triangles | points | ours: M queries/s, median [min–max] | parry3d: M queries/s, median [min–max] | ours ÷ parry3d | max |Δd| |");
+    println!("|---|---:|---|---:|---:|---:|---:|");
+    let boxes = {
+        let mut t = terrain(50, 100.0);
+        for k in 0..40 {
+            let c = Vec3::new(
+                10.0 + (k % 8) as f32 * 10.0,
+                1.0,
+                10.0 + (k / 8) as f32 * 15.0,
+            );
+            let half = if k % 3 == 0 {
+                Vec3::new(2.0, 1.5, 0.01)
+            } else {
+                Vec3::ONE
+            };
+            t.extend(engine_physics::env::shapes::cube(c, half));
+            t.extend(engine_physics::env::shapes::cube(
+                c + Vec3::new(half.x * 2.0, 0.0, 0.0),
+                half,
+            ));
+        }
+        t
+    };
+    for (name, tris) in [
+        ("terrain", terrain(71, 100.0)),
+        ("terrain", terrain(224, 100.0)),
+        ("boxes on terrain", boxes),
+    ] {
+        let count = tris.len();
+        let mut env = EnvironmentQueries::new();
+        env.add(SceneGeometry::from_triangles(
+            tris.clone(),
+            vec![],
+            BuildPreset::Slow,
+        ));
+        // parry3d: indexed, welded by exact position.
+        let mut ids: HashMap<[u32; 3], u32> = HashMap::new();
+        let mut verts = Vec::new();
+        let idx: Vec<[u32; 3]> = tris
+            .iter()
+            .map(|t| {
+                t.map(|v| {
+                    let key = [v.x.to_bits(), v.y.to_bits(), v.z.to_bits()];
+                    *ids.entry(key).or_insert_with(|| {
+                        verts.push(parry3d::math::Vector::new(v.x, v.y, v.z));
+                        verts.len() as u32 - 1
+                    })
+                })
+            })
+            .collect();
+        let mesh = parry3d::shape::TriMesh::new(verts, idx).expect("valid mesh");
+        let mut r = Rng(21);
+        let near: Vec<Vec3> = (0..20_000)
+            .map(|_| {
+                let t = tris[(r.f() * count as f32) as usize % count];
+                let (a, b) = (r.f(), r.f());
+                let (a, b) = if a + b > 1.0 {
+                    (1.0 - a, 1.0 - b)
+                } else {
+                    (a, b)
+                };
+                let on = t[0] + (t[1] - t[0]) * a + (t[2] - t[0]) * b;
+                let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+                on + n * (r.f() - 0.5)
+            })
+            .collect();
+        let far: Vec<Vec3> = (0..20_000)
+            .map(|_| Vec3::new(r.f() * 100.0, 20.0 + r.f() * 180.0, r.f() * 100.0))
+            .collect();
+        for (which, pts) in [("near", &near), ("far", &far)] {
+            let ours = timed(7, || {
+                for p in pts.iter() {
+                    black_box(env.closest_point(*p, f32::INFINITY));
+                }
+            });
+            let theirs = timed(7, || {
+                for p in pts.iter() {
+                    let q = parry3d::math::Vector::new(p.x, p.y, p.z);
+                    black_box(mesh.project_local_point(q, false));
+                }
+            });
+            let dev = pts
+                .iter()
+                .map(|p| {
+                    let a = env.closest_point(*p, f32::INFINITY).unwrap().distance;
+                    let q = parry3d::math::Vector::new(p.x, p.y, p.z);
+                    let pr = mesh.project_local_point(q, false).point - q;
+                    let b = (pr.x * pr.x + pr.y * pr.y + pr.z * pr.z).sqrt();
+                    (a - b).abs()
+                })
+                .fold(0.0f32, f32::max);
+            let mq = |t: f64| pts.len() as f64 / t / 1e6;
+            println!(
+                "| {name} | {count} | {which} | {:.3} [{:.3}–{:.3}] | {:.3} [{:.3}–{:.3}] | {:.2}× | {dev:.1e} |",
+                mq(ours[0]),
+                mq(ours[2]),
+                mq(ours[1]),
+                mq(theirs[0]),
+                mq(theirs[2]),
+                mq(theirs[1]),
+                theirs[0] / ours[0],
             );
         }
     }

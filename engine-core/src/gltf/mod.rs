@@ -203,6 +203,44 @@ pub fn glb_bytes(json: &[u8], bin: &[u8]) -> Vec<u8> {
     out
 }
 
+/// A validator path as the file writes it: the glTF crate names an extension object by its
+/// Rust field (`extensions.khrLightsPunctual`); the file says `KHR_lights_punctual`.
+fn as_written(path: &str) -> String {
+    const NAMES: &[(&str, &str)] = &[
+        ("emissiveStrength", "KHR_materials_emissive_strength"),
+        ("ior", "KHR_materials_ior"),
+        ("khrLightsPunctual", "KHR_lights_punctual"),
+        ("khrMaterialsVariants", "KHR_materials_variants"),
+        (
+            "pbrSpecularGlossiness",
+            "KHR_materials_pbrSpecularGlossiness",
+        ),
+        ("specular", "KHR_materials_specular"),
+        ("textureTransform", "KHR_texture_transform"),
+        ("transmission", "KHR_materials_transmission"),
+        ("unlit", "KHR_materials_unlit"),
+        ("volume", "KHR_materials_volume"),
+    ];
+    let mut out = String::with_capacity(path.len() + 16);
+    let mut rest = path;
+    // Only the segment right after `extensions.` is an extension's name.
+    while let Some(i) = rest.find("extensions.") {
+        let (head, tail) = rest.split_at(i + "extensions.".len());
+        out.push_str(head);
+        let end = tail.find(['.', '[']).unwrap_or(tail.len());
+        let (seg, after) = tail.split_at(end);
+        out.push_str(
+            NAMES
+                .iter()
+                .find(|(rust, _)| *rust == seg)
+                .map_or(seg, |(_, json)| json),
+        );
+        rest = after;
+    }
+    out.push_str(rest);
+    out
+}
+
 fn parse_error(e: gltf::Error) -> ImportError {
     match e {
         gltf::Error::Deserialize(e) => ImportError::InvalidJson {
@@ -211,7 +249,10 @@ fn parse_error(e: gltf::Error) -> ImportError {
             column: e.column(),
         },
         gltf::Error::Validation(errors) => {
-            let Some((path, err)) = errors.into_iter().next().map(|(p, e)| (p.to_string(), e))
+            let Some((path, err)) = errors
+                .into_iter()
+                .next()
+                .map(|(p, e)| (as_written(&p.to_string()), e))
             else {
                 return ImportError::InvalidGlb {
                     message: "validation failed".into(),
@@ -631,4 +672,33 @@ fn light(root: &json::Root, i: usize) -> Result<Light, ImportError> {
         intensity: l.intensity,
         range: l.range,
     })
+}
+
+#[cfg(test)]
+mod path_tests {
+    use super::as_written;
+
+    #[test]
+    fn only_the_segment_after_extensions_is_renamed() {
+        assert_eq!(
+            as_written("materials[0].extensions.emissiveStrength.emissiveStrength"),
+            "materials[0].extensions.KHR_materials_emissive_strength.emissiveStrength"
+        );
+        assert_eq!(
+            as_written("materials[1].pbrMetallicRoughness.baseColorTexture.extensions.textureTransform.offset"),
+            "materials[1].pbrMetallicRoughness.baseColorTexture.extensions.KHR_texture_transform.offset"
+        );
+        assert_eq!(
+            as_written("nodes[0].extensions.khrLightsPunctual"),
+            "nodes[0].extensions.KHR_lights_punctual"
+        );
+        assert_eq!(
+            as_written("accessors[2].bufferView"),
+            "accessors[2].bufferView"
+        );
+        assert_eq!(
+            as_written("extensions.unknownThing[0]"),
+            "extensions.unknownThing[0]"
+        );
+    }
 }

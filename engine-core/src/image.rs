@@ -138,7 +138,11 @@ impl HdrImage {
             .all_attributes()
             .non_parallel()
             .from_buffered(std::io::Cursor::new(bytes))
-            .map_err(|e| e.to_string())?;
+            .map_err(|e| {
+                format!(
+                    "its pixels cannot be read: the file is damaged or truncated (decoder: {e})"
+                )
+            })?;
         Ok(image.layer_data.channel_data.pixels)
     }
 

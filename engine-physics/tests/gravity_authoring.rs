@@ -280,3 +280,21 @@ fn strengths_and_scaled_lengths_that_overflow_are_errors() {
         }
     );
 }
+
+/// A zero scale is reported as a zero scale naming the axis (it read "the world transform is
+/// not finite").
+#[test]
+fn zero_scale_is_said_as_such() {
+    match level_of(
+        r#"{"name":"lift","scale":[1,0,1],"extras":{"gravity":{"shape":"plane","strength":1,"range":1}}}"#,
+    ) {
+        Err(e @ AuthoringError::ZeroScale { axis: 'Y', .. }) => {
+            let m = e.to_string();
+            assert!(
+                m.contains("\"lift\"") && m.contains("zero scale on axis Y"),
+                "{m}"
+            )
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -130,7 +130,7 @@ pub fn run(out: &Path, seconds: f32, every: f32) -> Result<Vec<std::path::PathBu
     if !valid {
         return Err("seconds must be in (0, 60] and the interval at least one frame".into());
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::out_folder(out)?;
     // The level: a 2 x 2 x 4 m box whose top is y = 0 (x < 0) and whose side is x = 0
     // (y < 0), baked into the environment queries; the feet find it through them.
     let mut env = EnvironmentQueries::new();

@@ -216,6 +216,19 @@ enum Command {
     },
 }
 
+/// Makes `--out`'s folder (and its parents), or says plainly why not: a path naming an existing
+/// file is not taken as a folder.
+pub(crate) fn out_folder(path: &std::path::Path) -> Result<(), String> {
+    if path.exists() && !path.is_dir() {
+        return Err(format!(
+            "--out {}: that is a file; --out names a folder (created if missing)",
+            path.display()
+        ));
+    }
+    std::fs::create_dir_all(path)
+        .map_err(|e| format!("--out {}: cannot create the folder: {e}", path.display()))
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let _ = ASSET_ROOT.set(cli.asset_root.clone());

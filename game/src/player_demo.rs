@@ -17,7 +17,7 @@ pub fn run(out: &Path, seconds: f32) -> Result<std::path::PathBuf, String> {
     if !valid {
         return Err("seconds must be in (0, 120]".into());
     }
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::out_folder(out)?;
     let mut field = GravityField::new();
     field.add(GravitySource::new(
         Shape::Box {

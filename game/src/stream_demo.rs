@@ -69,7 +69,7 @@ pub fn run(a: DemoArgs<'_>) -> Result<(), String> {
     if a.frames == 0 || a.every == 0 {
         return Err("--frames and --every must be at least 1".into());
     }
-    std::fs::create_dir_all(a.out).map_err(|e| format!("{}: {e}", a.out.display()))?;
+    crate::out_folder(a.out)?;
     if !a.out.is_dir() {
         return Err(format!("{} is not a folder", a.out.display()));
     }

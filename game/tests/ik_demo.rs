@@ -49,3 +49,32 @@ fn writes_frames_that_show_a_moving_robot() {
     assert!(!bad.status.success());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `--out` naming an existing file says that a folder is needed (it printed "File exists (os
+/// error 17)"), for every command whose --out is a folder.
+#[test]
+fn out_naming_a_file_says_a_folder_is_needed() {
+    let file = std::env::temp_dir().join(format!("alone-out-file-{}", std::process::id()));
+    std::fs::write(&file, b"not a folder").unwrap();
+    let level = concat!(env!("CARGO_MANIFEST_DIR"), "/../levels/stream/level.json");
+    for args in [
+        vec!["ik-demo", "--out"],
+        vec!["player-demo", "--out"],
+        vec!["stream-demo", level, "--out"],
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_game"))
+            .args(&args)
+            .arg(&file)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            err.contains("that is a file; --out names a folder"),
+            "{args:?}: {err}"
+        );
+    }
+    // The file is untouched.
+    assert_eq!(std::fs::read(&file).unwrap(), b"not a folder");
+    std::fs::remove_file(&file).ok();
+}

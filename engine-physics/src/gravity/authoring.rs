@@ -25,6 +25,12 @@ pub enum AuthoringError {
     NonUniformScale { node: String, scale: [f32; 3] },
     #[error("node {node}: the world transform is not finite")]
     NonFiniteTransform { node: String },
+    #[error("node {node}: zero scale on axis {axis} (world scale {scale:?}); a gravity source needs a uniform scale above zero")]
+    ZeroScale {
+        node: String,
+        axis: char,
+        scale: [f32; 3],
+    },
     #[error(
         "two gravity sources are named {name:?} (nodes {first} and {second}); names must be unique"
     )]
@@ -311,6 +317,19 @@ pub fn level_from_scene(scene: &Scene) -> Result<GravityLevel, AuthoringError> {
             node: label.clone(),
             problem,
         })?;
+        // A zero scale is its own mistake, said as such (the decomposition below divides by
+        // the scale and would report it as a non-finite transform).
+        let axes = [node.world.x_axis, node.world.y_axis, node.world.z_axis];
+        let lengths = axes.map(|a| a.truncate().length());
+        if lengths.iter().all(|l| l.is_finite()) {
+            if let Some(k) = lengths.iter().position(|&l| l == 0.0) {
+                return Err(AuthoringError::ZeroScale {
+                    node: label,
+                    axis: ['X', 'Y', 'Z'][k],
+                    scale: lengths,
+                });
+            }
+        }
         let (scale, rotation, translation) = node.world.to_scale_rotation_translation();
         if !(scale.is_finite() && rotation.is_finite() && translation.is_finite()) {
             return Err(AuthoringError::NonFiniteTransform { node: label });

@@ -202,27 +202,7 @@ fn against_parry() {
     println!("\n## Closest point against parry3d (protocol B: best layouts, near and far points, medians of 7)\n");
     println!("| mesh | triangles | points | ours: M queries/s, median [min–max] | parry3d: M queries/s, median [min–max] | ours ÷ parry3d | max |Δd| |");
     println!("|---|---:|---|---:|---:|---:|---:|");
-    let boxes = {
-        let mut t = terrain(50, 100.0);
-        for k in 0..40 {
-            let c = Vec3::new(
-                10.0 + (k % 8) as f32 * 10.0,
-                1.0,
-                10.0 + (k / 8) as f32 * 15.0,
-            );
-            let half = if k % 3 == 0 {
-                Vec3::new(2.0, 1.5, 0.01)
-            } else {
-                Vec3::ONE
-            };
-            t.extend(engine_physics::env::shapes::cube(c, half));
-            t.extend(engine_physics::env::shapes::cube(
-                c + Vec3::new(half.x * 2.0, 0.0, 0.0),
-                half,
-            ));
-        }
-        t
-    };
+    let boxes = engine_physics::env::shapes::boxes_on_terrain(50);
     for (name, tris) in [
         ("terrain", terrain(71, 100.0)),
         ("terrain", terrain(224, 100.0)),

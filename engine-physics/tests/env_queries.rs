@@ -602,22 +602,7 @@ fn level_sized_meshes_equal_brute_force_and_the_f64_reference() {
         ((r >> 40) as f32) / (1u64 << 24) as f32
     };
     // 10^4: terrain 100 m square plus 40 boxes, some of them 2 cm thin walls, sharing edges.
-    let mut tris = terrain(70, 100.0);
-    for k in 0..40 {
-        let c = Vec3::new(
-            10.0 + (k % 8) as f32 * 10.0,
-            1.0,
-            10.0 + (k / 8) as f32 * 15.0,
-        );
-        let half = if k % 3 == 0 {
-            Vec3::new(2.0, 1.5, 0.01)
-        } else {
-            Vec3::new(1.0, 1.0, 1.0)
-        };
-        tris.extend(cube(c, half));
-        // A neighbour sharing a face plane and an edge.
-        tris.extend(cube(c + Vec3::new(half.x * 2.0, 0.0, 0.0), half));
-    }
+    let tris = engine_physics::env::shapes::boxes_on_terrain(70);
     let n_small = tris.len();
     assert!(n_small > 10_000, "{n_small}");
     let env = world(tris);

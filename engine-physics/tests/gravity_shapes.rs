@@ -603,17 +603,17 @@ fn boundaries_behave_as_documented() {
     let top = Faces::face(1, true);
     assert_eq!(b(top).eval(Vec3::new(1.5, 0.5, 0.0)), None);
     // Past a disabled (+X) and an enabled (+Y) face: only the enabled face's component, at
-    // the strength of the full distance to the box: d = |(0.5, 0.5)|, 1 - (d - 1) / 2.
-    let d = (0.5f32 * 0.5 + 0.5 * 0.5).sqrt();
+    // the strength of the full distance d to the box. At (1.5, 1.5) d = 0.71 < outer: full;
+    // at (2.5, 2.5) d = 1.5·√2 = 2.12, strength 1 - (d - 1) / 2 = 0.439 (the y offset alone,
+    // 1.5, would give 0.75: the test tells the two apart).
     let got = b(top).eval(Vec3::new(1.5, 1.5, 0.0)).unwrap();
-    assert!(close(got, Vec3::new(0.0, -1.0, 0.0)), "{got}"); // d < outer: full
+    assert!(close(got, Vec3::new(0.0, -1.0, 0.0)), "{got}");
     let far = b(top).eval(Vec3::new(2.5, 2.5, 0.0)).unwrap();
-    let d_far = (1.5f32 * 1.5 * 2.0).sqrt();
+    let d_far = 1.5f32 * 2f32.sqrt();
     assert!(
         close(far, Vec3::new(0.0, -(1.0 - (d_far - 1.0) / 2.0), 0.0)),
         "{far}"
     );
-    assert!(d < 1.0);
 
     // A finite plane's footprint edges and its range belong to it.
     let fp = Shape::FinitePlane {

@@ -116,6 +116,28 @@ pub fn terrain(n: usize, size: f32) -> Vec<[Vec3; 3]> {
     out
 }
 
+/// Level-like geometry: a `terrain(n, 100.0)` with 80 boxes standing on it in 40 touching
+/// pairs (a third of them 2 cm thin walls; each pair shares a face plane and edges), for
+/// tests and benchmarks that need thin walls and coincident edges.
+pub fn boxes_on_terrain(n: usize) -> Vec<[Vec3; 3]> {
+    let mut tris = terrain(n, 100.0);
+    for k in 0..40 {
+        let c = Vec3::new(
+            10.0 + (k % 8) as f32 * 10.0,
+            1.0,
+            10.0 + (k / 8) as f32 * 15.0,
+        );
+        let half = if k % 3 == 0 {
+            Vec3::new(2.0, 1.5, 0.01)
+        } else {
+            Vec3::ONE
+        };
+        tris.extend(cube(c, half));
+        tris.extend(cube(c + Vec3::new(half.x * 2.0, 0.0, 0.0), half));
+    }
+    tris
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -181,27 +181,8 @@ impl<'a> Renderer<'a> {
         t.create_pipeline_cache(&options.pipeline_cache)?;
         let layouts = Layouts::new(&mut t)?;
         let slots = Slots::new(&mut t)?;
-        let pool = t.descriptor_pool(
-            1 + FRAMES_IN_FLIGHT as u32,
-            &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: FRAMES_IN_FLIGHT as u32,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: 2 * FRAMES_IN_FLIGHT as u32,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::SAMPLED_IMAGE,
-                    descriptor_count: 1,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::SAMPLER,
-                    descriptor_count: 1,
-                },
-            ],
-        )?;
+        // The frame-global sets (one per frame in flight) and one image-and-sampler set.
+        let pool = t.descriptor_pool(1 + FRAMES_IN_FLIGHT as u32, &pool_sizes(1, 1))?;
         let sampler = t.sampler(
             &vk::SamplerCreateInfo::default()
                 .mag_filter(vk::Filter::LINEAR)
@@ -259,26 +240,10 @@ impl<'a> Renderer<'a> {
     /// records its last upload on.
     pub fn add_prepared(&mut self, p: PreparedScene, streamed: bool) -> Result<SceneId, GpuError> {
         let textured = p.set_keys.len() as u32;
+        let images = (3 * textured).max(1);
         let pool = self.t.descriptor_pool(
             FRAMES_IN_FLIGHT as u32 + textured,
-            &[
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: FRAMES_IN_FLIGHT as u32,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::STORAGE_BUFFER,
-                    descriptor_count: 2 * FRAMES_IN_FLIGHT as u32,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::SAMPLED_IMAGE,
-                    descriptor_count: (3 * textured).max(1),
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::SAMPLER,
-                    descriptor_count: (3 * textured).max(1),
-                },
-            ],
+            &pool_sizes(images, images),
         )?;
         let mut jobs = VecDeque::new();
         let mut materials = Materials::new(&mut self.t, p.materials, &p.blocks)?;
@@ -1284,4 +1249,23 @@ fn frame_data(camera: &CameraSetup, lighting: &Lighting) -> FrameData {
         light: radiance.extend(0.0).to_array(),
         sh,
     }
+}
+
+/// Descriptor pool sizes of a frame-global or per-scene pool: the frame uniforms and the two
+/// storage buffers (draws, instances) per frame in flight, plus `images` sampled images and
+/// `samplers` samplers.
+fn pool_sizes(images: u32, samplers: u32) -> [vk::DescriptorPoolSize; 4] {
+    let size = |ty, descriptor_count| vk::DescriptorPoolSize {
+        ty,
+        descriptor_count,
+    };
+    [
+        size(vk::DescriptorType::UNIFORM_BUFFER, FRAMES_IN_FLIGHT as u32),
+        size(
+            vk::DescriptorType::STORAGE_BUFFER,
+            2 * FRAMES_IN_FLIGHT as u32,
+        ),
+        size(vk::DescriptorType::SAMPLED_IMAGE, images),
+        size(vk::DescriptorType::SAMPLER, samplers),
+    ]
 }

@@ -11,6 +11,7 @@ pub(crate) mod unsupported;
 use ash::vk;
 
 use super::draw_list::Batch;
+use crate::graph::{FrameGraph, Img, Load, Use};
 use crate::vk::Recorder;
 
 /// The pipeline layout set 0 of the scene shaders is bound with (each batch carries its
@@ -18,6 +19,30 @@ use crate::vk::Recorder;
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct SceneSet {
     pub layout: vk::PipelineLayout,
+}
+
+/// A pass that draws one queue's batches over the colour and depth already in `hdr` and
+/// `depth` (both kept), writing depth or not; nothing is added when the queue is empty, so a
+/// scene without such draws pays nothing.
+pub(crate) fn add_overlay_queue(
+    g: &mut FrameGraph<'_>,
+    name: &'static str,
+    hdr: Img,
+    depth: Img,
+    depth_write: bool,
+    batches: Vec<Batch>,
+    scene: SceneSet,
+) {
+    if batches.is_empty() {
+        return;
+    }
+    g.pass(name)
+        .uses(hdr, Use::Color(Load::Keep))
+        .uses(depth, Use::Depth(Load::Keep, depth_write))
+        .record(move |rec, _| {
+            draw_batches(rec, &batches, scene);
+            Ok(())
+        });
 }
 
 /// Draws `batches` (one queue's, in order), binding only what changes between them.

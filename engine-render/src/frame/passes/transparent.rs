@@ -1,8 +1,8 @@
 //! Transparent geometry after the sky, back to front, blended, depth-tested without writes.
 
-use super::{draw_batches, SceneSet};
+use super::{add_overlay_queue, SceneSet};
 use crate::frame::draw_list::Batch;
-use crate::graph::{FrameGraph, Img, Load, Use};
+use crate::graph::{FrameGraph, Img};
 
 pub(crate) fn add(
     g: &mut FrameGraph<'_>,
@@ -11,14 +11,5 @@ pub(crate) fn add(
     batches: Vec<Batch>,
     scene: SceneSet,
 ) {
-    if batches.is_empty() {
-        return;
-    }
-    g.pass("transparent")
-        .uses(hdr, Use::Color(Load::Keep))
-        .uses(depth, Use::Depth(Load::Keep, false))
-        .record(move |rec, _| {
-            draw_batches(rec, &batches, scene);
-            Ok(())
-        });
+    add_overlay_queue(g, "transparent", hdr, depth, false, batches, scene);
 }

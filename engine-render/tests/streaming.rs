@@ -2,6 +2,9 @@
 //! the work of every frame stays within the budget (counted in bytes, not timed), the picture
 //! once everything has arrived is byte-identical to the same scenes added at once, and removing
 //! a scene returns the memory report to where it was and takes the scene out of the picture.
+//! A streamed scene's pipelines are made by the background compiler: no frame of the render
+//! thread creates one while scenes stream in, a shader that fails keeps only its scene out of
+//! the picture, and a renderer dropped mid-compile leaves nothing behind.
 
 use engine_core::math::{Mat4, Vec3, Vec4};
 use engine_core::procedural::{cuboid, ground, uv_sphere, SceneBuilder};
@@ -177,6 +180,9 @@ fn streamed_scenes_stay_in_budget_and_end_identical_to_synchronous_ones() {
             .render_world(&world_of(&assets, &ids), &camera(), &settings())
             .unwrap();
         frames += 1;
+        // Activation compiles nothing on this thread: the scenes' pipelines come from the
+        // background compiler (the old code made them here in the first frame drawing them).
+        assert_eq!(f.stats.pipelines_created, 0, "frame {frames}");
         // The budget, plus at most one texture row (300 px) when a row does not fit.
         assert!(
             f.stats.uploaded_bytes <= BUDGET + 300 * 4,
@@ -189,6 +195,11 @@ fn streamed_scenes_stay_in_budget_and_end_identical_to_synchronous_ones() {
         }
         if ids.iter().all(|id| streamed.is_ready(*id)) {
             assert_eq!(f.stats.scenes_drawn, 3);
+            assert_eq!(f.stats.pipelines_compiling, 0);
+            assert_eq!(
+                f.stats.pipelines, want.stats.pipelines,
+                "the same pipelines"
+            );
             assert_eq!(
                 f.ldr.pixels, want.ldr.pixels,
                 "same bytes as the synchronous frame"
@@ -329,6 +340,144 @@ fn equal_objects_of_different_scenes_are_instanced_together() {
         .unwrap();
     assert_eq!(f.stats.draws, 2);
     drop((r, one, alone));
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}
+
+/// A material kind whose shader does not compile (an f32 returned as a vec4).
+struct Broken;
+
+const BROKEN: engine_render::material::library::ShaderDesc =
+    engine_render::material::library::ShaderDesc::plain(
+        "tests/broken.wgsl",
+        "@vertex fn vs_main() -> @builtin(position) vec4<f32> { return 1.0; }\n\
+         @fragment fn fs_main() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }",
+    );
+
+impl engine_render::material::MaterialKind for Broken {
+    fn name(&self) -> &'static str {
+        "Broken"
+    }
+    fn shader(&self) -> engine_render::material::library::ShaderDesc {
+        BROKEN
+    }
+}
+
+fn broken_scene() -> SceneAsset {
+    let mut b = SceneBuilder::new("broken");
+    let m = b.material(Material {
+        shader: Some("Broken".into()),
+        ..Default::default()
+    });
+    let c = b.mesh(cuboid(Vec3::splat(0.5)), Some(m));
+    b.node(Some(c), Mat4::from_translation(Vec3::new(0.0, 0.5, 2.0)));
+    b.build()
+}
+
+fn broken_options() -> engine_render::RendererOptions {
+    let mut materials = engine_render::MaterialRegistry::default();
+    materials.register(std::sync::Arc::new(Broken));
+    engine_render::RendererOptions {
+        materials,
+        ..Default::default()
+    }
+}
+
+/// A streamed scene whose shader fails to compile is kept out of the picture with the
+/// compiler's error (file and line), while the scene streamed beside it is drawn exactly as it
+/// would be alone; the same scene added synchronously fails its first frame with that error.
+#[test]
+fn a_scene_whose_shader_fails_is_not_drawn_and_the_others_are() {
+    let good = scenes().swap_remove(1);
+    let bad = broken_scene();
+    let ctx = GpuContext::new(&ContextOptions {
+        validation: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let messages = ctx.validation_messages();
+    let mut r = Renderer::empty(&ctx, &Trickle, broken_options()).unwrap();
+    let add = |r: &mut Renderer, a: &SceneAsset| {
+        let p = prepare_scene(a, a.main_scene().unwrap(), r.config(), r.kinds()).unwrap();
+        r.add_prepared(p, true).unwrap()
+    };
+    let (g, b) = (add(&mut r, &good), add(&mut r, &bad));
+    let both = [
+        WorldScene {
+            id: g,
+            asset: &good,
+            scene: good.main_scene().unwrap(),
+        },
+        WorldScene {
+            id: b,
+            asset: &bad,
+            scene: bad.main_scene().unwrap(),
+        },
+    ];
+    let mut last = None;
+    for _ in 0..1000 {
+        let f = r.render_world(&both, &camera(), &settings()).unwrap();
+        if r.is_ready(g) && f.stats.pipelines_compiling == 0 {
+            last = Some(f);
+            break;
+        }
+    }
+    let f = last.expect("the good scene arrives");
+    assert!(!r.is_ready(b));
+    let err = r
+        .scene_error(b)
+        .expect("the broken scene says why")
+        .to_string();
+    assert!(err.starts_with("tests/broken.wgsl:1:"), "{err}");
+    assert_eq!(r.scene_error(g), None);
+    assert_eq!(f.stats.scenes_drawn, 1);
+    let mut alone = Renderer::empty(&ctx, &Trickle, broken_options()).unwrap();
+    let a = alone.add_scene(&good, good.main_scene().unwrap()).unwrap();
+    let want = alone
+        .render_world(&[WorldScene { id: a, ..both[0] }], &camera(), &settings())
+        .unwrap();
+    assert_eq!(f.ldr.pixels, want.ldr.pixels);
+    // Synchronously the same scene fails its first frame, with the same error.
+    let mut sync = Renderer::empty(&ctx, &Trickle, broken_options()).unwrap();
+    let s = sync.add_scene(&bad, bad.main_scene().unwrap()).unwrap();
+    let Err(e) = sync.render_world(&[WorldScene { id: s, ..both[1] }], &camera(), &settings())
+    else {
+        panic!("the synchronous path reports it");
+    };
+    assert_eq!(e.to_string(), err);
+    drop((r, alone, sync));
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}
+
+/// A renderer dropped while the background compiler still works on its pipelines waits for
+/// them and destroys them: the validation layer (which reports objects left alive when the
+/// device goes) stays silent, and a renderer made afterwards on the same context works.
+#[test]
+fn a_renderer_dropped_mid_compile_leaves_nothing_alive() {
+    let assets = scenes();
+    let ctx = GpuContext::new(&ContextOptions {
+        validation: true,
+        ..Default::default()
+    })
+    .unwrap();
+    let messages = ctx.validation_messages();
+    let mut r = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
+    for a in &assets {
+        let p = prepare_scene(a, a.main_scene().unwrap(), r.config(), r.kinds()).unwrap();
+        r.add_prepared(p, true).unwrap();
+    }
+    assert!(r.pipelines_compiling() > 0);
+    drop(r);
+    let mut again = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
+    let id = again
+        .add_scene(&assets[1], assets[1].main_scene().unwrap())
+        .unwrap();
+    let f = again
+        .render_world(&world_of(&assets[1..2], &[id]), &camera(), &settings())
+        .unwrap();
+    assert_eq!(f.stats.scenes_drawn, 1);
+    drop(again);
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }

@@ -1,7 +1,8 @@
 //! `game check-level <manifest>` and `game stream-demo <manifest> --out dir/`: a camera walks
 //! through a multi-scene level headless while its scenes stream in and out (docs/level-format.md,
 //! docs/benchmarks.md). The demo writes frames every `--every` frames, `frames.csv` (frame, CPU
-//! and wall ms, bytes uploaded, resident GPU memory, scenes drawn, events) and `timeline.png`
+//! and wall ms, bytes uploaded, resident GPU memory, scenes drawn, pipelines the render thread
+//! created and the background compiler is making, events) and `timeline.png`
 //! (frame ms and GPU memory over time, loads and unloads marked).
 
 use std::io::Write;
@@ -100,7 +101,7 @@ pub fn run(a: DemoArgs<'_>) -> Result<(), String> {
     let mut csv = std::fs::File::create(a.out.join("frames.csv")).map_err(|e| e.to_string())?;
     writeln!(
         csv,
-        "frame,cpu_ms,wall_ms,uploaded_bytes,gpu_memory_bytes,scenes_drawn,events"
+        "frame,cpu_ms,wall_ms,uploaded_bytes,gpu_memory_bytes,scenes_drawn,pipelines_created,pipelines_compiling,events"
     )
     .map_err(|e| e.to_string())?;
     let settings = FrameSettings {
@@ -133,10 +134,12 @@ pub fn run(a: DemoArgs<'_>) -> Result<(), String> {
         let names: Vec<String> = events.iter().map(|e| format!("{e:?}")).collect();
         writeln!(
             csv,
-            "{k},{:.3},{wall:.3},{},{memory},{},{}",
+            "{k},{:.3},{wall:.3},{},{memory},{},{},{},{}",
             s.cpu_ms,
             s.uploaded_bytes,
             s.scenes_drawn,
+            s.pipelines_created,
+            s.pipelines_compiling,
             names.join(" ")
         )
         .map_err(|e| e.to_string())?;
@@ -383,8 +386,8 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
     let profile = crate::render::profile_named(profile)?;
     let ctx = GpuContext::new(&ContextOptions::default()).map_err(|e| e.to_string())?;
     println!("Device: {}\n", ctx.device_name);
-    println!("| triangles | file MB | read ms | parse + decode ms | BVH ms | render prep ms | upload MB | upload frames | request → drawn ms | steady frame ms | worst frame while loading ms | worst frame while uploading ms | steady frame with the scene ms |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| triangles | file MB | read ms | parse + decode ms | BVH ms | render prep ms | upload MB | upload frames | request → drawn ms | steady frame ms | worst frame while loading ms | worst frame while uploading ms | steady frame with the scene ms | worst render-thread CPU ms while streaming | pipelines made on the render thread while streaming |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for triangles in [10_000u32, 100_000, 1_000_000] {
         let dir = std::env::temp_dir().join(format!(
             "alone-stream-bench-{triangles}-{}",
@@ -400,7 +403,7 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
             r#"{"scenes": [{"name": "hub", "file": "hub.gltf", "start": true}, {"name": "big", "file": "big.glb"}]}"#,
         )
         .map_err(|e| e.to_string())?;
-        let mut results: Vec<[f64; 12]> = Vec::new();
+        let mut results: Vec<[f64; 14]> = Vec::new();
         for _ in 0..runs.max(1) {
             let manifest =
                 LevelManifest::load(&dir.join("level.json")).map_err(|e| e.to_string())?;
@@ -428,19 +431,26 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
                 read_hdr: false,
                 ..Default::default()
             };
-            let frame = |world: &mut World, renderer: &mut Renderer<'_>| -> Result<f64, String> {
+            // (wall ms of the frame, render-thread CPU ms, pipelines it created).
+            let frame = |world: &mut World,
+                         renderer: &mut Renderer<'_>|
+             -> Result<(f64, f64, u32), String> {
                 world.update(Vec3::ZERO, Some(renderer))?;
                 let t = Instant::now();
                 let list = world.render_list();
-                renderer
+                let f = renderer
                     .render_world(&list, &camera, &settings)
                     .map_err(|e| e.to_string())?;
-                Ok(t.elapsed().as_secs_f64() * 1e3)
+                Ok((
+                    t.elapsed().as_secs_f64() * 1e3,
+                    f.stats.cpu_ms,
+                    f.stats.pipelines_created,
+                ))
             };
             // Steady: the hub alone, after warm-up.
             let mut steady = Vec::new();
             for k in 0..30 {
-                let ms = frame(&mut world, &mut renderer)?;
+                let (ms, _, _) = frame(&mut world, &mut renderer)?;
                 if k >= 10 {
                     steady.push(ms);
                 }
@@ -449,11 +459,13 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
             let steady_ms = steady[steady.len() / 2];
             let start = Instant::now();
             world.streamer.request_load("big");
-            let (mut worst_loading, mut worst) = (0.0f64, 0.0f64);
-            let mut upload_frames = 0;
+            let (mut worst_loading, mut worst, mut worst_cpu) = (0.0f64, 0.0f64, 0.0f64);
+            let (mut upload_frames, mut created) = (0, 0);
             loop {
                 let loading = !world.active.iter().any(|a| a.name == "big");
-                let ms = frame(&mut world, &mut renderer)?;
+                let (ms, cpu, made) = frame(&mut world, &mut renderer)?;
+                worst_cpu = worst_cpu.max(cpu);
+                created += made;
                 if loading {
                     worst_loading = worst_loading.max(ms);
                 } else {
@@ -466,7 +478,7 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
                         // The steady frame with the new scene in it, for comparison.
                         let mut after = Vec::new();
                         for _ in 0..7 {
-                            after.push(frame(&mut world, &mut renderer)?);
+                            after.push(frame(&mut world, &mut renderer)?.0);
                         }
                         after.sort_by(f64::total_cmp);
                         let after_ms = after[after.len() / 2];
@@ -488,6 +500,8 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
                             worst_loading,
                             worst,
                             after_ms,
+                            worst_cpu,
+                            created as f64,
                         ]);
                         break;
                     }
@@ -503,8 +517,8 @@ pub fn bench(profile: &str, runs: u32) -> Result<(), String> {
             v[v.len() / 2]
         };
         println!(
-            "| {triangles} | {:.1} | {:.1} | {:.0} | {:.0} | {:.0} | {:.1} | {:.0} | {:.0} | {:.1} | {:.1} | {:.1} | {:.1} |",
-            med(0), med(1), med(2), med(3), med(4), med(5), med(6), med(7), med(8), med(9), med(10), med(11)
+            "| {triangles} | {:.1} | {:.1} | {:.0} | {:.0} | {:.0} | {:.1} | {:.0} | {:.0} | {:.1} | {:.1} | {:.1} | {:.1} | {:.2} | {:.0} |",
+            med(0), med(1), med(2), med(3), med(4), med(5), med(6), med(7), med(8), med(9), med(10), med(11), med(12), med(13)
         );
         std::fs::remove_dir_all(&dir).ok();
     }

@@ -95,7 +95,13 @@ fn stream_demo_walks_through_the_level_within_budget() {
         let bytes: u64 = r[3].parse().unwrap();
         assert!(bytes <= (8 << 20) + 4096, "frame {}: {bytes}", r[0]);
     }
-    let events: Vec<&str> = rows.iter().map(|r| r[6]).collect();
+    // Only the first frame makes pipelines on the render thread (the sky's and the final
+    // pass's); every scene's come from the background compiler, so activation compiles
+    // nothing.
+    let created: Vec<u32> = rows.iter().map(|r| r[6].parse().unwrap()).collect();
+    assert!(created[0] > 0);
+    assert!(created[1..].iter().all(|c| *c == 0), "{created:?}");
+    let events: Vec<&str> = rows.iter().map(|r| r[8]).collect();
     let frame_of = |what: &str| events.iter().position(|e| e.contains(what));
     // The walk goes east (x 0 → 30), then west (30 → −30), then home.
     let (east, west, east_gone) = (

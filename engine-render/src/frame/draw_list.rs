@@ -24,6 +24,23 @@ pub(crate) struct PipelineKey {
     pub state: PipelineState,
 }
 
+/// The forward pipeline a primitive with `keywords` and material `m` (prepared as `mg`)
+/// draws with; None when its kind has no forward pass for it.
+pub(crate) fn pipeline_key(
+    kinds: &MaterialRegistry,
+    mg: &MaterialGpu,
+    keywords: Keywords,
+    m: &engine_core::scene::Material,
+) -> Option<PipelineKey> {
+    let state = kinds.get(mg.kind).state(PassTag::Forward, m)?;
+    Some(PipelineKey {
+        kind: mg.kind,
+        keywords,
+        pass: PassTag::Forward,
+        state,
+    })
+}
+
 /// One item of the frame's draw list.
 #[derive(Clone, Copy)]
 pub(crate) struct Item {
@@ -89,11 +106,10 @@ pub(crate) fn collect(
             }
             let default_material = engine_core::scene::Material::default();
             let m = asset.materials.get(material).unwrap_or(&default_material);
-            let kind = kinds.get(mg.kind);
-            let Some(state) = kind.state(PassTag::Forward, m) else {
+            let Some(key) = pipeline_key(kinds, mg, gpu.keywords, m) else {
                 continue;
             };
-            let cull = match state.cull {
+            let cull = match key.state.cull {
                 Cull::Material if mg.double_sided => vk::CullModeFlags::NONE,
                 Cull::Material | Cull::Back => vk::CullModeFlags::BACK,
                 Cull::Front => vk::CullModeFlags::FRONT,
@@ -103,12 +119,7 @@ pub(crate) fn collect(
             items.push(Item {
                 queue: mg.queue,
                 scene: slot,
-                key: PipelineKey {
-                    kind: mg.kind,
-                    keywords: gpu.keywords,
-                    pass: PassTag::Forward,
-                    state,
-                },
+                key,
                 material,
                 prim: (mesh.0, pi),
                 mirrored,

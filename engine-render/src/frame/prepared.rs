@@ -6,10 +6,11 @@
 
 use engine_core::scene::{ColorSpace, Material, Sampler, Scene, SceneAsset};
 
+use super::draw_list::{pipeline_key, PipelineKey};
 use super::scene_gpu::PreparedGeometry;
 use crate::lighting::Lighting;
 use crate::material::gpu::{keywords_of, prepare_materials, texture_mask, MaterialGpu, Materials};
-use crate::material::{MaterialData, MaterialRegistry};
+use crate::material::{MaterialData, MaterialRegistry, Queue};
 use crate::profile::RenderConfig;
 use crate::vk::GpuError;
 
@@ -36,6 +37,8 @@ pub struct PreparedScene {
     /// Per material of the asset (default last): FNV-1a 128 of what makes it draw the same —
     /// kind, parameter block, double-sidedness, its textures' pixels and samplers.
     pub(crate) material_content: Vec<u128>,
+    /// The forward pipelines its primitives draw with, and their queues.
+    pub(crate) pipeline_keys: Vec<(PipelineKey, Queue)>,
 }
 
 impl PreparedScene {
@@ -180,13 +183,27 @@ pub fn prepare_scene(
             h.finish().0
         })
         .collect();
+    let geometry = PreparedGeometry::new(asset, &used, kinds);
+    // The pipelines its primitives draw with (so that they can be made before it is drawn).
+    let mut pipeline_keys: Vec<(PipelineKey, Queue)> = Vec::new();
+    for g in geometry.prims.values() {
+        let mg = &materials[g.material];
+        let m = asset.materials.get(g.material).unwrap_or(&default_material);
+        if let Some(k) = pipeline_key(kinds, mg, g.keywords, m) {
+            if !pipeline_keys.iter().any(|(x, _)| *x == k) {
+                pipeline_keys.push((k, mg.queue));
+            }
+        }
+    }
+    pipeline_keys.sort();
     Ok(PreparedScene {
         materials,
         blocks,
         set_keys,
         material_content,
         textures,
-        geometry: PreparedGeometry::new(asset, &used, kinds),
+        pipeline_keys,
+        geometry,
         lighting: Lighting::from_scene(asset, scene),
     })
 }

@@ -35,9 +35,10 @@ use crate::material::vertex::VertexLayout;
 use crate::material::{Blend, Keywords, MaterialRegistry, Queue, VertexInputs};
 use crate::post_fx::{FullscreenKey, GpuCache, PostStack, ViewInfo};
 use crate::profile::{Profile, RenderConfig};
+use crate::vk::background::{PipelineDone, PipelineQueue, PipelineRequest};
 use crate::vk::descriptor::{texture_bindings, SetEntry};
 use crate::vk::image::{upload_hdr, GpuTexture, PoolAlloc};
-use crate::vk::pipeline::PipelineDesc;
+use crate::vk::pipeline::{PipelineDesc, PipelineSpec};
 use crate::vk::readback::{Readback, OUTPUT};
 use crate::vk::swapchain::{Acquired, WindowTarget};
 use crate::vk::upload::{fill, Job, Recorded};
@@ -110,10 +111,28 @@ struct SceneSlot {
     /// Primitives whose content (geometry and material) another scene slot also has: drawn
     /// from that slot's data, so that equal objects of different scenes are one instanced draw.
     aliases: HashMap<((usize, usize), usize), DrawRef>,
+    /// Pipelines of a streamed scene the background compiler is still making (it is drawn
+    /// once they and its uploads are done).
+    awaiting: Vec<PipelineKey>,
+    /// Why a pipeline it needs could not be made (it is then never drawn; the others are).
+    failed: Option<GpuError>,
+}
+
+impl SceneSlot {
+    /// Uploads done and pipelines made: the scene is drawn.
+    fn drawable(&self) -> bool {
+        self.jobs.is_empty() && self.awaiting.is_empty() && self.failed.is_none()
+    }
 }
 
 /// Scenes on the GPU, ready to draw frames of.
 pub struct Renderer<'a> {
+    /// Requests to the background pipeline compiler (first: it drops before the tracker, so
+    /// that the pipeline cache outlives every request that uses it).
+    background: PipelineQueue<'a>,
+    /// Background requests in flight: tag → pipeline.
+    compiling: HashMap<u64, PipelineKey>,
+    next_tag: u64,
     t: Tracker<'a>,
     config: RenderConfig,
     hdr_format: vk::Format,
@@ -194,6 +213,9 @@ impl<'a> Renderer<'a> {
         )?;
         let post_fx = profile.post_effects(&config);
         Ok(Renderer {
+            background: PipelineQueue::new(ctx),
+            compiling: HashMap::new(),
+            next_tag: 0,
             t,
             shaders: ShaderLibrary::new(config.shader_globals.clone()),
             config,
@@ -236,8 +258,9 @@ impl<'a> Renderer<'a> {
 
     /// Creates the GPU objects of a prepared scene and uploads its bytes: at once (`streamed`
     /// false), or at most the profile's `upload_budget` bytes per frame through the staging
-    /// ring, recorded in the frames themselves. A streamed scene is drawn from the frame that
-    /// records its last upload on.
+    /// ring, recorded in the frames themselves. A streamed scene's pipelines that do not exist
+    /// yet are made by the background compiler meanwhile (its first frame compiles nothing);
+    /// it is drawn from the frame that records its last upload on, once they are made.
     pub fn add_prepared(&mut self, p: PreparedScene, streamed: bool) -> Result<SceneId, GpuError> {
         let textured = p.set_keys.len() as u32;
         let images = (3 * textured).max(1);
@@ -270,7 +293,22 @@ impl<'a> Renderer<'a> {
             set0.push(self.t.allocate_set(pool, self.layouts.frame_set)?);
         }
         self.slots.write_set0(&self.t, &set0, materials.buffer);
-        if !streamed {
+        let mut awaiting = Vec::new();
+        if streamed {
+            for (key, queue) in p.pipeline_keys {
+                if queue == Queue::Unsupported && !self.development {
+                    continue;
+                }
+                if self.pipelines.scene.contains_key(&key) {
+                    continue;
+                }
+                let asked = self.compiling.values().any(|k| *k == key);
+                if !asked {
+                    self.request_pipeline(key)?;
+                }
+                awaiting.push(key);
+            }
+        } else {
             self.t.run_jobs(&mut jobs)?;
         }
         let slot = SceneSlot {
@@ -281,6 +319,8 @@ impl<'a> Renderer<'a> {
             jobs,
             material_content: p.material_content,
             aliases: HashMap::new(),
+            awaiting,
+            failed: None,
         };
         let id = match self.scenes.iter().position(|s| s.is_none()) {
             Some(i) => {
@@ -326,9 +366,74 @@ impl<'a> Renderer<'a> {
         }
     }
 
-    /// Whether the scene's uploads are done (it is drawn).
+    /// Whether the scene's uploads are done and its pipelines made (it is drawn), as of the
+    /// last frame.
     pub fn is_ready(&self, id: SceneId) -> bool {
-        self.scene(id).is_some_and(|s| s.jobs.is_empty())
+        self.scene(id).is_some_and(|s| s.drawable())
+    }
+
+    /// Pipelines the background compiler is making for streamed scenes.
+    pub fn pipelines_compiling(&self) -> usize {
+        self.compiling.len()
+    }
+
+    /// Waits for the background compiler to finish every pipeline asked of it and takes them
+    /// (for a fixed timeline in tests and captures; a game loop never needs to call it).
+    pub fn finish_pipelines(&mut self) {
+        let done = self.background.wait();
+        self.take_pipelines(done);
+    }
+
+    /// Why a streamed scene is not drawn although its uploads are done: a pipeline it needs
+    /// could not be made (a shader that does not compile, a driver error). None otherwise.
+    pub fn scene_error(&self, id: SceneId) -> Option<&GpuError> {
+        self.scene(id).and_then(|s| s.failed.as_ref())
+    }
+
+    /// Takes the background compiler's replies: pipelines into the tracker and the cache,
+    /// variants into the library; scenes stop waiting for what was answered, and a scene
+    /// that needed a pipeline that failed keeps the error and is not drawn.
+    fn take_pipelines(&mut self, done: Vec<PipelineDone>) {
+        for d in done {
+            let Some(key) = self.compiling.remove(&d.tag) else {
+                continue;
+            };
+            if let Some((variant, compiled)) = d.compiled {
+                self.shaders.insert(variant, compiled);
+            }
+            match d.result {
+                Ok(p) => {
+                    self.t.adopt_pipeline(p);
+                    self.pipelines.scene.entry(key).or_insert(p);
+                }
+                Err(e) => {
+                    for s in self.scenes.iter_mut().flatten() {
+                        if s.awaiting.contains(&key) && s.failed.is_none() {
+                            s.failed = Some(e.clone());
+                        }
+                    }
+                }
+            }
+            for s in self.scenes.iter_mut().flatten() {
+                s.awaiting.retain(|k| *k != key);
+            }
+        }
+    }
+
+    /// Asks the background compiler for the scene pipeline `key`.
+    fn request_pipeline(&mut self, key: PipelineKey) -> Result<(), GpuError> {
+        let (shader, k, spec) = self.scene_spec(key)?;
+        let job = self.shaders.job(&shader, k)?;
+        let tag = self.next_tag;
+        self.next_tag += 1;
+        self.background.submit(PipelineRequest {
+            tag,
+            cache: self.t.pipeline_cache,
+            shader: job,
+            spec,
+        })?;
+        self.compiling.insert(tag, key);
+        Ok(())
     }
 
     /// Upload bytes still to do, over every scene.
@@ -442,35 +547,49 @@ impl<'a> Renderer<'a> {
         self.images.created
     }
 
-    fn scene_pipeline(&mut self, key: PipelineKey) -> Result<vk::Pipeline, GpuError> {
-        if let Some(p) = self.pipelines.scene.get(&key) {
-            return Ok(*p);
-        }
+    /// What the scene pipeline `key` is made of: its shader, the variant's keywords, the
+    /// fixed-function state (its pipeline layout is made here if it is new).
+    fn scene_spec(
+        &mut self,
+        key: PipelineKey,
+    ) -> Result<(ShaderDesc, Keywords, PipelineSpec), GpuError> {
         let kind = self.kinds.get(key.kind);
         let shader = kind.shader();
         let inputs = kind.vertex_inputs();
         let k = key.keywords.masked(shader.keywords);
-        let compiled = self.shaders.get(&shader, k)?;
-        let module = self.t.shader(&compiled.spirv)?;
         let layout = VertexLayout::of(k);
-        let bindings = [vk::VertexInputBindingDescription {
-            binding: 0,
-            stride: 4 * layout.floats() as u32,
-            input_rate: vk::VertexInputRate::VERTEX,
-        }];
         let (_, pipeline_layout) = self.layouts.layout_for(&mut self.t, texture_mask(k))?;
         let mut attributes = layout.attributes();
         if inputs == VertexInputs::PositionOnly {
             attributes.truncate(1);
         }
-        let p = self.t.simple_pipeline(&PipelineDesc {
-            bindings: &bindings,
-            attributes: &attributes,
+        let spec = PipelineSpec {
+            layout: pipeline_layout,
+            colour: self.hdr_format,
+            depth: Some(DEPTH),
+            bindings: vec![vk::VertexInputBindingDescription {
+                binding: 0,
+                stride: 4 * layout.floats() as u32,
+                input_rate: vk::VertexInputRate::VERTEX,
+            }],
+            attributes,
             blend: key.state.blend,
             depth_write: key.state.depth_write,
             dynamic_cull: true,
-            ..PipelineDesc::new(module, pipeline_layout, self.hdr_format, Some(DEPTH))
-        })?;
+        };
+        Ok((shader, k, spec))
+    }
+
+    /// The scene pipeline `key`, made here (on this thread) if neither an earlier frame nor
+    /// the background compiler made it.
+    fn scene_pipeline(&mut self, key: PipelineKey) -> Result<vk::Pipeline, GpuError> {
+        if let Some(p) = self.pipelines.scene.get(&key) {
+            return Ok(*p);
+        }
+        let (shader, k, spec) = self.scene_spec(key)?;
+        let compiled = self.shaders.get(&shader, k)?;
+        let module = self.t.shader(&compiled.spirv)?;
+        let p = self.t.simple_pipeline(&spec.desc(module))?;
         self.pipelines.scene.insert(key, p);
         Ok(p)
     }
@@ -887,13 +1006,17 @@ impl<'a> Renderer<'a> {
         for s in self.scenes.iter_mut().flatten() {
             stats.material_bytes_written += s.materials.take_written();
         }
+        // Pipelines the background compiler finished since the last frame.
+        let done = self.background.poll();
+        self.take_pipelines(done);
+        let made_before = self.t.pipelines_made;
         // This frame's share of streamed uploads; a scene whose last bytes go now is drawn now
         // (the copies are recorded before the passes).
         let (uploads, uploaded, staging) = self.stage_uploads(slot)?;
         stats.uploaded_bytes = uploaded;
         let mut items = Vec::new();
         for w in world {
-            let Some(s) = self.scene(w.id).filter(|s| s.jobs.is_empty()) else {
+            let Some(s) = self.scene(w.id).filter(|s| s.drawable()) else {
                 continue;
             };
             stats.scenes_drawn += 1;
@@ -918,7 +1041,7 @@ impl<'a> Renderer<'a> {
             if let Some(&(owner, prim, material)) = aliased {
                 let ready = self.scenes[owner as usize]
                     .as_ref()
-                    .is_some_and(|o| o.jobs.is_empty());
+                    .is_some_and(|o| o.drawable());
                 if ready {
                     item.scene = owner;
                     item.prim = prim;
@@ -1155,6 +1278,8 @@ impl<'a> Renderer<'a> {
         stats.passes = compiled.pass_names();
         stats.culled_passes = compiled.culled.clone();
         stats.pipelines = self.pipelines.count();
+        stats.pipelines_created = (self.t.pipelines_made - made_before) as u32;
+        stats.pipelines_compiling = self.compiling.len() as u32;
         stats.variants = self.shaders.compiles();
 
         let pooled = self

@@ -24,8 +24,13 @@ pub struct FrameStats {
     /// development builds, skipped in release).
     pub unsupported: u32,
     pub triangles: u64,
-    /// Pipelines this renderer has created so far.
+    /// Pipelines this renderer has so far.
     pub pipelines: u32,
+    /// Pipelines this frame created on the render thread (first use of a shader variant or
+    /// state; a streamed scene's pipelines come from the background compiler instead).
+    pub pipelines_created: u32,
+    /// Pipelines the background compiler is still making for streamed scenes.
+    pub pipelines_compiling: u32,
     /// Shader variants compiled so far.
     pub variants: u32,
     /// Textures uploaded so far.

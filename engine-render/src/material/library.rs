@@ -92,11 +92,43 @@ pub mod builtin {
     pub const ALL: [ShaderDesc; 7] = [LIT, UNLIT, ERROR, SKY, SKY_EQUIRECT, GIZMO, FINAL];
 }
 
-type Key = (&'static str, Keywords, Vec<&'static str>);
+/// A variant's identity: (file, material keywords, the global axes' values).
+pub(crate) type VariantKey = (&'static str, Keywords, Vec<&'static str>);
+
+/// A variant's compilation with everything it reads (source, keywords, globals, includes),
+/// owned, so that it can run on any thread.
+pub(crate) struct CompileJob {
+    pub key: VariantKey,
+    shader: ShaderDesc,
+    keywords: Keywords,
+    globals: Vec<(&'static str, &'static str)>,
+    includes: HashMap<&'static str, (&'static str, &'static str)>,
+}
+
+impl CompileJob {
+    /// Preprocesses and compiles the variant (naga).
+    pub fn run(&self) -> Result<CompiledShader, ShaderError> {
+        let includes = &self.includes;
+        let resolve = |name: &str| builtin_include(name).or_else(|| includes.get(name).copied());
+        let ctx = VariantCtx {
+            keywords: self.keywords,
+            axes: self.shader.axes,
+            globals: &self.globals,
+            includes: &resolve,
+        };
+        compile_in(self.shader.file, self.shader.source, &ctx)
+    }
+}
+
+/// A variant: cached already, or to compile.
+pub(crate) enum VariantJob {
+    Ready(Arc<CompiledShader>),
+    Compile(CompileJob),
+}
 
 /// Compiled variants, each compiled once on first request.
 pub struct ShaderLibrary {
-    cache: HashMap<Key, Arc<CompiledShader>>,
+    cache: HashMap<VariantKey, Arc<CompiledShader>>,
     includes: HashMap<&'static str, (&'static str, &'static str)>,
     sources: HashMap<&'static str, &'static str>,
     globals: Vec<(&'static str, &'static str)>,
@@ -148,6 +180,23 @@ impl ShaderLibrary {
         shader: &ShaderDesc,
         keywords: Keywords,
     ) -> Result<Arc<CompiledShader>, ShaderError> {
+        match self.job(shader, keywords)? {
+            VariantJob::Ready(c) => Ok(c),
+            VariantJob::Compile(job) => {
+                let compiled = Arc::new(job.run()?);
+                Ok(self.insert(job.key, compiled))
+            }
+        }
+    }
+
+    /// What [`Self::get`] would do, split so that the compile can run on another thread: the
+    /// cached variant, or a self-contained compile job (its result goes back through
+    /// [`Self::insert`]).
+    pub(crate) fn job(
+        &mut self,
+        shader: &ShaderDesc,
+        keywords: Keywords,
+    ) -> Result<VariantJob, ShaderError> {
         let k = keywords.masked(shader.keywords);
         let ctx_globals: Vec<&'static str> = shader
             .axes
@@ -176,20 +225,31 @@ impl ShaderLibrary {
             }
         }
         if let Some(c) = self.cache.get(&key) {
-            return Ok(c.clone());
+            return Ok(VariantJob::Ready(c.clone()));
         }
-        let includes = &self.includes;
-        let resolve = |name: &str| builtin_include(name).or_else(|| includes.get(name).copied());
-        let ctx = VariantCtx {
+        Ok(VariantJob::Compile(CompileJob {
+            key,
+            shader: *shader,
             keywords: k,
-            axes: shader.axes,
-            globals: &self.globals,
-            includes: &resolve,
-        };
-        let compiled = Arc::new(compile_in(shader.file, shader.source, &ctx)?);
-        self.compiles += 1;
-        self.cache.insert(key, compiled.clone());
-        Ok(compiled)
+            globals: self.globals.clone(),
+            includes: self.includes.clone(),
+        }))
+    }
+
+    /// Caches a variant a [`CompileJob`] compiled (the first one in wins, should two jobs
+    /// have compiled the same variant) and returns the cached one.
+    pub(crate) fn insert(
+        &mut self,
+        key: VariantKey,
+        compiled: Arc<CompiledShader>,
+    ) -> Arc<CompiledShader> {
+        match self.cache.entry(key) {
+            std::collections::hash_map::Entry::Occupied(e) => e.get().clone(),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                self.compiles += 1;
+                e.insert(compiled).clone()
+            }
+        }
     }
 
     /// How many variants were compiled (cache misses).

@@ -117,6 +117,8 @@ pub struct GpuContext {
     pub(crate) queue_family: u32,
     pub(crate) allocator: ManuallyDrop<Mutex<Allocator>>,
     pub(crate) command_pool: vk::CommandPool,
+    /// The background pipeline compiler, started on first use.
+    compiler: Mutex<Option<super::background::Compiler>>,
 }
 
 impl GpuContext {
@@ -212,6 +214,7 @@ impl GpuContext {
                     queue_family,
                     allocator: ManuallyDrop::new(Mutex::new(allocator)),
                     command_pool,
+                    compiler: Mutex::new(None),
                 })
             }
             Err(e) => {
@@ -397,8 +400,26 @@ impl GpuContext {
     }
 }
 
+impl GpuContext {
+    /// Hands a job to the background pipeline compiler (started now if it is not yet).
+    pub(super) fn background_compile(&self, job: super::background::Job) -> Result<(), GpuError> {
+        let mut c = self
+            .compiler
+            .lock()
+            .map_err(|_| GpuError::Memory("compiler lock poisoned".into()))?;
+        if c.is_none() {
+            *c = Some(super::background::Compiler::start(self.device.clone())?);
+        }
+        c.as_ref().map_or(Ok(()), |c| c.send(job))
+    }
+}
+
 impl Drop for GpuContext {
     fn drop(&mut self) {
+        // The compiler thread holds a handle to the device: it finishes before the device goes.
+        if let Some(c) = self.compiler.get_mut().ok().and_then(|c| c.take()) {
+            c.stop();
+        }
         // SAFETY: children are destroyed before parents, each once: the command pool (its
         // buffers go with it), the allocator (frees its device memory blocks; every
         // allocation was freed by its owner before, since owners borrow the context), the

@@ -10,10 +10,12 @@
 //!   graph's physical images, texture uploads; `descriptor` — layouts, pools, writes;
 //!   `pipeline` — modules, layouts, the pipeline cache, one fixed-function builder;
 //!   `command` — submissions and the safe [`Recorder`] passes record into.
+//! - `background` — the context's pipeline-compile thread and each renderer's queue to it.
 //! - `conv` — every engine-enum → Vulkan mapping as tables (HDR formats, load/store ops).
 //! - `readback` — the offscreen output and its decoding; `swapchain` — [`WindowTarget`];
 //!   `offscreen` — the test triangle.
 
+pub(crate) mod background;
 pub(crate) mod command;
 pub(crate) mod conv;
 pub(crate) mod descriptor;

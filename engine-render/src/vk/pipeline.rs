@@ -28,22 +28,6 @@ impl Tracker<'_> {
         Ok(l)
     }
 
-    pub fn pipeline(
-        &mut self,
-        info: vk::GraphicsPipelineCreateInfo<'_>,
-    ) -> Result<vk::Pipeline, GpuError> {
-        // SAFETY: the info's pointers are the caller's, alive for the call; dynamic rendering
-        // (which the pipelines use) is enabled on the device.
-        let p = unsafe {
-            self.ctx
-                .device
-                .create_graphics_pipelines(self.pipeline_cache, &[info], None)
-        }
-        .map_err(|(_, e)| vk_err("vkCreateGraphicsPipelines")(e))?[0];
-        self.pipelines.push(p);
-        Ok(p)
-    }
-
     /// Creates the pipeline cache, seeded with `initial` data (from an earlier run; data the
     /// driver does not recognise is ignored by Vulkan's rules, so stale files are harmless).
     pub fn create_pipeline_cache(&mut self, initial: &[u8]) -> Result<(), GpuError> {
@@ -69,13 +53,33 @@ impl Tracker<'_> {
         if self.pipeline_cache == vk::PipelineCache::null() {
             return Ok(Vec::new());
         }
-        // SAFETY: a live cache of this device; no pipeline creation runs concurrently (the
-        // tracker is used from one thread).
+        // SAFETY: a live cache of this device; the cache is internally synchronised, so a
+        // pipeline the background compiler creates through it meanwhile is allowed.
         unsafe { self.ctx.device.get_pipeline_cache_data(self.pipeline_cache) }
             .map_err(vk_err("vkGetPipelineCacheData"))
     }
 
     pub fn simple_pipeline(&mut self, p: &PipelineDesc<'_>) -> Result<vk::Pipeline, GpuError> {
+        let pipeline = create_pipeline(&self.ctx.device, self.pipeline_cache, p)?;
+        self.pipelines.push(pipeline);
+        self.pipelines_made += 1;
+        Ok(pipeline)
+    }
+
+    /// Takes ownership of a pipeline made elsewhere (the background compiler) from this
+    /// tracker's device: destroyed once, in Drop.
+    pub fn adopt_pipeline(&mut self, p: vk::Pipeline) {
+        self.pipelines.push(p);
+    }
+}
+
+/// Creates the pipeline `p` describes through `cache` (null: none). The caller owns it.
+pub(super) fn create_pipeline(
+    device: &ash::Device,
+    cache: vk::PipelineCache,
+    p: &PipelineDesc<'_>,
+) -> Result<vk::Pipeline, GpuError> {
+    {
         let stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
@@ -168,7 +172,41 @@ impl Tracker<'_> {
         if p.depth.is_some() {
             info = info.depth_stencil_state(&depth_state);
         }
-        self.pipeline(info.push_next(&mut rendering))
+        let info = info.push_next(&mut rendering);
+        // SAFETY: every pointer of `info` points at locals of this function, alive for the
+        // call; dynamic rendering (which it uses) is enabled on the device; the pipeline
+        // cache is internally synchronised (created without EXTERNALLY_SYNCHRONIZED), so
+        // the render thread and the background compiler may use it at once.
+        unsafe { device.create_graphics_pipelines(cache, &[info], None) }
+            .map_err(|(_, e)| vk_err("vkCreateGraphicsPipelines")(e))
+            .map(|v| v[0])
+    }
+}
+
+/// A pipeline's description with owned vertex inputs and no module yet: what a scene
+/// pipeline needs, built once for the render thread and the background compiler alike.
+#[derive(Clone)]
+pub(crate) struct PipelineSpec {
+    pub layout: vk::PipelineLayout,
+    pub colour: vk::Format,
+    pub depth: Option<vk::Format>,
+    pub bindings: Vec<vk::VertexInputBindingDescription>,
+    pub attributes: Vec<vk::VertexInputAttributeDescription>,
+    pub blend: Blend,
+    pub depth_write: bool,
+    pub dynamic_cull: bool,
+}
+
+impl PipelineSpec {
+    pub fn desc(&self, module: vk::ShaderModule) -> PipelineDesc<'_> {
+        PipelineDesc {
+            bindings: &self.bindings,
+            attributes: &self.attributes,
+            blend: self.blend,
+            depth_write: self.depth_write,
+            dynamic_cull: self.dynamic_cull,
+            ..PipelineDesc::new(module, self.layout, self.colour, self.depth)
+        }
     }
 }
 

@@ -32,6 +32,9 @@ pub(crate) struct Tracker<'a> {
     pub(super) timestamp_period: f64,
     /// The pipeline cache pipelines are created through (null: none).
     pub pipeline_cache: vk::PipelineCache,
+    /// Pipelines created through this tracker on its own thread so far (adopted ones from
+    /// the background compiler not counted).
+    pub pipelines_made: u64,
 }
 
 impl<'a> Tracker<'a> {
@@ -57,6 +60,7 @@ impl<'a> Tracker<'a> {
             query_pools: Vec::new(),
             timestamp_period: 1.0,
             pipeline_cache: vk::PipelineCache::null(),
+            pipelines_made: 0,
         }
     }
 

@@ -348,7 +348,10 @@ mod tests {
     }
 
     fn small_exr() -> Vec<u8> {
-        let dir = std::env::temp_dir().join(format!("alone-exr-w-{}", std::process::id()));
+        // One folder per call: tests run in parallel in one process and each removes its own.
+        static CALLS: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let call = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let dir = std::env::temp_dir().join(format!("alone-exr-w-{}-{call}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let img = HdrImage {
             width: 4,

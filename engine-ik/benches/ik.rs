@@ -231,6 +231,11 @@ fn plot(path: &str, title: &str, x_label: &str, x_max: f64, series: &[Series]) {
 }
 
 fn main() {
+    // `cargo bench -p engine-ik --bench ik -- locomotion`: only the locomotion table.
+    if std::env::args().any(|a| a == "locomotion") {
+        locomotion();
+        return;
+    }
     std::fs::create_dir_all(OUT).ok();
     let reach = targets(true, 1000, 1);
     let unreach = targets(false, 1000, 2);
@@ -603,11 +608,15 @@ type Scenario<'a> = (
 );
 
 /// Per-frame cost of one robot's whole locomotion (4 legs: stepping logic, surface queries,
-/// IK), walking on flat ground and over a convex edge.
+/// clearance, IK), walking on flat ground and over a convex edge: 7 runs of 480 frames after
+/// one warm-up run; medians of the runs' mean and worst frame with their ranges, and what the
+/// runs reached: the largest planted-foot IK residual and the least clearance of the body and
+/// of the legs (hips, knees, bones) from the surface, measured through the exact analytic
+/// surfaces.
 fn locomotion() {
     println!("\n## Locomotion, one robot, 60 Hz\n");
-    println!("| scenario | frames | µs per frame (mean) | µs per frame (max) |");
-    println!("|---|---:|---:|---:|");
+    println!("| scenario | frames × runs | µs per frame, mean (median [min–max] of runs) | µs, worst frame (median [min–max]) | max planted residual (m) | least body clearance (m) | least leg clearance (m) |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
     let floor = Plane {
         point: Vec3::ZERO,
         normal: Vec3::Y,
@@ -633,33 +642,66 @@ fn locomotion() {
         ("walking on flat ground, 0.5 m/s", &floor, &flat_path),
         ("over a 90° convex edge, 0.3 m/s", &edge, &edge_path),
     ];
+    let frames = 480;
     for (name, surface, path) in scenarios {
-        let (p0, f0, u0) = path(0.0);
-        let mut loco = Locomotion::new(Rig::robot(), GaitMatrix::walk(4), p0, u0, f0, surface);
-        let frames = 480;
-        let (mut total, mut worst) = (0.0f64, 0.0f64);
-        for k in 1..=frames {
-            let (position, forward, up) = path(k as f32 * dt);
-            let start = Instant::now();
-            black_box(loco.update(
-                dt,
-                Input {
-                    position,
-                    forward,
-                    up,
-                    state: MoveState::Walk,
-                    airborne: false,
-                },
-                surface,
-            ));
-            let e = start.elapsed().as_secs_f64() * 1e6;
-            total += e;
-            worst = worst.max(e);
+        let mut means = Vec::new();
+        let mut worsts = Vec::new();
+        let (mut residual, mut body, mut legs) = (0.0f32, f32::INFINITY, f32::INFINITY);
+        for run in 0..8 {
+            let (p0, f0, u0) = path(0.0);
+            let mut loco = Locomotion::new(Rig::robot(), GaitMatrix::walk(4), p0, u0, f0, surface);
+            let (mut total, mut worst) = (0.0f64, 0.0f64);
+            for k in 1..=frames {
+                let (position, forward, up) = path(k as f32 * dt);
+                let start = Instant::now();
+                black_box(loco.update(
+                    dt,
+                    Input {
+                        position,
+                        forward,
+                        up,
+                        state: MoveState::Walk,
+                        airborne: false,
+                    },
+                    surface,
+                ));
+                let e = start.elapsed().as_secs_f64() * 1e6;
+                total += e;
+                worst = worst.max(e);
+                for (i, leg) in loco.legs.iter().enumerate() {
+                    if leg.phase.grounded() {
+                        residual = residual.max(leg.report.error);
+                    }
+                    legs = legs.min(loco.leg_clearance(i, surface));
+                }
+                body = body.min(loco.body_clearance(surface));
+            }
+            // The first run warms caches and the branch predictor up; it is not counted.
+            if run > 0 {
+                means.push(total / frames as f64);
+                worsts.push(worst);
+            }
         }
+        let stat = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            format!("{:.1} [{:.1}–{:.1}]", v[v.len() / 2], v[0], v[v.len() - 1])
+        };
+        // Nothing within the clearance queries' reach (6 cm past a body sphere, 5 cm past a
+        // joint ball) reads as infinite.
+        let gap = |v: f32, far: &str| {
+            if v.is_finite() {
+                format!("{v:.4}")
+            } else {
+                far.to_string()
+            }
+        };
         println!(
-            "| {name} | {frames} | {:.1} | {:.1} |",
-            total / frames as f64,
-            worst
+            "| {name} | {frames} × {} | {} | {} | {residual:.1e} | {} | {} |",
+            means.len(),
+            stat(&mut means),
+            stat(&mut worsts),
+            gap(body, "> 0.06"),
+            gap(legs, "> 0.05"),
         );
     }
 }

@@ -36,6 +36,50 @@ pub const MISS: f32 = 5e-6;
 /// A planted leg this close (radians) to one of its joint limits asks to step.
 pub const NEAR_LIMIT: f32 = 0.17;
 
+/// A planted foot farther than this fraction of its leg's reach from the hip asks to step.
+pub const ASK_REACH: f32 = 0.95;
+
+/// A planted foot is never farther than this fraction of its leg's reach from the hip: where
+/// the body's new pose would stretch it more, the leg lifts or the body lags.
+pub const PLANTED_REACH: f32 = 0.97;
+
+/// A swinging foot stays within this fraction of its leg's reach.
+pub const SWING_REACH: f32 = 0.98;
+
+/// A foothold nearer the hip than this fraction of the leg's reach would fold the leg past its
+/// knees' limits: steps do not end there.
+pub const NEAR_HIP: f32 = 0.45;
+
+/// How far (metres) a foot's tip may be inside a surface it touches (rounding).
+pub const TIP_TOLERANCE: f32 = 1e-4;
+
+/// Gap (metres) the controller keeps between the body's spheres and the geometry.
+pub const BODY_CLEARANCE: f32 = 0.01;
+
+/// A planted leg whose hips and knees come this close (metres, beyond their balls) to the
+/// geometry asks to step; at 0 it lifts or the body lags.
+pub const LEG_MARGIN: f32 = 0.01;
+
+/// The most a swinging foot is kept off the geometry mid-step (metres; less near the ends of
+/// the step, where its height curve is lower).
+pub const SWING_CLEARANCE: f32 = 0.02;
+
+/// Distance of `p` from the surface, negative inside the solid (the side the closest point's
+/// normal faces away from), with the direction that leads out: None if nothing is within
+/// `max_distance`.
+fn signed(surface: &dyn SurfaceQuery, p: Vec3, max_distance: f32) -> Option<(f32, Vec3)> {
+    let h = surface.closest(p, max_distance)?;
+    let d = p - h.point;
+    let outside = d.dot(h.normal) >= 0.0;
+    let len = d.length();
+    let out = if outside {
+        d.try_normalize().unwrap_or(h.normal)
+    } else {
+        h.normal
+    };
+    Some((if outside { len } else { -len }, out))
+}
+
 /// A point on a surface and the surface's normal there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceHit {
@@ -286,9 +330,13 @@ impl Locomotion {
         let rest = self.rest_foot(i);
         let hip = self.hip(i);
         let up = self.body_up();
-        let reach = 0.9 * self.rig.legs[i].chain.reach();
+        let full = self.rig.legs[i].chain.reach();
+        let reach = 0.9 * full;
+        let near_hip = NEAR_HIP * full;
         let want = rest + ahead;
         let (above, below) = (up * 0.1, up * 0.05);
+        // Last, under the hip along the body's down: when the rest position lies behind a
+        // convex edge the body is rounding, the face the body is turning onto.
         let probes = [
             want + above,
             want,
@@ -297,6 +345,9 @@ impl Locomotion {
             rest,
             rest - below,
             hip.lerp(rest, 0.5),
+            hip.lerp(rest, 0.25),
+            hip - up * (0.55 * full),
+            hip - up * (0.7 * full),
         ];
         let mut fallback = None;
         let mut best: Option<(f32, Vec3)> = None;
@@ -306,7 +357,12 @@ impl Locomotion {
                 continue;
             };
             fallback.get_or_insert(h.point);
-            if h.point.distance(hip) > reach {
+            let d = h.point.distance(hip);
+            if d > reach
+                || d < near_hip
+                || !self.path_clear(hip, h.point, surface)
+                || !self.reachable(i, h.point)
+            {
                 continue;
             }
             let near = -h.point.distance(want);
@@ -323,6 +379,85 @@ impl Locomotion {
             }
         }
         best.or(reachable).map(|b| b.1).or(fallback).unwrap_or(rest)
+    }
+
+    /// Whether leg `i`'s joint limits let its foot reach `p` from the body's pose now (a solve
+    /// from the rest pose).
+    fn reachable(&self, i: usize, p: Vec3) -> bool {
+        let chain = &self.rig.legs[i].chain;
+        let root = self.hip(i);
+        let mut pose = chain.rest_pose(root, self.body_rotation);
+        let opts = SolveOptions {
+            bend_hint: Some(self.body_up()),
+            pole: Some(self.body_up()),
+            ..self.ik
+        };
+        fabrik(chain, &mut pose, root, self.body_rotation, p, &opts).is_ok_and(|r| r.error <= MISS)
+    }
+
+    /// Whether the straight line from `a` to `b` stays out of the solid (seven points between
+    /// them, the ends excluded): a foothold the leg would have to reach round a corner to is
+    /// refused.
+    fn path_clear(&self, a: Vec3, b: Vec3, surface: &dyn SurfaceQuery) -> bool {
+        (1..8).all(|k| {
+            let p = a.lerp(b, k as f32 / 8.0);
+            signed(surface, p, 0.05).is_none_or(|(d, _)| d >= 0.0)
+        })
+    }
+
+    /// The least clearance (metres) of leg `i`'s hips and knees (beyond their balls) and of
+    /// its bones (their centre lines, at quarter points) from the geometry; infinite with
+    /// nothing near.
+    pub fn leg_clearance(&self, i: usize, surface: &dyn SurfaceQuery) -> f32 {
+        let r = self.rig.joint_radius;
+        let j = &self.legs[i].pose.joints;
+        let mut least = f32::INFINITY;
+        for p in &j[..j.len().saturating_sub(1)] {
+            if let Some((d, _)) = signed(surface, *p, r + 0.05) {
+                least = least.min(d - r);
+            }
+        }
+        for w in j.windows(2) {
+            for k in 1..4 {
+                if let Some((d, _)) = signed(surface, w[0].lerp(w[1], k as f32 / 4.0), 0.05) {
+                    least = least.min(d);
+                }
+            }
+        }
+        least
+    }
+
+    /// The least clearance (metres) of the body's spheres from the geometry.
+    pub fn body_clearance(&self, surface: &dyn SurfaceQuery) -> f32 {
+        self.rig
+            .body
+            .iter()
+            .filter_map(|(c, r)| {
+                let p = self.body_position + self.body_rotation * *c;
+                signed(surface, p, r + BODY_CLEARANCE + 0.05).map(|(d, _)| d - r)
+            })
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    /// Moves the body out of the geometry: the sphere deepest inside its clearance is pushed
+    /// out along the way out, up to four times (a corner needs one push per face).
+    fn push_body_out(&mut self, surface: &dyn SurfaceQuery) {
+        for _ in 0..4 {
+            let mut worst: Option<(f32, Vec3)> = None;
+            for (c, r) in &self.rig.body {
+                let p = self.body_position + self.body_rotation * *c;
+                let need = r + BODY_CLEARANCE;
+                if let Some((d, out)) = signed(surface, p, need + self.search) {
+                    if d < need && worst.is_none_or(|(w, _)| need - d > w) {
+                        worst = Some((need - d, out));
+                    }
+                }
+            }
+            match worst {
+                Some((depth, out)) => self.body_position += out * depth,
+                None => break,
+            }
+        }
     }
 
     /// Normal of the polygon of grounded feet, ordered around the body (Newell's method);
@@ -370,7 +505,8 @@ impl Locomotion {
             let leg = &mut self.legs[i];
             if matches!(leg.phase, LegPhase::Moving { .. }) {
                 // A swinging foot stays within the leg's reach.
-                leg.foot = root + (leg.foot - root).clamp_length_max(0.98 * rig.chain.reach());
+                leg.foot =
+                    root + (leg.foot - root).clamp_length_max(SWING_REACH * rig.chain.reach());
             }
             let opts = SolveOptions {
                 bend_hint: Some(up),
@@ -405,12 +541,19 @@ impl Locomotion {
                 }
             }
         }
+        // A leg whose knee or bone is in the geometry (bent round a convex edge) tries again
+        // with its bend turned out of the surface there.
+        for i in 0..self.legs.len() {
+            if self.leg_clearance(i, surface) < 0.0 {
+                self.bend_out(i, up, surface);
+            }
+        }
         if airborne {
             return false;
         }
-        let mut blocked = false;
+        let mut blocked = self.body_clearance(surface) < 0.0;
         for i in 0..self.legs.len() {
-            if !(self.legs[i].phase.grounded() && self.legs[i].report.error > MISS) {
+            if !(self.legs[i].phase.grounded() && self.planted_leg_fails(i, surface)) {
                 continue;
             }
             let grounded: Vec<bool> = self.legs.iter().map(|l| l.phase.grounded()).collect();
@@ -436,6 +579,95 @@ impl Locomotion {
         blocked
     }
 
+    /// Re-solves leg `i` from its rest pose with the pole turned toward the way out of the
+    /// geometry at its deepest hip, knee or bone point (half and fully), keeping the pose
+    /// with the most clearance among those that reach the foot as well as the current one.
+    fn bend_out(&mut self, i: usize, up: Vec3, surface: &dyn SurfaceQuery) {
+        let r = self.rig.joint_radius;
+        let j = self.legs[i].pose.joints.clone();
+        let mut deepest: Option<(f32, Vec3)> = None;
+        let mut consider = |p: Vec3, radius: f32| {
+            if let Some((d, out)) = signed(surface, p, radius + 0.05) {
+                if deepest.is_none_or(|(w, _)| d - radius < w) {
+                    deepest = Some((d - radius, out));
+                }
+            }
+        };
+        for p in &j[..j.len().saturating_sub(1)] {
+            consider(*p, r);
+        }
+        for w in j.windows(2) {
+            for k in 1..4 {
+                consider(w[0].lerp(w[1], k as f32 / 4.0), 0.0);
+            }
+        }
+        let Some((_, out)) = deepest else {
+            return;
+        };
+        let root = self.hip(i);
+        let mut best = (
+            self.leg_clearance(i, surface),
+            self.legs[i].pose.clone(),
+            self.legs[i].report,
+        );
+        let allowed = self.legs[i].report.error.max(MISS);
+        for pole in [up + out, out] {
+            let Some(pole) = pole.try_normalize() else {
+                continue;
+            };
+            let opts = SolveOptions {
+                bend_hint: Some(pole),
+                pole: Some(pole),
+                ..self.ik
+            };
+            let chain = &self.rig.legs[i].chain;
+            let mut pose = chain.rest_pose(root, self.body_rotation);
+            let Ok(report) = fabrik(
+                chain,
+                &mut pose,
+                root,
+                self.body_rotation,
+                self.legs[i].foot,
+                &opts,
+            ) else {
+                continue;
+            };
+            if report.error > allowed {
+                continue;
+            }
+            let kept = std::mem::replace(&mut self.legs[i].pose, pose);
+            let clearance = self.leg_clearance(i, surface);
+            let tried = std::mem::replace(&mut self.legs[i].pose, kept);
+            if clearance > best.0 {
+                best = (clearance, tried, report);
+            }
+        }
+        self.legs[i].pose = best.1;
+        self.legs[i].report = best.2;
+    }
+
+    /// Whether swinging leg `i` is in the geometry: a hip, knee or bone, or its tip (which may
+    /// touch the surface, not enter it).
+    fn swing_fails(&self, i: usize, surface: &dyn SurfaceQuery) -> bool {
+        if !matches!(self.legs[i].phase, LegPhase::Moving { .. }) {
+            return false;
+        }
+        let tip = self.legs[i].pose.tip();
+        self.leg_clearance(i, surface) < 0.0
+            || signed(surface, tip, 0.05).is_some_and(|(d, _)| d < -TIP_TOLERANCE)
+    }
+
+    /// Whether planted leg `i` cannot stay as it is with the body where it is now: the solve
+    /// missed the foot, the foot is beyond [`PLANTED_REACH`], or a hip, knee or bone is in the
+    /// geometry.
+    fn planted_leg_fails(&self, i: usize, surface: &dyn SurfaceQuery) -> bool {
+        let leg = &self.legs[i];
+        let reach = self.rig.legs[i].chain.reach();
+        leg.report.error > MISS
+            || leg.foot.distance(self.hip(i)) > PLANTED_REACH * reach
+            || self.leg_clearance(i, surface) < 0.0
+    }
+
     pub fn update(&mut self, dt: f32, input: Input, surface: &dyn SurfaceQuery) -> FrameReport {
         let mut report = FrameReport::default();
         if !(dt > 0.0 && dt.is_finite() && input.position.is_finite()) {
@@ -443,11 +675,16 @@ impl Locomotion {
         }
         self.frame += 1;
         let (previous_position, previous_rotation) = (self.body_position, self.body_rotation);
-        let previous_poses: Vec<(Pose, SolveReport)> = self
-            .legs
-            .iter()
-            .map(|l| (l.pose.clone(), l.report))
-            .collect();
+        // A planted foot the surface has moved into (a platform rising) rides with it: it goes
+        // to the surface.
+        for leg in self.legs.iter_mut().filter(|l| l.phase.grounded()) {
+            if let Some(h) = surface.closest(leg.foot, self.search) {
+                if (leg.foot - h.point).dot(h.normal) < -TIP_TOLERANCE {
+                    leg.foot = h.point;
+                }
+            }
+        }
+        let previous_legs = self.legs.clone();
         let gravity_up = input.up.try_normalize().unwrap_or(self.body_up());
         let velocity = self
             .last_input
@@ -491,8 +728,9 @@ impl Locomotion {
                 / grounded.len() as f32
         }
         // Feet above the input point (stairs up, a concave corner) raise the body; feet below
-        // it (over a convex edge) must not sink it into the edge.
-        .max(0.0);
+        // it (over a convex edge) lower it toward the edge — the push-out below keeps it out
+        // of the edge, and the legs are not stretched to stilts.
+        ;
         let lift: f32 = self
             .legs
             .iter()
@@ -507,6 +745,8 @@ impl Locomotion {
             / self.legs.len().max(1) as f32;
         self.body_position =
             input.position + up * (ground + self.rig.body_height + self.bob * lift);
+        // Nothing of the body enters the geometry (a convex edge the body turns round).
+        self.push_body_out(surface);
 
         let style = self.style(input.state).clone();
         // 4. Air mode and landing.
@@ -542,13 +782,29 @@ impl Locomotion {
                     self.body_rotation,
                     NEAR_LIMIT,
                 );
+                let cramped = self.legs[i].phase == LegPhase::Ready
+                    && self.leg_clearance(i, surface) < LEG_MARGIN;
+                // A step about to land on an end that is out of reach, or that the leg would
+                // reach only through the geometry, looks for another.
+                let bad_end = |end: Vec3| {
+                    let d = end.distance(hip);
+                    d > SWING_REACH * reach
+                        || d < NEAR_HIP * reach
+                        || !self.path_clear(hip, end, surface)
+                };
                 let fresh_landing = match self.legs[i].phase {
                     LegPhase::Moving { t, end, .. }
-                        if t + dt / style.duration >= 1.0 && end.distance(hip) > 0.98 * reach =>
+                        if t + dt / style.duration >= 1.0 && bad_end(end) =>
                     {
                         Some(self.step_end(i, Vec3::ZERO, surface))
                     }
                     _ => None,
+                };
+                let (end_out_of_reach, end_is_bad) = match self.legs[i].phase {
+                    LegPhase::Moving { end, .. } => {
+                        (end.distance(hip) > SWING_REACH * reach, bad_end(end))
+                    }
+                    _ => (false, false),
                 };
                 let fresh_end = match self.legs[i].phase {
                     LegPhase::Moving { t, .. } if recheck && t < 0.8 => {
@@ -560,10 +816,10 @@ impl Locomotion {
                 match leg.phase {
                     LegPhase::Ready => {
                         let far = (leg.foot - rest).length() > style.trigger;
-                        let stretched = leg.foot.distance(hip) > 0.95 * reach;
+                        let stretched = leg.foot.distance(hip) > ASK_REACH * reach;
                         // The last solve missed: the foot is leaving the leg's workspace.
                         let missed = leg.report.error > MISS;
-                        if far || stretched || missed || near_limit {
+                        if far || stretched || missed || near_limit || cramped {
                             *leg.waiting.get_or_insert(0.0) += dt;
                         } else {
                             leg.waiting = None;
@@ -573,12 +829,23 @@ impl Locomotion {
                         let t = (t + dt / style.duration).min(1.0);
                         let end = fresh_end.unwrap_or(end);
                         let along = start.lerp(end, style.advance.eval(t));
+                        let height = style.height.eval(t) * style.lift;
+                        let mut swing = along + up * height;
+                        // Off the geometry (the line from start to end cuts a convex edge).
+                        let need = height.clamp(0.0, SWING_CLEARANCE);
+                        if let Some((d, out)) = signed(surface, swing, need + 0.05) {
+                            if d < need {
+                                swing += out * (need - d);
+                            }
+                        }
                         // A swinging foot stays within the leg's reach.
-                        let swing = along + up * style.height.eval(t) * style.lift;
-                        leg.foot = hip + (swing - hip).clamp_length_max(0.98 * reach);
-                        leg.phase = if t >= 1.0 && end.distance(hip) > 0.98 * reach {
-                            // The body moved on and the end is out of reach: step again from
-                            // here toward a reachable end.
+                        leg.foot = hip + (swing - hip).clamp_length_max(SWING_REACH * reach);
+                        // (Only toward an end that is better: stepping again onto the same bad
+                        // end would keep the leg in the air and its neighbours on the ground.)
+                        let better = fresh_landing.is_some_and(|f| f.distance(end) > 1e-3);
+                        leg.phase = if t >= 1.0 && (end_out_of_reach || end_is_bad && better) {
+                            // The body moved on and the end is out of reach (or behind an
+                            // edge): step again from here toward a reachable end.
                             LegPhase::Moving {
                                 start: leg.foot,
                                 end: fresh_landing.unwrap_or(end),
@@ -646,28 +913,38 @@ impl Locomotion {
             }
         }
 
-        // 5. Solve the legs. Where a planted foot cannot be reached and its leg may not lift,
-        // the body lags: it goes only part of the way toward its new pose this frame (halved
-        // up to four times) rather than drag the foot.
+        // 5. Solve the legs. Where a planted foot cannot be kept (unreached, overstretched, or
+        // a knee in the geometry) and its leg may not lift, or a swinging leg would enter the
+        // geometry, the body lags: it goes only part of the way toward its new pose this frame
+        // (halved up to four times) rather than drag the foot or cut the surface.
         let (target_position, target_rotation) = (self.body_position, self.body_rotation);
         let mut k = 1.0f32;
         loop {
             self.body_position = previous_position.lerp(target_position, k);
             self.body_rotation = previous_rotation.slerp(target_rotation, k).normalize();
-            let blocked = self.solve_legs(input.airborne, velocity, &style, surface, &mut report);
+            let mut blocked =
+                self.solve_legs(input.airborne, velocity, &style, surface, &mut report);
+            if !input.airborne {
+                blocked |= (0..self.legs.len()).any(|i| self.swing_fails(i, surface));
+            }
             if !blocked {
                 break;
             }
             if k == 0.0 {
-                // The body has not moved and a planted foot still is not reached: the solve
-                // lost last frame's answer; keep last frame's pose of that leg.
-                for (leg, (pose, r)) in self.legs.iter_mut().zip(&previous_poses) {
-                    if leg.phase.grounded()
-                        && leg.report.error > MISS
-                        && r.error <= leg.report.error
-                    {
-                        leg.pose = pose.clone();
-                        leg.report = *r;
+                // The body is where it was last frame, where every leg was clear and every
+                // planted foot reached: a leg that fails now (a solve that lost last frame's
+                // answer, a swing whose next point would enter the geometry) goes back to
+                // last frame's state — a swing pauses for a frame.
+                for (i, previous) in previous_legs.iter().enumerate() {
+                    let fails = match self.legs[i].phase {
+                        LegPhase::Ready | LegPhase::Done => self.planted_leg_fails(i, surface),
+                        LegPhase::Moving { .. } => self.swing_fails(i, surface),
+                        LegPhase::Tucked => false,
+                    };
+                    if fails && previous.phase != LegPhase::Tucked {
+                        let waiting = self.legs[i].waiting;
+                        self.legs[i] = previous.clone();
+                        self.legs[i].waiting = waiting;
                     }
                 }
                 break;

@@ -29,6 +29,11 @@ pub struct Rig {
     pub legs: Vec<LegRig>,
     /// Height of the body origin above flat ground at rest.
     pub body_height: f32,
+    /// The body's volume as spheres (centre in the body frame, radius): the controller keeps
+    /// each out of the geometry (`docs/ik.md`, "Clearance").
+    pub body: Vec<(Vec3, f32)>,
+    /// Radius of the ball around each hip and knee kept out of the geometry.
+    pub joint_radius: f32,
 }
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -109,9 +114,19 @@ impl Rig {
                 chain,
             });
         }
+        // The body: a 0.24 x 0.10 x 0.36 m slab of six 5 cm spheres around the origin
+        // (between the hips, at their height).
+        let mut body = Vec::new();
+        for x in [-0.07f32, 0.07] {
+            for z in [-0.13f32, 0.0, 0.13] {
+                body.push((Vec3::new(x, 0.0, z), 0.05));
+            }
+        }
         Rig {
             legs,
             body_height: 0.15,
+            body,
+            joint_radius: 0.01,
         }
     }
 
@@ -171,9 +186,17 @@ impl Rig {
             .iter()
             .map(|l| l.rest_foot.y)
             .fold(f32::INFINITY, f32::min);
+        // The body: one sphere at its origin reaching halfway to the nearest hip (replace it
+        // with the real shape on the result).
+        let nearest_hip = out
+            .iter()
+            .map(|l| l.hip().length())
+            .fold(f32::INFINITY, f32::min);
         Ok(Rig {
             legs: out,
             body_height: -lowest,
+            body: vec![(Vec3::ZERO, 0.5 * nearest_hip)],
+            joint_radius: 0.01,
         })
     }
 }

@@ -1,10 +1,14 @@
 //! Locomotion scenarios with analytic surfaces: flat ground, a slope, stairs, a wall
 //! transition, a convex edge and a gravity flip. Every frame asserts the invariants: planted
-//! feet do not slide, legs are never overstretched, the gait matrix holds, no leg starves.
+//! feet do not slide, the documented reach limits hold (97% planted, 98% swinging), the gait
+//! matrix holds, no leg starves, and — measured against each scenario's solid written here in
+//! f64, not through engine-ik's surfaces — no body sphere, hip or knee ball or bone enters the
+//! geometry and no tip goes into a surface. Each scenario bounds the body's tilt against the
+//! true face normals of its footholds and its lag behind its input (docs/ik.md).
 
 use std::f32::consts::FRAC_PI_2;
 
-use engine_core::math::{Quat, Vec2, Vec3};
+use engine_core::math::{DVec2, DVec3, Quat, Vec2, Vec3};
 use engine_ik::surfaces::{Plane, Profile};
 use engine_ik::{GaitMatrix, Input, LegPhase, Locomotion, MoveState, Rig, SurfaceQuery};
 
@@ -17,7 +21,6 @@ type Path = dyn Fn(f32) -> (Vec3, Vec3, Vec3, bool);
 struct Stats {
     steps: u32,
     max_wait: f32,
-    max_tilt_settled: f32,
     max_slide: f32,
     frames: u32,
     min_leg_steps: u32,
@@ -25,6 +28,145 @@ struct Stats {
     max_up_tilt: f32,
     forced: u32,
     body_y: (f32, f32),
+    measured: Option<Measured>,
+}
+
+/// A scenario's solid, written here from the scenario's description in f64, independently of
+/// engine-ik's surfaces: the clearances and normals the checker measures come from it.
+enum Solid {
+    /// The points with (p − point)·normal < 0.
+    HalfSpace {
+        point: DVec3,
+        normal: DVec3,
+    },
+    /// A polyline in the XY plane extruded along Z; `inside` says which side is solid.
+    Profile {
+        points: Vec<DVec2>,
+        inside: fn(DVec2) -> bool,
+    },
+    /// A floor at a height that can change (the raised platform).
+    Floor(std::rc::Rc<std::cell::Cell<f32>>),
+    Union(Vec<Solid>),
+}
+
+impl Solid {
+    fn floor() -> Solid {
+        Solid::HalfSpace {
+            point: DVec3::ZERO,
+            normal: DVec3::Y,
+        }
+    }
+
+    /// Signed distance from the surface (negative inside the solid).
+    fn sdf(&self, p: Vec3) -> f64 {
+        self.sdf64(p.as_dvec3())
+    }
+
+    fn sdf64(&self, p: DVec3) -> f64 {
+        match self {
+            Solid::HalfSpace { point, normal } => (p - *point).dot(normal.normalize()),
+            Solid::Floor(h) => p.y - h.get() as f64,
+            Solid::Profile { points, inside } => {
+                let q = DVec2::new(p.x, p.y);
+                let d = points
+                    .windows(2)
+                    .map(|w| {
+                        let ab = w[1] - w[0];
+                        let t = ((q - w[0]).dot(ab) / ab.length_squared()).clamp(0.0, 1.0);
+                        q.distance(w[0] + ab * t)
+                    })
+                    .fold(f64::INFINITY, f64::min);
+                if inside(q) {
+                    -d
+                } else {
+                    d
+                }
+            }
+            Solid::Union(parts) => parts
+                .iter()
+                .map(|s| s.sdf64(p))
+                .fold(f64::INFINITY, f64::min),
+        }
+    }
+
+    /// The outward normal of the face a surface point `p` lies on (the mean of the faces' at an
+    /// edge), from the distance field's gradient 1 mm outside along each candidate face.
+    fn normal_at(&self, p: Vec3) -> DVec3 {
+        let g = |q: DVec3| {
+            let h = 1e-6;
+            let f = |d: DVec3| self.sdf64(q + d);
+            DVec3::new(
+                f(DVec3::X * h) - f(-DVec3::X * h),
+                f(DVec3::Y * h) - f(-DVec3::Y * h),
+                f(DVec3::Z * h) - f(-DVec3::Z * h),
+            )
+            .normalize_or_zero()
+        };
+        // Probe the field a millimetre off the surface in the directions around it; the
+        // gradients found there are the normals of the faces meeting at `p`.
+        let p = p.as_dvec3();
+        let mut faces: Vec<DVec3> = Vec::new();
+        for k in 0..16 {
+            let a = k as f64 / 16.0 * std::f64::consts::TAU;
+            let dir = DVec3::new(a.cos(), a.sin(), 0.0);
+            let q = p + dir * 1e-3;
+            if self.sdf64(q) > 0.5e-3 {
+                let n = g(q);
+                if !faces.iter().any(|f| f.dot(n) > 0.999) {
+                    faces.push(n);
+                }
+            }
+        }
+        faces.iter().sum::<DVec3>().normalize_or_zero()
+    }
+}
+
+/// What the checker measured over a scenario: the least clearances (m, from the solid) and the
+/// largest reach fractions, lag and tilt.
+#[derive(Debug, Clone, Copy)]
+struct Measured {
+    /// Body spheres: distance of each sphere's surface from the geometry.
+    body: f64,
+    /// Hips and knees: distance of each joint's ball surface from the geometry.
+    joints: f64,
+    /// Points along each bone (quarters), centre line.
+    bones: f64,
+    /// Foot tips (0 when planted).
+    tips: f64,
+    planted_reach: f32,
+    swing_reach: f32,
+    /// Body origin's distance from its input point across the body's own up (the body is
+    /// meant to stand over its input point along its up).
+    lag: f32,
+    /// Body up against the mean true normal at its footholds — the planted feet and the
+    /// swinging feet's landing points (radians), after the first 0.5 s.
+    tilt: f32,
+    /// The same once every foothold has been on one face for more than 0.1 s.
+    tilt_one_face: f32,
+    /// The lag on the last frame measured.
+    final_lag: f32,
+    /// Where the least joint and bone clearances happened: (t, leg, phase).
+    worst_joint: (f32, usize, &'static str),
+    worst_bone: (f32, usize, &'static str),
+}
+
+impl Default for Measured {
+    fn default() -> Self {
+        Measured {
+            body: f64::INFINITY,
+            joints: f64::INFINITY,
+            bones: f64::INFINITY,
+            tips: f64::INFINITY,
+            planted_reach: 0.0,
+            swing_reach: 0.0,
+            lag: 0.0,
+            tilt: 0.0,
+            tilt_one_face: 0.0,
+            final_lag: 0.0,
+            worst_joint: (0.0, 0, ""),
+            worst_bone: (0.0, 0, ""),
+        }
+    }
 }
 
 /// The claims docs/ik.md makes for every frame of every scenario: the gait matrix respected,
@@ -33,14 +175,127 @@ struct Stats {
 struct Checker {
     prev_tips: Vec<Vec3>,
     prev_grounded: Vec<bool>,
+    /// The test moved the surface since the last frame: planted feet ride with it once.
+    surface_moved: bool,
+    /// Consecutive frames with every foothold on one face.
+    one_face_frames: u32,
+    solid: Solid,
+    measured: Measured,
 }
 
 impl Checker {
-    fn new(loco: &Locomotion) -> Checker {
+    fn new(loco: &Locomotion, solid: Solid) -> Checker {
         Checker {
             prev_tips: loco.legs.iter().map(|l| l.pose.tip()).collect(),
             prev_grounded: loco.legs.iter().map(|l| l.phase.grounded()).collect(),
+            surface_moved: false,
+            one_face_frames: 0,
+            solid,
+            measured: Measured::default(),
         }
+    }
+
+    /// Measures the robot against the solid and asserts, for this frame, what docs/ik.md
+    /// ("Clearance and reach") promises: no body sphere, hip or knee ball, or bone enters the
+    /// geometry; no foot tip is inside a surface (beyond rounding, 0.1 mm); no planted foot is
+    /// farther from its hip than 97% of its leg's reach, no swinging one than 98%. Keeps the
+    /// least clearances and the largest lag and tilt for the scenario's own bounds.
+    fn measure(&mut self, t: f32, loco: &Locomotion, input: Vec3) {
+        let mut m = self.measured;
+        for (c, r) in &loco.rig.body {
+            let p = loco.body_position + loco.body_rotation * *c;
+            let gap = self.solid.sdf(p) - *r as f64;
+            assert!(
+                gap >= 0.0,
+                "t {t}: a body sphere is {gap} m into the geometry"
+            );
+            m.body = m.body.min(gap);
+        }
+        let mut normal = DVec3::ZERO;
+        let mut faces: Vec<DVec3> = Vec::new();
+        for (i, leg) in loco.legs.iter().enumerate() {
+            let phase = match leg.phase {
+                LegPhase::Moving { .. } => "moving",
+                LegPhase::Tucked => "tucked",
+                _ => "planted",
+            };
+            let j = &leg.pose.joints;
+            for (k, p) in j[..j.len() - 1].iter().enumerate() {
+                let c = self.solid.sdf(*p) - loco.rig.joint_radius as f64;
+                assert!(
+                    c >= 0.0,
+                    "t {t}: leg {i} ({phase}) joint {k} is {c} m into the geometry"
+                );
+                if c < m.joints {
+                    m.joints = c;
+                    m.worst_joint = (t, i, phase);
+                }
+            }
+            for (b, w) in j.windows(2).enumerate() {
+                for k in 1..4 {
+                    let c = self.solid.sdf(w[0].lerp(w[1], k as f32 / 4.0));
+                    assert!(
+                        c >= 0.0,
+                        "t {t}: leg {i} ({phase}) bone {b} is {c} m into the geometry"
+                    );
+                    if c < m.bones {
+                        m.bones = c;
+                        m.worst_bone = (t, i, phase);
+                    }
+                }
+            }
+            let tip = self.solid.sdf(leg.pose.tip());
+            assert!(
+                tip >= -1e-4,
+                "t {t}: leg {i} ({phase}) tip is {tip} m inside a surface"
+            );
+            m.tips = m.tips.min(tip);
+            let reach = leg.foot.distance(loco.hip(i)) / loco.rig.legs[i].chain.reach();
+            match leg.phase {
+                LegPhase::Ready | LegPhase::Done => {
+                    assert!(
+                        reach <= engine_ik::locomotion::PLANTED_REACH + 1e-4,
+                        "t {t}: planted leg {i} at {reach} of its reach"
+                    );
+                    m.planted_reach = m.planted_reach.max(reach);
+                    let n = self.solid.normal_at(leg.foot);
+                    normal += n;
+                    faces.push(n);
+                }
+                LegPhase::Moving { end, .. } => {
+                    assert!(
+                        reach <= engine_ik::locomotion::SWING_REACH + 1e-4,
+                        "t {t}: swinging leg {i} at {reach} of its reach"
+                    );
+                    m.swing_reach = m.swing_reach.max(reach);
+                    let n = self.solid.normal_at(end);
+                    normal += n;
+                    faces.push(n);
+                }
+                LegPhase::Tucked => {}
+            }
+        }
+        let up = loco.body_up();
+        let off = loco.body_position - input;
+        m.lag = m.lag.max((off - up * off.dot(up)).length());
+        m.final_lag = (off - up * off.dot(up)).length();
+        if t > 0.5 {
+            if let Some(n) = normal.try_normalize() {
+                let tilt = up.angle_between(n.as_vec3());
+                m.tilt = m.tilt.max(tilt);
+                if faces.iter().all(|f| f.dot(faces[0]) > 0.9999) {
+                    self.one_face_frames += 1;
+                    // The body turns to a new face over a few frames (its pose is eased
+                    // where the full turn would block a leg): judged from 0.1 s on.
+                    if self.one_face_frames > 6 {
+                        m.tilt_one_face = m.tilt_one_face.max(tilt);
+                    }
+                } else {
+                    self.one_face_frames = 0;
+                }
+            }
+        }
+        self.measured = m;
     }
 
     fn check(
@@ -64,16 +319,10 @@ impl Checker {
                 tip.is_finite() && leg.foot.is_finite(),
                 "t {t}: leg {i} not finite"
             );
-            // Never overstretched: the foot target is within the leg's reach from the hip.
+            // (Reach limits: `measure`.)
             let reach = loco.rig.legs[i].chain.reach();
-            assert!(
-                leg.foot.distance(loco.hip(i)) <= reach + 1e-4,
-                "t {t}: leg {i} overstretched: {} > {reach} ({:?})",
-                leg.foot.distance(loco.hip(i)),
-                leg.phase
-            );
             // A foot planted on both frames does not move.
-            if leg.phase.grounded() && self.prev_grounded[i] {
+            if leg.phase.grounded() && self.prev_grounded[i] && !self.surface_moved {
                 let slide = tip.distance(self.prev_tips[i]);
                 stats.max_slide = stats.max_slide.max(slide);
                 assert!(
@@ -100,19 +349,21 @@ impl Checker {
         }
         self.prev_tips = loco.legs.iter().map(|l| l.pose.tip()).collect();
         self.prev_grounded = loco.legs.iter().map(|l| l.phase.grounded()).collect();
+        self.surface_moved = false;
     }
 }
 
 fn run(
     gait: GaitMatrix,
     surface: &dyn SurfaceQuery,
+    solid: Solid,
     seconds: f32,
     path: &Path,
 ) -> (Locomotion, Stats) {
     let (p0, f0, u0, _) = path(0.0);
     let mut loco = Locomotion::new(Rig::robot(), gait.clone(), p0, u0, f0, surface);
     let mut stats = Stats::default();
-    let mut checker = Checker::new(&loco);
+    let mut checker = Checker::new(&loco, solid);
     let mut per_leg = vec![0u32; loco.legs.len()];
     let frames = (seconds / DT) as u32;
     for k in 1..=frames {
@@ -132,6 +383,7 @@ fn run(
         );
         stats.frames += 1;
         checker.check(t, &loco, &report, &mut stats);
+        checker.measure(t, &loco, position);
         for (i, _) in &report.started {
             stats.steps += 1;
             per_leg[*i] += 1;
@@ -146,12 +398,10 @@ fn run(
         );
         if t > 0.5 {
             stats.max_up_tilt = stats.max_up_tilt.max(loco.body_up().angle_between(up));
-            if let Some(e) = report.tilt_error {
-                stats.max_tilt_settled = stats.max_tilt_settled.max(e);
-            }
         }
     }
     stats.min_leg_steps = per_leg.iter().copied().min().unwrap_or(0);
+    stats.measured = Some(checker.measured);
     if std::env::var("STATS").is_ok() {
         eprintln!("STATS {stats:?}");
     }
@@ -189,18 +439,24 @@ fn flat_ground_every_gait() {
         ("timid", 0.25),
     ] {
         let gait = GaitMatrix::preset(name, 4).unwrap();
-        let (loco, s) = run(gait, &floor, 4.0, &straight(speed, Vec3::Y, Vec3::Z));
+        let (loco, s) = run(
+            gait,
+            &floor,
+            Solid::floor(),
+            4.0,
+            &straight(speed, Vec3::Y, Vec3::Z),
+        );
         assert!(s.steps >= 12, "{name}: {} steps", s.steps);
         assert!(
             s.min_leg_steps >= 3,
             "{name}: a leg stepped only {} times",
             s.min_leg_steps
         );
-        assert!(
-            s.max_tilt_settled < 1e-3,
-            "{name}: tilt {}",
-            s.max_tilt_settled
-        );
+        let m = s.measured.unwrap();
+        // Body up against the floor's true normal; the body over its input point (measured:
+        // 0 and at most 2.1 mm, the timid gait's body waiting for its one moving leg).
+        assert!(m.tilt < 1e-3, "{name}: tilt {}", m.tilt);
+        assert!(m.lag < 5e-3 && m.final_lag < 1e-4, "{name}: {m:?}");
         assert!(s.max_wait < 0.6, "{name}: a leg waited {} s", s.max_wait);
         // The body bobs with its lifted legs: never below the rig's height, at most
         // bob x lift (every leg at the top of its arc) above it.
@@ -234,7 +490,7 @@ fn standing_still_takes_no_steps() {
         point: Vec3::ZERO,
         normal: Vec3::Y,
     };
-    let (loco, s) = run(GaitMatrix::walk(4), &floor, 2.0, &|_| {
+    let (loco, s) = run(GaitMatrix::walk(4), &floor, Solid::floor(), 2.0, &|_| {
         (Vec3::ZERO, Vec3::Z, Vec3::Y, false)
     });
     assert_eq!(s.steps, 0);
@@ -251,10 +507,22 @@ fn slope() {
         normal: n,
     };
     let uphill = Vec3::new(angle.cos(), angle.sin(), 0.0);
-    let (loco, s) = run(GaitMatrix::walk(4), &slope, 4.0, &straight(0.4, n, uphill));
+    let (loco, s) = run(
+        GaitMatrix::walk(4),
+        &slope,
+        Solid::HalfSpace {
+            point: DVec3::ZERO,
+            normal: n.as_dvec3(),
+        },
+        4.0,
+        &straight(0.4, n, uphill),
+    );
     assert!(s.steps >= 10);
-    // On a plane the body's up is the plane's normal (the feet polygon lies in it).
-    assert!(s.max_tilt_settled < 1e-3, "tilt {}", s.max_tilt_settled);
+    // On a plane the body's up is the plane's normal (the feet polygon lies in it), and the
+    // body stays over its input point (measured 0).
+    let m = s.measured.unwrap();
+    assert!(m.tilt < 1e-3, "tilt {}", m.tilt);
+    assert!(m.lag < 5e-3 && m.final_lag < 1e-4, "{m:?}");
     assert!(loco.body_up().angle_between(n) < 1e-3);
     assert_on(&slope, &loco, 1e-5);
 }
@@ -268,7 +536,15 @@ fn stairs() {
         let y = ((x - 0.5).max(0.0) / 0.3 * 0.05).min(0.4);
         (Vec3::new(x, y, 0.0), Vec3::X, Vec3::Y, false)
     };
-    let (loco, s) = run(GaitMatrix::walk(4), &stairs, 6.0, &path);
+    // The solid below the treads: 0.05 m more per 0.3 m tread from x = 0.5, 8 steps.
+    let solid = Solid::Profile {
+        points: stairs.points.iter().map(|p| p.as_dvec2()).collect(),
+        inside: |q| {
+            let k = ((q.x - 0.5) / 0.3).floor() + 1.0;
+            q.y < 0.05 * k.clamp(0.0, 8.0)
+        },
+    };
+    let (loco, s) = run(GaitMatrix::walk(4), &stairs, solid, 6.0, &path);
     assert!(s.steps >= 14);
     // The body's up follows the feet polygon's plane, which rides the stairs' mean slope
     // parallel to itself: measured 0.000° from the vertical over the whole climb (the earlier
@@ -279,6 +555,12 @@ fn stairs() {
         "tilt {}° vs measured 0°",
         s.max_up_tilt.to_degrees()
     );
+    // Against the true normals of its footholds (treads: +Y) likewise; the body keeps within
+    // 1.5 cm of its input point across its up (measured 8.2 mm: it waits a moment at a riser
+    // for a leg that would otherwise cut a nosing) and ends over it.
+    let m = s.measured.unwrap();
+    assert!(m.tilt < 1f32.to_radians(), "tilt {}°", m.tilt.to_degrees());
+    assert!(m.lag < 0.015 && m.final_lag < 1e-3, "{m:?}");
     assert_on(&stairs, &loco, 1e-5);
 }
 
@@ -313,15 +595,26 @@ fn corner_path(t: f32) -> (Vec3, Vec3, Vec3, bool) {
 #[test]
 fn wall_transition_while_up_changes() {
     let corner = Profile::corner(1.0);
-    let (loco, s) = run(GaitMatrix::walk(4), &corner, 7.0, &corner_path);
+    let solid = Solid::Profile {
+        points: corner.points.iter().map(|p| p.as_dvec2()).collect(),
+        inside: |q| q.y < 0.0 || q.x > 1.0,
+    };
+    let (loco, s) = run(GaitMatrix::walk(4), &corner, solid, 7.0, &corner_path);
     assert!(s.steps >= 16);
-    // Mid-transition the footholds are on floor and wall at once and the body turns a quarter
-    // turn: bound, half of it (45 degrees; measured 26.6).
+    // Against the true normals of its footholds. Mid-transition they lie on floor and wall at
+    // once, and their mean jumps (0 → 18.4 → 45 → 71.6 → 90 degrees) each time a foot changes
+    // face while the body turns continuously: measured 26.6 degrees, bound 30. Once every
+    // foothold has been on one face for 0.1 s the body's up is that face's normal (measured 0,
+    // bound 2). The body keeps within 5 cm of its input point across its up (measured 2.8) and
+    // ends over it.
+    let m = s.measured.unwrap();
+    assert!(m.tilt < 30f32.to_radians(), "tilt {}°", m.tilt.to_degrees());
     assert!(
-        s.max_tilt_settled < 45f32.to_radians(),
-        "tilt {}",
-        s.max_tilt_settled.to_degrees()
+        m.tilt_one_face < 2f32.to_radians(),
+        "{}°",
+        m.tilt_one_face.to_degrees()
     );
+    assert!(m.lag < 0.05 && m.final_lag < 1e-3, "{m:?}");
     // At the end all four feet stand on the wall and the body's up is the wall's normal.
     assert!(
         loco.body_up().angle_between(Vec3::NEG_X) < 2f32.to_radians(),
@@ -352,14 +645,25 @@ fn over_a_convex_edge() {
             (Vec3::new(0.0, -along, 0.0), fwd, up, false)
         }
     };
-    let (loco, s) = run(GaitMatrix::walk(4), &edge, 8.0, &path);
+    let solid = Solid::Profile {
+        points: edge.points.iter().map(|p| p.as_dvec2()).collect(),
+        inside: |q| q.x < 0.0 && q.y < 0.0,
+    };
+    let (loco, s) = run(GaitMatrix::walk(4), &edge, solid, 8.0, &path);
     assert!(s.steps >= 16);
-    // Rolling over a 90-degree edge: the body stays within half the turn of its footholds.
+    // Against the true normals of its footholds (as for the concave corner). Here the body
+    // also waits, turned part of the way, while a rear leg still behind the edge would cut it if
+    // the body turned on: measured 29.2 degrees, bound 35; 0 once on the side (bound 2). The
+    // body keeps within 8 cm of its input point across its up while it waits (measured 5.6 cm)
+    // and ends over it.
+    let m = s.measured.unwrap();
+    assert!(m.tilt < 35f32.to_radians(), "tilt {}°", m.tilt.to_degrees());
     assert!(
-        s.max_tilt_settled < 45f32.to_radians(),
-        "tilt {}",
-        s.max_tilt_settled.to_degrees()
+        m.tilt_one_face < 2f32.to_radians(),
+        "{}°",
+        m.tilt_one_face.to_degrees()
     );
+    assert!(m.lag < 0.08 && m.final_lag < 1e-3, "{m:?}");
     assert!(
         loco.body_up().angle_between(Vec3::X) < 2f32.to_radians(),
         "up {}",
@@ -384,15 +688,25 @@ fn gravity_flip_through_the_air_onto_the_ceiling() {
         if t < 1.5 {
             (Vec3::new(0.0, 0.0, z), Vec3::Z, Vec3::Y, false)
         } else if t < 2.1 {
-            // Falling up: the ground point moves to the ceiling, gravity flipped.
+            // Falling up, gravity flipped: the body rises from 0.15 m to 1.05 m (0.15 m under
+            // the ceiling); the ground point is 0.15 m from it along the new down (+Y).
             let k = (t - 1.5) / 0.6;
-            (Vec3::new(0.0, 1.2 * k, z), Vec3::Z, Vec3::NEG_Y, true)
+            (Vec3::new(0.0, 0.3 + 0.9 * k, z), Vec3::Z, Vec3::NEG_Y, true)
         } else {
             (Vec3::new(0.0, 1.2, z), Vec3::Z, Vec3::NEG_Y, false)
         }
     };
     // Run through the air phase and check the tuck.
-    let (loco, _) = run(GaitMatrix::walk(4), &room, 1.8, &path);
+    let room_solid = || {
+        Solid::Union(vec![
+            Solid::floor(),
+            Solid::HalfSpace {
+                point: DVec3::new(0.0, 1.2, 0.0),
+                normal: DVec3::NEG_Y,
+            },
+        ])
+    };
+    let (loco, _) = run(GaitMatrix::walk(4), &room, room_solid(), 1.8, &path);
     for (i, leg) in loco.legs.iter().enumerate() {
         assert_eq!(leg.phase, LegPhase::Tucked);
         let tuck = loco.body_position + loco.body_rotation * loco.rig.legs[i].tuck;
@@ -404,8 +718,11 @@ fn gravity_flip_through_the_air_onto_the_ceiling() {
         loco.body_up()
     );
     // Land and walk on the ceiling.
-    let (loco, s) = run(GaitMatrix::walk(4), &room, 4.0, &path);
+    let (loco, s) = run(GaitMatrix::walk(4), &room, room_solid(), 4.0, &path);
     assert!(loco.body_up().angle_between(Vec3::NEG_Y) < 1e-3);
+    let m = s.measured.unwrap();
+    assert!(m.tilt < 1e-3, "tilt {}", m.tilt);
+    assert!(m.lag < 5e-3 && m.final_lag < 1e-4, "{m:?}");
     assert!(s.steps > 8);
     for leg in &loco.legs {
         assert!(leg.phase.grounded() || matches!(leg.phase, LegPhase::Moving { .. }));
@@ -467,7 +784,7 @@ fn any_leg_count_and_a_rig_from_a_scene() {
         &floor,
     );
     let mut steps = 0;
-    let mut checker = Checker::new(&loco);
+    let mut checker = Checker::new(&loco, Solid::floor());
     let mut stats = Stats::default();
     for k in 1..=240 {
         let p = Vec3::Z * 0.3 * k as f32 * DT;
@@ -483,6 +800,7 @@ fn any_leg_count_and_a_rig_from_a_scene() {
             &floor,
         );
         checker.check(k as f32 * DT, &loco, &r, &mut stats);
+        checker.measure(k as f32 * DT, &loco, p);
         steps += r.started.len();
     }
     assert!(steps >= 12, "{steps}");
@@ -503,7 +821,7 @@ fn any_leg_count_and_a_rig_from_a_scene() {
 }
 
 /// A floor whose height can change while the robot walks (a platform rising mid-step).
-struct Lift(std::cell::Cell<f32>);
+struct Lift(std::rc::Rc<std::cell::Cell<f32>>);
 
 impl SurfaceQuery for Lift {
     fn closest(&self, p: Vec3, max_distance: f32) -> Option<engine_ik::SurfaceHit> {
@@ -515,10 +833,16 @@ impl SurfaceQuery for Lift {
     }
 }
 
+/// The floor rises 3 cm right after the first step starts. With re-checks the stepping foot
+/// finds the new height during its swing and lands on it when its step ends; without them it
+/// finds out only at landing, where its end lies inside the raised floor, and steps again, so it
+/// lands on the new height a step later. Either way no foot is ever planted inside the floor:
+/// the planted ones ride up with it.
 #[test]
 fn moving_legs_recheck_their_landing_every_k_frames() {
-    for (recheck, lands_on_new) in [(2u32, true), (0, false)] {
-        let floor = Lift(std::cell::Cell::new(0.0));
+    let step_frames = (StepStyleRef::walk().0 / DT).ceil() as u32;
+    for recheck in [2u32, 0] {
+        let floor = Lift(std::rc::Rc::new(std::cell::Cell::new(0.0)));
         let mut loco = Locomotion::new(
             Rig::robot(),
             GaitMatrix::walk(4),
@@ -528,9 +852,9 @@ fn moving_legs_recheck_their_landing_every_k_frames() {
             &floor,
         );
         loco.recheck_every = recheck;
-        let mut raised = false;
+        let mut first: Option<(usize, u32)> = None;
         let mut landed = None;
-        let mut checker = Checker::new(&loco);
+        let mut checker = Checker::new(&loco, Solid::Floor(floor.0.clone()));
         let mut stats = Stats::default();
         for k in 1..=120 {
             let p = Vec3::Z * 0.5 * k as f32 * DT;
@@ -546,25 +870,36 @@ fn moving_legs_recheck_their_landing_every_k_frames() {
                 &floor,
             );
             checker.check(k as f32 * DT, &loco, &r, &mut stats);
-            // Raise the floor by 3 cm right after the first step starts.
-            if !raised && !r.started.is_empty() {
-                floor.0.set(0.03);
-                raised = true;
-            }
-            if raised && landed.is_none() {
-                if let Some(l) = loco.legs.iter().find(|l| l.phase == LegPhase::Done) {
-                    landed = Some(l.foot.y);
+            checker.measure(k as f32 * DT, &loco, p);
+            if first.is_none() {
+                if let Some((i, _)) = r.started.first() {
+                    first = Some((*i, k));
+                    floor.0.set(0.03);
+                    checker.surface_moved = true;
+                }
+            } else if let (Some((i, k0)), None) = (first, landed) {
+                if loco.legs[i].phase == LegPhase::Done {
+                    landed = Some((k - k0, loco.legs[i].foot.y));
                 }
             }
         }
-        let y = landed.expect("a step landed");
-        if lands_on_new {
-            assert!(
-                (y - 0.03).abs() < 1e-5,
-                "recheck every {recheck}: landed at {y}"
-            );
+        let (frames, y) = landed.expect("the first step landed");
+        assert!(
+            (y - 0.03).abs() < 1e-5,
+            "recheck every {recheck}: landed at {y}"
+        );
+        if recheck > 0 {
+            assert_eq!(frames, step_frames, "landed when its step ended");
         } else {
-            assert!(y.abs() < 1e-5, "no recheck: landed at {y}");
+            assert!(
+                frames > step_frames,
+                "stepped again: landed after {frames} frames"
+            );
+        }
+        let m = checker.measured;
+        assert!(m.tips >= -1e-4, "a foot went into the floor: {m:?}");
+        for leg in loco.legs.iter().filter(|l| l.phase.grounded()) {
+            assert!((leg.foot.y - 0.03).abs() < 1e-5, "foot {}", leg.foot);
         }
     }
 }
@@ -589,7 +924,7 @@ fn each_movement_state_steps_with_its_own_curves() {
         let mut frames_moving = 0;
         let mut max_lift = 0.0f32;
         let mut tracking: Option<usize> = None;
-        let mut checker = Checker::new(&loco);
+        let mut checker = Checker::new(&loco, Solid::floor());
         let mut stats = Stats::default();
         for k in 1..=180 {
             let r = loco.update(
@@ -604,6 +939,7 @@ fn each_movement_state_steps_with_its_own_curves() {
                 &floor,
             );
             checker.check(k as f32 * DT, &loco, &r, &mut stats);
+            checker.measure(k as f32 * DT, &loco, Vec3::Z * 0.5 * k as f32 * DT);
             if tracking.is_none() {
                 tracking = r.started.first().map(|s| s.0);
             }

@@ -79,18 +79,30 @@ fn draw(c: &mut Canvas, v: &View, loco: &Locomotion, alpha: f32) {
         };
         c.disc(v.px(leg.pose.tip()), 4.0, mix(foot));
     }
-    // The body: its outline in the side view (0.34 m long, 0.1 m tall), and its up.
+    // The body as the controller models it, seen from the side: the hull of its spheres
+    // (a slab 0.36 m long and 0.1 m tall with rounded ends), and its up.
     let r = loco.body_rotation;
     let b = loco.body_position;
-    let corners = [
-        Vec3::new(0.0, 0.05, 0.2),
-        Vec3::new(0.0, 0.05, -0.2),
-        Vec3::new(0.0, -0.05, -0.2),
-        Vec3::new(0.0, -0.05, 0.2),
-    ]
-    .map(|p| v.px(b + r * p));
-    for k in 0..4 {
-        c.thick_line(corners[k], corners[(k + 1) % 4], 3.0, mix([30, 60, 160]));
+    let (half, radius) = loco
+        .rig
+        .body
+        .iter()
+        .fold((0.0f32, 0.0f32), |(h, rad), (c, s)| {
+            (h.max(c.z.abs()), rad.max(*s))
+        });
+    let blue = mix([30, 60, 160]);
+    for y in [radius, -radius] {
+        let (a, e) = (Vec3::new(0.0, y, -half), Vec3::new(0.0, y, half));
+        c.thick_line(v.px(b + r * a), v.px(b + r * e), 3.0, blue);
+    }
+    for (end, sign) in [(half, 1.0f32), (-half, -1.0)] {
+        let arc = |k: u32| {
+            let a = std::f32::consts::PI * (k as f32 / 8.0 - 0.5);
+            b + r * Vec3::new(0.0, radius * a.sin(), end + sign * radius * a.cos())
+        };
+        for k in 0..8 {
+            c.thick_line(v.px(arc(k)), v.px(arc(k + 1)), 3.0, blue);
+        }
     }
     c.thick_line(
         v.px(b),
@@ -123,8 +135,34 @@ fn background(v: &View) -> Canvas {
     c
 }
 
-/// Writes `frame_NNN.png` every `every` seconds for `seconds`, and `overview.png` with a
-/// ghosted snapshot each second; returns the files written.
+/// One row per modelled part of the robot and frame, for checking its clearance from the box
+/// independently (`t,part,leg,x,y,z,radius`; part is body, joint, bone or tip).
+fn write_points(csv: &mut impl std::io::Write, t: f32, loco: &Locomotion) -> std::io::Result<()> {
+    for (c, r) in &loco.rig.body {
+        let p = loco.body_position + loco.body_rotation * *c;
+        writeln!(csv, "{t:.4},body,-1,{},{},{},{r}", p.x, p.y, p.z)?;
+    }
+    for (i, leg) in loco.legs.iter().enumerate() {
+        let j = &leg.pose.joints;
+        for p in &j[..j.len() - 1] {
+            let r = loco.rig.joint_radius;
+            writeln!(csv, "{t:.4},joint,{i},{},{},{},{r}", p.x, p.y, p.z)?;
+        }
+        for w in j.windows(2) {
+            for k in 1..4 {
+                let p = w[0].lerp(w[1], k as f32 / 4.0);
+                writeln!(csv, "{t:.4},bone,{i},{},{},{},0", p.x, p.y, p.z)?;
+            }
+        }
+        let p = leg.pose.tip();
+        writeln!(csv, "{t:.4},tip,{i},{},{},{},0", p.x, p.y, p.z)?;
+    }
+    Ok(())
+}
+
+/// Writes `frame_NNN.png` every `every` seconds for `seconds`, `overview.png` with a
+/// ghosted snapshot each second, and `points.csv` (every modelled part of the robot, every
+/// frame); returns the files written.
 pub fn run(out: &Path, seconds: f32, every: f32) -> Result<Vec<std::path::PathBuf>, String> {
     let valid = seconds > 0.0 && seconds <= 60.0 && every >= DT;
     if !valid {
@@ -150,6 +188,13 @@ pub fn run(out: &Path, seconds: f32, every: f32) -> Result<Vec<std::path::PathBu
     };
     let mut overview = background(&view);
     let mut written = Vec::new();
+    let points_file = out.join("points.csv");
+    let mut points = std::io::BufWriter::new(
+        std::fs::File::create(&points_file)
+            .map_err(|e| format!("{}: {e}", points_file.display()))?,
+    );
+    let io = |e: std::io::Error| format!("{}: {e}", points_file.display());
+    std::io::Write::write_all(&mut points, b"t,part,leg,x,y,z,radius\n").map_err(io)?;
     let frames = (seconds / DT).round() as u32;
     let every_frames = (every / DT).round().max(1.0) as u32;
     for k in 0..=frames {
@@ -168,6 +213,7 @@ pub fn run(out: &Path, seconds: f32, every: f32) -> Result<Vec<std::path::PathBu
                 &surface,
             );
         }
+        write_points(&mut points, t, &loco).map_err(io)?;
         if k % every_frames == 0 {
             let mut c = background(&view);
             draw(&mut c, &view, &loco, 1.0);
@@ -197,5 +243,7 @@ pub fn run(out: &Path, seconds: f32, every: f32) -> Result<Vec<std::path::PathBu
     let file = out.join("overview.png");
     overview.save_png(&file)?;
     written.push(file);
+    std::io::Write::flush(&mut points).map_err(io)?;
+    written.push(points_file);
     Ok(written)
 }

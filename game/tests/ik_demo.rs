@@ -1,4 +1,5 @@
-//! `game ik-demo` end to end: it writes the frames and the overview, and the robot moves.
+//! `game ik-demo` end to end: it writes the frames and the overview, the robot moves, and no
+//! part of it ever enters the box it walks over.
 
 use std::process::Command;
 
@@ -77,4 +78,65 @@ fn out_naming_a_file_says_a_folder_is_needed() {
     // The file is untouched.
     assert_eq!(std::fs::read(&file).unwrap(), b"not a folder");
     std::fs::remove_file(&file).ok();
+}
+
+/// Signed distance to the demo's box (x in [-2, 0], y in [-2, 0], z in [-2, 2]), written from
+/// the demo's description: the exact box distance, negative inside.
+fn box_sdf(p: [f64; 3]) -> f64 {
+    let (c, h) = ([-1.0, -1.0, 0.0], [1.0, 1.0, 2.0]);
+    let q: Vec<f64> = (0..3).map(|k| (p[k] - c[k]).abs() - h[k]).collect();
+    let outside = q.iter().map(|v| v.max(0.0).powi(2)).sum::<f64>().sqrt();
+    let inside = q[0].max(q[1]).max(q[2]).min(0.0);
+    outside + inside
+}
+
+#[test]
+fn the_robot_never_enters_the_box() {
+    let dir = std::env::temp_dir().join(format!("alone-ik-clear-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_game"))
+        .args([
+            "ik-demo",
+            "--out",
+            dir.to_str().unwrap(),
+            "--seconds",
+            "8",
+            "--every",
+            "4",
+        ])
+        .output()
+        .expect("game runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.join("points.csv")).unwrap();
+    let mut least = std::collections::HashMap::new();
+    let mut rows = 0;
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let n = |k: usize| f[k].parse::<f64>().unwrap();
+        let gap = box_sdf([n(3), n(4), n(5)]) - n(6);
+        let e = least
+            .entry(f[1].to_string())
+            .or_insert((f64::INFINITY, 0.0));
+        if gap < e.0 {
+            *e = (gap, n(0));
+        }
+        rows += 1;
+    }
+    // 8 s at 60 frames a second, frame 0 included; 6 body spheres and 4 legs of 3 joints
+    // (hip and knees), 3 bones of 3 points and a tip each.
+    assert_eq!(rows, 481 * (6 + 4 * (3 + 9 + 1)));
+    for part in ["body", "joint", "bone"] {
+        let (gap, t) = least[part];
+        assert!(gap >= 0.0, "a {part} is {gap} m inside the box at t = {t}");
+    }
+    let (gap, t) = least["tip"];
+    assert!(
+        gap >= -1e-4,
+        "a foot tip is {gap} m inside the box at t = {t}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
 }

@@ -113,8 +113,13 @@ pub enum ImportError {
         vertex_count: usize,
     },
 
-    #[error("node {node} ('{name}'): its transform contains NaN or infinite values")]
-    NonFiniteTransform { node: usize, name: String },
+    /// `field` is the glTF property: matrix, translation, rotation or scale.
+    #[error("node {node} ('{name}'): its {field} is not finite (a value is beyond the range of 32-bit floats, where the engine keeps transforms)")]
+    NonFiniteTransform {
+        node: usize,
+        name: String,
+        field: &'static str,
+    },
 
     #[error("{what}: its extras cannot be read ({message})")]
     InvalidExtras { what: String, message: String },

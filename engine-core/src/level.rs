@@ -55,14 +55,14 @@ pub enum LevelError {
         path: String,
         target: Guid,
     },
-    #[error("{file}, node {node:?}: {path} is not a GUID: {message}")]
+    #[error("{file}, node {node:?}: {path}: {message}")]
     BadReference {
         file: String,
         node: String,
         path: String,
         message: String,
     },
-    #[error("GUID {guid} belongs to node {first_node:?} of {first_file} and to node {second_node:?} of {second_file}")]
+    #[error("GUID {guid} belongs to node {first_node:?} of {first_file} and to node {second_node:?} of {second_file}; GUIDs must be unique across the level")]
     DuplicateGuid {
         guid: Guid,
         first_file: String,
@@ -266,7 +266,10 @@ pub fn references(file: &str, scene: &Scene) -> Result<Vec<Reference>, LevelErro
         out: &mut Vec<(String, Result<Guid, String>)>,
         depth: u32,
     ) {
-        if depth > 64 {
+        // Files cannot nest deeper than the JSON reader's 128 levels; a scene built in code
+        // could: rather than recurse without bound, say so (a reference is never skipped).
+        if depth > 256 {
+            out.push((path, Err("nested over 256 levels deep".into())));
             return;
         }
         match v {

@@ -49,6 +49,20 @@ fn manifests_are_checked() {
             .to_string()
             .contains("stat")
     );
+    // The manifest's messages in full.
+    assert_eq!(
+        bad(r#"{"scenes": [{"name": "a", "file": "a.gltf", "stat": true}]}"#).to_string(),
+        "levels/x/level.json: cannot read the level manifest: unknown field `stat`, expected one of `name`, `file`, `start` at line 1 column 50"
+    );
+    assert_eq!(
+        bad(r#"{"scenes": [{"name": "a", "file": "../secret.gltf"}]}"#).to_string(),
+        "levels/x/level.json: scene \"a\" names file \"../secret.gltf\", which leaves the level's folder"
+    );
+    assert_eq!(
+        bad(r#"{"scenes": [{"name": "a", "file": "a.gltf"}, {"name": "a", "file": "b.gltf"}]}"#)
+            .to_string(),
+        "levels/x/level.json: scene \"a\" is listed twice"
+    );
     assert_eq!(
         bad(r#"{"scenes": [{"name": "a", "file": "a.gltf"}, {"name": "a", "file": "b.gltf"}]}"#),
         LevelError::DuplicateScene {
@@ -105,6 +119,17 @@ fn check_level_names_the_file_and_node_of_each_problem() {
     let m = LevelManifest::load(&level).unwrap();
     let errors = check_level(&m);
     let text: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
+    // The messages in full, as `game check-level` prints them.
+    let d = level.parent().unwrap().display();
+    assert_eq!(
+        text,
+        [
+            format!("{d}/east.gltf: scene \"east\" cannot be loaded: the glTF JSON is invalid at line 1, column 3: key must be a string"),
+            format!("{d}/hub.gltf, node \"to-east\": extras.stream names scene \"north\", which the level does not have"),
+            format!("GUID 5e1f0a00-0000-4000-8000-0000000000a1 belongs to node \"generator\" of {d}/hub.gltf and to node \"west-leaves-east\" of {d}/west.gltf; GUIDs must be unique across the level"),
+            format!("{d}/hub.gltf, node \"generator\": extras.generator.toggles refers to 5e1f0a00-0000-4000-8000-00000000dead, which no scene of the level contains"),
+        ]
+    );
     assert!(
         errors.iter().any(|e| matches!(e, LevelError::Load { scene, file, .. } if scene == "east" && file.ends_with("east.gltf"))),
         "{text:#?}"
@@ -304,4 +329,46 @@ fn a_broken_scene_fails_alone_with_its_file_named() {
     assert!(matches!(s.state("west"), Some(SceneState::Failed(_))));
     drop(s);
     std::fs::remove_dir_all(level.parent().unwrap()).ok();
+}
+
+/// Streaming-volume and reference mistakes, in full: the file, the node and the field.
+#[test]
+fn volume_and_reference_messages_in_full() {
+    let scene_with = |extras: serde_json::Value| {
+        let mut b = engine_core::procedural::SceneBuilder::new("s");
+        b.node(None, engine_core::math::Mat4::IDENTITY);
+        let mut asset = b.build();
+        asset.scenes[0].nodes[0].name = Some("door".into());
+        asset.scenes[0].nodes[0].extras = Some(extras);
+        asset
+    };
+    let a = scene_with(serde_json::json!({"stream": {"size": [2, 0, 2], "load": ["east"]}}));
+    assert_eq!(
+        stream_volumes("hub.gltf", &a.scenes[0]).unwrap_err().to_string(),
+        "hub.gltf, node \"door\": extras.stream: size [2.0, 0.0, 2.0] must be three positive numbers"
+    );
+    let a = scene_with(serde_json::json!({"stream": {"size": [2, 2, 2]}}));
+    assert_eq!(
+        stream_volumes("hub.gltf", &a.scenes[0])
+            .unwrap_err()
+            .to_string(),
+        "hub.gltf, node \"door\": extras.stream: neither load nor unload lists a scene"
+    );
+    let a = scene_with(serde_json::json!({"generator": {"toggles": [{"ref": "nope"}]}}));
+    assert_eq!(
+        engine_core::level::references("hub.gltf", &a.scenes[0])
+            .unwrap_err()
+            .to_string(),
+        "hub.gltf, node \"door\": extras.generator.toggles[0]: 'nope' is not a GUID: expected 32 hexadecimal digits as 8-4-4-4-12, e.g. 67e55044-10b1-426f-9247-bb680e5fe0c8"
+    );
+    // Deeper than any file can be (a scene built in code): an error, not a skipped reference.
+    let mut deep = serde_json::json!({"ref": "67e55044-10b1-426f-9247-bb680e5fe0c8"});
+    for _ in 0..300 {
+        deep = serde_json::json!([deep]);
+    }
+    let a = scene_with(deep);
+    assert!(engine_core::level::references("hub.gltf", &a.scenes[0])
+        .unwrap_err()
+        .to_string()
+        .ends_with("[0]: nested over 256 levels deep"));
 }

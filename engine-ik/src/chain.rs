@@ -304,12 +304,14 @@ fn validate(j: &Joint) -> Result<(), String> {
                 return Err(format!("hinge axis {axis} is not a direction"));
             }
             if !(ok(min) && ok(max) && min <= max) {
-                return Err(format!("hinge limits {min}..{max} are not an interval"));
+                return Err(format!(
+                    "hinge limits {min}..{max} rad are not an interval (min <= max, both finite)"
+                ));
             }
         }
         Swing::Cone { angle } => {
             if !(ok(angle) && (0.0..=std::f32::consts::PI).contains(&angle)) {
-                return Err(format!("cone angle {angle} must be in 0..=pi"));
+                return Err(format!("cone angle {angle} rad must be within 0..=pi rad"));
             }
         }
         Swing::Ellipse {
@@ -321,7 +323,7 @@ fn validate(j: &Joint) -> Result<(), String> {
             for v in [up, down, left, right] {
                 if !(ok(v) && v > 0.0 && v < std::f32::consts::FRAC_PI_2) {
                     return Err(format!(
-                        "ellipse angles must be in (0, pi/2), got {up}, {down}, {left}, {right}"
+                        "ellipse angles must be in (0, pi/2) rad, got up {up}, down {down}, left {left}, right {right}"
                     ));
                 }
             }
@@ -329,7 +331,7 @@ fn validate(j: &Joint) -> Result<(), String> {
     }
     let (lo, hi) = j.twist;
     if !(ok(lo) && ok(hi) && lo <= 0.0 && hi >= 0.0) {
-        return Err(format!("twist range {lo}..{hi} must contain 0"));
+        return Err(format!("twist range {lo}..{hi} rad must contain 0"));
     }
     Ok(())
 }

@@ -298,3 +298,55 @@ fn zero_scale_is_said_as_such() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Every authoring error a level designer can meet, in full: each names the node (as written,
+/// with its index) and the field, and says what to change.
+#[test]
+fn every_authoring_message_in_full() {
+    let says = |nodes: &str, want: &str| match level_of(nodes) {
+        Err(e) => assert_eq!(e.to_string(), want),
+        Ok(_) => panic!("expected an error: {nodes}"),
+    };
+    says(
+        r#"{"name":"n","extras":{"gravity":[1,2]}}"#,
+        r#"node "n" (#0): extras.gravity must be a JSON object"#,
+    );
+    says(
+        r#"{"name":"lift","extras":{"gravity":{"shape":"torus","strength":1}}}"#,
+        r#"node "lift" (#0): extras.gravity: unknown shape "torus"; shapes are plane, sphere, box, finite_plane, cylinder, l_inside, l_outside, global"#,
+    );
+    says(
+        r#"{"name":"lift","scale":[1,2,1],"extras":{"gravity":{"shape":"plane","strength":1,"range":1}}}"#,
+        r#"node "lift" (#0): gravity sources need a uniform, unmirrored scale; the world scale is [1.0, 2.0, 1.0]"#,
+    );
+    says(
+        r#"{"name":"lift","scale":[1,0,1],"extras":{"gravity":{"shape":"plane","strength":1,"range":1}}}"#,
+        r#"node "lift" (#0): zero scale on axis Y (world scale [1.0, 0.0, 1.0]); a gravity source needs a uniform scale above zero"#,
+    );
+    says(
+        r#"{"name":"a","extras":{"gravity":{"shape":"plane","strength":1,"range":1}}},
+           {"name":"a","extras":{"gravity":{"shape":"plane","strength":1,"range":1}}}"#,
+        r#"two gravity sources are named "a" (nodes "a" (#0) and "a" (#1)); names must be unique"#,
+    );
+    says(
+        r#"{"name":"g1","extras":{"gravity":{"shape":"global","strength":1}}},
+           {"name":"g2","extras":{"gravity":{"shape":"global","strength":2}}}"#,
+        r#"two global gravities (nodes "g1" (#0) and "g2" (#1)); a level has at most one"#,
+    );
+    // A file's world transforms are finite (the importer refuses others); a scene built in code
+    // can still hold one.
+    let mut b = engine_core::procedural::SceneBuilder::new("code");
+    b.node(
+        None,
+        engine_core::math::Mat4::from_translation(Vec3::new(f32::NAN, 0.0, 0.0)),
+    );
+    let mut asset = b.build();
+    let node = &mut asset.scenes[0].nodes[0];
+    node.name = Some("pad".into());
+    node.extras =
+        Some(serde_json::json!({"gravity": {"shape": "plane", "strength": 1, "range": 1}}));
+    assert_eq!(
+        level_from_scene(&asset.scenes[0]).unwrap_err().to_string(),
+        r#"node "pad" (#0): the world transform is not finite"#
+    );
+}

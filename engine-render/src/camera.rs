@@ -140,16 +140,24 @@ impl CameraSetup {
                 znear,
                 zfar,
             } => {
-                let fov_ok = yfov > 0.0 && yfov < std::f32::consts::PI;
-                if !fov_ok || znear.is_nan() || znear <= 0.0 {
-                    return Err(invalid(format!("yfov {yfov} / znear {znear} out of range")));
+                if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
+                    return Err(invalid(format!("yfov {yfov} rad must be between 0 and pi")));
+                }
+                if !(znear > 0.0 && znear.is_finite()) {
+                    return Err(invalid(format!(
+                        "znear {znear} m must be above 0 and finite"
+                    )));
                 }
                 let a = aspect_ratio
                     .filter(|a| a.is_finite() && *a > 0.0)
                     .unwrap_or(fallback_aspect);
                 match zfar {
                     Some(f) if f > znear => Self::vulkan_perspective(yfov, a, znear, f),
-                    Some(f) => return Err(invalid(format!("zfar {f} <= znear {znear}"))),
+                    Some(f) => {
+                        return Err(invalid(format!(
+                            "zfar {f} m must be beyond znear {znear} m"
+                        )))
+                    }
                     None => engine_core::math::camera::rh::proj::vulkan::perspective_infinite(
                         yfov, a, znear,
                     ),
@@ -161,9 +169,19 @@ impl CameraSetup {
                 znear,
                 zfar,
             } => {
-                if xmag == 0.0 || ymag == 0.0 || zfar <= znear || znear.is_nan() || znear < 0.0 {
+                if !(xmag != 0.0 && ymag != 0.0 && xmag.is_finite() && ymag.is_finite()) {
                     return Err(invalid(format!(
-                        "orthographic xmag {xmag} ymag {ymag} znear {znear} zfar {zfar}"
+                        "orthographic xmag {xmag} and ymag {ymag} must be finite and not 0"
+                    )));
+                }
+                if !(znear >= 0.0 && znear.is_finite()) {
+                    return Err(invalid(format!(
+                        "znear {znear} m must be 0 or more and finite"
+                    )));
+                }
+                if !(zfar > znear && zfar.is_finite()) {
+                    return Err(invalid(format!(
+                        "zfar {zfar} m must be finite and beyond znear {znear} m"
                     )));
                 }
                 engine_core::math::camera::rh::proj::vulkan::orthographic(
@@ -355,5 +373,68 @@ mod tests {
             Vec3::splat(1.0),
         );
         assert!((hi.x - 2f32.sqrt()).abs() < 1e-5 && (lo.y + 2f32.sqrt()).abs() < 1e-5);
+    }
+
+    /// The camera errors in full: the camera's index and the field that is wrong.
+    #[test]
+    fn camera_messages_name_the_field() {
+        use engine_core::scene::Camera;
+        let with = |camera: Camera| {
+            let mut b = engine_core::procedural::SceneBuilder::new("cams");
+            b.node(None, Mat4::IDENTITY);
+            let mut asset = b.build();
+            asset.cameras = vec![camera];
+            asset.scenes[0].nodes[0].camera = Some(0);
+            let scene = asset.scenes[0].clone();
+            CameraSetup::from_scene(&asset, &scene, 0, 1.5)
+                .err()
+                .map(|e| e.to_string())
+                .unwrap_or_default()
+        };
+        let persp = |yfov, znear, zfar| Camera::Perspective {
+            yfov,
+            aspect_ratio: None,
+            znear,
+            zfar,
+        };
+        assert_eq!(
+            with(persp(4.0, 0.1, None)),
+            "camera 0: yfov 4 rad must be between 0 and pi"
+        );
+        assert_eq!(
+            with(persp(1.0, 0.0, None)),
+            "camera 0: znear 0 m must be above 0 and finite"
+        );
+        assert_eq!(
+            with(persp(1.0, 0.5, Some(0.5))),
+            "camera 0: zfar 0.5 m must be beyond znear 0.5 m"
+        );
+        let ortho = |xmag, znear, zfar| Camera::Orthographic {
+            xmag,
+            ymag: 1.0,
+            znear,
+            zfar,
+        };
+        assert_eq!(
+            with(ortho(0.0, 0.0, 1.0)),
+            "camera 0: orthographic xmag 0 and ymag 1 must be finite and not 0"
+        );
+        assert_eq!(
+            with(ortho(1.0, -1.0, 1.0)),
+            "camera 0: znear -1 m must be 0 or more and finite"
+        );
+        assert_eq!(
+            with(ortho(1.0, 0.0, f32::INFINITY)),
+            "camera 0: zfar inf m must be finite and beyond znear 0 m"
+        );
+        let mut b = engine_core::procedural::SceneBuilder::new("none");
+        b.node(None, Mat4::IDENTITY);
+        let asset = b.build();
+        assert_eq!(
+            CameraSetup::from_scene(&asset, &asset.scenes[0], 2, 1.0)
+                .unwrap_err()
+                .to_string(),
+            "the scene has 0 camera node(s); there is no camera 2"
+        );
     }
 }

@@ -397,6 +397,19 @@ fn the_stack_keeps_hdr_effects_before_ldr_ones_and_names_unique() {
         s.insert(Position::End, Box::new(DepthView)),
         Err(PostFxError::Duplicate("depth view"))
     );
+    // The messages in full.
+    assert_eq!(
+        PostFxError::WrongStage("off").to_string(),
+        "\"off\" would put an HDR effect after an LDR one (HDR effects come first)"
+    );
+    assert_eq!(
+        PostFxError::NoAnchor("bloom").to_string(),
+        "there is no post effect named \"bloom\" to insert next to"
+    );
+    assert_eq!(
+        PostFxError::Duplicate("depth view").to_string(),
+        "there is already a post effect named \"depth view\""
+    );
     assert!(s.get_mut::<DepthView>("depth view").is_some());
     assert!(s.get_mut::<Off>("depth view").is_none(), "wrong type");
     assert!(s.remove("depth view").is_some());

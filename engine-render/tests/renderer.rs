@@ -455,6 +455,14 @@ fn frames_repeat_exactly_and_materials_are_written_only_when_they_change() {
         r.update_material(9, &mat),
         Err(MaterialEditError::NoSuchMaterial(9))
     );
+    assert_eq!(
+        MaterialEditError::NoSuchMaterial(9).to_string(),
+        "there is no material 9"
+    );
+    assert_eq!(
+        MaterialEditError::ChangesVariant(0).to_string(),
+        "material 0: textures, alpha mode, shader, unlit and emission on/off choose the shader variant and vertex layout; change them by rebuilding the renderer"
+    );
     let f5 = r.render(&asset, scene, &camera, &s).unwrap();
     assert_eq!(f5.stats.material_bytes_written, 0);
     assert_eq!(f5.ldr.pixels, f4.ldr.pixels);

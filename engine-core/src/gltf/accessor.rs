@@ -89,8 +89,16 @@ fn layout(root: &json::Root, index: usize) -> Result<Layout<'_>, ImportError> {
         Checked::Invalid => return Err(invalid(index, "unknown componentType")),
     };
     let dims = match acc.type_ {
-        Checked::Valid(t) => dimensions(t)
-            .ok_or_else(|| invalid(index, format!("type {t:?} cannot be read here")))?,
+        Checked::Valid(t) => dimensions(t).ok_or_else(|| {
+            let name = serde_json::to_value(t)
+                .ok()
+                .and_then(|v| v.as_str().map(str::to_owned))
+                .unwrap_or_default();
+            invalid(
+                index,
+                format!("is {name}, but vertex attributes and indices are SCALAR or VEC2..VEC4"),
+            )
+        })?,
         Checked::Invalid => return Err(invalid(index, "unknown type")),
     };
     let count = acc.count.0;
@@ -389,6 +397,16 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
+        // The message at the real budget (sizes in MiB, rounded up).
+        let e = ImportError::GeometryBudget {
+            accessor: 4,
+            needed: (1100 << 20) + 1,
+            budget: MAX_DECODED_BYTES,
+        };
+        assert_eq!(
+            e.to_string(),
+            "accessor 4: reading it would bring the file's decoded geometry to 1101 MiB, over the budget of 1024 MiB per file (an accessor shared by several primitives is decoded once for each)"
+        );
         // Declared beyond the data: out of range, whatever the budget.
         let mut fresh = Buffers::new(&root, None, None, Some(&blob));
         assert!(matches!(

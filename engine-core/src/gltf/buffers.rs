@@ -80,14 +80,9 @@ impl<'a> Buffers<'a> {
                 Some(b) => std::borrow::Cow::Borrowed(b),
                 None => return Err(ImportError::MissingBinChunk { buffer: index }),
             },
-            Some(uri) => load_uri(
-                uri,
-                self.base_dir,
-                self.asset_root,
-                &format!("buffer {index}"),
-            )
-            .map(std::borrow::Cow::Owned)
-            .map_err(|e| e.into_error(index, uri))?,
+            Some(uri) => load_uri(uri, self.base_dir, self.asset_root)
+                .map(std::borrow::Cow::Owned)
+                .map_err(|e| e.into_error(index, uri))?,
         };
         if (data.len() as u64) < declared {
             return Err(ImportError::BufferTooShort {
@@ -177,24 +172,42 @@ pub(crate) fn shorten(uri: &str) -> String {
 }
 
 /// Reads a data URI (`data:<mime>;base64,<payload>`) or a relative file path.
+/// A base64 decoding error in plain words (the decoder says "Invalid symbol 33, offset 0.").
+fn base64_words(e: &base64::DecodeError) -> String {
+    match e {
+        base64::DecodeError::InvalidByte(at, b) => {
+            format!("character {:?} at position {at} is not base64", *b as char)
+        }
+        base64::DecodeError::InvalidLength(n) => {
+            format!("{n} base64 characters cannot be a whole number of bytes")
+        }
+        base64::DecodeError::InvalidLastSymbol(at, b) => {
+            format!(
+                "the last character, {:?} at position {at}, leaves stray bits",
+                *b as char
+            )
+        }
+        base64::DecodeError::InvalidPadding => "its '=' padding is wrong".into(),
+    }
+}
+
 pub(crate) fn load_uri(
     uri: &str,
     base_dir: Option<&Path>,
     root: Option<&Path>,
-    what: &str,
 ) -> Result<Vec<u8>, UriError> {
     if let Some(rest) = uri.strip_prefix("data:") {
         let (header, payload) = rest
             .split_once(',')
-            .ok_or_else(|| UriError::Base64(format!("{what}: data URI without a ',' separator")))?;
+            .ok_or_else(|| UriError::Base64("it has no ',' between header and data".into()))?;
         if !header.ends_with(";base64") {
             return Err(UriError::Base64(format!(
-                "{what}: only base64 data URIs are supported (header '{header}')"
+                "only base64 data URIs are supported (its header is '{header}')"
             )));
         }
         return base64::engine::general_purpose::STANDARD
             .decode(payload.trim_end())
-            .map_err(|e| UriError::Base64(e.to_string()));
+            .map_err(|e| UriError::Base64(base64_words(&e)));
     }
     // Any other scheme (http:, file:, ...) and absolute paths are refused: a level must be
     // relocatable, and the engine loads nothing from the network.
@@ -308,31 +321,31 @@ mod tests {
     #[test]
     fn data_uris() {
         assert_eq!(
-            load_uri("data:application/octet-stream;base64,AAEC", None, None, "b").ok(),
+            load_uri("data:application/octet-stream;base64,AAEC", None, None).ok(),
             Some(vec![0, 1, 2])
         );
         assert!(matches!(
-            load_uri("data:application/octet-stream;base64,@@@", None, None, "b"),
+            load_uri("data:application/octet-stream;base64,@@@", None, None),
             Err(UriError::Base64(_))
         ));
         assert!(matches!(
-            load_uri("data:text/plain,hello", None, None, "b"),
+            load_uri("data:text/plain,hello", None, None),
             Err(UriError::Base64(_))
         ));
         assert!(matches!(
-            load_uri("data:nocomma", None, None, "b"),
+            load_uri("data:nocomma", None, None),
             Err(UriError::Base64(_))
         ));
         assert!(matches!(
-            load_uri("http://example.com/a.bin", None, None, "b"),
+            load_uri("http://example.com/a.bin", None, None),
             Err(UriError::Unsupported)
         ));
         assert!(matches!(
-            load_uri("/etc/passwd", None, None, "b"),
+            load_uri("/etc/passwd", None, None),
             Err(UriError::Unsupported)
         ));
         assert!(matches!(
-            load_uri("a.bin", Some(Path::new("/nonexistent-dir")), None, "b"),
+            load_uri("a.bin", Some(Path::new("/nonexistent-dir")), None),
             Err(UriError::NotFound(_))
         ));
         assert_eq!(

@@ -219,9 +219,7 @@ pub(crate) fn image_bytes(
     match (&img.uri, &img.buffer_view) {
         (Some(uri), _) => {
             let bytes =
-                buffers::load_uri(uri, base_dir, buffers.asset_root, &format!("image {index}"))
-                    .map_err(|e| {
-                        match e {
+                buffers::load_uri(uri, base_dir, buffers.asset_root).map_err(|e| match e {
                     buffers::UriError::Unsupported => source_err(
                         &buffers::shorten(uri),
                         "this URI scheme is not loaded (relative paths and base64 data URIs only)"
@@ -240,13 +238,14 @@ pub(crate) fn image_bytes(
                     buffers::UriError::Base64(m) => {
                         source_err(&buffers::shorten(uri), format!("invalid data URI: {m}"))
                     }
-                    buffers::UriError::OutsideRoot(decoded, root) => ImportError::OutsideAssetRoot {
-                        what: format!("image {index}"),
-                        uri: decoded,
-                        root,
-                    },
-                }
-                    })?;
+                    buffers::UriError::OutsideRoot(decoded, root) => {
+                        ImportError::OutsideAssetRoot {
+                            what: format!("image {index}"),
+                            uri: decoded,
+                            root,
+                        }
+                    }
+                })?;
             Ok((bytes, buffers::shorten(uri)))
         }
         (None, Some(view)) => {

@@ -30,6 +30,19 @@ fn vec4s(v: &[f32], dims: usize) -> Vec<Vec4> {
         .collect()
 }
 
+/// A primitive mode as the glTF specification spells it, with its number.
+fn mode_name(m: Mode) -> &'static str {
+    match m {
+        Mode::Points => "POINTS (0)",
+        Mode::Lines => "LINES (1)",
+        Mode::LineLoop => "LINE_LOOP (2)",
+        Mode::LineStrip => "LINE_STRIP (3)",
+        Mode::Triangles => "TRIANGLES (4)",
+        Mode::TriangleStrip => "TRIANGLE_STRIP (5)",
+        Mode::TriangleFan => "TRIANGLE_FAN (6)",
+    }
+}
+
 pub(crate) struct PrimitiveContext<'a> {
     pub mesh: usize,
     pub mesh_name: &'a str,
@@ -83,7 +96,7 @@ pub(crate) fn build_primitive(
         warnings.push(ImportWarning::SkippedNonTrianglePrimitive {
             mesh: ctx.mesh,
             primitive: ctx.primitive,
-            mode: format!("{mode:?}"),
+            mode: mode_name(mode).into(),
         });
         return Ok(None);
     }
@@ -97,7 +110,8 @@ pub(crate) fn build_primitive(
             let n = accessor::count(root, index.value()).unwrap_or(0);
             if n != vertex_count {
                 return Err(ctx.invalid(format!(
-                    "attribute {s:?} has {n} elements but POSITION has {vertex_count}"
+                    "attribute {} has {n} elements but POSITION has {vertex_count}",
+                    s.to_string()
                 )));
             }
         }

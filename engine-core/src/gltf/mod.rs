@@ -48,6 +48,12 @@ pub fn load_file_in(
     asset_root: Option<&Path>,
 ) -> Result<SceneAsset, ImportError> {
     let path = path.as_ref();
+    if path.is_dir() {
+        return Err(ImportError::Io {
+            path: path.to_path_buf(),
+            message: "it is a folder, not a glTF or GLB file".into(),
+        });
+    }
     let bytes = std::fs::read(path).map_err(|e| match e.kind() {
         std::io::ErrorKind::NotFound => ImportError::FileNotFound {
             path: path.to_path_buf(),
@@ -243,11 +249,16 @@ fn as_written(path: &str) -> String {
 
 fn parse_error(e: gltf::Error) -> ImportError {
     match e {
-        gltf::Error::Deserialize(e) => ImportError::InvalidJson {
-            message: e.to_string(),
-            line: e.line(),
-            column: e.column(),
-        },
+        gltf::Error::Deserialize(e) => {
+            // serde_json ends its message with the position the variant already gives.
+            let full = e.to_string();
+            let tail = format!(" at line {} column {}", e.line(), e.column());
+            ImportError::InvalidJson {
+                message: full.strip_suffix(&tail).unwrap_or(&full).to_string(),
+                line: e.line(),
+                column: e.column(),
+            }
+        }
         gltf::Error::Validation(errors) => {
             let Some((path, err)) = errors
                 .into_iter()

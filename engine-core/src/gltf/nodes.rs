@@ -131,16 +131,20 @@ pub(crate) fn analyse(
         let (transform, local) = transform_of(i, node, warnings)?;
         // Extras that do not parse (nested deeper than the JSON reader's 128 levels, say) are
         // an error naming the node: dropping them would lose a gravity source or a GUID.
-        let extras: Option<serde_json::Value> =
-            match node.extras.as_ref() {
-                Some(raw) => Some(serde_json::from_str(raw.get()).map_err(|e| {
-                    ImportError::InvalidExtras {
-                        what: format!("node {i} ('{}')", name_of(node)),
-                        message: e.to_string(),
-                    }
-                })?),
-                None => None,
-            };
+        let extras: Option<serde_json::Value> = match node.extras.as_ref() {
+            Some(raw) => Some(serde_json::from_str(raw.get()).map_err(|e| {
+                let message = if e.to_string().starts_with("recursion limit exceeded") {
+                    "they are nested deeper than the 128 levels the JSON reader allows".to_string()
+                } else {
+                    e.to_string()
+                };
+                ImportError::InvalidExtras {
+                    what: format!("node {i} ('{}')", name_of(node)),
+                    message,
+                }
+            })?),
+            None => None,
+        };
         let authored = extras.as_ref().and_then(|e| e.get("guid"));
         let guid = match authored {
             Some(serde_json::Value::String(s)) => {
@@ -185,14 +189,15 @@ fn transform_of(
     node: &json::Node,
     warnings: &mut Vec<ImportWarning>,
 ) -> Result<(Transform, Mat4), ImportError> {
-    let non_finite = || ImportError::NonFiniteTransform {
+    let non_finite = |field| ImportError::NonFiniteTransform {
         node: i,
         name: name_of(node),
+        field,
     };
     if let Some(m) = node.matrix {
         let local = Mat4::from_cols_array(&m);
         if !local.is_finite() {
-            return Err(non_finite());
+            return Err(non_finite("matrix"));
         }
         let (scale, rotation, translation) = local.to_scale_rotation_translation();
         let t = Transform {
@@ -228,8 +233,14 @@ fn transform_of(
     let translation = Vec3::from_array(node.translation.unwrap_or([0.0; 3]));
     let scale = Vec3::from_array(node.scale.unwrap_or([1.0; 3]));
     let q = Quat::from_array(node.rotation.as_ref().map_or([0.0, 0.0, 0.0, 1.0], |r| r.0));
-    if !translation.is_finite() || !scale.is_finite() || !q.is_finite() {
-        return Err(non_finite());
+    for (field, finite) in [
+        ("translation", translation.is_finite()),
+        ("rotation", q.is_finite()),
+        ("scale", scale.is_finite()),
+    ] {
+        if !finite {
+            return Err(non_finite(field));
+        }
     }
     // Scale by the largest component first: |q|² overflows f32 for components above ~1.8e19,
     // and the direction of q is what matters.

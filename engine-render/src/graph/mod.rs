@@ -291,7 +291,7 @@ pub enum GraphError {
     },
     #[error("pass {pass:?} has attachments of different sizes")]
     MixedExtents { pass: &'static str },
-    #[error("{0:?} used as an output is not part of this frame's graph")]
+    #[error("image {0} used as an output is not part of this frame's graph")]
     UnknownOutput(u32),
     #[error("pass {pass:?} touched {image:?}, which it did not declare")]
     Undeclared {

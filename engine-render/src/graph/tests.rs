@@ -323,10 +323,12 @@ fn bad_declarations_are_typed_errors() {
     // An image of no graph.
     let mut g = FrameGraph::new((8, 8));
     g.pass("p").uses(Img(7), Use::Sampled).record(|_, _| Ok(()));
-    assert!(matches!(
-        g.compile(),
-        Err(GraphError::UnknownImage { image: 7, .. })
-    ));
+    let e = g.compile().unwrap_err();
+    assert!(matches!(e, GraphError::UnknownImage { image: 7, .. }));
+    assert_eq!(
+        e.to_string(),
+        "pass \"p\" uses image 7 which is not part of this frame's graph"
+    );
     // A mip the image does not have.
     let mut g = FrameGraph::new((8, 8));
     let a = g.create(ImageDesc::view("a", HDR).mips(2));
@@ -334,14 +336,16 @@ fn bad_declarations_are_typed_errors() {
         .uses_mip(a, 2, Use::Color(Load::DontCare))
         .external()
         .record(|_, _| Ok(()));
+    let e = g.compile().unwrap_err();
     assert!(matches!(
-        g.compile(),
-        Err(GraphError::NoSuchMip {
+        e,
+        GraphError::NoSuchMip {
             mip: 2,
             mips: 2,
             ..
-        })
+        }
     ));
+    assert_eq!(e.to_string(), "pass \"p\" uses mip 2 of \"a\", which has 2");
     // Reading what nobody wrote.
     let mut g = FrameGraph::new((8, 8));
     let a = g.create(ImageDesc::view("a", HDR));
@@ -366,7 +370,9 @@ fn bad_declarations_are_typed_errors() {
         .uses(a, Use::Color(Load::DontCare))
         .uses(a, Use::Sampled)
         .external();
-    assert!(matches!(g.compile(), Err(GraphError::DeclaredTwice { .. })));
+    let e = g.compile().unwrap_err();
+    assert!(matches!(e, GraphError::DeclaredTwice { .. }));
+    assert_eq!(e.to_string(), "pass \"p\" declares \"a\" twice");
     let mut g = FrameGraph::new((8, 8));
     let a = g.create(ImageDesc::view("a", HDR));
     let d = g.create(ImageDesc::view("d", D32).size(Size::ViewDiv(2)));
@@ -374,11 +380,18 @@ fn bad_declarations_are_typed_errors() {
         .uses(a, Use::Color(Load::DontCare))
         .uses(d, Use::Depth(Load::ClearDepth(1.0), true))
         .external();
-    assert!(matches!(g.compile(), Err(GraphError::MixedExtents { .. })));
+    let e = g.compile().unwrap_err();
+    assert!(matches!(e, GraphError::MixedExtents { .. }));
+    assert_eq!(
+        e.to_string(),
+        "pass \"p\" has attachments of different sizes"
+    );
     let mut g = FrameGraph::new((8, 8));
     let a = g.create(ImageDesc::view("a", HDR));
     g.pass("p").uses(a, Use::Present).external();
-    assert!(matches!(g.compile(), Err(GraphError::OutputOnly(_))));
+    let e = g.compile().unwrap_err();
+    assert!(matches!(e, GraphError::OutputOnly(_)));
+    assert_eq!(e.to_string(), "the Present use is for outputs only");
     // A pass touching an image it did not declare gets an error from its views, not a handle.
     let images = vec![Some(output_image()), Some(output_image())];
     let names = ["declared", "other"];
@@ -396,6 +409,33 @@ fn bad_declarations_are_typed_errors() {
             pass: "p",
             image: "other"
         }
+    );
+    assert_eq!(
+        views.image(Img(1)).unwrap_err().to_string(),
+        "pass \"p\" touched \"other\", which it did not declare"
+    );
+    // The messages of the two errors above that were matched by value.
+    assert_eq!(
+        GraphError::ReadBeforeWrite {
+            pass: "p",
+            image: "a",
+            mip: 0
+        }
+        .to_string(),
+        "pass \"p\" reads \"a\" (mip 0) before any pass wrote it"
+    );
+    // An output that is no image of the graph.
+    let mut g = FrameGraph::new((8, 8));
+    let a = g.create(ImageDesc::view("a", HDR));
+    g.pass("p")
+        .uses(a, Use::Color(Load::DontCare))
+        .record(|_, _| Ok(()));
+    g.output(Img(9), Use::CopySrc);
+    let e = g.compile().unwrap_err();
+    assert_eq!(e, GraphError::UnknownOutput(9));
+    assert_eq!(
+        e.to_string(),
+        "image 9 used as an output is not part of this frame's graph"
     );
 }
 

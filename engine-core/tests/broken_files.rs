@@ -18,8 +18,12 @@ const EXPECTED: &[(&str, Check, &str)] = &[
     (
         "accessor-without-buffer-view.gltf",
         |r| {
-            r.as_ref()
-                .is_ok_and(|a| a.meshes[0].primitives[0].normals.iter().all(|n| n.is_finite()))
+            r.as_ref().is_ok_and(|a| {
+                a.meshes[0].primitives[0]
+                    .normals
+                    .iter()
+                    .all(|n| n.is_finite())
+            })
         },
         "imports (an accessor without a bufferView is zeros)",
     ),
@@ -35,7 +39,16 @@ const EXPECTED: &[(&str, Check, &str)] = &[
     ),
     (
         "child-listed-twice.gltf",
-        |r| matches!(r, Err(ImportError::DuplicateChild { node: 1, parent: 0, .. })),
+        |r| {
+            matches!(
+                r,
+                Err(ImportError::DuplicateChild {
+                    node: 1,
+                    parent: 0,
+                    ..
+                })
+            )
+        },
         "DuplicateChild: node 0 lists node 1 twice",
     ),
     (
@@ -128,7 +141,10 @@ fn every_corpus_file_gets_what_its_class_gets() {
         .collect();
     files.sort();
     let listed: Vec<&str> = EXPECTED.iter().map(|e| e.0).collect();
-    assert_eq!(files, listed, "every corpus file has an expectation, and only those");
+    assert_eq!(
+        files, listed,
+        "every corpus file has an expectation, and only those"
+    );
     for (file, check, what) in EXPECTED {
         let r = gltf::load_file(folder().join(file));
         assert!(check(&r), "{file}: expected {what}, got {r:?}");

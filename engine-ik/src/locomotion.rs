@@ -21,6 +21,11 @@
 //! 5. each leg is solved with FABRIK from its hip to its foot (in the plane of hip, foot and
 //!    body up); a planted foot the solve could not reach is lifted at once if the gait allows
 //!    (it has left the leg's workspace; lifting it is better than letting it slide).
+//!
+//! Nothing of the robot enters the geometry (docs/ik.md, "Clearance and reach"): the body's
+//! spheres are pushed out, footholds that need reaching round an edge are refused, knees bend
+//! out of a surface, swings lift off edges they cut, and where a pose would still break a
+//! clearance or reach limit the body lags — down to not moving, where last frame's state holds.
 
 use engine_core::math::{Mat3, Quat, Vec3};
 

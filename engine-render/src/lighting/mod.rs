@@ -2,6 +2,8 @@
 //! lights, shadows and baked GI come as files here) and the CPU reference of the Lit BRDF.
 
 pub mod brdf;
+pub mod punctual;
+pub mod shadow_units;
 
 use engine_core::math::Vec3;
 use engine_core::scene::{Scene, SceneAsset};

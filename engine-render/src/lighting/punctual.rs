@@ -1,0 +1,599 @@
+//! Point and spot lights (`KHR_lights_punctual`) in world space, their per-light shadow
+//! settings from the light node's `extras`, and the attenuation of design §3 on the CPU: what
+//! the shader evaluates per pixel, with what can be precomputed (1/range², the spot cone's
+//! scale and offset) done here once per light.
+//!
+//! Distance attenuation: `1 / max(d², MIN_DISTANCE²)` (candela → lux at `d`) times the range fade
+//! `max(0, 1 − (d²/r²)²)²`; no range: the inverse square alone. Spot falloff:
+//! `saturate((cos θ − cos outer) / (cos inner − cos outer))²` with θ the angle from the cone's
+//! axis and glTF's half angles.
+
+use engine_core::math::{Mat4, Vec3};
+use engine_core::scene::{LightKind, Scene, SceneAsset};
+
+/// Distances below this (metres) count as this: a light on a surface does not divide by zero.
+pub const MIN_DISTANCE: f32 = 0.01;
+
+/// The smallest `cos inner − cos outer` the falloff divides by: equal angles are a hard edge.
+pub const MIN_CONE_WIDTH: f32 = 1e-4;
+
+/// How a light casts shadows (`extras.shadows`; glTF has no shadow flag, and Blender-authored
+/// levels must look right untouched, so lights cast soft shadows unless told otherwise).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ShadowMode {
+    None,
+    Hard,
+    #[default]
+    Soft,
+}
+
+/// A light's shadow settings (`extras` of its node; docs/level-format.md).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowSettings {
+    pub mode: ShadowMode,
+    /// 0 (no shadow) ..= 1 (full shadow).
+    pub strength: f32,
+    /// Depth bias, in shadow-map texels.
+    pub depth_bias: f32,
+    /// Normal bias, in shadow-map texels.
+    pub normal_bias: f32,
+    /// Near plane of the light's shadow projection (metres).
+    pub near_plane: f32,
+}
+
+impl Default for ShadowSettings {
+    fn default() -> Self {
+        ShadowSettings {
+            mode: ShadowMode::Soft,
+            strength: 1.0,
+            depth_bias: 1.0,
+            normal_bias: 1.0,
+            near_plane: 0.1,
+        }
+    }
+}
+
+/// A light node's shadow settings that cannot be used: names the node and the field.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LightError {
+    #[error("node {node}: extras.{field}: {problem}")]
+    Setting {
+        node: String,
+        field: &'static str,
+        problem: String,
+    },
+}
+
+/// The cone of a spot light: half angles from its axis (radians), as glTF gives them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cone {
+    pub inner: f32,
+    pub outer: f32,
+}
+
+impl Cone {
+    /// `(scale, offset)` with falloff = saturate(cos θ × scale + offset)²: precomputed per light.
+    pub fn scale_offset(&self) -> (f32, f32) {
+        let (ci, co) = (self.inner.cos(), self.outer.cos());
+        let scale = 1.0 / (ci - co).max(MIN_CONE_WIDTH);
+        (scale, -co * scale)
+    }
+}
+
+/// A point or spot light of a scene, in world space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PunctualLight {
+    /// The light node's index in its scene.
+    pub node: usize,
+    pub position: Vec3,
+    /// Where a spot light shines (its node's −Z, unit); zero for a point light.
+    pub direction: Vec3,
+    /// Linear RGB.
+    pub color: Vec3,
+    /// Candela.
+    pub intensity: f32,
+    /// Metres; `None`: infinite (inverse square only).
+    pub range: Option<f32>,
+    pub cone: Option<Cone>,
+    pub shadows: ShadowSettings,
+}
+
+impl PunctualLight {
+    /// 1 / range² (0 for an infinite range), precomputed for the range fade.
+    pub fn inv_range2(&self) -> f32 {
+        match self.range {
+            Some(r) if r > 0.0 && r.is_finite() => 1.0 / (r * r),
+            _ => 0.0,
+        }
+    }
+
+    /// The attenuation at `p`: distance × range fade × spot falloff (0 where the light does not
+    /// reach; 0 for a non-finite point).
+    pub fn attenuation(&self, p: Vec3) -> f32 {
+        let to = p - self.position;
+        let d2 = to.length_squared();
+        if !d2.is_finite() {
+            return 0.0;
+        }
+        let mut a = distance_attenuation(d2, self.inv_range2());
+        if let Some(cone) = self.cone {
+            let cos = if d2 > 0.0 {
+                (to / d2.sqrt()).dot(self.direction)
+            } else {
+                1.0
+            };
+            let (scale, offset) = cone.scale_offset();
+            a *= spot_falloff(cos, scale, offset);
+        }
+        a
+    }
+
+    /// The light's radiance factor at `p` (colour × candela × attenuation): the shader
+    /// multiplies π × BRDF × cos by this / π, as for the sun (`DirectionalLight`).
+    pub fn illuminance(&self, p: Vec3) -> Vec3 {
+        self.color.max(Vec3::ZERO) * self.intensity.max(0.0) * self.attenuation(p)
+    }
+
+    /// The shadow units it asks for: a spot light 1, a point light 6 (cube faces); none without
+    /// shadows.
+    pub fn units(&self) -> u32 {
+        match (self.shadows.mode, self.cone) {
+            (ShadowMode::None, _) => 0,
+            (_, Some(_)) => 1,
+            (_, None) => 6,
+        }
+    }
+}
+
+/// The most point and spot lights one object is lit by (per-object light lists, the source's
+/// way; the per-draw record has room for this many indices).
+pub const MAX_LIGHTS_PER_OBJECT: usize = 8;
+
+/// The lights (indices into `lights`) whose range reaches the world-space box `min..max`, the
+/// strongest at the box's centre first, at most [`MAX_LIGHTS_PER_OBJECT`]: an object pays only
+/// for the lights that reach it. A spot light is tested by its range sphere (its cone is not
+/// used to cull: conservative). A non-finite box is lit by none.
+pub fn lights_touching(lights: &[PunctualLight], min: Vec3, max: Vec3) -> Vec<u8> {
+    if !(min.is_finite() && max.is_finite()) {
+        return Vec::new();
+    }
+    let centre = (min + max) * 0.5;
+    let mut hits: Vec<(f32, usize)> = lights
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| {
+            let nearest = l.position.clamp(min, max);
+            match l.range {
+                Some(r) => nearest.distance_squared(l.position) < r * r,
+                None => l.position.is_finite(),
+            }
+        })
+        .map(|(i, l)| {
+            let strength = l.intensity.max(0.0) * l.color.max_element().max(0.0);
+            let d2 = centre
+                .distance_squared(l.position)
+                .max(MIN_DISTANCE * MIN_DISTANCE);
+            (strength / d2, i)
+        })
+        .collect();
+    hits.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+    hits.truncate(MAX_LIGHTS_PER_OBJECT.min(u8::MAX as usize));
+    hits.into_iter().map(|(_, i)| i as u8).collect()
+}
+
+/// `1 / max(d², MIN_DISTANCE²) × max(0, 1 − (d² × inv_r2)²)²`.
+pub fn distance_attenuation(d2: f32, inv_r2: f32) -> f32 {
+    let inverse_square = 1.0 / d2.max(MIN_DISTANCE * MIN_DISTANCE);
+    let x = d2 * inv_r2;
+    let fade = (1.0 - x * x).max(0.0);
+    inverse_square * fade * fade
+}
+
+/// `saturate(cos θ × scale + offset)²`.
+pub fn spot_falloff(cos: f32, scale: f32, offset: f32) -> f32 {
+    let t = (cos * scale + offset).clamp(0.0, 1.0);
+    t * t
+}
+
+/// The scene's point and spot lights, in node order, with their shadow settings. Directional
+/// lights are the sun (`Lighting::from_scene`).
+pub fn lights_of(asset: &SceneAsset, scene: &Scene) -> Result<Vec<PunctualLight>, LightError> {
+    let mut out = Vec::new();
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
+            continue;
+        };
+        let cone = match light.kind {
+            LightKind::Directional => continue,
+            LightKind::Point => None,
+            LightKind::Spot {
+                inner_cone_angle,
+                outer_cone_angle,
+            } => Some(Cone {
+                inner: inner_cone_angle,
+                outer: outer_cone_angle,
+            }),
+        };
+        let label = match &node.name {
+            Some(n) => format!("{n:?} (#{i})"),
+            None => format!("#{i}"),
+        };
+        let world: Mat4 = node.world;
+        let direction = if cone.is_some() {
+            world.transform_vector3(-Vec3::Z).normalize_or_zero()
+        } else {
+            Vec3::ZERO
+        };
+        out.push(PunctualLight {
+            node: i,
+            position: world.w_axis.truncate(),
+            direction,
+            color: Vec3::from(light.color),
+            intensity: light.intensity,
+            range: light.range,
+            cone,
+            shadows: shadow_settings(&label, node.extras.as_ref())?,
+        });
+    }
+    Ok(out)
+}
+
+/// Reads `shadows`, `shadow_strength`, `depth_bias`, `normal_bias`, `near_plane` from a light
+/// node's extras (each optional; anything else in the extras is not ours and is left alone).
+pub fn shadow_settings(
+    node: &str,
+    extras: Option<&serde_json::Value>,
+) -> Result<ShadowSettings, LightError> {
+    let mut s = ShadowSettings::default();
+    let Some(extras) = extras else {
+        return Ok(s);
+    };
+    let err = |field: &'static str, problem: String| LightError::Setting {
+        node: node.to_string(),
+        field,
+        problem,
+    };
+    if let Some(v) = extras.get("shadows") {
+        s.mode = match v.as_str() {
+            Some("none") => ShadowMode::None,
+            Some("hard") => ShadowMode::Hard,
+            Some("soft") => ShadowMode::Soft,
+            _ => {
+                return Err(err(
+                    "shadows",
+                    format!("{v} is not one of \"none\", \"hard\", \"soft\""),
+                ))
+            }
+        };
+    }
+    let number = |field: &'static str, ok: fn(f64) -> bool, rule: &str| match extras.get(field) {
+        None => Ok(None),
+        Some(v) => match v.as_f64() {
+            Some(x) if ok(x) => Ok(Some(x as f32)),
+            _ => Err(err(field, format!("{v} must be {rule}"))),
+        },
+    };
+    if let Some(x) = number(
+        "shadow_strength",
+        |x| (0.0..=1.0).contains(&x),
+        "a number in [0, 1]",
+    )? {
+        s.strength = x;
+    }
+    let bias = |x: f64| (0.0..=100.0).contains(&x);
+    if let Some(x) = number("depth_bias", bias, "a number of texels in [0, 100]")? {
+        s.depth_bias = x;
+    }
+    if let Some(x) = number("normal_bias", bias, "a number of texels in [0, 100]")? {
+        s.normal_bias = x;
+    }
+    if let Some(x) = number(
+        "near_plane",
+        |x| x > 0.0 && x <= 1e4,
+        "a distance in metres above 0 (at most 10000)",
+    )? {
+        s.near_plane = x;
+    }
+    Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The formulas evaluated again in f64, written from design §3.
+    fn reference(light: &PunctualLight, p: Vec3) -> f64 {
+        let to = (p - light.position).as_dvec3();
+        let d2 = to.length_squared();
+        let mut a = 1.0 / d2.max((MIN_DISTANCE as f64).powi(2));
+        if let Some(r) = light.range {
+            let x = d2 / (r as f64 * r as f64);
+            a *= (1.0 - x * x).max(0.0).powi(2);
+        }
+        if let Some(c) = light.cone {
+            let cos = if d2 > 0.0 {
+                to.normalize().dot(light.direction.as_dvec3())
+            } else {
+                1.0
+            };
+            let (ci, co) = ((c.inner as f64).cos(), (c.outer as f64).cos());
+            let t = ((cos - co) / (ci - co).max(MIN_CONE_WIDTH as f64)).clamp(0.0, 1.0);
+            a *= t * t;
+        }
+        a
+    }
+
+    fn spot() -> PunctualLight {
+        PunctualLight {
+            node: 0,
+            position: Vec3::new(0.0, 3.0, 0.0),
+            direction: Vec3::NEG_Y,
+            color: Vec3::ONE,
+            intensity: 100.0,
+            range: Some(10.0),
+            cone: Some(Cone {
+                inner: 0.3,
+                outer: 0.6,
+            }),
+            shadows: ShadowSettings::default(),
+        }
+    }
+
+    #[test]
+    fn attenuation_matches_the_formulas() {
+        let mut worst = 0.0f64;
+        let point = PunctualLight {
+            cone: None,
+            ..spot()
+        };
+        let infinite = PunctualLight {
+            range: None,
+            ..point.clone()
+        };
+        for light in [spot(), point, infinite] {
+            for k in 0..2000 {
+                let f = k as f32;
+                let p = Vec3::new(
+                    (f * 0.37).sin() * 8.0,
+                    (f * 0.11).cos() * 4.0,
+                    (f * 0.23).sin() * 8.0,
+                );
+                let (got, want) = (light.attenuation(p) as f64, reference(&light, p));
+                // The error of the dimensionless factor (range fade × spot falloff, in
+                // [0, 1]): relative errors blow up where the fade approaches 0, where f32
+                // rounding of 1 − x² is all that is left.
+                let d2 = (p - light.position).as_dvec3().length_squared().max(1e-4);
+                worst = worst.max((got - want).abs() * d2);
+            }
+        }
+        assert!(worst < 1e-6, "max error of fade × falloff {worst}");
+    }
+
+    #[test]
+    fn hard_cases_have_defined_values() {
+        let s = spot();
+        // On the axis, inside the inner cone: inverse square times the range fade.
+        let p = Vec3::new(0.0, 1.0, 0.0);
+        let want = (1.0 / 4.0) * (1.0f32 - (4.0f32 / 100.0).powi(2)).powi(2);
+        assert!((s.attenuation(p) - want).abs() < 1e-6);
+        // At and beyond the range: exactly 0.
+        assert_eq!(s.attenuation(Vec3::new(0.0, -7.0, 0.0)), 0.0);
+        assert_eq!(s.attenuation(Vec3::new(0.0, -70.0, 0.0)), 0.0);
+        // Outside the outer cone: 0; at the light itself: finite (the minimum distance).
+        assert_eq!(s.attenuation(Vec3::new(3.0, 2.9, 0.0)), 0.0);
+        let at = s.attenuation(s.position);
+        assert!(at.is_finite() && at > 0.0, "{at}");
+        assert!((at - 1.0 / (MIN_DISTANCE * MIN_DISTANCE)).abs() / at < 1e-3);
+        // NaN and infinite points: 0, not NaN.
+        assert_eq!(s.attenuation(Vec3::new(f32::NAN, 0.0, 0.0)), 0.0);
+        assert_eq!(s.attenuation(Vec3::splat(f32::INFINITY)), 0.0);
+        // Equal inner and outer angles: a hard edge, no division by zero.
+        let edge = PunctualLight {
+            cone: Some(Cone {
+                inner: 0.5,
+                outer: 0.5,
+            }),
+            ..spot()
+        };
+        let inside = edge.attenuation(Vec3::new(0.0, 0.0, 0.0));
+        assert!(inside.is_finite() && inside > 0.0);
+        assert_eq!(edge.attenuation(Vec3::new(3.0, 2.0, 0.0)), 0.0);
+        // A huge and a tiny range.
+        let far = PunctualLight {
+            range: Some(1e30),
+            ..spot()
+        };
+        assert!((far.attenuation(Vec3::ZERO) - 1.0 / 9.0).abs() < 1e-6);
+        let tiny = PunctualLight {
+            range: Some(1e-3),
+            ..spot()
+        };
+        assert_eq!(tiny.attenuation(Vec3::ZERO), 0.0);
+    }
+
+    /// Against brute force: a light reaches a box when some point of the box (sampled on a
+    /// fine grid, plus the point nearest the light) is within its range.
+    #[test]
+    fn object_light_lists_are_the_lights_that_reach_the_box() {
+        let mut lights = Vec::new();
+        for k in 0..12 {
+            let f = k as f32;
+            lights.push(PunctualLight {
+                node: k,
+                position: Vec3::new(
+                    (f * 1.7).sin() * 6.0,
+                    1.0 + (f * 0.9).cos(),
+                    (f * 2.3).cos() * 6.0,
+                ),
+                intensity: 10.0 + f,
+                range: if k == 11 {
+                    None
+                } else {
+                    Some(1.0 + (k % 4) as f32)
+                },
+                ..spot()
+            });
+        }
+        for b in 0..300 {
+            let f = b as f32;
+            let c = Vec3::new(
+                (f * 0.31).sin() * 7.0,
+                (f * 0.17).cos(),
+                (f * 0.53).cos() * 7.0,
+            );
+            let h = Vec3::new(
+                0.2 + (f * 0.7).sin().abs(),
+                0.3,
+                0.2 + (f * 1.1).cos().abs(),
+            );
+            let (min, max) = (c - h, c + h);
+            let got = lights_touching(&lights, min, max);
+            let mut want: Vec<usize> = Vec::new();
+            for (i, l) in lights.iter().enumerate() {
+                let Some(r) = l.range else {
+                    want.push(i);
+                    continue;
+                };
+                let mut d = f32::INFINITY;
+                let n = 12;
+                for x in 0..=n {
+                    for y in 0..=n {
+                        for z in 0..=n {
+                            let t = Vec3::new(x as f32, y as f32, z as f32) / n as f32;
+                            d = d.min((min + (max - min) * t).distance(l.position));
+                        }
+                    }
+                }
+                // The nearest point by brute force over the box's faces is within a grid step
+                // of the exact one: decide only clear cases.
+                let step = (max - min).length() / n as f32;
+                if d < r - step {
+                    want.push(i);
+                } else if d < r + step {
+                    continue;
+                }
+            }
+            assert!(got.len() <= MAX_LIGHTS_PER_OBJECT);
+            if want.len() <= MAX_LIGHTS_PER_OBJECT {
+                for w in &want {
+                    assert!(
+                        got.contains(&(*w as u8)),
+                        "box {b}: light {w} reaches it: {got:?}"
+                    );
+                }
+            }
+            for g in &got {
+                let l = &lights[*g as usize];
+                let nearest = l.position.clamp(min, max);
+                assert!(l.range.is_none_or(|r| nearest.distance(l.position) < r));
+            }
+        }
+        assert!(lights_touching(&lights, Vec3::NAN, Vec3::ONE).is_empty());
+        // More than eight reach: the eight strongest at the centre, strongest first.
+        let crowd: Vec<PunctualLight> = (0..12)
+            .map(|k| PunctualLight {
+                // Equally far from the box's centre: the brightest win.
+                position: Vec3::new((k as f32).cos() * 2.0, 0.0, (k as f32).sin() * 2.0),
+                intensity: 1.0 + k as f32,
+                range: Some(100.0),
+                ..spot()
+            })
+            .collect();
+        assert_eq!(
+            lights_touching(&crowd, Vec3::splat(-0.5), Vec3::splat(0.5)),
+            vec![11, 10, 9, 8, 7, 6, 5, 4]
+        );
+    }
+
+    #[test]
+    fn shadow_settings_default_to_soft_and_mistakes_name_the_field() {
+        assert_eq!(
+            shadow_settings("\"lamp\" (#3)", None),
+            Ok(ShadowSettings::default())
+        );
+        let s = shadow_settings(
+            "n",
+            Some(&serde_json::json!({"shadows": "hard", "shadow_strength": 0.5, "depth_bias": 2, "normal_bias": 0, "near_plane": 0.05, "guid": "x"})),
+        )
+        .unwrap();
+        assert_eq!(
+            s,
+            ShadowSettings {
+                mode: ShadowMode::Hard,
+                strength: 0.5,
+                depth_bias: 2.0,
+                normal_bias: 0.0,
+                near_plane: 0.05
+            }
+        );
+        let e = |v: serde_json::Value| {
+            shadow_settings("\"lamp\" (#3)", Some(&v))
+                .unwrap_err()
+                .to_string()
+        };
+        assert_eq!(
+            e(serde_json::json!({"shadows": "blurry"})),
+            "node \"lamp\" (#3): extras.shadows: \"blurry\" is not one of \"none\", \"hard\", \"soft\""
+        );
+        assert_eq!(
+            e(serde_json::json!({"shadow_strength": 2})),
+            "node \"lamp\" (#3): extras.shadow_strength: 2 must be a number in [0, 1]"
+        );
+        assert_eq!(
+            e(serde_json::json!({"depth_bias": -1})),
+            "node \"lamp\" (#3): extras.depth_bias: -1 must be a number of texels in [0, 100]"
+        );
+        assert_eq!(
+            e(serde_json::json!({"normal_bias": "1"})),
+            "node \"lamp\" (#3): extras.normal_bias: \"1\" must be a number of texels in [0, 100]"
+        );
+        assert_eq!(
+            e(serde_json::json!({"near_plane": 0})),
+            "node \"lamp\" (#3): extras.near_plane: 0 must be a distance in metres above 0 (at most 10000)"
+        );
+    }
+
+    #[test]
+    fn lights_are_read_from_the_scene_with_their_settings() {
+        let doc = r#"{"asset":{"version":"2.0"},"extensionsUsed":["KHR_lights_punctual"],
+            "extensions":{"KHR_lights_punctual":{"lights":[
+                {"type":"directional","intensity":3},
+                {"type":"point","intensity":50,"color":[1,0.5,0.25],"range":8},
+                {"type":"spot","intensity":200,"spot":{"innerConeAngle":0.2,"outerConeAngle":0.5}}]}},
+            "scene":0,"scenes":[{"nodes":[0,1,2]}],
+            "nodes":[
+                {"name":"sun","extensions":{"KHR_lights_punctual":{"light":0}}},
+                {"name":"bulb","translation":[1,2,3],"extensions":{"KHR_lights_punctual":{"light":1}},"extras":{"shadows":"none"}},
+                {"name":"lamp","translation":[0,4,0],"rotation":[-0.70710678,0,0,0.70710678],"extensions":{"KHR_lights_punctual":{"light":2}}}]}"#;
+        let asset = engine_core::gltf::load_slice(doc.as_bytes(), None, "lights.gltf").unwrap();
+        let lights = lights_of(&asset, asset.main_scene().unwrap()).unwrap();
+        assert_eq!(lights.len(), 2, "the sun is not a punctual light");
+        let (bulb, lamp) = (&lights[0], &lights[1]);
+        assert_eq!((bulb.node, lamp.node), (1, 2));
+        assert!((bulb.position - Vec3::new(1.0, 2.0, 3.0)).length() < 1e-6);
+        assert_eq!(bulb.color, Vec3::new(1.0, 0.5, 0.25));
+        assert_eq!((bulb.range, bulb.cone), (Some(8.0), None));
+        assert_eq!(bulb.shadows.mode, ShadowMode::None);
+        assert_eq!(bulb.units(), 0);
+        // Rotated -90° about X, the lamp's -Z points down.
+        assert!(
+            (lamp.direction - Vec3::NEG_Y).length() < 1e-5,
+            "{}",
+            lamp.direction
+        );
+        assert_eq!(
+            lamp.cone,
+            Some(Cone {
+                inner: 0.2,
+                outer: 0.5
+            })
+        );
+        assert_eq!(lamp.shadows.mode, ShadowMode::Soft, "soft by default");
+        assert_eq!(lamp.units(), 1);
+        let point = PunctualLight {
+            shadows: ShadowSettings::default(),
+            ..bulb.clone()
+        };
+        assert_eq!(point.units(), 6);
+    }
+}

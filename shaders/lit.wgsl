@@ -3,8 +3,10 @@
 // keep the two identical.
 //
 // Keywords (engine-render/src/variant.rs): BASE_MAP NORMAL_MAP MASK_MAP EMISSION ALPHA_CLIP
-// VERTEX_COLOR UV1. Set 0 is per frame (frame constants, per-draw ring, materials); set 1 is
-// the material's textures (only the bindings its variant reads exist in the set).
+// VERTEX_COLOR UV1 ADDITIONAL_LIGHTS. Set 0 is per frame (frame constants, per-draw ring,
+// materials); set 1 is the material's textures (only the bindings its variant reads exist in
+// the set); set 2, with ADDITIONAL_LIGHTS only, the frame's point and spot lights, of which each
+// draw's record lists the (at most 8) that reach its object.
 
 #include "common/scene.wgsl"
 #include "common/lighting.wgsl"
@@ -20,6 +22,33 @@
 #if MASK_MAP
 @group(1) @binding(4) var mask_tex: texture_2d<f32>;
 @group(1) @binding(5) var mask_smp: sampler;
+#endif
+
+#if ADDITIONAL_LIGHTS
+// One point or spot light (engine-render/src/lighting/punctual.rs, `LightData`).
+struct LightData {
+    // xyz position, w 1 / range^2 (0: infinite range)
+    position: vec4<f32>,
+    // rgb colour x candela / pi
+    color: vec4<f32>,
+    // xyz where a spot shines, w the falloff's scale (0 for a point light)
+    direction: vec4<f32>,
+    // x the falloff's offset (1 for a point light: full strength everywhere)
+    spot: vec4<f32>,
+};
+@group(2) @binding(0) var<storage, read> lights: array<LightData>;
+
+// Design section 3: inverse square (distances below 1 cm count as 1 cm) x range fade x spot
+// falloff.
+fn light_attenuation(li: LightData, to_light: vec3<f32>) -> f32 {
+    let d2 = dot(to_light, to_light);
+    let x = d2 * li.position.w;
+    let fade = max(1.0 - x * x, 0.0);
+    var a = fade * fade / max(d2, 0.0001);
+    let l = to_light * inverseSqrt(max(d2, 1e-12));
+    let t = saturate(dot(-l, li.direction.xyz) * li.direction.w + li.spot.x);
+    return a * t * t;
+}
 #endif
 
 struct VsIn {
@@ -53,6 +82,10 @@ struct VsOut {
     @location(6) uv_mask: vec2<f32>,
 #if NORMAL_MAP
     @location(4) tangent: vec4<f32>,
+#endif
+#if ADDITIONAL_LIGHTS
+    // The draw's light list: 8 indices, 4 per word, and their count.
+    @location(7) @interpolate(flat) light_list: vec3<u32>,
 #endif
 #if VERTEX_COLOR
     @location(5) color: vec4<f32>,
@@ -88,6 +121,9 @@ fn vs_main(v: VsIn) -> VsOut {
 #endif
 #if VERTEX_COLOR
     out.color = v.color;
+#endif
+#if ADDITIONAL_LIGHTS
+    out.light_list = d.material.yzw;
 #endif
     return out;
 }
@@ -145,6 +181,22 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let l = frame.to_light.xyz;
     let incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
-    let colour = indirect(s, b) + direct + emission;
+    var colour = indirect(s, b) + direct + emission;
+#if ADDITIONAL_LIGHTS
+    for (var k = 0u; k < in.light_list.z; k++) {
+        let word = select(in.light_list.y, in.light_list.x, k < 4u);
+        let li = lights[(word >> ((k % 4u) * 8u)) & 0xffu];
+        let to = li.position.xyz - in.world_pos;
+        // The object's list is per object: a large one (a floor) lists lights that reach only
+        // part of it. Beyond the range (or behind the surface) the BRDF is not evaluated.
+        let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
+        let nl = dot(s.normal, lk);
+        if dot(to, to) * li.position.w >= 1.0 || nl <= 0.0 {
+            continue;
+        }
+        let radiance = li.color.rgb * light_attenuation(li, to);
+        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * radiance;
+    }
+#endif
     return vec4<f32>(colour, s.alpha);
 }

@@ -183,6 +183,59 @@ fn main() {
         println!("\nPeak process memory (VmHWM) after the reference scene: {mb:.0} MB");
     }
 
+    // Point lights on the reference scene (unshadowed; per-object light lists): the frame with
+    // none, 9 of 6 m range and 64 of 4 m range over the grid.
+    println!("\nPoint lights on the reference scene at 640x360 (median [min–max] of 9 frames after 2 warm-up frames):\n");
+    println!("| point lights | light-object pairs | GPU frame ms | wall ms | × no lights (GPU) |");
+    println!("|---:|---:|---:|---:|---:|");
+    let mut base = f64::NAN;
+    for (n, range) in [(0usize, 0.0f32), (9, 6.0), (64, 4.0)] {
+        let mut r =
+            Renderer::new(&ctx, &Pc, &asset, scene, RendererOptions::default()).expect("renderer");
+        let side = (n as f32).sqrt().ceil().max(1.0) as usize;
+        r.lights = (0..n)
+            .map(|k| engine_render::lighting::punctual::PunctualLight {
+                node: k,
+                position: Vec3::new(
+                    ((k % side) as f32 + 0.5) / side as f32 * 30.0 - 15.0,
+                    2.0,
+                    ((k / side) as f32 + 0.5) / side as f32 * 30.0 - 15.0,
+                ),
+                direction: Vec3::ZERO,
+                color: Vec3::new(1.0, 0.8, 0.6),
+                intensity: 8.0,
+                range: Some(range),
+                cone: None,
+                shadows: Default::default(),
+            })
+            .collect();
+        let mut refs = 0;
+        for _ in 0..2 {
+            refs = r
+                .render(&asset, scene, &camera, &settings)
+                .expect("frame")
+                .stats
+                .light_refs;
+        }
+        let (mut g, mut w) = (vec![], vec![]);
+        for _ in 0..9 {
+            let t = Instant::now();
+            let f = r.render(&asset, scene, &camera, &settings).expect("frame");
+            w.push(t.elapsed().as_secs_f64() * 1e3);
+            g.push(f.stats.gpu_frame_ms.unwrap_or(f64::NAN));
+        }
+        let gm = median(g.clone());
+        if n == 0 {
+            base = gm;
+        }
+        println!(
+            "| {n} | {refs} | {} | {} | {:.2} |",
+            spread(&g, 1),
+            spread(&w, 1),
+            gm / base
+        );
+    }
+
     println!("\n10,000 cubes at 320x180, CPU time to build the draw list, record and submit:\n");
     println!("| case | draws | CPU ms per frame | CPU µs per object | GPU frame ms |");
     println!("|---|---:|---:|---:|---:|");

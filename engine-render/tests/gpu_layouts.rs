@@ -13,7 +13,16 @@ use engine_render::post_fx::FinalPush;
 
 /// (span, [(member name, offset)]) of the WGSL struct `name` in `source` (after includes).
 fn reflect(file: &'static str, source: &str, name: &str) -> (u32, Vec<(String, u32)>) {
-    let text = preprocess(file, source, Keywords::NONE).unwrap();
+    reflect_with(file, source, name, Keywords::NONE)
+}
+
+fn reflect_with(
+    file: &'static str,
+    source: &str,
+    name: &str,
+    keywords: Keywords,
+) -> (u32, Vec<(String, u32)>) {
+    let text = preprocess(file, source, keywords).unwrap();
     let module = naga::front::wgsl::parse_str(&text).unwrap();
     let (_, ty) = module
         .types
@@ -149,4 +158,29 @@ fn the_check_catches_a_drifted_struct() {
     // vec2 aligns to 8: encode moves to offset 8 and the struct to 16 bytes.
     assert_eq!((span, members[1].1), (16, 8));
     assert_ne!(span as usize, size_of::<FinalPush>());
+}
+
+#[test]
+fn the_light_record_matches_the_wgsl_struct() {
+    use engine_render::lighting::punctual::LightData;
+    use engine_render::material::variant::Keyword;
+    let (span, members) = reflect_with(
+        "shaders/lit.wgsl",
+        engine_render::material::library::builtin::LIT.source,
+        "LightData",
+        Keywords::NONE.with(Keyword::AdditionalLights),
+    );
+    assert_eq!(span as usize, size_of::<LightData>());
+    let want = [
+        ("position", offset_of!(LightData, position)),
+        ("color", offset_of!(LightData, color)),
+        ("direction", offset_of!(LightData, direction)),
+        ("spot", offset_of!(LightData, spot)),
+    ];
+    assert_eq!(
+        members,
+        want.iter()
+            .map(|(n, o)| (n.to_string(), *o as u32))
+            .collect::<Vec<_>>()
+    );
 }

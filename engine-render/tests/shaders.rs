@@ -76,7 +76,7 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     let _ = std::fs::remove_dir_all(&dir);
     // Lit 2^7, Unlit 2^4, error, sky, final, gizmo, equirectangular sky; one configuration
     // (no global axes in the shipped shaders yet: pc and switch agree).
-    assert_eq!(count, 128 + 16 + 5);
+    assert_eq!(count, 256 + 16 + 5);
     assert_eq!(compiles, count);
 }
 

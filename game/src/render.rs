@@ -159,6 +159,8 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
             "width": w,
             "height": h,
             "draws": frame.stats.draws,
+            "lights": frame.stats.lights,
+            "light_refs": frame.stats.light_refs,
             "instances": frame.stats.instances,
             "triangles": frame.stats.triangles,
             "pipelines_created": frame.stats.pipelines,

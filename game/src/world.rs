@@ -15,6 +15,7 @@ use engine_core::scene::SceneAsset;
 use engine_core::streaming::{Event, Prepare, StageTimes, Streamer, Timing};
 use engine_physics::env::{BuildPreset, EnvironmentQueries, SceneGeometry, SceneSlot};
 use engine_physics::gravity::{level_from_scene, GravityField, GravityLevel};
+use engine_render::lighting::punctual::{lights_of, PunctualLight};
 use engine_render::profile::RenderConfig;
 use engine_render::{
     prepare_scene, MaterialRegistry, PreparedScene, Renderer, SceneId, WorldScene,
@@ -29,6 +30,8 @@ pub struct Payload {
     pub geometry: SceneGeometry,
     pub gravity: GravityLevel,
     pub volumes: Vec<StreamVolume>,
+    /// Its point and spot lights (world space), their shadow settings validated.
+    pub lights: Vec<PunctualLight>,
 }
 
 pub struct ActiveScene {
@@ -39,6 +42,7 @@ pub struct ActiveScene {
     pub env: SceneSlot,
     pub gravity: GravityLevel,
     pub volumes: Vec<StreamVolume>,
+    pub lights: Vec<PunctualLight>,
     pub times: StageTimes,
     pub bvh_ms: f64,
     pub render_prep_ms: f64,
@@ -70,6 +74,7 @@ impl World {
             let file = asset.source.clone();
             let volumes = stream_volumes(&file, scene).map_err(|e| e.to_string())?;
             let gravity = level_from_scene(scene).map_err(|e| e.to_string())?;
+            let lights = lights_of(asset, scene).map_err(|e| e.to_string())?;
             let t = std::time::Instant::now();
             let geometry = SceneGeometry::from_scene(asset, scene, BuildPreset::default());
             let bvh_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -88,6 +93,7 @@ impl World {
                 geometry,
                 gravity,
                 volumes,
+                lights,
             })
         });
         let start: Vec<String> = manifest
@@ -166,6 +172,7 @@ impl World {
                 render,
                 gravity: p.gravity,
                 volumes: p.volumes,
+                lights: p.lights,
                 times: loaded.times,
                 bvh_ms: p.bvh_ms,
                 render_prep_ms: p.render_prep_ms,
@@ -186,6 +193,10 @@ impl World {
         }
         if changed {
             self.rebuild()?;
+            // The renderer draws the point and spot lights of every active scene.
+            if let Some(r) = renderer {
+                r.lights = self.active.iter().flat_map(|a| a.lights.clone()).collect();
+            }
         }
         Ok(events)
     }

@@ -12,8 +12,14 @@ use super::scene_gpu::PrimGpu;
 pub(crate) use super::view::DrawData;
 use super::view::FrameStats;
 use crate::camera::{transform_box, CameraSetup, Frustum};
+use crate::lighting::punctual::{lights_touching, PunctualLight, MAX_LIGHTS_PER_OBJECT};
 use crate::material::gpu::MaterialGpu;
-use crate::material::{Cull, Keywords, KindId, MaterialRegistry, PassTag, PipelineState, Queue};
+use crate::material::{
+    Cull, Keyword, Keywords, KindId, MaterialRegistry, PassTag, PipelineState, Queue,
+};
+
+// A record packs a light list in two 32-bit words.
+const _: () = assert!(MAX_LIGHTS_PER_OBJECT == 8);
 
 /// What selects a scene pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -55,6 +61,9 @@ pub(crate) struct Item {
     pub depth: f32,
     pub world: Mat4,
     pub normal: Mat3,
+    /// The point and spot lights reaching it (indices into the frame's lights), `lights[..n]`.
+    pub lights: [u8; MAX_LIGHTS_PER_OBJECT],
+    pub light_count: u8,
 }
 
 /// Appends the visible primitives of `scene` (the renderer's scene slot `slot`) seen by
@@ -70,6 +79,7 @@ pub(crate) fn collect(
     materials: &[MaterialGpu],
     kinds: &MaterialRegistry,
     development: bool,
+    lights: &[PunctualLight],
     stats: &mut FrameStats,
 ) {
     let frustum = Frustum::from_clip(camera.proj * camera.view);
@@ -106,9 +116,27 @@ pub(crate) fn collect(
             }
             let default_material = engine_core::scene::Material::default();
             let m = asset.materials.get(material).unwrap_or(&default_material);
-            let Some(key) = pipeline_key(kinds, mg, gpu.keywords, m) else {
+            let Some(mut key) = pipeline_key(kinds, mg, gpu.keywords, m) else {
                 continue;
             };
+            // The point and spot lights that reach it, for shaders that draw them: a variant
+            // with them, and their list in its record.
+            let mut list = [0u8; MAX_LIGHTS_PER_OBJECT];
+            let mut light_count = 0u8;
+            let lit = kinds
+                .get(mg.kind)
+                .shader()
+                .keywords
+                .has(Keyword::AdditionalLights);
+            if lit && !lights.is_empty() {
+                let touching = lights_touching(lights, lo, hi);
+                if !touching.is_empty() {
+                    list[..touching.len()].copy_from_slice(&touching);
+                    light_count = touching.len() as u8;
+                    key.keywords = key.keywords.with(Keyword::AdditionalLights);
+                    stats.light_refs += touching.len() as u32;
+                }
+            }
             let cull = match key.state.cull {
                 Cull::Material if mg.double_sided => vk::CullModeFlags::NONE,
                 Cull::Material | Cull::Back => vk::CullModeFlags::BACK,
@@ -127,6 +155,8 @@ pub(crate) fn collect(
                 depth: -(camera.view * centre.extend(1.0)).z,
                 world: node.world,
                 normal,
+                lights: list,
+                light_count,
             });
             stats.triangles += gpu.index_count as u64 / 3;
         }
@@ -156,6 +186,8 @@ pub(crate) struct Batch {
     pub pipeline: vk::Pipeline,
     pub layout: vk::PipelineLayout,
     pub material_set: Option<vk::DescriptorSet>,
+    /// Set 2 (the frame's lights) for variants lit by them.
+    pub lights_set: Option<vk::DescriptorSet>,
     pub cull: vk::CullModeFlags,
     pub front: vk::FrontFace,
     pub prim: (usize, usize),
@@ -175,6 +207,7 @@ pub(crate) struct Resolved {
     pub pipeline: vk::Pipeline,
     pub layout: vk::PipelineLayout,
     pub material_set: Option<vk::DescriptorSet>,
+    pub lights_set: Option<vk::DescriptorSet>,
     pub gpu_material: u32,
 }
 
@@ -207,7 +240,22 @@ pub(crate) fn batch(
             n0: n.x_axis.extend(0.0).to_array(),
             n1: n.y_axis.extend(0.0).to_array(),
             n2: n.z_axis.extend(0.0).to_array(),
-            material: [r.gpu_material, 0, 0, 0],
+            material: [
+                r.gpu_material,
+                u32::from_le_bytes([
+                    item.lights[0],
+                    item.lights[1],
+                    item.lights[2],
+                    item.lights[3],
+                ]),
+                u32::from_le_bytes([
+                    item.lights[4],
+                    item.lights[5],
+                    item.lights[6],
+                    item.lights[7],
+                ]),
+                item.light_count as u32,
+            ],
         });
         let front = if item.mirrored {
             vk::FrontFace::CLOCKWISE
@@ -224,6 +272,7 @@ pub(crate) fn batch(
                     && b.pipeline == r.pipeline
                     && b.prim == item.prim
                     && b.material_set == r.material_set
+                    && b.lights_set == r.lights_set
                     && b.layout == r.layout
                     && b.cull == item.cull
                     && b.front == front
@@ -239,6 +288,7 @@ pub(crate) fn batch(
                     pipeline: r.pipeline,
                     layout: r.layout,
                     material_set: r.material_set,
+                    lights_set: r.lights_set,
                     cull: item.cull,
                     front,
                     prim: item.prim,

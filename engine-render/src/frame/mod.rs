@@ -4,6 +4,7 @@
 //! output and statistics types.
 
 pub(crate) mod draw_list;
+pub(crate) mod lights_gpu;
 pub(crate) mod passes;
 pub mod prepared;
 pub mod renderer;

@@ -19,6 +19,7 @@ use engine_core::math::Vec3;
 use engine_core::scene::{Material, Scene, SceneAsset};
 
 use super::draw_list::{self, Item, PipelineKey, Resolved};
+use super::lights_gpu::LightsGpu;
 use super::passes::{self, gizmos::GizmoDraw, sky::SkyDraw, SceneSet};
 use super::prepared::{prepare_scene, PreparedScene};
 use super::scene_gpu::SceneGpu;
@@ -28,11 +29,12 @@ use super::view::{
 };
 use crate::camera::CameraSetup;
 use crate::graph::{self, pool::Pool, FrameGraph, ImageDesc, Prior, Use};
+use crate::lighting::punctual::{PunctualLight, MAX_LIGHTS};
 use crate::lighting::Lighting;
 use crate::material::gpu::{texture_mask, Layouts, MaterialEditError, Materials};
 use crate::material::library::{builtin, ShaderDesc, ShaderLibrary};
 use crate::material::vertex::VertexLayout;
-use crate::material::{Blend, Keywords, MaterialRegistry, Queue, VertexInputs};
+use crate::material::{Blend, Keyword, Keywords, MaterialRegistry, Queue, VertexInputs};
 use crate::post_fx::{FullscreenKey, GpuCache, PostStack, ViewInfo};
 use crate::profile::{Profile, RenderConfig};
 use crate::vk::background::{PipelineDone, PipelineQueue, PipelineRequest};
@@ -162,6 +164,12 @@ pub struct Renderer<'a> {
     post_fx: PostStack,
     /// The scene's light; edit freely between frames.
     pub lighting: Lighting,
+    /// The frame's point and spot lights, world space (the scene's, for a renderer made with
+    /// `new`); edit freely between frames. Objects they reach draw with a variant that adds
+    /// them; at most `MAX_LIGHTS` are drawn.
+    pub lights: Vec<PunctualLight>,
+    /// Their GPU side, made at the first frame that draws an object they reach.
+    lights_gpu: Option<LightsGpu>,
     /// Lines for the gizmo hooks; edit freely between frames.
     pub gizmos: super::view::Gizmos,
 }
@@ -179,6 +187,7 @@ impl<'a> Renderer<'a> {
         let mut r = Renderer::empty(ctx, profile, options)?;
         r.add_scene(asset, scene)?;
         r.lighting = Lighting::from_scene(asset, scene);
+        r.lights = crate::lighting::punctual::lights_of(asset, scene)?;
         Ok(r)
     }
 
@@ -242,6 +251,8 @@ impl<'a> Renderer<'a> {
                 )),
             },
             gizmos: Default::default(),
+            lights: Vec::new(),
+            lights_gpu: None,
         })
     }
 
@@ -295,7 +306,20 @@ impl<'a> Renderer<'a> {
         self.slots.write_set0(&self.t, &set0, materials.buffer);
         let mut awaiting = Vec::new();
         if streamed {
-            for (key, queue) in p.pipeline_keys {
+            // With point or spot lights in the world, each lit kind's variant with them too
+            // (which objects they reach is known only per frame).
+            let mut keys = p.pipeline_keys.clone();
+            if !self.lights.is_empty() {
+                for &(key, queue) in &p.pipeline_keys {
+                    let shader = self.kinds.get(key.kind).shader();
+                    if shader.keywords.has(Keyword::AdditionalLights) {
+                        let mut lit = key;
+                        lit.keywords = lit.keywords.with(Keyword::AdditionalLights);
+                        keys.push((lit, queue));
+                    }
+                }
+            }
+            for (key, queue) in keys {
                 if queue == Queue::Unsupported && !self.development {
                     continue;
                 }
@@ -558,7 +582,7 @@ impl<'a> Renderer<'a> {
         let inputs = kind.vertex_inputs();
         let k = key.keywords.masked(shader.keywords);
         let layout = VertexLayout::of(k);
-        let (_, pipeline_layout) = self.layouts.layout_for(&mut self.t, texture_mask(k))?;
+        let pipeline_layout = self.layouts.pipeline_layout(&mut self.t, k)?;
         let mut attributes = layout.attributes();
         if inputs == VertexInputs::PositionOnly {
             attributes.truncate(1);
@@ -1030,9 +1054,29 @@ impl<'a> Renderer<'a> {
                 &s.materials.list,
                 &self.kinds,
                 self.development,
+                &self.lights,
                 &mut stats,
             );
         }
+        stats.lights = self.lights.len() as u32;
+        // The frame's point and spot lights, for the objects they reach (made at the first
+        // frame that has such an object).
+        let lights_set = if items.iter().any(|i| i.light_count > 0) {
+            if self.lights_gpu.is_none() {
+                let layout = self.layouts.lights_set(&mut self.t)?;
+                self.lights_gpu = Some(LightsGpu::new(&mut self.t, layout)?);
+            }
+            let data: Vec<_> = self
+                .lights
+                .iter()
+                .take(MAX_LIGHTS)
+                .map(|l| l.gpu())
+                .collect();
+            let gpu = self.lights_gpu.as_mut().expect("made above");
+            Some(gpu.write(&mut self.t, slot, &data)?)
+        } else {
+            None
+        };
         // Equal objects of different scenes: draw them from one owner's data, so they merge.
         for item in items.iter_mut() {
             let aliased = self.scenes[item.scene as usize]
@@ -1083,12 +1127,14 @@ impl<'a> Renderer<'a> {
                 |item: &Item| {
                     let s = scene_of(item);
                     let shader = kinds.get(item.key.kind).shader();
-                    let mask = texture_mask(item.key.keywords.masked(shader.keywords));
+                    let k = item.key.keywords.masked(shader.keywords);
+                    let mask = texture_mask(k);
                     Resolved {
                         set0: s.set0[slot],
                         pipeline: pipelines.scene[&item.key],
-                        layout: layouts.by_mask[&mask].1,
+                        layout: layouts.made_layout(k),
                         material_set: s.materials.sets.get(&(item.material, mask)).copied(),
+                        lights_set: lights_set.filter(|_| item.light_count > 0),
                         gpu_material: s.materials.list[item.material].slot.unwrap_or(0),
                     }
                 },

@@ -56,6 +56,10 @@ pub struct FrameStats {
     pub uploaded_bytes: u64,
     /// Scenes drawn (those of the frame's world whose uploads are done).
     pub scenes_drawn: u32,
+    /// Point and spot lights the frame was given (`Renderer::lights`).
+    pub lights: u32,
+    /// Light-object pairs drawn: the sum over drawn objects of the lights reaching them.
+    pub light_refs: u32,
     pub memory: MemoryReport,
 }
 
@@ -156,7 +160,8 @@ pub struct DrawData {
     pub n0: [f32; 4],
     pub n1: [f32; 4],
     pub n2: [f32; 4],
-    /// x: the material's index in the material buffer.
+    /// x: the material's index in the material buffer; y, z: the indices of the point and spot
+    /// lights reaching the object, four bytes each; w: how many.
     pub material: [u32; 4],
 }
 

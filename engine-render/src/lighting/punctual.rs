@@ -145,6 +145,10 @@ impl PunctualLight {
     }
 }
 
+/// The most point and spot lights a frame draws (a draw's list holds 8-bit indices); lights
+/// beyond are not drawn.
+pub const MAX_LIGHTS: usize = 256;
+
 /// The most point and spot lights one object is lit by (per-object light lists, the source's
 /// way; the per-draw record has room for this many indices).
 pub const MAX_LIGHTS_PER_OBJECT: usize = 8;
@@ -160,6 +164,7 @@ pub fn lights_touching(lights: &[PunctualLight], min: Vec3, max: Vec3) -> Vec<u8
     let centre = (min + max) * 0.5;
     let mut hits: Vec<(f32, usize)> = lights
         .iter()
+        .take(MAX_LIGHTS)
         .enumerate()
         .filter(|(_, l)| {
             let nearest = l.position.clamp(min, max);
@@ -179,6 +184,40 @@ pub fn lights_touching(lights: &[PunctualLight], min: Vec3, max: Vec3) -> Vec<u8
     hits.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
     hits.truncate(MAX_LIGHTS_PER_OBJECT.min(u8::MAX as usize));
     hits.into_iter().map(|(_, i)| i as u8).collect()
+}
+
+/// One light as the Lit shader reads it (`LightData` in shaders/lit.wgsl; checked against
+/// naga's reflection by tests/gpu_layouts.rs).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct LightData {
+    /// xyz position, w 1 / range² (0: infinite range).
+    pub position: [f32; 4],
+    /// rgb colour × candela / π.
+    pub color: [f32; 4],
+    /// xyz where a spot shines, w the falloff's scale (0 for a point light).
+    pub direction: [f32; 4],
+    /// x the falloff's offset (1 for a point light: full strength everywhere).
+    pub spot: [f32; 4],
+}
+
+impl PunctualLight {
+    /// What the shader reads, with the per-light precomputation done.
+    pub fn gpu(&self) -> LightData {
+        let i = if self.intensity.is_finite() {
+            self.intensity.max(0.0)
+        } else {
+            0.0
+        };
+        let c = self.color.max(Vec3::ZERO) * (i / std::f32::consts::PI);
+        let (scale, offset) = self.cone.map_or((0.0, 1.0), |c| c.scale_offset());
+        LightData {
+            position: self.position.extend(self.inv_range2()).to_array(),
+            color: c.extend(0.0).to_array(),
+            direction: self.direction.extend(scale).to_array(),
+            spot: [offset, 0.0, 0.0, 0.0],
+        }
+    }
 }
 
 /// `1 / max(d², MIN_DISTANCE²) × max(0, 1 − (d² × inv_r2)²)²`.

@@ -155,6 +155,14 @@ pub(crate) struct Layouts {
     /// Pipeline layouts by texture mask: set 0 is the frame set; set 1, when the mask is
     /// non-zero, holds exactly those textures.
     pub by_mask: HashMap<u8, (Option<vk::DescriptorSetLayout>, vk::PipelineLayout)>,
+    /// Set 2 of the variants lit by point and spot lights (the frame's lights), made when the
+    /// first such variant is.
+    pub lights_set: Option<vk::DescriptorSetLayout>,
+    /// The pipeline layouts of those variants by texture mask: sets 0, 1 (the mask's textures,
+    /// or an empty set for mask 0) and 2.
+    pub with_lights: HashMap<u8, vk::PipelineLayout>,
+    /// The empty set 1 of lit variants without textures.
+    empty_set: Option<vk::DescriptorSetLayout>,
 }
 
 impl Layouts {
@@ -178,7 +186,69 @@ impl Layouts {
         Ok(Layouts {
             frame_set,
             by_mask: HashMap::from([(0u8, (None, frame_layout))]),
+            lights_set: None,
+            with_lights: HashMap::new(),
+            empty_set: None,
         })
+    }
+
+    /// The set layout of the frame's lights (set 2), made on first use.
+    pub fn lights_set(&mut self, t: &mut Tracker<'_>) -> Result<vk::DescriptorSetLayout, GpuError> {
+        if let Some(l) = self.lights_set {
+            return Ok(l);
+        }
+        let binding = [vk::DescriptorSetLayoutBinding::default()
+            .binding(0)
+            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_count(1)
+            .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+        let l = t.set_layout(&binding)?;
+        self.lights_set = Some(l);
+        Ok(l)
+    }
+
+    /// The pipeline layout of a variant with `keywords`: with the frame's lights as set 2 when
+    /// it has `AdditionalLights`.
+    pub fn pipeline_layout(
+        &mut self,
+        t: &mut Tracker<'_>,
+        keywords: Keywords,
+    ) -> Result<vk::PipelineLayout, GpuError> {
+        let mask = texture_mask(keywords);
+        let (textures, plain) = self.layout_for(t, mask)?;
+        if !keywords.has(Keyword::AdditionalLights) {
+            return Ok(plain);
+        }
+        if let Some(l) = self.with_lights.get(&mask) {
+            return Ok(*l);
+        }
+        let lights = self.lights_set(t)?;
+        let set1 = match textures {
+            Some(s) => s,
+            None => match self.empty_set {
+                Some(e) => e,
+                None => {
+                    let e = t.set_layout(&[])?;
+                    self.empty_set = Some(e);
+                    e
+                }
+            },
+        };
+        let set_layouts = [self.frame_set, set1, lights];
+        let layout =
+            t.layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts))?;
+        self.with_lights.insert(mask, layout);
+        Ok(layout)
+    }
+
+    /// The pipeline layout made for `keywords` by [`Self::pipeline_layout`].
+    pub fn made_layout(&self, keywords: Keywords) -> vk::PipelineLayout {
+        let mask = texture_mask(keywords);
+        if keywords.has(Keyword::AdditionalLights) {
+            self.with_lights[&mask]
+        } else {
+            self.by_mask[&mask].1
+        }
     }
 
     /// The pipeline layout (and set-1 layout) of a texture mask, made on first use.

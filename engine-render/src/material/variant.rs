@@ -35,10 +35,13 @@ pub enum Keyword {
     VertexColor = 5,
     /// Some texture reads TEXCOORD_1 (the vertex layout then carries the second UV set).
     Uv1 = 6,
+    /// Point or spot lights reach the object (set per draw from its light list, not from the
+    /// material; the pipeline then binds the frame's lights as set 2).
+    AdditionalLights = 7,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 7] = [
+    pub const ALL: [Keyword; 8] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -46,6 +49,7 @@ impl Keyword {
         Keyword::AlphaClip,
         Keyword::VertexColor,
         Keyword::Uv1,
+        Keyword::AdditionalLights,
     ];
 
     /// The name used in `#if` lines.
@@ -58,6 +62,7 @@ impl Keyword {
             Keyword::AlphaClip => "ALPHA_CLIP",
             Keyword::VertexColor => "VERTEX_COLOR",
             Keyword::Uv1 => "UV1",
+            Keyword::AdditionalLights => "ADDITIONAL_LIGHTS",
         }
     }
 

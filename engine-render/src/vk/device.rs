@@ -27,6 +27,8 @@ pub enum GpuError {
     Graph(#[from] crate::graph::GraphError),
     #[error("post effects: {0}")]
     PostFx(String),
+    #[error(transparent)]
+    Light(#[from] crate::lighting::punctual::LightError),
 }
 
 pub(crate) fn vk_err(call: &'static str) -> impl Fn(vk::Result) -> GpuError {

@@ -50,14 +50,16 @@ pub(crate) fn draw_batches(rec: &mut Recorder<'_>, batches: &[Batch], scene: Sce
     let mut set0 = None;
     let mut pipeline = vk::Pipeline::null();
     let mut set = None;
+    let mut lights = None;
     let mut geometry = None;
     let mut state = None;
     for b in batches {
         if set0 != Some(b.set0) {
             rec.bind_sets(scene.layout, 0, &[b.set0]);
             set0 = Some(b.set0);
-            // Binding set 0 disturbs set 1.
+            // Binding set 0 disturbs sets 1 and 2.
             set = None;
+            lights = None;
         }
         if pipeline != b.pipeline {
             rec.bind_pipeline(b.pipeline);
@@ -67,6 +69,14 @@ pub(crate) fn draw_batches(rec: &mut Recorder<'_>, batches: &[Batch], scene: Sce
             if set != Some(s) {
                 rec.bind_sets(b.layout, 1, &[s]);
                 set = Some(s);
+                // (Set 2 is bound with the layout that follows.)
+                lights = None;
+            }
+        }
+        if let Some(l) = b.lights_set {
+            if lights != Some((l, b.layout)) {
+                rec.bind_sets(b.layout, 2, &[l]);
+                lights = Some((l, b.layout));
             }
         }
         if geometry != Some(b.vertices) {

@@ -1,0 +1,234 @@
+//! Point and spot lights on lavapipe with validation: a ground plane lit by one point and one
+//! spot light (no sun, no ambient) against the CPU BRDF with design §3's attenuation written
+//! here again in f64; objects pay only for the lights that reach them; a scene without point or
+//! spot lights compiles no lit variant and allocates no light buffer.
+
+use engine_core::math::{Mat4, Vec3, Vec4};
+use engine_core::procedural::{cuboid, ground, SceneBuilder};
+use engine_core::scene::Material;
+use engine_render::brdf::{direct_brdf, AmbientSh, Brdf, Surface};
+use engine_render::camera::CameraSetup;
+use engine_render::lighting::punctual::{Cone, PunctualLight, ShadowSettings};
+use engine_render::material::variant::Keyword;
+use engine_render::profile::Pc;
+use engine_render::vk::{ContextOptions, GpuContext};
+use engine_render::{FrameSettings, Renderer};
+
+fn context() -> GpuContext {
+    GpuContext::new(&ContextOptions {
+        validation: true,
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+fn point(position: Vec3, intensity: f32, range: f32) -> PunctualLight {
+    PunctualLight {
+        node: 0,
+        position,
+        direction: Vec3::ZERO,
+        color: Vec3::new(1.0, 0.9, 0.8),
+        intensity,
+        range: Some(range),
+        cone: None,
+        shadows: ShadowSettings::default(),
+    }
+}
+
+/// Design §3 in f64: inverse square (1 cm minimum) × range fade × spot falloff.
+fn attenuation(l: &PunctualLight, p: Vec3) -> f64 {
+    let to = (p - l.position).as_dvec3();
+    let d2 = to.length_squared();
+    let mut a = 1.0 / d2.max(1e-4);
+    if let Some(r) = l.range {
+        let x = d2 / (r as f64).powi(2);
+        a *= (1.0 - x * x).max(0.0).powi(2);
+    }
+    if let Some(c) = l.cone {
+        let cos = to.normalize().dot(l.direction.as_dvec3());
+        let (ci, co) = ((c.inner as f64).cos(), (c.outer as f64).cos());
+        a *= ((cos - co) / (ci - co)).clamp(0.0, 1.0).powi(2);
+    }
+    a
+}
+
+#[test]
+fn a_plane_under_a_point_and_a_spot_light_matches_the_cpu_reference() {
+    let mut b = SceneBuilder::new("plane");
+    let mat = Material {
+        base_color: Vec4::new(0.7, 0.7, 0.7, 1.0),
+        metallic: 0.0,
+        roughness: 0.6,
+        ..Default::default()
+    };
+    let m = b.material(mat.clone());
+    let g = b.mesh(ground(8.0), Some(m));
+    b.node(Some(g), Mat4::IDENTITY);
+    let asset = b.build();
+    let scene = asset.main_scene().unwrap();
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
+    r.lighting.sun = None;
+    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+    let spot = PunctualLight {
+        position: Vec3::new(-1.5, 2.0, 0.5),
+        direction: Vec3::NEG_Y,
+        intensity: 40.0,
+        range: Some(5.0),
+        cone: Some(Cone {
+            inner: 0.3,
+            outer: 0.6,
+        }),
+        color: Vec3::new(0.6, 0.8, 1.0),
+        ..point(Vec3::ZERO, 0.0, 1.0)
+    };
+    r.lights = vec![point(Vec3::new(1.0, 1.5, 0.0), 20.0, 6.0), spot];
+    let (w, h) = (96, 96);
+    let eye = Vec3::new(0.0, 6.0, 0.01);
+    let camera = CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::NEG_Z),
+        proj: CameraSetup::vulkan_perspective(1.2, 1.0, 0.1, 50.0),
+        position: eye,
+    };
+    let settings = FrameSettings {
+        width: w,
+        height: h,
+        background: [0.0; 3],
+        ..Default::default()
+    };
+    let f = r.render(&asset, scene, &camera, &settings).unwrap();
+    assert_eq!((f.stats.lights, f.stats.light_refs), (2, 2));
+    let inv = (camera.proj * camera.view).inverse();
+    let (mut worst, mut compared, mut lit_by_spot) = (0.0f64, 0, 0);
+    for y in 0..h {
+        for x in 0..w {
+            let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
+            let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
+            let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
+            let bq = inv * Vec4::new(nx, ny, 1.0, 1.0);
+            let (o, e) = (a.truncate() / a.w, bq.truncate() / bq.w);
+            let d = (e - o).normalize();
+            let t = -o.y / d.y;
+            let p = o + d * t;
+            if p.x.abs() > 3.9 || p.z.abs() > 3.9 {
+                continue;
+            }
+            let s = Surface {
+                normal: Vec3::Y,
+                view: -d,
+                color: mat.base_color.truncate(),
+                metallic: 0.0,
+                smoothness: 0.4,
+                occlusion: 1.0,
+                fresnel_strength: 1.0,
+            };
+            let brdf = Brdf::new(&s);
+            let mut want = Vec3::ZERO;
+            for l in &r.lights {
+                let to = (l.position - p).normalize();
+                let radiance =
+                    l.color * l.intensity / std::f32::consts::PI * attenuation(l, p) as f32;
+                want += direct_brdf(&s, &brdf, to) * to.y.max(0.0) * radiance;
+            }
+            if attenuation(&r.lights[1], p) > 0.0 {
+                lit_by_spot += 1;
+            }
+            let px = f.hdr.texel(x, y);
+            for c in 0..3 {
+                let err = ((px[c] - want[c]).abs() / want[c].max(0.05)) as f64;
+                worst = worst.max(err);
+            }
+            compared += 1;
+        }
+    }
+    assert!(
+        compared > 5000 && lit_by_spot > 200,
+        "{compared} {lit_by_spot}"
+    );
+    // Half floats and the tessellation-free plane: measured below 0.5%; a wrong term (no 1/π,
+    // the fade not squared, the spot falloff linear) is tens of percent.
+    assert!(worst < 0.02, "max relative error {worst}");
+    println!("point + spot plane: {compared} pixels, max relative error {worst:.4}");
+    drop(r);
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}
+
+#[test]
+fn objects_pay_only_for_lights_that_reach_them_and_unlit_scenes_pay_nothing() {
+    let mut b = SceneBuilder::new("row");
+    let m = b.material(Material::default());
+    let c = b.mesh(cuboid(Vec3::splat(0.4)), Some(m));
+    for i in 0..5 {
+        b.node(
+            Some(c),
+            Mat4::from_translation(Vec3::new(i as f32 * 3.0 - 6.0, 0.4, 0.0)),
+        );
+    }
+    let asset = b.build();
+    let scene = asset.main_scene().unwrap();
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    let eye = Vec3::new(0.0, 5.0, 12.0);
+    let camera = CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
+        proj: CameraSetup::vulkan_perspective(0.9, 1.0, 0.1, 50.0),
+        position: eye,
+    };
+    let settings = FrameSettings {
+        width: 96,
+        height: 96,
+        ..Default::default()
+    };
+    // No point or spot light: no lit variant, no light buffer.
+    let mut plain = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
+    let f = plain.render(&asset, scene, &camera, &settings).unwrap();
+    assert_eq!((f.stats.lights, f.stats.light_refs), (0, 0));
+    assert!(plain
+        .variants()
+        .iter()
+        .all(|(_, k)| !k.has(Keyword::AdditionalLights)));
+    // A light reaching two of the five boxes (range 2 m around x = -4.5), one reaching none.
+    let mut lit = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
+    lit.lights = vec![
+        point(Vec3::new(-4.5, 1.0, 0.5), 40.0, 2.0),
+        point(Vec3::new(0.0, 1.0, 30.0), 40.0, 2.0),
+    ];
+    let g = lit.render(&asset, scene, &camera, &settings).unwrap();
+    assert_eq!((g.stats.lights, g.stats.light_refs), (2, 2));
+    assert!(lit
+        .variants()
+        .iter()
+        .any(|(_, k)| k.has(Keyword::AdditionalLights)));
+    assert!(
+        g.stats.memory.buffers > f.stats.memory.buffers,
+        "the light buffers exist"
+    );
+    // The boxes no light reaches draw exactly as without lights: every pixel that changed lies
+    // left of the world's x = -1.5 (the two lit boxes are at x = -6 and -3), and is brighter.
+    let edge = camera.proj * camera.view * Vec4::new(-1.5, 0.4, 0.0, 1.0);
+    let edge_px = ((edge.x / edge.w) * 0.5 + 0.5) * 96.0;
+    let mut changed = 0;
+    for (k, (a, b)) in f
+        .ldr
+        .pixels
+        .chunks(4)
+        .zip(g.ldr.pixels.chunks(4))
+        .enumerate()
+    {
+        if a != b {
+            changed += 1;
+            let x = (k % 96) as f32;
+            assert!(x < edge_px, "pixel {k} changed right of the lit boxes");
+            assert!(
+                b.iter().zip(a).take(3).all(|(q, p)| q >= p),
+                "pixel {k} got darker"
+            );
+        }
+    }
+    assert!(changed > 50, "{changed} pixels lit");
+    drop((plain, lit));
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}

@@ -5,8 +5,8 @@
 // Keywords (engine-render/src/variant.rs): BASE_MAP NORMAL_MAP MASK_MAP EMISSION ALPHA_CLIP
 // VERTEX_COLOR UV1 ADDITIONAL_LIGHTS. Set 0 is per frame (frame constants, per-draw ring,
 // materials); set 1 is the material's textures (only the bindings its variant reads exist in
-// the set); set 2, with ADDITIONAL_LIGHTS only, the frame's point and spot lights, of which each
-// draw's record lists the (at most 8) that reach its object.
+// the set); set 2, with ADDITIONAL_LIGHTS only (objects some point or spot light reaches), the
+// frame's point and spot lights and the screen tiles listing which can reach each tile's pixels.
 
 #include "common/scene.wgsl"
 #include "common/lighting.wgsl"
@@ -37,6 +37,17 @@ struct LightData {
     spot: vec4<f32>,
 };
 @group(2) @binding(0) var<storage, read> lights: array<LightData>;
+// The screen in tiles, each listing the lights that can reach its pixels
+// (engine-render/src/lighting/tiles.rs): tiles across, tile edge in pixels, words per tile, then
+// per tile the count and the 8-bit indices four to a word.
+struct LightTiles {
+    tiles_x: u32,
+    tile_pixels: u32,
+    words: u32,
+    pad: u32,
+    data: array<u32>,
+};
+@group(2) @binding(1) var<storage, read> tiles: LightTiles;
 
 // Design section 3: inverse square (distances below 1 cm count as 1 cm) x range fade x spot
 // falloff.
@@ -83,10 +94,6 @@ struct VsOut {
 #if NORMAL_MAP
     @location(4) tangent: vec4<f32>,
 #endif
-#if ADDITIONAL_LIGHTS
-    // The draw's light list: 8 indices, 4 per word, and their count.
-    @location(7) @interpolate(flat) light_list: vec3<u32>,
-#endif
 #if VERTEX_COLOR
     @location(5) color: vec4<f32>,
 #endif
@@ -121,9 +128,6 @@ fn vs_main(v: VsIn) -> VsOut {
 #endif
 #if VERTEX_COLOR
     out.color = v.color;
-#endif
-#if ADDITIONAL_LIGHTS
-    out.light_list = d.material.yzw;
 #endif
     return out;
 }
@@ -183,12 +187,15 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
     var colour = indirect(s, b) + direct + emission;
 #if ADDITIONAL_LIGHTS
-    for (var k = 0u; k < in.light_list.z; k++) {
-        let word = select(in.light_list.y, in.light_list.x, k < 4u);
+    let tile = vec2<u32>(in.clip.xy) / tiles.tile_pixels;
+    let at = (tile.y * tiles.tiles_x + tile.x) * tiles.words;
+    let count = tiles.data[at];
+    for (var k = 0u; k < count; k++) {
+        let word = tiles.data[at + 1u + k / 4u];
         let li = lights[(word >> ((k % 4u) * 8u)) & 0xffu];
         let to = li.position.xyz - in.world_pos;
-        // The object's list is per object: a large one (a floor) lists lights that reach only
-        // part of it. Beyond the range (or behind the surface) the BRDF is not evaluated.
+        // The tile's list is conservative (a light's box on screen): beyond the range (or behind
+        // the surface) the BRDF is not evaluated.
         let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
         let nl = dot(s.normal, lk);
         if dot(to, to) * li.position.w >= 1.0 || nl <= 0.0 {

@@ -1,6 +1,6 @@
-//! Point and spot lights on lavapipe with validation: a ground plane lit by one point and one
-//! spot light (no sun, no ambient) against the CPU BRDF with design §3's attenuation written
-//! here again in f64; objects pay only for the lights that reach them; a scene without point or
+//! Point and spot lights on lavapipe with validation: a ground plane lit by a point light, a
+//! spot light and ten small points (no sun, no ambient) against the CPU BRDF with design §3's
+//! attenuation written here again in f64; objects pay only for the lights that reach them; a scene without point or
 //! spot lights compiles no lit variant and allocates no light buffer.
 
 use engine_core::math::{Mat4, Vec3, Vec4};
@@ -84,6 +84,13 @@ fn a_plane_under_a_point_and_a_spot_light_matches_the_cpu_reference() {
         ..point(Vec3::ZERO, 0.0, 1.0)
     };
     r.lights = vec![point(Vec3::new(1.0, 1.5, 0.0), 20.0, 6.0), spot];
+    // Ten more small ones over the plane: twelve lights reach the one ground object, more than
+    // an object's list holds; each pixel must still get every light that reaches it (the
+    // screen tiles' lists).
+    for k in 0..10 {
+        let (x, z) = ((k % 5) as f32 * 1.6 - 3.2, (k / 5) as f32 * 3.0 - 1.5);
+        r.lights.push(point(Vec3::new(x, 0.6, z), 3.0, 1.2));
+    }
     let (w, h) = (96, 96);
     let eye = Vec3::new(0.0, 6.0, 0.01);
     let camera = CameraSetup {
@@ -98,7 +105,11 @@ fn a_plane_under_a_point_and_a_spot_light_matches_the_cpu_reference() {
         ..Default::default()
     };
     let f = r.render(&asset, scene, &camera, &settings).unwrap();
-    assert_eq!((f.stats.lights, f.stats.light_refs), (2, 2));
+    assert_eq!(
+        (f.stats.lights, f.stats.light_refs),
+        (12, 8),
+        "8 counted per object"
+    );
     let inv = (camera.proj * camera.view).inverse();
     let (mut worst, mut compared, mut lit_by_spot) = (0.0f64, 0, 0);
     for y in 0..h {

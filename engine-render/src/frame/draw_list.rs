@@ -12,14 +12,11 @@ use super::scene_gpu::PrimGpu;
 pub(crate) use super::view::DrawData;
 use super::view::FrameStats;
 use crate::camera::{transform_box, CameraSetup, Frustum};
-use crate::lighting::punctual::{lights_touching, PunctualLight, MAX_LIGHTS_PER_OBJECT};
+use crate::lighting::punctual::{lights_touching, PunctualLight};
 use crate::material::gpu::MaterialGpu;
 use crate::material::{
     Cull, Keyword, Keywords, KindId, MaterialRegistry, PassTag, PipelineState, Queue,
 };
-
-// A record packs a light list in two 32-bit words.
-const _: () = assert!(MAX_LIGHTS_PER_OBJECT == 8);
 
 /// What selects a scene pipeline.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -61,8 +58,7 @@ pub(crate) struct Item {
     pub depth: f32,
     pub world: Mat4,
     pub normal: Mat3,
-    /// The point and spot lights reaching it (indices into the frame's lights), `lights[..n]`.
-    pub lights: [u8; MAX_LIGHTS_PER_OBJECT],
+    /// How many point and spot lights reach it (its variant draws them if any).
     pub light_count: u8,
 }
 
@@ -119,9 +115,8 @@ pub(crate) fn collect(
             let Some(mut key) = pipeline_key(kinds, mg, gpu.keywords, m) else {
                 continue;
             };
-            // The point and spot lights that reach it, for shaders that draw them: a variant
-            // with them, and their list in its record.
-            let mut list = [0u8; MAX_LIGHTS_PER_OBJECT];
+            // Whether point or spot lights reach it, for shaders that draw them: then the
+            // variant with them (which loops over its pixels' screen tiles' lights).
             let mut light_count = 0u8;
             let lit = kinds
                 .get(mg.kind)
@@ -131,7 +126,6 @@ pub(crate) fn collect(
             if lit && !lights.is_empty() {
                 let touching = lights_touching(lights, lo, hi);
                 if !touching.is_empty() {
-                    list[..touching.len()].copy_from_slice(&touching);
                     light_count = touching.len() as u8;
                     key.keywords = key.keywords.with(Keyword::AdditionalLights);
                     stats.light_refs += touching.len() as u32;
@@ -155,7 +149,6 @@ pub(crate) fn collect(
                 depth: -(camera.view * centre.extend(1.0)).z,
                 world: node.world,
                 normal,
-                lights: list,
                 light_count,
             });
             stats.triangles += gpu.index_count as u64 / 3;
@@ -240,22 +233,7 @@ pub(crate) fn batch(
             n0: n.x_axis.extend(0.0).to_array(),
             n1: n.y_axis.extend(0.0).to_array(),
             n2: n.z_axis.extend(0.0).to_array(),
-            material: [
-                r.gpu_material,
-                u32::from_le_bytes([
-                    item.lights[0],
-                    item.lights[1],
-                    item.lights[2],
-                    item.lights[3],
-                ]),
-                u32::from_le_bytes([
-                    item.lights[4],
-                    item.lights[5],
-                    item.lights[6],
-                    item.lights[7],
-                ]),
-                item.light_count as u32,
-            ],
+            material: [r.gpu_material, 0, 0, 0],
         });
         let front = if item.mirrored {
             vk::FrontFace::CLOCKWISE

@@ -1072,8 +1072,14 @@ impl<'a> Renderer<'a> {
                 .take(MAX_LIGHTS)
                 .map(|l| l.gpu())
                 .collect();
+            let tiles = crate::lighting::tiles::light_tiles(
+                &self.lights,
+                camera.proj * camera.view,
+                width,
+                height,
+            );
             let gpu = self.lights_gpu.as_mut().expect("made above");
-            Some(gpu.write(&mut self.t, slot, &data)?)
+            Some(gpu.write(&mut self.t, slot, &data, &tiles.words)?)
         } else {
             None
         };

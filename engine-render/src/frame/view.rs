@@ -58,7 +58,8 @@ pub struct FrameStats {
     pub scenes_drawn: u32,
     /// Point and spot lights the frame was given (`Renderer::lights`).
     pub lights: u32,
-    /// Light-object pairs drawn: the sum over drawn objects of the lights reaching them.
+    /// Light-object pairs drawn: the sum over drawn objects of the lights reaching them (at most
+    /// 8 counted per object).
     pub light_refs: u32,
     pub memory: MemoryReport,
 }
@@ -160,8 +161,7 @@ pub struct DrawData {
     pub n0: [f32; 4],
     pub n1: [f32; 4],
     pub n2: [f32; 4],
-    /// x: the material's index in the material buffer; y, z: the indices of the point and spot
-    /// lights reaching the object, four bytes each; w: how many.
+    /// x: the material's index in the material buffer (y, z, w unused).
     pub material: [u32; 4],
 }
 

@@ -4,6 +4,7 @@
 pub mod brdf;
 pub mod punctual;
 pub mod shadow_units;
+pub mod tiles;
 
 use engine_core::math::Vec3;
 use engine_core::scene::{Scene, SceneAsset};

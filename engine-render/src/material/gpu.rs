@@ -155,8 +155,8 @@ pub(crate) struct Layouts {
     /// Pipeline layouts by texture mask: set 0 is the frame set; set 1, when the mask is
     /// non-zero, holds exactly those textures.
     pub by_mask: HashMap<u8, (Option<vk::DescriptorSetLayout>, vk::PipelineLayout)>,
-    /// Set 2 of the variants lit by point and spot lights (the frame's lights), made when the
-    /// first such variant is.
+    /// Set 2 of the variants lit by point and spot lights (the frame's lights and their tile
+    /// grid), made when the first such variant is.
     pub lights_set: Option<vk::DescriptorSetLayout>,
     /// The pipeline layouts of those variants by texture mask: sets 0, 1 (the mask's textures,
     /// or an empty set for mask 0) and 2.
@@ -197,12 +197,15 @@ impl Layouts {
         if let Some(l) = self.lights_set {
             return Ok(l);
         }
-        let binding = [vk::DescriptorSetLayoutBinding::default()
-            .binding(0)
-            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-            .descriptor_count(1)
-            .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
-        let l = t.set_layout(&binding)?;
+        // 0: the lights; 1: the tile grid listing which light can reach which screen tile.
+        let storage = |b: u32| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        };
+        let l = t.set_layout(&[storage(0), storage(1)])?;
         self.lights_set = Some(l);
         Ok(l)
     }

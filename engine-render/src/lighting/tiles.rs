@@ -1,0 +1,230 @@
+//! Tiled light culling: the screen in tiles of [`TILE_PIXELS`]², each with the list of point
+//! and spot lights whose range sphere can cover a pixel of it (the sphere's bounding box
+//! projected, conservatively: a box reaching behind the camera covers the whole screen). A lit
+//! pixel loops over its tile's lights only, skipping those out of its range, so a large object
+//! (a floor reached by many lights) pays per pixel only for the lights near that pixel.
+
+use engine_core::math::{Mat4, Vec3, Vec4};
+
+use super::punctual::{PunctualLight, MAX_LIGHTS};
+
+/// Tile edge in pixels.
+pub const TILE_PIXELS: u32 = 32;
+
+/// The most lights a tile lists (lights beyond, in index order, do not light its pixels).
+pub const MAX_LIGHTS_PER_TILE: usize = 32;
+
+/// Words per tile: the count, then the 8-bit indices four to a word.
+pub const TILE_WORDS: usize = 1 + MAX_LIGHTS_PER_TILE / 4;
+
+/// The tile grid as the Lit shader reads it: a header of four words (tiles across, tile edge in
+/// pixels, words per tile, 0), then [`TILE_WORDS`] per tile, row by row.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LightTiles {
+    pub tiles_x: u32,
+    pub tiles_y: u32,
+    pub words: Vec<u32>,
+}
+
+impl LightTiles {
+    /// The lights listed for the tile holding pixel (`x`, `y`).
+    pub fn at(&self, x: u32, y: u32) -> Vec<u8> {
+        let (tx, ty) = (x / TILE_PIXELS, y / TILE_PIXELS);
+        if tx >= self.tiles_x || ty >= self.tiles_y {
+            return Vec::new();
+        }
+        let base = 4 + (ty * self.tiles_x + tx) as usize * TILE_WORDS;
+        let n = self.words[base] as usize;
+        (0..n)
+            .map(|k| (self.words[base + 1 + k / 4] >> ((k % 4) * 8)) as u8)
+            .collect()
+    }
+}
+
+/// The pixel rectangle (inclusive, clamped to the screen) a light's range can cover; None when
+/// it is off screen.
+fn screen_rect(l: &PunctualLight, view_proj: Mat4, w: u32, h: u32) -> Option<(u32, u32, u32, u32)> {
+    let full = Some((0, 0, w - 1, h - 1));
+    let Some(r) = l.range.filter(|r| r.is_finite()) else {
+        return full;
+    };
+    if !l.position.is_finite() {
+        return None;
+    }
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    let mut behind = 0;
+    for corner in 0..8 {
+        let o = Vec3::new(
+            if corner & 1 == 0 { -r } else { r },
+            if corner & 2 == 0 { -r } else { r },
+            if corner & 4 == 0 { -r } else { r },
+        );
+        let c = view_proj * Vec4::from((l.position + o, 1.0));
+        if c.w <= 1e-4 {
+            behind += 1;
+            continue;
+        }
+        let ndc = c.truncate() / c.w;
+        lo = lo.min(ndc);
+        hi = hi.max(ndc);
+    }
+    match behind {
+        0 => {}
+        // Wholly behind the camera: it lights nothing in view.
+        8 => return None,
+        // Partly behind: it may cover any pixel.
+        _ => return full,
+    }
+    if hi.x < -1.0 || lo.x > 1.0 || hi.y < -1.0 || lo.y > 1.0 || hi.z < 0.0 {
+        return None;
+    }
+    let px = |v: f32, n: u32| (((v * 0.5 + 0.5) * n as f32).floor().max(0.0) as u32).min(n - 1);
+    Some((px(lo.x, w), px(lo.y, h), px(hi.x, w), px(hi.y, h)))
+}
+
+/// The tile lists of a `width` × `height` frame seen through `view_proj` (Vulkan clip space).
+pub fn light_tiles(
+    lights: &[PunctualLight],
+    view_proj: Mat4,
+    width: u32,
+    height: u32,
+) -> LightTiles {
+    let (w, h) = (width.max(1), height.max(1));
+    let tiles_x = w.div_ceil(TILE_PIXELS);
+    let tiles_y = h.div_ceil(TILE_PIXELS);
+    let mut words = vec![0u32; 4 + (tiles_x * tiles_y) as usize * TILE_WORDS];
+    words[..4].copy_from_slice(&[tiles_x, TILE_PIXELS, TILE_WORDS as u32, 0]);
+    for (i, l) in lights.iter().take(MAX_LIGHTS).enumerate() {
+        let Some((x0, y0, x1, y1)) = screen_rect(l, view_proj, w, h) else {
+            continue;
+        };
+        for ty in y0 / TILE_PIXELS..=y1 / TILE_PIXELS {
+            for tx in x0 / TILE_PIXELS..=x1 / TILE_PIXELS {
+                let base = 4 + (ty * tiles_x + tx) as usize * TILE_WORDS;
+                let n = words[base] as usize;
+                if n < MAX_LIGHTS_PER_TILE {
+                    words[base + 1 + n / 4] |= (i as u32) << ((n % 4) * 8);
+                    words[base] += 1;
+                }
+            }
+        }
+    }
+    LightTiles {
+        tiles_x,
+        tiles_y,
+        words,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::CameraSetup;
+    use crate::lighting::punctual::ShadowSettings;
+
+    /// Against brute force: for world points seen at pixels, every light whose range holds the
+    /// point is listed in the pixel's tile.
+    #[test]
+    fn a_pixel_s_tile_lists_every_light_that_reaches_what_it_sees() {
+        let eye = Vec3::new(0.0, 8.0, 14.0);
+        let view = engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y);
+        let proj = CameraSetup::vulkan_perspective(0.9, 16.0 / 9.0, 0.1, 100.0);
+        let vp = proj * view;
+        let (w, h) = (320u32, 180u32);
+        let lights: Vec<PunctualLight> = (0..40)
+            .map(|k| {
+                let f = k as f32;
+                PunctualLight {
+                    node: k,
+                    position: Vec3::new(
+                        (f * 2.1).sin() * 9.0,
+                        0.5 + (f * 0.7).cos(),
+                        (f * 1.3).cos() * 9.0,
+                    ),
+                    direction: Vec3::ZERO,
+                    color: Vec3::ONE,
+                    intensity: 1.0,
+                    // Light 39 sits behind the camera and reaches in front of it.
+                    range: Some(if k == 39 { 20.0 } else { 1.0 + (k % 3) as f32 }),
+                    cone: None,
+                    shadows: ShadowSettings::default(),
+                }
+            })
+            .map(|mut l| {
+                if l.node == 39 {
+                    l.position = eye + Vec3::new(0.0, 0.0, 3.0);
+                }
+                l
+            })
+            .collect();
+        let tiles = light_tiles(&lights, vp, w, h);
+        assert_eq!((tiles.tiles_x, tiles.tiles_y), (10, 6));
+        let mut checked = 0;
+        for k in 0..20000 {
+            let f = k as f32;
+            let p = Vec3::new(
+                (f * 0.123).sin() * 12.0,
+                (f * 0.071).cos().abs() * 2.0,
+                (f * 0.037).sin() * 12.0,
+            );
+            let c = vp * Vec4::from((p, 1.0));
+            if c.w <= 0.1 {
+                continue;
+            }
+            let ndc = c.truncate() / c.w;
+            if ndc.x.abs() >= 1.0 || ndc.y.abs() >= 1.0 {
+                continue;
+            }
+            let x = ((ndc.x * 0.5 + 0.5) * w as f32) as u32;
+            let y = ((ndc.y * 0.5 + 0.5) * h as f32) as u32;
+            let listed = tiles.at(x, y);
+            if listed.len() == MAX_LIGHTS_PER_TILE {
+                continue;
+            }
+            for (i, l) in lights.iter().enumerate() {
+                if p.distance(l.position) < l.range.unwrap() {
+                    assert!(
+                        listed.contains(&(i as u8)),
+                        "pixel ({x}, {y}) sees {p}, reached by light {i}: {listed:?}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked > 1000, "{checked}");
+        // A light behind the camera, out of its range of the view, is in no tile.
+        let behind = PunctualLight {
+            position: eye + Vec3::new(0.0, 0.0, 10.0),
+            range: Some(1.0),
+            ..lights[0].clone()
+        };
+        let t = light_tiles(&[behind], vp, w, h);
+        assert!((0..t.tiles_x * t.tiles_y).all(|i| t.words[4 + i as usize * TILE_WORDS] == 0));
+    }
+
+    #[test]
+    fn tiles_cap_their_lists_and_tiny_frames_work() {
+        let vp = CameraSetup::vulkan_perspective(1.0, 1.0, 0.1, 10.0)
+            * engine_core::math::camera::rh::view::look_at_mat4(Vec3::Z * 5.0, Vec3::ZERO, Vec3::Y);
+        let many: Vec<PunctualLight> = (0..50)
+            .map(|k| PunctualLight {
+                node: k,
+                position: Vec3::ZERO,
+                direction: Vec3::ZERO,
+                color: Vec3::ONE,
+                intensity: 1.0,
+                range: None,
+                cone: None,
+                shadows: ShadowSettings::default(),
+            })
+            .collect();
+        let t = light_tiles(&many, vp, 1, 1);
+        assert_eq!((t.tiles_x, t.tiles_y), (1, 1));
+        assert_eq!(
+            t.at(0, 0),
+            (0..MAX_LIGHTS_PER_TILE as u8).collect::<Vec<_>>()
+        );
+        let t = light_tiles(&[], vp, 0, 0);
+        assert_eq!(t.at(0, 0), Vec::<u8>::new());
+    }
+}

@@ -192,15 +192,17 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let count = tiles.data[at];
     for (var k = 0u; k < count; k++) {
         let word = tiles.data[at + 1u + k / 4u];
-        let li = lights[(word >> ((k % 4u) * 8u)) & 0xffu];
-        let to = li.position.xyz - in.world_pos;
+        let index = (word >> ((k % 4u) * 8u)) & 0xffu;
         // The tile's list is conservative (a light's box on screen): beyond the range (or behind
-        // the surface) the BRDF is not evaluated.
+        // the surface) nothing more of the light is read and the BRDF is not evaluated.
+        let position = lights[index].position;
+        let to = position.xyz - in.world_pos;
         let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
         let nl = dot(s.normal, lk);
-        if dot(to, to) * li.position.w >= 1.0 || nl <= 0.0 {
+        if dot(to, to) * position.w >= 1.0 || nl <= 0.0 {
             continue;
         }
+        let li = lights[index];
         let radiance = li.color.rgb * light_attenuation(li, to);
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * radiance;
     }

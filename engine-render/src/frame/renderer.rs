@@ -1074,7 +1074,8 @@ impl<'a> Renderer<'a> {
                 .collect();
             let tiles = crate::lighting::tiles::light_tiles(
                 &self.lights,
-                camera.proj * camera.view,
+                camera.view,
+                camera.proj,
                 width,
                 height,
             );

@@ -42,8 +42,22 @@ impl LightTiles {
 }
 
 /// The pixel rectangle (inclusive, clamped to the screen) a light's range can cover; None when
-/// it is off screen.
-fn screen_rect(l: &PunctualLight, view_proj: Mat4, w: u32, h: u32) -> Option<(u32, u32, u32, u32)> {
+/// it is off screen. The range sphere's box is taken along the camera's axes (a box along the
+/// world's axes is up to √3 wider on screen when the camera is turned).
+fn screen_rect(
+    l: &PunctualLight,
+    view: Mat4,
+    proj: Mat4,
+    w: u32,
+    h: u32,
+) -> Option<(u32, u32, u32, u32)> {
+    let view_proj = proj * view;
+    // World directions of the camera's axes: the rows of the view rotation.
+    let axes = [
+        view.row(0).truncate(),
+        view.row(1).truncate(),
+        view.row(2).truncate(),
+    ];
     let full = Some((0, 0, w - 1, h - 1));
     let Some(r) = l.range.filter(|r| r.is_finite()) else {
         return full;
@@ -54,11 +68,8 @@ fn screen_rect(l: &PunctualLight, view_proj: Mat4, w: u32, h: u32) -> Option<(u3
     let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
     let mut behind = 0;
     for corner in 0..8 {
-        let o = Vec3::new(
-            if corner & 1 == 0 { -r } else { r },
-            if corner & 2 == 0 { -r } else { r },
-            if corner & 4 == 0 { -r } else { r },
-        );
+        let sign = |bit: u32| if corner & bit == 0 { -r } else { r };
+        let o = axes[0] * sign(1) + axes[1] * sign(2) + axes[2] * sign(4);
         let c = view_proj * Vec4::from((l.position + o, 1.0));
         if c.w <= 1e-4 {
             behind += 1;
@@ -82,10 +93,12 @@ fn screen_rect(l: &PunctualLight, view_proj: Mat4, w: u32, h: u32) -> Option<(u3
     Some((px(lo.x, w), px(lo.y, h), px(hi.x, w), px(hi.y, h)))
 }
 
-/// The tile lists of a `width` × `height` frame seen through `view_proj` (Vulkan clip space).
+/// The tile lists of a `width` × `height` frame seen through `view` and `proj` (Vulkan clip
+/// space).
 pub fn light_tiles(
     lights: &[PunctualLight],
-    view_proj: Mat4,
+    view: Mat4,
+    proj: Mat4,
     width: u32,
     height: u32,
 ) -> LightTiles {
@@ -95,7 +108,7 @@ pub fn light_tiles(
     let mut words = vec![0u32; 4 + (tiles_x * tiles_y) as usize * TILE_WORDS];
     words[..4].copy_from_slice(&[tiles_x, TILE_PIXELS, TILE_WORDS as u32, 0]);
     for (i, l) in lights.iter().take(MAX_LIGHTS).enumerate() {
-        let Some((x0, y0, x1, y1)) = screen_rect(l, view_proj, w, h) else {
+        let Some((x0, y0, x1, y1)) = screen_rect(l, view, proj, w, h) else {
             continue;
         };
         for ty in y0 / TILE_PIXELS..=y1 / TILE_PIXELS {
@@ -157,7 +170,7 @@ mod tests {
                 l
             })
             .collect();
-        let tiles = light_tiles(&lights, vp, w, h);
+        let tiles = light_tiles(&lights, view, proj, w, h);
         assert_eq!((tiles.tiles_x, tiles.tiles_y), (10, 6));
         let mut checked = 0;
         for k in 0..20000 {
@@ -198,14 +211,15 @@ mod tests {
             range: Some(1.0),
             ..lights[0].clone()
         };
-        let t = light_tiles(&[behind], vp, w, h);
+        let t = light_tiles(&[behind], view, proj, w, h);
         assert!((0..t.tiles_x * t.tiles_y).all(|i| t.words[4 + i as usize * TILE_WORDS] == 0));
     }
 
     #[test]
     fn tiles_cap_their_lists_and_tiny_frames_work() {
-        let vp = CameraSetup::vulkan_perspective(1.0, 1.0, 0.1, 10.0)
-            * engine_core::math::camera::rh::view::look_at_mat4(Vec3::Z * 5.0, Vec3::ZERO, Vec3::Y);
+        let proj = CameraSetup::vulkan_perspective(1.0, 1.0, 0.1, 10.0);
+        let view =
+            engine_core::math::camera::rh::view::look_at_mat4(Vec3::Z * 5.0, Vec3::ZERO, Vec3::Y);
         let many: Vec<PunctualLight> = (0..50)
             .map(|k| PunctualLight {
                 node: k,
@@ -218,13 +232,13 @@ mod tests {
                 shadows: ShadowSettings::default(),
             })
             .collect();
-        let t = light_tiles(&many, vp, 1, 1);
+        let t = light_tiles(&many, view, proj, 1, 1);
         assert_eq!((t.tiles_x, t.tiles_y), (1, 1));
         assert_eq!(
             t.at(0, 0),
             (0..MAX_LIGHTS_PER_TILE as u8).collect::<Vec<_>>()
         );
-        let t = light_tiles(&[], vp, 0, 0);
+        let t = light_tiles(&[], view, proj, 0, 0);
         assert_eq!(t.at(0, 0), Vec::<u8>::new());
     }
 }

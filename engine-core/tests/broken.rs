@@ -4,28 +4,9 @@
 
 mod common;
 
-use common::{load_json, quad, sample, Bin};
+use common::{embedded, good, load_json, quad, sample, Bin};
 use engine_core::{gltf, ImportError};
 use serde_json::{json, Value};
-
-fn good() -> (Value, Bin) {
-    let mut bin = Bin::default();
-    let prim = quad(&mut bin, true);
-    let doc = json!({
-        "asset": {"version": "2.0"},
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0}],
-        "meshes": [{"name": "Quad", "primitives": [prim]}],
-    });
-    (doc, bin)
-}
-
-fn embedded(edit: impl FnOnce(&mut Value)) -> Result<engine_core::SceneAsset, ImportError> {
-    let (mut doc, bin) = good();
-    bin.embed(&mut doc);
-    edit(&mut doc);
-    load_json(&doc)
-}
 
 macro_rules! expect {
     ($result:expr, $pat:pat) => {{

@@ -7,29 +7,10 @@
 
 mod common;
 
-use common::{load_json, quad, Bin};
+use common::{embedded, good, load_json};
 use engine_core::image::HdrImage;
 use engine_core::{gltf, ImportError};
 use serde_json::{json, Value};
-
-fn good() -> (Value, Bin) {
-    let mut bin = Bin::default();
-    let prim = quad(&mut bin, true);
-    let doc = json!({
-        "asset": {"version": "2.0"},
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"name": "Crate", "mesh": 0}],
-        "meshes": [{"name": "Quad", "primitives": [prim]}],
-    });
-    (doc, bin)
-}
-
-fn embedded(edit: impl FnOnce(&mut Value)) -> Result<engine_core::SceneAsset, ImportError> {
-    let (mut doc, bin) = good();
-    bin.embed(&mut doc);
-    edit(&mut doc);
-    load_json(&doc)
-}
 
 /// The good file with one edit, read from `dir` (so that relative URIs resolve there).
 fn in_dir(

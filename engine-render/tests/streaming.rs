@@ -31,6 +31,14 @@ impl Profile for Trickle {
     }
 }
 
+fn context() -> GpuContext {
+    GpuContext::new(&ContextOptions {
+        validation: true,
+        ..Default::default()
+    })
+    .unwrap()
+}
+
 /// Three scenes side by side: a textured ground, a grid of boxes, spheres.
 fn scenes() -> Vec<SceneAsset> {
     let mut out = Vec::new();
@@ -127,11 +135,7 @@ fn world_of<'a>(assets: &'a [SceneAsset], ids: &[SceneId]) -> Vec<WorldScene<'a>
 #[test]
 fn streamed_scenes_stay_in_budget_and_end_identical_to_synchronous_ones() {
     let assets = scenes();
-    let ctx = GpuContext::new(&ContextOptions {
-        validation: true,
-        ..Default::default()
-    })
-    .unwrap();
+    let ctx = context();
     let messages = ctx.validation_messages();
 
     // All three at once.
@@ -287,11 +291,7 @@ fn equal_objects_of_different_scenes_are_instanced_together() {
     };
     let (west, east) = (crates("west", &[-3.0, -1.5]), crates("east", &[1.5, 3.0]));
     let both = crates("both", &[-3.0, -1.5, 1.5, 3.0]);
-    let ctx = GpuContext::new(&ContextOptions {
-        validation: true,
-        ..Default::default()
-    })
-    .unwrap();
+    let ctx = context();
     let messages = ctx.validation_messages();
     let mut r = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
     let w = r.add_scene(&west, west.main_scene().unwrap()).unwrap();
@@ -390,11 +390,7 @@ fn broken_options() -> engine_render::RendererOptions {
 fn a_scene_whose_shader_fails_is_not_drawn_and_the_others_are() {
     let good = scenes().swap_remove(1);
     let bad = broken_scene();
-    let ctx = GpuContext::new(&ContextOptions {
-        validation: true,
-        ..Default::default()
-    })
-    .unwrap();
+    let ctx = context();
     let messages = ctx.validation_messages();
     let mut r = Renderer::empty(&ctx, &Trickle, broken_options()).unwrap();
     let add = |r: &mut Renderer, a: &SceneAsset| {
@@ -456,11 +452,7 @@ fn a_scene_whose_shader_fails_is_not_drawn_and_the_others_are() {
 #[test]
 fn a_renderer_dropped_mid_compile_leaves_nothing_alive() {
     let assets = scenes();
-    let ctx = GpuContext::new(&ContextOptions {
-        validation: true,
-        ..Default::default()
-    })
-    .unwrap();
+    let ctx = context();
     let messages = ctx.validation_messages();
     let mut r = Renderer::empty(&ctx, &Trickle, Default::default()).unwrap();
     for a in &assets {

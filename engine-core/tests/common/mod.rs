@@ -145,3 +145,27 @@ pub fn png_bytes(w: u32, h: u32, f: impl Fn(u32, u32) -> [u8; 4]) -> Vec<u8> {
 pub fn load_json(doc: &Value) -> Result<engine_core::SceneAsset, engine_core::ImportError> {
     engine_core::gltf::load_slice(&serde_json::to_vec(doc).unwrap(), None, "test.gltf")
 }
+
+/// A valid file: one node (named `Crate`) drawing a quad mesh (`Quad`) with normals and UVs,
+/// and its buffer (embed it, or put it in a GLB).
+pub fn good() -> (Value, Bin) {
+    let mut bin = Bin::default();
+    let prim = quad(&mut bin, true);
+    let doc = json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [{"name": "Crate", "mesh": 0}],
+        "meshes": [{"name": "Quad", "primitives": [prim]}],
+    });
+    (doc, bin)
+}
+
+/// The good file with its buffer embedded, edited by `edit`, imported.
+pub fn embedded(
+    edit: impl FnOnce(&mut Value),
+) -> Result<engine_core::SceneAsset, engine_core::ImportError> {
+    let (mut doc, bin) = good();
+    bin.embed(&mut doc);
+    edit(&mut doc);
+    load_json(&doc)
+}

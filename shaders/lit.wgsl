@@ -1,5 +1,6 @@
-// Lit: the source's Surface / BRDF / GI decomposition with URP's minimal BRDF, one directional
-// light and ambient L2 spherical harmonics. The CPU reference is engine-render/src/brdf.rs;
+// Lit: the source's Surface / BRDF / GI decomposition with URP's minimal BRDF, up to four
+// directional lights, point and spot lights (ADDITIONAL_LIGHTS) and ambient L2 spherical
+// harmonics. The CPU reference is engine-render/src/brdf.rs;
 // keep the two identical.
 //
 // Keywords (engine-render/src/variant.rs): BASE_MAP NORMAL_MAP MASK_MAP EMISSION ALPHA_CLIP
@@ -186,6 +187,12 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
     var colour = indirect(s, b) + direct + emission;
+    // The other directional lights (none in most scenes: the loop does not run).
+    for (var k = 0u; k < frame.more_sun_count.x; k++) {
+        let lk = frame.more_suns[2u * k].xyz;
+        let incoming_k = saturate(dot(s.normal, lk)) * frame.more_suns[2u * k + 1u].rgb;
+        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
+    }
 #if ADDITIONAL_LIGHTS
     let tile = vec2<u32>(in.clip.xy) / tiles.tile_pixels;
     let at = (tile.y * tiles.tiles_x + tile.x) * tiles.words;

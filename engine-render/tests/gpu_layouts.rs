@@ -73,9 +73,11 @@ fn frame_constants_match_the_wgsl_struct() {
             ("to_light", offset_of!(FrameData, to_light)),
             ("light", offset_of!(FrameData, light)),
             ("sh", offset_of!(FrameData, sh)),
+            ("more_suns", offset_of!(FrameData, more_suns)),
+            ("more_sun_count", offset_of!(FrameData, more_sun_count)),
         ],
     );
-    assert_eq!(size_of::<FrameData>(), 256);
+    assert_eq!(size_of::<FrameData>(), 368);
 }
 
 #[test]

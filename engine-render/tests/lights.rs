@@ -243,3 +243,92 @@ fn objects_pay_only_for_lights_that_reach_them_and_unlit_scenes_pay_nothing() {
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }
+
+/// Five directional lights in a scene: the first four are drawn (each as the sun is), the fifth
+/// is not. Pixels of a plane against the CPU BRDF's sum of the four.
+#[test]
+fn up_to_four_directional_lights_add_up() {
+    use engine_core::scene::{Light, LightKind};
+    let mut b = SceneBuilder::new("suns");
+    let m = b.material(Material {
+        base_color: Vec4::new(0.6, 0.6, 0.6, 1.0),
+        metallic: 0.0,
+        roughness: 0.5,
+        ..Default::default()
+    });
+    let g = b.mesh(ground(8.0), Some(m));
+    b.node(Some(g), Mat4::IDENTITY);
+    // Tilted about X and Z by different angles: each shines down at its own slant.
+    let tilts = [0.2f32, -0.5, 0.7, -0.9, 0.4];
+    for (k, t) in tilts.iter().enumerate() {
+        let rot = Mat4::from_rotation_z(*t) * Mat4::from_rotation_x(-1.2 + k as f32 * 0.1);
+        b.node(None, rot);
+    }
+    let mut asset = b.build();
+    for k in 0..5 {
+        asset.lights.push(Light {
+            name: None,
+            kind: LightKind::Directional,
+            color: [1.0, 0.9 - 0.1 * k as f32, 0.8],
+            intensity: 0.5 + k as f32 * 0.25,
+            range: None,
+        });
+        asset.scenes[0].nodes[1 + k].light = Some(k);
+    }
+    let scene = asset.main_scene().unwrap();
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
+    assert!(r.lighting.sun.is_some() && r.lighting.more_suns.iter().all(|s| s.is_some()));
+    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+    let suns: Vec<_> = std::iter::once(r.lighting.sun.unwrap())
+        .chain(r.lighting.more_suns.iter().flatten().copied())
+        .collect();
+    let eye = Vec3::new(0.0, 6.0, 0.01);
+    let camera = CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::NEG_Z),
+        proj: CameraSetup::vulkan_perspective(1.0, 1.0, 0.1, 50.0),
+        position: eye,
+    };
+    let (w, h) = (64, 64);
+    let settings = FrameSettings {
+        width: w,
+        height: h,
+        background: [0.0; 3],
+        ..Default::default()
+    };
+    let f = r.render(&asset, scene, &camera, &settings).unwrap();
+    let inv = (camera.proj * camera.view).inverse();
+    let mut worst = 0.0f32;
+    for (x, y) in [(32, 32), (10, 20), (50, 45), (20, 55)] {
+        let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
+        let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
+        let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
+        let e = inv * Vec4::new(nx, ny, 1.0, 1.0);
+        let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
+        let d = (e - o).normalize();
+        let s = Surface {
+            normal: Vec3::Y,
+            view: -d,
+            color: Vec3::splat(0.6),
+            metallic: 0.0,
+            smoothness: 0.5,
+            occlusion: 1.0,
+            fresnel_strength: 1.0,
+        };
+        let brdf = Brdf::new(&s);
+        let mut four = Vec3::ZERO;
+        for sun in &suns {
+            let l = sun.to_light();
+            four += direct_brdf(&s, &brdf, l) * l.y.max(0.0) * sun.radiance_scale();
+        }
+        let px = f.hdr.texel(x, y);
+        for c in 0..3 {
+            worst = worst.max((px[c] - four[c]).abs() / four[c].max(0.05));
+        }
+    }
+    assert!(worst < 0.01, "max relative error {worst}");
+    drop(r);
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}

@@ -694,6 +694,7 @@ fn test_lighting() -> engine_render::Lighting {
             color: Vec3::new(1.0, 0.95, 0.9),
             intensity: 2.5,
         }),
+        more_suns: [None; engine_render::lighting::MAX_DIRECTIONAL - 1],
         ambient: AmbientSh::constant(Vec3::new(0.2, 0.25, 0.3)),
     }
 }

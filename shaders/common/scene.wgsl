@@ -13,6 +13,10 @@ struct FrameData {
     light: vec4<f32>,
     // Ambient SH, already convolved and divided by pi (brdf.rs AmbientSh).
     sh: array<vec4<f32>, 9>,
+    // The second to fourth directional lights: (towards it, colour x lux / pi) pairs.
+    more_suns: array<vec4<f32>, 6>,
+    // x: how many.
+    more_sun_count: vec4<u32>,
 };
 
 struct DrawData {

@@ -246,6 +246,7 @@ impl<'a> Renderer<'a> {
             post_fx,
             lighting: Lighting {
                 sun: Some(crate::lighting::brdf::DirectionalLight::default_sun()),
+                more_suns: [None; crate::lighting::MAX_DIRECTIONAL - 1],
                 ambient: crate::lighting::brdf::AmbientSh::constant(Vec3::splat(
                     crate::lighting::DEFAULT_AMBIENT,
                 )),
@@ -1420,12 +1421,21 @@ fn frame_data(camera: &CameraSetup, lighting: &Lighting) -> FrameData {
         let c = if c.is_finite() { c } else { Vec3::ZERO };
         *o = c.extend(0.0).to_array();
     }
+    let mut more = [[0.0; 4]; 6];
+    let mut count = 0u32;
+    for s in lighting.more_suns.iter().flatten() {
+        more[2 * count as usize] = s.to_light().extend(0.0).to_array();
+        more[2 * count as usize + 1] = s.radiance_scale().extend(0.0).to_array();
+        count += 1;
+    }
     FrameData {
         view_proj: (camera.proj * camera.view).to_cols_array(),
         camera_pos: camera.position.extend(1.0).to_array(),
         to_light: to_light.extend(0.0).to_array(),
         light: radiance.extend(0.0).to_array(),
         sh,
+        more_suns: more,
+        more_sun_count: [count, 0, 0, 0],
     }
 }
 

@@ -150,6 +150,10 @@ pub struct FrameData {
     pub light: [f32; 4],
     /// Ambient L2 SH, convolved and divided by π.
     pub sh: [[f32; 4]; 9],
+    /// The second to fourth directional lights: (unit vector towards it, colour × lux / π)
+    /// pairs, `more_sun_count.x` of them.
+    pub more_suns: [[f32; 4]; 6],
+    pub more_sun_count: [u32; 4],
 }
 
 /// One record of the per-draw ring (`DrawData` in shaders/common/scene.wgsl).

@@ -1,5 +1,6 @@
-//! The light of a frame (today one directional light and L2 SH ambient; point and spot
-//! lights, shadows and baked GI come as files here) and the CPU reference of the Lit BRDF.
+//! The light of a frame — up to four directional lights, L2 SH ambient (this file), point and
+//! spot lights (`punctual`), their screen tiles (`tiles`) and shadow units (`shadow_units`);
+//! shadows and baked GI come as files here — and the CPU reference of the Lit BRDF (`brdf`).
 
 pub mod brdf;
 pub mod punctual;
@@ -11,10 +12,15 @@ use engine_core::scene::{Scene, SceneAsset};
 
 use brdf::{AmbientSh, DirectionalLight};
 
-/// The light of a frame: one directional light and the ambient.
+/// The most directional lights a frame draws (the sun and three more).
+pub const MAX_DIRECTIONAL: usize = 4;
+
+/// The light of a frame: up to four directional lights (`sun` first) and the ambient.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lighting {
     pub sun: Option<DirectionalLight>,
+    /// The scene's second to fourth directional lights, in node order.
+    pub more_suns: [Option<DirectionalLight>; MAX_DIRECTIONAL - 1],
     pub ambient: AmbientSh,
 }
 
@@ -22,21 +28,23 @@ pub struct Lighting {
 pub const DEFAULT_AMBIENT: f32 = 0.1;
 
 impl Lighting {
-    /// The scene's first directional light (shining along its node's -Z), else the default
-    /// sun; ambient 0.1 either way (glTF has no ambient). Point and spot lights are not drawn
-    /// yet (they come with the lights and shadows work).
+    /// The scene's first four directional lights (each shining along its node's -Z), else the
+    /// default sun; ambient 0.1 either way (glTF has no ambient). Point and spot lights are
+    /// `punctual::lights_of`'s. A fifth directional light is not drawn.
     pub fn from_scene(asset: &SceneAsset, scene: &Scene) -> Lighting {
         let mut any_light = false;
-        let mut sun = None;
+        let mut suns: Vec<DirectionalLight> = Vec::new();
         for node in &scene.nodes {
             let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
                 continue;
             };
             any_light = true;
-            if sun.is_none() && light.kind == engine_core::scene::LightKind::Directional {
+            if suns.len() < MAX_DIRECTIONAL
+                && light.kind == engine_core::scene::LightKind::Directional
+            {
                 let dir = node.world.transform_vector3(-Vec3::Z).normalize_or_zero();
                 if dir != Vec3::ZERO {
-                    sun = Some(DirectionalLight {
+                    suns.push(DirectionalLight {
                         direction: dir,
                         color: Vec3::from(light.color),
                         intensity: light.intensity,
@@ -44,12 +52,17 @@ impl Lighting {
                 }
             }
         }
+        let mut more_suns = [None; MAX_DIRECTIONAL - 1];
+        for (slot, s) in more_suns.iter_mut().zip(suns.iter().skip(1)) {
+            *slot = Some(*s);
+        }
         Lighting {
             sun: if any_light {
-                sun
+                suns.first().copied()
             } else {
                 Some(DirectionalLight::default_sun())
             },
+            more_suns,
             ambient: AmbientSh::constant(Vec3::splat(DEFAULT_AMBIENT)),
         }
     }

@@ -99,6 +99,18 @@ pub struct PunctualLight {
 }
 
 impl PunctualLight {
+    /// How far it reaches: `None` for an infinite range (`range: None`, or +∞); 0 for a range
+    /// that is not a positive number (0, negative, NaN: such a light lights nothing); else the
+    /// range. Every use of the range goes through this.
+    pub fn reach(&self) -> Option<f32> {
+        match self.range {
+            None => None,
+            Some(r) if r == f32::INFINITY => None,
+            Some(r) if r > 0.0 => Some(r),
+            Some(_) => Some(0.0),
+        }
+    }
+
     /// 1 / range² (0 for an infinite range), precomputed for the range fade.
     pub fn inv_range2(&self) -> f32 {
         match self.range {
@@ -110,6 +122,9 @@ impl PunctualLight {
     /// The attenuation at `p`: distance × range fade × spot falloff (0 where the light does not
     /// reach; 0 for a non-finite point).
     pub fn attenuation(&self, p: Vec3) -> f32 {
+        if self.reach() == Some(0.0) {
+            return 0.0;
+        }
         let to = p - self.position;
         let d2 = to.length_squared();
         if !d2.is_finite() {
@@ -168,7 +183,7 @@ pub fn lights_touching(lights: &[PunctualLight], min: Vec3, max: Vec3) -> Vec<u8
         .enumerate()
         .filter(|(_, l)| {
             let nearest = l.position.clamp(min, max);
-            match l.range {
+            match l.reach() {
                 Some(r) => nearest.distance_squared(l.position) < r * r,
                 None => l.position.is_finite(),
             }
@@ -448,6 +463,23 @@ mod tests {
             ..spot()
         };
         assert_eq!(tiny.attenuation(Vec3::ZERO), 0.0);
+        // A range that is no positive number lights nothing (a negative one is not its
+        // magnitude); +∞ is an infinite range.
+        for bad in [0.0, -5.0, f32::NAN, f32::NEG_INFINITY] {
+            let l = PunctualLight {
+                range: Some(bad),
+                ..spot()
+            };
+            assert_eq!(l.reach(), Some(0.0), "{bad}");
+            assert_eq!(l.attenuation(Vec3::new(0.0, 2.5, 0.0)), 0.0, "{bad}");
+            assert!(lights_touching(&[l], Vec3::splat(-10.0), Vec3::splat(10.0)).is_empty());
+        }
+        let inf = PunctualLight {
+            range: Some(f32::INFINITY),
+            ..spot()
+        };
+        assert_eq!((inf.reach(), inf.inv_range2()), (None, 0.0));
+        assert!(inf.attenuation(Vec3::new(0.0, -100.0, 0.0)) > 0.0);
     }
 
     /// Against brute force: a light reaches a box when some point of the box (sampled on a

@@ -133,7 +133,10 @@ impl ShadowUnits {
 /// region can cover (its range over its distance, at most 1). Our choice, documented: brighter,
 /// nearer, larger lights first.
 pub fn importance(light: &PunctualLight, camera: Vec3, frustum: &Frustum) -> f32 {
-    let reach = light.range.unwrap_or(f32::INFINITY);
+    let reach = light.reach().unwrap_or(f32::INFINITY);
+    if reach <= 0.0 {
+        return 0.0;
+    }
     if reach.is_finite() {
         let r = Vec3::splat(reach);
         if !frustum.intersects_box(light.position - r, light.position + r) {

@@ -59,9 +59,12 @@ fn screen_rect(
         view.row(2).truncate(),
     ];
     let full = Some((0, 0, w - 1, h - 1));
-    let Some(r) = l.range.filter(|r| r.is_finite()) else {
+    let Some(r) = l.reach() else {
         return full;
     };
+    if r <= 0.0 {
+        return None;
+    }
     if !l.position.is_finite() {
         return None;
     }

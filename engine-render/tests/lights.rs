@@ -332,3 +332,62 @@ fn up_to_four_directional_lights_add_up() {
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }
+
+/// A scene streamed into a world that has point lights: its lit variants are made by the
+/// background compiler with the others, so no frame creates a pipeline on the render thread
+/// while it arrives, and once drawn its objects are lit.
+#[test]
+fn a_streamed_scene_gets_its_lit_variants_in_the_background() {
+    let mut b = SceneBuilder::new("crates");
+    let m = b.material(Material::default());
+    let c = b.mesh(cuboid(Vec3::splat(0.4)), Some(m));
+    for i in 0..3 {
+        b.node(
+            Some(c),
+            Mat4::from_translation(Vec3::new(i as f32 - 1.0, 0.4, 0.0)),
+        );
+    }
+    let asset = b.build();
+    let scene = asset.main_scene().unwrap();
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    let mut r = Renderer::empty(&ctx, &Pc, Default::default()).unwrap();
+    r.lights = vec![point(Vec3::new(0.0, 1.5, 0.5), 20.0, 3.0)];
+    let eye = Vec3::new(0.0, 3.0, 5.0);
+    let camera = CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
+        proj: CameraSetup::vulkan_perspective(0.9, 1.0, 0.1, 50.0),
+        position: eye,
+    };
+    let settings = FrameSettings {
+        width: 32,
+        height: 32,
+        ..Default::default()
+    };
+    // The renderer's own first frame (final pass, sky) makes its pipelines here; not counted.
+    r.render_world(&[], &camera, &settings).unwrap();
+    let p = engine_render::prepare_scene(&asset, scene, r.config(), r.kinds()).unwrap();
+    let id = r.add_prepared(p, true).unwrap();
+    let world = [engine_render::WorldScene {
+        id,
+        asset: &asset,
+        scene,
+    }];
+    let mut lit = None;
+    for _ in 0..1000 {
+        let f = r.render_world(&world, &camera, &settings).unwrap();
+        assert_eq!(f.stats.pipelines_created, 0, "made on the render thread");
+        if f.stats.scenes_drawn == 1 {
+            lit = Some(f.stats.light_refs);
+            break;
+        }
+    }
+    assert_eq!(lit, Some(3), "drawn, every crate lit");
+    assert!(r
+        .variants()
+        .iter()
+        .any(|(_, k)| k.has(Keyword::AdditionalLights)));
+    drop(r);
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}

@@ -152,10 +152,15 @@ impl World {
             let p = loaded.payload;
             let upload_bytes = p.render.as_ref().map_or(0, |r| r.upload_bytes());
             let render = match (renderer.as_deref_mut(), p.render) {
-                (Some(r), Some(prepared)) => Some(
-                    r.add_prepared(prepared, true)
-                        .map_err(|e| format!("{}: {e}", loaded.name))?,
-                ),
+                (Some(r), Some(prepared)) => {
+                    // Its lights first, so that the lit variants it needs are made in the
+                    // background with the rest (the union is set again below).
+                    r.lights.extend(p.lights.iter().cloned());
+                    Some(
+                        r.add_prepared(prepared, true)
+                            .map_err(|e| format!("{}: {e}", loaded.name))?,
+                    )
+                }
                 _ => None,
             };
             let file = self

@@ -156,3 +156,43 @@ fn asset_root_confines_and_widens_where_external_files_are_read() {
     );
     std::fs::remove_dir_all(&top).ok();
 }
+
+/// Every file of the broken-input corpus under a 4 GB address-space limit: `game inspect` ends
+/// with exit 0 (imported) or 1 (a typed error, printed), never by a signal (an abort or a
+/// failed allocation).
+#[test]
+fn the_broken_corpus_never_takes_the_process_down_under_4_gb() {
+    let corpus = assets().join("broken");
+    let mut files: Vec<_> = std::fs::read_dir(&corpus)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(files.len() >= 10);
+    for f in files {
+        let out = Command::new("bash")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v 4194304 && exec '{}' inspect '{}'",
+                env!("CARGO_BIN_EXE_game"),
+                f.display()
+            ))
+            .output()
+            .unwrap();
+        let code = out.status.code();
+        assert!(
+            matches!(code, Some(0) | Some(1)),
+            "{}: ended with {:?}: {}",
+            f.display(),
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        if code == Some(1) {
+            assert!(
+                String::from_utf8_lossy(&out.stderr).starts_with("error: "),
+                "{}",
+                f.display()
+            );
+        }
+    }
+}

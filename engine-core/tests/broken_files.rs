@@ -19,13 +19,11 @@ const EXPECTED: &[(&str, Check, &str)] = &[
         "accessor-without-buffer-view.gltf",
         |r| {
             r.as_ref().is_ok_and(|a| {
-                a.meshes[0].primitives[0]
-                    .normals
-                    .iter()
-                    .all(|n| n.is_finite())
+                let n = &a.meshes[0].primitives[0].normals;
+                n.len() == 3 && n.iter().all(|v| *v == engine_core::math::Vec3::ZERO)
             })
         },
-        "imports (an accessor without a bufferView is zeros)",
+        "imports, its NORMAL accessor without a bufferView read as three zero vectors",
     ),
     (
         "base-color-factor-out-of-range.gltf",

@@ -228,6 +228,8 @@ pub struct Locomotion {
     /// How far a step looks for a surface (metres).
     pub search: f32,
     frame: u64,
+    /// Per leg, its clearance as the last leg solve left it (`leg_clearance`).
+    clearance: Vec<f32>,
     last_input: Option<Vec3>,
     was_airborne: bool,
     ik: SolveOptions,
@@ -282,6 +284,7 @@ impl Locomotion {
                 steps: 0,
             });
         }
+        let rig_legs = legs.len();
         Locomotion {
             rig,
             gait,
@@ -295,6 +298,7 @@ impl Locomotion {
             bob: 0.3,
             search: 0.5,
             frame: 0,
+            clearance: vec![f32::INFINITY; rig_legs],
             last_input: Some(position),
             was_airborne: false,
             ik,
@@ -547,18 +551,22 @@ impl Locomotion {
             }
         }
         // A leg whose knee or bone is in the geometry (bent round a convex edge) tries again
-        // with its bend turned out of the surface there.
+        // with its bend turned out of the surface there. Each leg's clearance is measured once
+        // here, for the checks that follow in this pass.
         for i in 0..self.legs.len() {
-            if self.leg_clearance(i, surface) < 0.0 {
-                self.bend_out(i, up, surface);
-            }
+            let c = self.leg_clearance(i, surface);
+            self.clearance[i] = if c < 0.0 {
+                self.bend_out(i, up, c, surface)
+            } else {
+                c
+            };
         }
         if airborne {
             return false;
         }
         let mut blocked = self.body_clearance(surface) < 0.0;
         for i in 0..self.legs.len() {
-            if !(self.legs[i].phase.grounded() && self.planted_leg_fails(i, surface)) {
+            if !(self.legs[i].phase.grounded() && self.planted_leg_fails(i)) {
                 continue;
             }
             let grounded: Vec<bool> = self.legs.iter().map(|l| l.phase.grounded()).collect();
@@ -584,10 +592,11 @@ impl Locomotion {
         blocked
     }
 
-    /// Re-solves leg `i` from its rest pose with the pole turned toward the way out of the
-    /// geometry at its deepest hip, knee or bone point (half and fully), keeping the pose
-    /// with the most clearance among those that reach the foot as well as the current one.
-    fn bend_out(&mut self, i: usize, up: Vec3, surface: &dyn SurfaceQuery) {
+    /// Re-solves leg `i` (whose clearance is `clearance`) from its rest pose with the pole
+    /// turned toward the way out of the geometry at its deepest hip, knee or bone point (half
+    /// and fully), keeping the pose with the most clearance among those that reach the foot as
+    /// well as the current one; returns that clearance.
+    fn bend_out(&mut self, i: usize, up: Vec3, clearance: f32, surface: &dyn SurfaceQuery) -> f32 {
         let r = self.rig.joint_radius;
         let j = self.legs[i].pose.joints.clone();
         let mut deepest: Option<(f32, Vec3)> = None;
@@ -607,14 +616,10 @@ impl Locomotion {
             }
         }
         let Some((_, out)) = deepest else {
-            return;
+            return clearance;
         };
         let root = self.hip(i);
-        let mut best = (
-            self.leg_clearance(i, surface),
-            self.legs[i].pose.clone(),
-            self.legs[i].report,
-        );
+        let mut best = (clearance, self.legs[i].pose.clone(), self.legs[i].report);
         let allowed = self.legs[i].report.error.max(MISS);
         for pole in [up + out, out] {
             let Some(pole) = pole.try_normalize() else {
@@ -649,6 +654,7 @@ impl Locomotion {
         }
         self.legs[i].pose = best.1;
         self.legs[i].report = best.2;
+        best.0
     }
 
     /// Whether swinging leg `i` is in the geometry: a hip, knee or bone, or its tip (which may
@@ -658,19 +664,20 @@ impl Locomotion {
             return false;
         }
         let tip = self.legs[i].pose.tip();
-        self.leg_clearance(i, surface) < 0.0
+        self.clearance[i] < 0.0
             || signed(surface, tip, 0.05).is_some_and(|(d, _)| d < -TIP_TOLERANCE)
     }
 
     /// Whether planted leg `i` cannot stay as it is with the body where it is now: the solve
     /// missed the foot, the foot is beyond [`PLANTED_REACH`], or a hip, knee or bone is in the
     /// geometry.
-    fn planted_leg_fails(&self, i: usize, surface: &dyn SurfaceQuery) -> bool {
+    /// (The leg's clearance is the one `solve_legs` measured for its pose.)
+    fn planted_leg_fails(&self, i: usize) -> bool {
         let leg = &self.legs[i];
         let reach = self.rig.legs[i].chain.reach();
         leg.report.error > MISS
             || leg.foot.distance(self.hip(i)) > PLANTED_REACH * reach
-            || self.leg_clearance(i, surface) < 0.0
+            || self.clearance[i] < 0.0
     }
 
     pub fn update(&mut self, dt: f32, input: Input, surface: &dyn SurfaceQuery) -> FrameReport {
@@ -942,7 +949,7 @@ impl Locomotion {
                 // last frame's state — a swing pauses for a frame.
                 for (i, previous) in previous_legs.iter().enumerate() {
                     let fails = match self.legs[i].phase {
-                        LegPhase::Ready | LegPhase::Done => self.planted_leg_fails(i, surface),
+                        LegPhase::Ready | LegPhase::Done => self.planted_leg_fails(i),
                         LegPhase::Moving { .. } => self.swing_fails(i, surface),
                         LegPhase::Tucked => false,
                     };

@@ -1,17 +1,16 @@
-//! CPU cost of the light work done per frame before any pass: per-object light lists
-//! (`lights_touching`) for every object of the design's §9 reference layout (400 boxes and 48
-//! spheres), and the 16 shadow units' importance and assignment, for 9 and 64 lights.
-//! `cargo bench -p engine-render --bench lights`. Medians of 21 timed runs after 5 warm-up
-//! runs, with [min–max]; the error column counts the objects whose list differs from a brute
-//! force evaluation of the same rule (every light tested, sorted, truncated).
+//! CPU cost of the light work a frame does before any pass, for 9 and 64 lights: which lights
+//! reach each object of the design's §9 reference layout (400 boxes and 48 spheres;
+//! `reaches_box`, as the draw list does), the screen tiles' light lists at 640×360
+//! (`light_tiles`), and the 16 shadow units' importance and assignment (not used by a frame
+//! yet). `cargo bench -p engine-render --bench lights`. Medians of 21 timed runs after 5
+//! warm-up runs, with [min–max]. The correctness of each step is in the unit tests (brute
+//! force: box distances, points seen at pixels).
 
 use std::time::Instant;
 
 use engine_core::math::Vec3;
 use engine_render::camera::{CameraSetup, Frustum};
-use engine_render::lighting::punctual::{
-    lights_touching, Cone, PunctualLight, ShadowSettings, MAX_LIGHTS_PER_OBJECT,
-};
+use engine_render::lighting::punctual::{Cone, PunctualLight, ShadowSettings};
 use engine_render::lighting::shadow_units::{importance, ShadowUnits, UnitRequest};
 
 /// The reference layout's object boxes: a 20 × 20 grid of 0.8 m boxes 2 m apart, and 48
@@ -53,26 +52,6 @@ fn lights(n: usize) -> Vec<PunctualLight> {
         .collect()
 }
 
-/// The same rule, evaluated without shortcuts.
-fn brute(lights: &[PunctualLight], min: Vec3, max: Vec3) -> Vec<u8> {
-    let c = (min + max) * 0.5;
-    let mut v: Vec<(f32, usize)> = Vec::new();
-    for (i, l) in lights.iter().enumerate() {
-        let p = Vec3::new(
-            l.position.x.clamp(min.x, max.x),
-            l.position.y.clamp(min.y, max.y),
-            l.position.z.clamp(min.z, max.z),
-        );
-        if (p - l.position).length() < l.range.unwrap_or(f32::INFINITY) {
-            let d2 = (c - l.position).length_squared().max(1e-4);
-            v.push((l.intensity * l.color.max_element() / d2, i));
-        }
-    }
-    v.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    v.truncate(MAX_LIGHTS_PER_OBJECT);
-    v.into_iter().map(|x| x.1 as u8).collect()
-}
-
 fn spread(v: &mut [f64]) -> String {
     v.sort_by(f64::total_cmp);
     format!("{:.1} [{:.1}–{:.1}]", v[v.len() / 2], v[0], v[v.len() - 1])
@@ -87,20 +66,32 @@ fn main() {
         position: eye,
     };
     let frustum = Frustum::from_clip(camera.proj * camera.view);
-    println!("| lights | objects | light lists µs (median [min–max]) | lights per object (mean) | lists differing from brute force | importance + unit assignment µs | units asked / used |");
-    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    println!("| lights | objects | object reach µs (median [min–max]) | lights per object (mean) | tiles µs (640×360) | lights per tile (mean) | importance + unit assignment µs | units asked / used |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     for n in [9usize, 64] {
         let ls = lights(n);
-        let (mut lists, mut units) = (Vec::new(), Vec::new());
+        let (mut lists, mut tiles, mut units) = (Vec::new(), Vec::new(), Vec::new());
         let mut allocator = ShadowUnits::new();
         let mut last = None;
         for run in 0..26 {
             let t = Instant::now();
             let mut total = 0usize;
             for (min, max) in &objects {
-                total += std::hint::black_box(lights_touching(&ls, *min, *max)).len();
+                total += ls
+                    .iter()
+                    .filter(|l| std::hint::black_box(l.reaches_box(*min, *max)))
+                    .count();
             }
             let a = t.elapsed().as_secs_f64() * 1e6;
+            let t = Instant::now();
+            let grid = std::hint::black_box(engine_render::lighting::tiles::light_tiles(
+                &ls,
+                camera.view,
+                camera.proj,
+                640,
+                360,
+            ));
+            let g = t.elapsed().as_secs_f64() * 1e6;
             let t = Instant::now();
             let requests: Vec<UnitRequest> = ls
                 .iter()
@@ -114,20 +105,22 @@ fn main() {
             let b = t.elapsed().as_secs_f64() * 1e6;
             if run >= 5 {
                 lists.push(a);
+                tiles.push(g);
                 units.push(b);
             }
-            last = Some((total, assignment));
+            let per_tile = (0..grid.tiles_x * grid.tiles_y)
+                .map(|i| grid.words[4 + i as usize * engine_render::lighting::tiles::TILE_WORDS])
+                .sum::<u32>() as f64
+                / (grid.tiles_x * grid.tiles_y) as f64;
+            last = Some((total, per_tile, assignment));
         }
-        let (total, assignment) = last.expect("ran");
-        let differing = objects
-            .iter()
-            .filter(|(min, max)| lights_touching(&ls, *min, *max) != brute(&ls, *min, *max))
-            .count();
+        let (total, per_tile, assignment) = last.expect("ran");
         println!(
-            "| {n} | {} | {} | {:.2} | {differing} | {} | {} / {} |",
+            "| {n} | {} | {} | {:.2} | {} | {per_tile:.2} | {} | {} / {} |",
             objects.len(),
             spread(&mut lists),
             total as f64 / objects.len() as f64,
+            spread(&mut tiles),
             spread(&mut units),
             assignment.asked,
             assignment.used,

@@ -35,6 +35,27 @@ fn point(position: Vec3, intensity: f32, range: f32) -> PunctualLight {
     }
 }
 
+/// A square camera at `eye` looking at the origin.
+fn look(eye: Vec3, up: Vec3, fov: f32) -> CameraSetup {
+    CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, up),
+        proj: CameraSetup::vulkan_perspective(fov, 1.0, 0.1, 50.0),
+        position: eye,
+    }
+}
+
+/// The eye ray through the centre of pixel (x, y) of a `w` × `h` frame: its origin on the
+/// near plane and its unit direction.
+fn pixel_ray(camera: &CameraSetup, x: u32, y: u32, w: u32, h: u32) -> (Vec3, Vec3) {
+    let inv = (camera.proj * camera.view).inverse();
+    let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
+    let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
+    let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
+    let e = inv * Vec4::new(nx, ny, 1.0, 1.0);
+    let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
+    (o, (e - o).normalize())
+}
+
 /// Design §3 in f64: inverse square (1 cm minimum) × range fade × spot falloff.
 fn attenuation(l: &PunctualLight, p: Vec3) -> f64 {
     let to = (p - l.position).as_dvec3();
@@ -92,12 +113,7 @@ fn a_plane_under_a_point_and_a_spot_light_matches_the_cpu_reference() {
         r.lights.push(point(Vec3::new(x, 0.6, z), 3.0, 1.2));
     }
     let (w, h) = (96, 96);
-    let eye = Vec3::new(0.0, 6.0, 0.01);
-    let camera = CameraSetup {
-        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::NEG_Z),
-        proj: CameraSetup::vulkan_perspective(1.2, 1.0, 0.1, 50.0),
-        position: eye,
-    };
+    let camera = look(Vec3::new(0.0, 6.0, 0.01), Vec3::NEG_Z, 1.2);
     let settings = FrameSettings {
         width: w,
         height: h,
@@ -107,19 +123,13 @@ fn a_plane_under_a_point_and_a_spot_light_matches_the_cpu_reference() {
     let f = r.render(&asset, scene, &camera, &settings).unwrap();
     assert_eq!(
         (f.stats.lights, f.stats.light_refs),
-        (12, 8),
-        "8 counted per object"
+        (12, 12),
+        "twelve lights reach the one plane"
     );
-    let inv = (camera.proj * camera.view).inverse();
     let (mut worst, mut compared, mut lit_by_spot) = (0.0f64, 0, 0);
     for y in 0..h {
         for x in 0..w {
-            let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
-            let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
-            let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
-            let bq = inv * Vec4::new(nx, ny, 1.0, 1.0);
-            let (o, e) = (a.truncate() / a.w, bq.truncate() / bq.w);
-            let d = (e - o).normalize();
+            let (o, d) = pixel_ray(&camera, x, y, w, h);
             let t = -o.y / d.y;
             let p = o + d * t;
             if p.x.abs() > 3.9 || p.z.abs() > 3.9 {
@@ -181,12 +191,7 @@ fn objects_pay_only_for_lights_that_reach_them_and_unlit_scenes_pay_nothing() {
     let scene = asset.main_scene().unwrap();
     let ctx = context();
     let messages = ctx.validation_messages();
-    let eye = Vec3::new(0.0, 5.0, 12.0);
-    let camera = CameraSetup {
-        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
-        proj: CameraSetup::vulkan_perspective(0.9, 1.0, 0.1, 50.0),
-        position: eye,
-    };
+    let camera = look(Vec3::new(0.0, 5.0, 12.0), Vec3::Y, 0.9);
     let settings = FrameSettings {
         width: 96,
         height: 96,
@@ -281,15 +286,20 @@ fn up_to_four_directional_lights_add_up() {
     let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
     assert!(r.lighting.sun.is_some() && r.lighting.more_suns.iter().all(|s| s.is_some()));
     r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-    let suns: Vec<_> = std::iter::once(r.lighting.sun.unwrap())
-        .chain(r.lighting.more_suns.iter().flatten().copied())
+    // The four expected, from the scene as written: each node's -Z, each light's colour and
+    // intensity (not read back from the renderer's lighting).
+    let suns: Vec<engine_render::brdf::DirectionalLight> = (0..4)
+        .map(|k| {
+            let rot =
+                Mat4::from_rotation_z(tilts[k]) * Mat4::from_rotation_x(-1.2 + k as f32 * 0.1);
+            engine_render::brdf::DirectionalLight {
+                direction: rot.transform_vector3(Vec3::NEG_Z),
+                color: Vec3::new(1.0, 0.9 - 0.1 * k as f32, 0.8),
+                intensity: 0.5 + k as f32 * 0.25,
+            }
+        })
         .collect();
-    let eye = Vec3::new(0.0, 6.0, 0.01);
-    let camera = CameraSetup {
-        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::NEG_Z),
-        proj: CameraSetup::vulkan_perspective(1.0, 1.0, 0.1, 50.0),
-        position: eye,
-    };
+    let camera = look(Vec3::new(0.0, 6.0, 0.01), Vec3::NEG_Z, 1.0);
     let (w, h) = (64, 64);
     let settings = FrameSettings {
         width: w,
@@ -298,15 +308,9 @@ fn up_to_four_directional_lights_add_up() {
         ..Default::default()
     };
     let f = r.render(&asset, scene, &camera, &settings).unwrap();
-    let inv = (camera.proj * camera.view).inverse();
     let mut worst = 0.0f32;
     for (x, y) in [(32, 32), (10, 20), (50, 45), (20, 55)] {
-        let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
-        let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
-        let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
-        let e = inv * Vec4::new(nx, ny, 1.0, 1.0);
-        let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
-        let d = (e - o).normalize();
+        let (_, d) = pixel_ray(&camera, x, y, w, h);
         let s = Surface {
             normal: Vec3::Y,
             view: -d,
@@ -353,12 +357,7 @@ fn a_streamed_scene_gets_its_lit_variants_in_the_background() {
     let messages = ctx.validation_messages();
     let mut r = Renderer::empty(&ctx, &Pc, Default::default()).unwrap();
     r.lights = vec![point(Vec3::new(0.0, 1.5, 0.5), 20.0, 3.0)];
-    let eye = Vec3::new(0.0, 3.0, 5.0);
-    let camera = CameraSetup {
-        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
-        proj: CameraSetup::vulkan_perspective(0.9, 1.0, 0.1, 50.0),
-        position: eye,
-    };
+    let camera = look(Vec3::new(0.0, 3.0, 5.0), Vec3::Y, 0.9);
     let settings = FrameSettings {
         width: 32,
         height: 32,

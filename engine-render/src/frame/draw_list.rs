@@ -12,7 +12,7 @@ use super::scene_gpu::PrimGpu;
 pub(crate) use super::view::DrawData;
 use super::view::FrameStats;
 use crate::camera::{transform_box, CameraSetup, Frustum};
-use crate::lighting::punctual::{lights_touching, PunctualLight};
+use crate::lighting::punctual::{PunctualLight, MAX_LIGHTS};
 use crate::material::gpu::MaterialGpu;
 use crate::material::{
     Cull, Keyword, Keywords, KindId, MaterialRegistry, PassTag, PipelineState, Queue,
@@ -123,12 +123,17 @@ pub(crate) fn collect(
                 .shader()
                 .keywords
                 .has(Keyword::AdditionalLights);
-            if lit && !lights.is_empty() {
-                let touching = lights_touching(lights, lo, hi);
-                if !touching.is_empty() {
-                    light_count = touching.len() as u8;
+            if lit && !lights.is_empty() && lo.is_finite() && hi.is_finite() {
+                // Only how many (the pixels loop over their tiles' lists): no list is built.
+                let n = lights
+                    .iter()
+                    .take(MAX_LIGHTS)
+                    .filter(|l| l.reaches_box(lo, hi))
+                    .count();
+                if n > 0 {
+                    light_count = n.min(u8::MAX as usize) as u8;
                     key.keywords = key.keywords.with(Keyword::AdditionalLights);
-                    stats.light_refs += touching.len() as u32;
+                    stats.light_refs += n as u32;
                 }
             }
             let cull = match key.state.cull {

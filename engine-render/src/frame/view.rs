@@ -58,8 +58,8 @@ pub struct FrameStats {
     pub scenes_drawn: u32,
     /// Point and spot lights the frame was given (`Renderer::lights`).
     pub lights: u32,
-    /// Light-object pairs drawn: the sum over drawn objects of the lights reaching them (at most
-    /// 8 counted per object).
+    /// Light-object pairs drawn: the sum over drawn objects of the lights whose range reaches
+    /// their box.
     pub light_refs: u32,
     pub memory: MemoryReport,
 }

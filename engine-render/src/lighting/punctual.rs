@@ -111,6 +111,15 @@ impl PunctualLight {
         }
     }
 
+    /// Whether its range reaches some point of the box `min..max` (finite corners).
+    pub fn reaches_box(&self, min: Vec3, max: Vec3) -> bool {
+        let nearest = self.position.clamp(min, max);
+        match self.reach() {
+            Some(r) => nearest.distance_squared(self.position) < r * r,
+            None => self.position.is_finite(),
+        }
+    }
+
     /// 1 / range² (0 for an infinite range), precomputed for the range fade.
     pub fn inv_range2(&self) -> f32 {
         match self.range {
@@ -163,43 +172,6 @@ impl PunctualLight {
 /// The most point and spot lights a frame draws (a draw's list holds 8-bit indices); lights
 /// beyond are not drawn.
 pub const MAX_LIGHTS: usize = 256;
-
-/// The most point and spot lights one object is lit by (per-object light lists, the source's
-/// way; the per-draw record has room for this many indices).
-pub const MAX_LIGHTS_PER_OBJECT: usize = 8;
-
-/// The lights (indices into `lights`) whose range reaches the world-space box `min..max`, the
-/// strongest at the box's centre first, at most [`MAX_LIGHTS_PER_OBJECT`]: an object pays only
-/// for the lights that reach it. A spot light is tested by its range sphere (its cone is not
-/// used to cull: conservative). A non-finite box is lit by none.
-pub fn lights_touching(lights: &[PunctualLight], min: Vec3, max: Vec3) -> Vec<u8> {
-    if !(min.is_finite() && max.is_finite()) {
-        return Vec::new();
-    }
-    let centre = (min + max) * 0.5;
-    let mut hits: Vec<(f32, usize)> = lights
-        .iter()
-        .take(MAX_LIGHTS)
-        .enumerate()
-        .filter(|(_, l)| {
-            let nearest = l.position.clamp(min, max);
-            match l.reach() {
-                Some(r) => nearest.distance_squared(l.position) < r * r,
-                None => l.position.is_finite(),
-            }
-        })
-        .map(|(i, l)| {
-            let strength = l.intensity.max(0.0) * l.color.max_element().max(0.0);
-            let d2 = centre
-                .distance_squared(l.position)
-                .max(MIN_DISTANCE * MIN_DISTANCE);
-            (strength / d2, i)
-        })
-        .collect();
-    hits.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
-    hits.truncate(MAX_LIGHTS_PER_OBJECT.min(u8::MAX as usize));
-    hits.into_iter().map(|(_, i)| i as u8).collect()
-}
 
 /// One light as the Lit shader reads it (`LightData` in shaders/lit.wgsl; checked against
 /// naga's reflection by tests/gpu_layouts.rs).
@@ -472,7 +444,7 @@ mod tests {
             };
             assert_eq!(l.reach(), Some(0.0), "{bad}");
             assert_eq!(l.attenuation(Vec3::new(0.0, 2.5, 0.0)), 0.0, "{bad}");
-            assert!(lights_touching(&[l], Vec3::splat(-10.0), Vec3::splat(10.0)).is_empty());
+            assert!(!l.reaches_box(Vec3::splat(-10.0), Vec3::splat(10.0)));
         }
         let inf = PunctualLight {
             range: Some(f32::INFINITY),
@@ -483,9 +455,10 @@ mod tests {
     }
 
     /// Against brute force: a light reaches a box when some point of the box (sampled on a
-    /// fine grid, plus the point nearest the light) is within its range.
+    /// fine grid) is within its range; only clear cases (farther than a grid step from the
+    /// range's edge) are decided.
     #[test]
-    fn object_light_lists_are_the_lights_that_reach_the_box() {
+    fn a_light_reaches_a_box_when_a_point_of_it_is_in_range() {
         let mut lights = Vec::new();
         for k in 0..12 {
             let f = k as f32;
@@ -496,7 +469,6 @@ mod tests {
                     1.0 + (f * 0.9).cos(),
                     (f * 2.3).cos() * 6.0,
                 ),
-                intensity: 10.0 + f,
                 range: if k == 11 {
                     None
                 } else {
@@ -505,6 +477,7 @@ mod tests {
                 ..spot()
             });
         }
+        let (mut yes, mut no) = (0, 0);
         for b in 0..300 {
             let f = b as f32;
             let c = Vec3::new(
@@ -518,15 +491,13 @@ mod tests {
                 0.2 + (f * 1.1).cos().abs(),
             );
             let (min, max) = (c - h, c + h);
-            let got = lights_touching(&lights, min, max);
-            let mut want: Vec<usize> = Vec::new();
-            for (i, l) in lights.iter().enumerate() {
+            for l in &lights {
                 let Some(r) = l.range else {
-                    want.push(i);
+                    assert!(l.reaches_box(min, max));
                     continue;
                 };
-                let mut d = f32::INFINITY;
                 let n = 12;
+                let mut d = f32::INFINITY;
                 for x in 0..=n {
                     for y in 0..=n {
                         for z in 0..=n {
@@ -535,45 +506,17 @@ mod tests {
                         }
                     }
                 }
-                // The nearest point by brute force over the box's faces is within a grid step
-                // of the exact one: decide only clear cases.
                 let step = (max - min).length() / n as f32;
                 if d < r - step {
-                    want.push(i);
-                } else if d < r + step {
-                    continue;
+                    assert!(l.reaches_box(min, max), "box {b}: {d} < {r}");
+                    yes += 1;
+                } else if d > r + step {
+                    assert!(!l.reaches_box(min, max), "box {b}: {d} > {r}");
+                    no += 1;
                 }
-            }
-            assert!(got.len() <= MAX_LIGHTS_PER_OBJECT);
-            if want.len() <= MAX_LIGHTS_PER_OBJECT {
-                for w in &want {
-                    assert!(
-                        got.contains(&(*w as u8)),
-                        "box {b}: light {w} reaches it: {got:?}"
-                    );
-                }
-            }
-            for g in &got {
-                let l = &lights[*g as usize];
-                let nearest = l.position.clamp(min, max);
-                assert!(l.range.is_none_or(|r| nearest.distance(l.position) < r));
             }
         }
-        assert!(lights_touching(&lights, Vec3::NAN, Vec3::ONE).is_empty());
-        // More than eight reach: the eight strongest at the centre, strongest first.
-        let crowd: Vec<PunctualLight> = (0..12)
-            .map(|k| PunctualLight {
-                // Equally far from the box's centre: the brightest win.
-                position: Vec3::new((k as f32).cos() * 2.0, 0.0, (k as f32).sin() * 2.0),
-                intensity: 1.0 + k as f32,
-                range: Some(100.0),
-                ..spot()
-            })
-            .collect();
-        assert_eq!(
-            lights_touching(&crowd, Vec3::splat(-0.5), Vec3::splat(0.5)),
-            vec![11, 10, 9, 8, 7, 6, 5, 4]
-        );
+        assert!(yes > 50 && no > 500, "{yes} {no}");
     }
 
     #[test]

@@ -4,13 +4,18 @@
 // keep the two identical.
 //
 // Keywords (engine-render/src/variant.rs): BASE_MAP NORMAL_MAP MASK_MAP EMISSION ALPHA_CLIP
-// VERTEX_COLOR UV1 ADDITIONAL_LIGHTS. Set 0 is per frame (frame constants, per-draw ring,
+// VERTEX_COLOR UV1 ADDITIONAL_LIGHTS SHADOWS; global axis SHADOW_PCF. Set 0 is per frame (frame constants, per-draw ring,
 // materials); set 1 is the material's textures (only the bindings its variant reads exist in
 // the set); set 2, with ADDITIONAL_LIGHTS only (objects some point or spot light reaches), the
-// frame's point and spot lights and the screen tiles listing which can reach each tile's pixels.
+// frame's point and spot lights and the screen tiles listing which can reach each tile's pixels;
+// set 3, with SHADOWS only (frames where a drawn light casts shadows), the shadow atlas and
+// its cascades (common/shadows.wgsl).
 
 #include "common/scene.wgsl"
 #include "common/lighting.wgsl"
+#if SHADOWS
+#include "common/shadows.wgsl"
+#endif
 
 #if BASE_MAP
 @group(1) @binding(0) var base_tex: texture_2d<f32>;
@@ -184,13 +189,19 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
 #endif
     let b = get_brdf(s);
     let l = frame.to_light.xyz;
-    let incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
+    var incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
+#if SHADOWS
+    incoming *= sun_shadow(0u, in.world_pos, in.clip.xy);
+#endif
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
     var colour = indirect(s, b) + direct + emission;
     // The other directional lights (none in most scenes: the loop does not run).
     for (var k = 0u; k < frame.more_sun_count.x; k++) {
         let lk = frame.more_suns[2u * k].xyz;
-        let incoming_k = saturate(dot(s.normal, lk)) * frame.more_suns[2u * k + 1u].rgb;
+        var incoming_k = saturate(dot(s.normal, lk)) * frame.more_suns[2u * k + 1u].rgb;
+#if SHADOWS
+        incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy);
+#endif
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
     }
 #if ADDITIONAL_LIGHTS

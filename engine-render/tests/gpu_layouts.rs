@@ -186,3 +186,52 @@ fn the_light_record_matches_the_wgsl_struct() {
             .collect::<Vec<_>>()
     );
 }
+
+#[test]
+fn the_shadow_structs_match_the_wgsl_structs() {
+    use engine_render::frame::shadows_gpu::{CasterPush, ShadowData};
+    use engine_render::material::variant::Keyword;
+    use engine_render::material::variant::{builtin_include, preprocess_in, VariantCtx};
+    let ctx = VariantCtx {
+        keywords: Keywords::NONE.with(Keyword::Shadows),
+        axes: builtin::LIT.axes,
+        globals: &[],
+        includes: &builtin_include,
+    };
+    let text = preprocess_in("shaders/lit.wgsl", builtin::LIT.source, &ctx)
+        .unwrap()
+        .text;
+    let (span, members) = reflect_with("shaders/lit.wgsl", &text, "ShadowData", Keywords::NONE);
+    assert_eq!(span as usize, size_of::<ShadowData>());
+    let want = [
+        (
+            "cascade_view_proj",
+            offset_of!(ShadowData, cascade_view_proj),
+        ),
+        ("cascade_sphere", offset_of!(ShadowData, cascade_sphere)),
+        ("cascade_tile", offset_of!(ShadowData, cascade_tile)),
+        ("suns", offset_of!(ShadowData, suns)),
+        ("strength", offset_of!(ShadowData, strength)),
+        ("atlas", offset_of!(ShadowData, atlas)),
+        ("view", offset_of!(ShadowData, view)),
+        ("origin", offset_of!(ShadowData, origin)),
+        ("mode", offset_of!(ShadowData, mode)),
+    ];
+    assert_eq!(
+        members,
+        want.iter()
+            .map(|(n, o)| (n.to_string(), *o as u32))
+            .collect::<Vec<_>>()
+    );
+    check(
+        "shaders/shadow_caster.wgsl",
+        builtin::SHADOW_CASTER.source,
+        "Caster",
+        size_of::<CasterPush>(),
+        &[
+            ("view_proj", offset_of!(CasterPush, view_proj)),
+            ("light", offset_of!(CasterPush, light)),
+            ("bias", offset_of!(CasterPush, bias)),
+        ],
+    );
+}

@@ -695,6 +695,8 @@ fn test_lighting() -> engine_render::Lighting {
             intensity: 2.5,
         }),
         more_suns: [None; engine_render::lighting::MAX_DIRECTIONAL - 1],
+        shadows: [engine_render::lighting::punctual::ShadowSettings::none();
+            engine_render::lighting::MAX_DIRECTIONAL],
         ambient: AmbientSh::constant(Vec3::new(0.2, 0.25, 0.3)),
     }
 }

@@ -31,7 +31,7 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     let mut compiles = 0;
     let mut configs: Vec<Vec<(&'static str, &'static str)>> = Vec::new();
     for p in PROFILES {
-        let g = p.config().shader_globals;
+        let g = p.config().globals().unwrap();
         if !configs.contains(&g) {
             configs.push(g);
         }
@@ -74,9 +74,9 @@ fn every_variant_of_every_shader_compiles_and_validates() {
         compiles += lib.compiles();
     }
     let _ = std::fs::remove_dir_all(&dir);
-    // Lit 2^7, Unlit 2^4, error, sky, final, gizmo, equirectangular sky; one configuration
-    // (no global axes in the shipped shaders yet: pc and switch agree).
-    assert_eq!(count, 256 + 16 + 5);
+    // Lit 2^9, Unlit 2^4, error, sky, final, gizmo, equirectangular sky, shadow caster; in two
+    // configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
+    assert_eq!(count, 2 * (512 + 16 + 6));
     assert_eq!(compiles, count);
 }
 
@@ -101,7 +101,10 @@ fn a_broken_shader_reports_its_file_line_and_column() {
         .collect();
     // The shader includes shaders/include/scene.wgsl above that line: the error is still
     // reported at the line of lit.wgsl.
-    let k = builtin::LIT.keywords;
+    // (Without SHADOWS: its include reads a global axis this plain compile does not set.)
+    let k = builtin::LIT
+        .keywords
+        .set(engine_render::material::variant::Keyword::Shadows, false);
     let e = compile_variant("shaders/lit.wgsl", &broken, k).unwrap_err();
     assert_eq!(e.line as usize, line + 1, "{e}");
     assert!(e.column > 0);
@@ -113,4 +116,17 @@ fn a_broken_shader_reports_its_file_line_and_column() {
         engine_render::material::variant::Keywords::NONE,
     )
     .unwrap();
+}
+
+#[test]
+fn every_shadow_filter_width_compiles() {
+    // The shipped profiles use 5 (pc) and 3 (switch); a profile may pick 2 or 7.
+    use engine_render::material::variant::{Keyword, Keywords};
+    for pcf in ["2", "3", "5", "7"] {
+        let mut lib = ShaderLibrary::new(vec![("SHADOW_PCF", pcf)]);
+        for k in [Keywords::NONE.with(Keyword::Shadows), builtin::LIT.keywords] {
+            lib.get(&builtin::LIT, k)
+                .unwrap_or_else(|e| panic!("SHADOW_PCF {pcf} [{k}]: {e}"));
+        }
+    }
 }

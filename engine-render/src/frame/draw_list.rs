@@ -186,6 +186,8 @@ pub(crate) struct Batch {
     pub material_set: Option<vk::DescriptorSet>,
     /// Set 2 (the frame's lights) for variants lit by them.
     pub lights_set: Option<vk::DescriptorSet>,
+    /// Set 3 (the shadow maps) for shadowed variants.
+    pub shadow_set: Option<vk::DescriptorSet>,
     pub cull: vk::CullModeFlags,
     pub front: vk::FrontFace,
     pub prim: (usize, usize),
@@ -206,6 +208,7 @@ pub(crate) struct Resolved {
     pub layout: vk::PipelineLayout,
     pub material_set: Option<vk::DescriptorSet>,
     pub lights_set: Option<vk::DescriptorSet>,
+    pub shadow_set: Option<vk::DescriptorSet>,
     pub gpu_material: u32,
 }
 
@@ -256,6 +259,7 @@ pub(crate) fn batch(
                     && b.prim == item.prim
                     && b.material_set == r.material_set
                     && b.lights_set == r.lights_set
+                    && b.shadow_set == r.shadow_set
                     && b.layout == r.layout
                     && b.cull == item.cull
                     && b.front == front
@@ -272,6 +276,7 @@ pub(crate) fn batch(
                     layout: r.layout,
                     material_set: r.material_set,
                     lights_set: r.lights_set,
+                    shadow_set: r.shadow_set,
                     cull: item.cull,
                     front,
                     prim: item.prim,

@@ -9,6 +9,8 @@ pub(crate) mod passes;
 pub mod prepared;
 pub mod renderer;
 pub(crate) mod scene_gpu;
+pub(crate) mod shadow_plan;
+pub mod shadows_gpu;
 pub(crate) mod slots;
 pub mod view;
 

@@ -204,6 +204,6 @@ pub fn prepare_scene(
         textures,
         pipeline_keys,
         geometry,
-        lighting: Lighting::from_scene(asset, scene),
+        lighting: Lighting::from_scene(asset, scene)?,
     })
 }

@@ -23,6 +23,8 @@ use super::lights_gpu::LightsGpu;
 use super::passes::{self, gizmos::GizmoDraw, sky::SkyDraw, SceneSet};
 use super::prepared::{prepare_scene, PreparedScene};
 use super::scene_gpu::SceneGpu;
+use super::shadow_plan::{self, PlanInput, ShadowedSun};
+use super::shadows_gpu::{ShadowsGpu, SHADOW_FORMAT};
 use super::slots::{self, Slots, DRAW_BYTES, MAX_QUERIES};
 use super::view::{
     Frame, FrameData, FrameSettings, FrameStats, Sky, SkyGradient, SkyPush, FRAMES_IN_FLIGHT,
@@ -170,6 +172,17 @@ pub struct Renderer<'a> {
     pub lights: Vec<PunctualLight>,
     /// Their GPU side, made at the first frame that draws an object they reach.
     lights_gpu: Option<LightsGpu>,
+    /// How directional shadows are cascaded (the count starts at the profile's); edit
+    /// freely between frames.
+    pub shadow_cascades: crate::lighting::cascades::CascadeSettings,
+    /// Fit the directional cascades to this camera instead of the frame's (freezes them
+    /// while the view moves: for debugging a fit, or for seeing one fit from elsewhere).
+    pub shadow_camera: Option<CameraSetup>,
+    /// The directional shadow atlas and what goes with it, made at the first frame that
+    /// draws a receiver under a shadowed directional light.
+    shadows_gpu: Option<ShadowsGpu>,
+    /// Frames since the directional atlas was last used (it is freed after a few).
+    shadow_idle: usize,
     /// Lines for the gizmo hooks; edit freely between frames.
     pub gizmos: super::view::Gizmos,
 }
@@ -186,7 +199,7 @@ impl<'a> Renderer<'a> {
     ) -> Result<Renderer<'a>, GpuError> {
         let mut r = Renderer::empty(ctx, profile, options)?;
         r.add_scene(asset, scene)?;
-        r.lighting = Lighting::from_scene(asset, scene);
+        r.lighting = Lighting::from_scene(asset, scene)?;
         r.lights = crate::lighting::punctual::lights_of(asset, scene)?;
         Ok(r)
     }
@@ -226,7 +239,16 @@ impl<'a> Renderer<'a> {
             compiling: HashMap::new(),
             next_tag: 0,
             t,
-            shaders: ShaderLibrary::new(config.shader_globals.clone()),
+            shaders: ShaderLibrary::new(config.globals().map_err(|e| {
+                GpuError::Unsupported(format!("the {} profile's {e}", profile.name()))
+            })?),
+            shadow_cascades: crate::lighting::cascades::CascadeSettings {
+                count: config.shadows.cascades,
+                ..Default::default()
+            },
+            shadows_gpu: None,
+            shadow_camera: None,
+            shadow_idle: 0,
             config,
             hdr_format,
             development: options.development,
@@ -247,6 +269,8 @@ impl<'a> Renderer<'a> {
             lighting: Lighting {
                 sun: Some(crate::lighting::brdf::DirectionalLight::default_sun()),
                 more_suns: [None; crate::lighting::MAX_DIRECTIONAL - 1],
+                shadows: [crate::lighting::punctual::ShadowSettings::none();
+                    crate::lighting::MAX_DIRECTIONAL],
                 ambient: crate::lighting::brdf::AmbientSh::constant(Vec3::splat(
                     crate::lighting::DEFAULT_AMBIENT,
                 )),
@@ -308,16 +332,26 @@ impl<'a> Renderer<'a> {
         let mut awaiting = Vec::new();
         if streamed {
             // With point or spot lights in the world, each lit kind's variant with them too
-            // (which objects they reach is known only per frame).
+            // (which objects they reach is known only per frame); with shadowed directional
+            // lights, the shadowed variants.
             let mut keys = p.pipeline_keys.clone();
-            if !self.lights.is_empty() {
-                for &(key, queue) in &p.pipeline_keys {
-                    let shader = self.kinds.get(key.kind).shader();
-                    if shader.keywords.has(Keyword::AdditionalLights) {
-                        let mut lit = key;
-                        lit.keywords = lit.keywords.with(Keyword::AdditionalLights);
-                        keys.push((lit, queue));
+            let lights = !self.lights.is_empty();
+            let shadows = !self.shadowed_suns().is_empty();
+            for &(key, queue) in &p.pipeline_keys {
+                let shader = self.kinds.get(key.kind).shader();
+                let lit = lights && shader.keywords.has(Keyword::AdditionalLights);
+                let shadowed =
+                    shadows && shader.keywords.has(Keyword::Shadows) && queue != Queue::Unsupported;
+                for (l, s) in [(true, false), (false, true), (true, true)] {
+                    if (l && !lit) || (s && !shadowed) {
+                        continue;
                     }
+                    let mut k = key;
+                    k.keywords = k
+                        .keywords
+                        .set(Keyword::AdditionalLights, l)
+                        .set(Keyword::Shadows, s);
+                    keys.push((k, queue));
                 }
             }
             for (key, queue) in keys {
@@ -459,6 +493,39 @@ impl<'a> Renderer<'a> {
         })?;
         self.compiling.insert(tag, key);
         Ok(())
+    }
+
+    /// The directional lights casting shadows: those whose settings cast and that shine,
+    /// each with its index in the frame's packed order (the sun 0, then the others as
+    /// `frame_data` packs them).
+    fn shadowed_suns(&self) -> Vec<ShadowedSun> {
+        let l = &self.lighting;
+        let mut out = Vec::new();
+        let mut packed = 1;
+        let all = std::iter::once((0, l.sun, l.shadows[0])).chain(
+            l.more_suns
+                .iter()
+                .enumerate()
+                .map(|(k, s)| (k + 1, *s, l.shadows[k + 1])),
+        );
+        for (slot, sun, settings) in all {
+            let Some(sun) = sun else { continue };
+            let index = if slot == 0 {
+                0
+            } else {
+                packed += 1;
+                packed - 1
+            };
+            let to_light = sun.to_light();
+            if settings.casts() && to_light != Vec3::ZERO && sun.radiance_scale() != Vec3::ZERO {
+                out.push(ShadowedSun {
+                    index,
+                    to_light,
+                    settings,
+                });
+            }
+        }
+        out
     }
 
     /// Upload bytes still to do, over every scene.
@@ -956,6 +1023,155 @@ impl<'a> Renderer<'a> {
         Ok((out, used, Some(ring)))
     }
 
+    /// Plans this frame's directional shadows (None when no shadowed light shines on a drawn
+    /// receiver): makes the shadow GPU objects and the atlas on first need, marks the
+    /// receivers' variants shadowed, and makes the caster pipelines the plan draws with.
+    fn plan_shadows(
+        &mut self,
+        world: &[WorldScene<'_>],
+        camera: &CameraSetup,
+        items: &mut [Item],
+    ) -> Result<Option<shadow_plan::Plan>, GpuError> {
+        let receives = |kinds: &MaterialRegistry, i: &Item| {
+            i.queue != Queue::Unsupported
+                && kinds
+                    .get(i.key.kind)
+                    .shader()
+                    .keywords
+                    .has(Keyword::Shadows)
+        };
+        if !items.iter().any(|i| receives(&self.kinds, i)) {
+            return Ok(None);
+        }
+        let suns = self.shadowed_suns();
+        if suns.is_empty() {
+            return Ok(None);
+        }
+        let mut casters = Vec::new();
+        for w in world {
+            let Some(s) = self.scene(w.id).filter(|s| s.drawable()) else {
+                continue;
+            };
+            shadow_plan::collect_casters(
+                &mut casters,
+                w.id.0,
+                w.asset,
+                w.scene,
+                &s.gpu.prims,
+                &s.materials.list,
+                &self.kinds,
+            );
+        }
+        let cfg = self.config.shadows;
+        let holds = self
+            .shadows_gpu
+            .as_ref()
+            .and_then(|g| g.atlas.as_ref())
+            .filter(|a| a.written)
+            .map(|a| a.holds.clone());
+        let Some(plan) = shadow_plan::plan(
+            &suns,
+            casters,
+            &PlanInput {
+                camera: self.shadow_camera.as_ref().unwrap_or(camera),
+                settings: &self.shadow_cascades,
+                tile: cfg.directional_tile,
+                pcf: cfg.pcf,
+                depth_clamp: self.t.ctx.depth_clamp,
+                holds: holds.as_deref(),
+            },
+        ) else {
+            return Ok(None);
+        };
+        if self.shadows_gpu.is_none() {
+            let set_layout = self.layouts.shadows_set(&mut self.t)?;
+            self.shadows_gpu = Some(ShadowsGpu::new(
+                &mut self.t,
+                set_layout,
+                self.layouts.frame_set,
+            )?);
+        }
+        let gpu = self.shadows_gpu.as_mut().expect("made above");
+        gpu.ensure_atlas(&mut self.t, plan.tiles, cfg.directional_tile)?;
+        for c in &plan.casters {
+            gpu.caster_pipeline(&mut self.t, &mut self.shaders, c.stride)?;
+        }
+        for i in items.iter_mut().filter(|i| receives(&self.kinds, i)) {
+            i.key.keywords = i.key.keywords.with(Keyword::Shadows);
+        }
+        Ok(Some(plan))
+    }
+
+    /// The shadow pass of `plan`: per tile to draw, its casters merged into instanced draws
+    /// (the plan's casters lie in the ring from instance `first` on).
+    fn shadow_pass(
+        &self,
+        plan: &shadow_plan::Plan,
+        first: u32,
+        set0: vk::DescriptorSet,
+    ) -> Result<passes::shadows::ShadowPass, GpuError> {
+        let gpu = self.shadows_gpu.as_ref().expect("made by plan_shadows");
+        let atlas = gpu.atlas.as_ref().expect("made by plan_shadows");
+        let mut tiles = Vec::with_capacity(plan.draws.len());
+        for d in &plan.draws {
+            let mut batches: Vec<passes::shadows::CasterBatch> = Vec::new();
+            let mut last: Option<u32> = None;
+            for &j in &d.casters {
+                let c = &plan.casters[j as usize];
+                let same = last.is_some_and(|l| {
+                    let p = &plan.casters[l as usize];
+                    l + 1 == j
+                        && (p.scene, p.prim, p.cull, p.mirrored)
+                            == (c.scene, c.prim, c.cull, c.mirrored)
+                });
+                last = Some(j);
+                if same {
+                    if let Some(b) = batches.last_mut() {
+                        b.count += 1;
+                        continue;
+                    }
+                }
+                let Some(s) = self.scenes[c.scene as usize].as_ref() else {
+                    continue;
+                };
+                let Some(p) = s.gpu.prims.get(&c.prim) else {
+                    continue;
+                };
+                let (vertices, indices) = s.gpu.geometry[&p.layout];
+                batches.push(passes::shadows::CasterBatch {
+                    pipeline: gpu.caster(c.stride).ok_or_else(|| {
+                        GpuError::Unsupported("a shadow caster without its pipeline".into())
+                    })?,
+                    vertices,
+                    indices,
+                    index_count: p.index_count,
+                    first_index: p.first_index,
+                    vertex_offset: p.vertex_offset,
+                    first_instance: first + j,
+                    count: 1,
+                    cull: c.cull,
+                    front: if c.mirrored {
+                        vk::FrontFace::CLOCKWISE
+                    } else {
+                        vk::FrontFace::COUNTER_CLOCKWISE
+                    },
+                });
+            }
+            tiles.push(passes::shadows::TileRecord {
+                origin: atlas.origin(d.tile),
+                size: atlas.tile,
+                push: d.push,
+                batches,
+            });
+        }
+        Ok(passes::shadows::ShadowPass {
+            set0,
+            layout: gpu.caster_layout,
+            clear_all: plan.reused == 0,
+            tiles,
+        })
+    }
+
     /// Per-pass GPU times of the frame in `slot` (its fence was waited).
     fn read_timestamps(&mut self, slot: usize, stats: &mut FrameStats) -> Result<(), GpuError> {
         let Some(pool) = self.slots.slots[slot].timestamps else {
@@ -1085,6 +1301,20 @@ impl<'a> Renderer<'a> {
         } else {
             None
         };
+        // Directional shadows: planned when a shadowed light shines on a drawn receiver. An
+        // atlas no frame has used since every frame in flight finished is freed.
+        let plan = self.plan_shadows(world, camera, &mut items)?;
+        if plan.is_some() {
+            self.shadow_idle = 0;
+        } else {
+            self.shadow_idle += 1;
+            if self.shadow_idle > FRAMES_IN_FLIGHT {
+                if let Some(a) = self.shadows_gpu.as_mut().and_then(|g| g.atlas.take()) {
+                    self.t.ctx.wait_idle()?;
+                    self.t.release_image(a.image, a.view, false);
+                }
+            }
+        }
         // Equal objects of different scenes: draw them from one owner's data, so they merge.
         for item in items.iter_mut() {
             let aliased = self.scenes[item.scene as usize]
@@ -1102,8 +1332,9 @@ impl<'a> Renderer<'a> {
             }
         }
         draw_list::sort(&mut items);
-        if items.len() as u32 > self.slots.capacity {
-            let capacity = (items.len() as u32).next_power_of_two();
+        let casters = plan.as_ref().map_or(0, |p| p.casters.len());
+        if (items.len() + casters) as u32 > self.slots.capacity {
+            let capacity = ((items.len() + casters) as u32).next_power_of_two();
             self.slots.grow(&mut self.t, capacity)?;
             for s in self.scenes.iter().flatten() {
                 self.slots.write_set0(&self.t, &s.set0, s.materials.buffer);
@@ -1121,7 +1352,14 @@ impl<'a> Renderer<'a> {
         for k in keys {
             self.scene_pipeline(k)?;
         }
-        let (batches, records) = {
+        let shadow_set = match &plan {
+            Some(p) => {
+                let gpu = self.shadows_gpu.as_ref().expect("made by plan_shadows");
+                Some(gpu.write(&mut self.t, slot, &p.data)?)
+            }
+            None => None,
+        };
+        let (batches, mut records) = {
             let (scenes, layouts, pipelines, kinds) =
                 (&self.scenes, &self.layouts, &self.pipelines, &self.kinds);
             let scene_of = |i: &Item| {
@@ -1143,6 +1381,7 @@ impl<'a> Renderer<'a> {
                         layout: layouts.made_layout(k),
                         material_set: s.materials.sets.get(&(item.material, mask)).copied(),
                         lights_set: lights_set.filter(|_| item.light_count > 0),
+                        shadow_set: shadow_set.filter(|_| k.has(Keyword::Shadows)),
                         gpu_material: s.materials.list[item.material].slot.unwrap_or(0),
                     }
                 },
@@ -1203,6 +1442,30 @@ impl<'a> Renderer<'a> {
             }
             None => vk::DescriptorSet::null(),
         };
+        // The shadow casters' records follow the camera's items in the ring.
+        let shadow_pass = match &plan {
+            Some(p) => {
+                let first = base_instance + items.len() as u32;
+                records.extend(p.casters.iter().map(|c| c.record()));
+                Some(self.shadow_pass(p, first, set0_for_casters(&self.scenes, slot))?)
+            }
+            None => None,
+        };
+        if let Some(p) = &plan {
+            stats.shadowed_lights = p.data.suns.iter().filter(|s| s[1] > 0).count() as u32;
+            stats.cascades = p.tiles;
+            stats.shadow_tiles_rendered = p.draws.len() as u32;
+            stats.shadow_tiles_reused = p.reused;
+            stats.shadow_casters = p.casters.len() as u32;
+            stats.shadow_draws = shadow_pass
+                .as_ref()
+                .map_or(0, |s| s.tiles.iter().map(|t| t.batches.len() as u32).sum());
+        }
+        stats.shadow_atlas_bytes = self
+            .shadows_gpu
+            .as_ref()
+            .and_then(|g| g.atlas.as_ref())
+            .map_or(0, |a| a.bytes());
         self.t.reset_pool(transient)?;
         slots::write(
             &mut self.t,
@@ -1275,11 +1538,42 @@ impl<'a> Renderer<'a> {
             queues[q].push(b);
         }
         let [opaque, transparent, unsupported] = queues;
-        passes::opaque::add(&mut g, hdr, depth, settings.background, opaque, scene_set);
+        // The directional atlas: kept across frames (tiles are reused), imported each frame.
+        let atlas = match (
+            &plan,
+            self.shadows_gpu.as_ref().and_then(|g| g.atlas.as_ref()),
+        ) {
+            (Some(_), Some(a)) => {
+                let prior = if a.written {
+                    Prior::after(Use::Sampled, true)
+                } else {
+                    Prior::discard(vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS)
+                };
+                let (w, h) = a.extent();
+                Some(g.import(
+                    "shadow atlas",
+                    GraphImage::new(a.image, a.view, SHADOW_FORMAT, (w, h)),
+                    prior,
+                ))
+            }
+            _ => None,
+        };
+        if let (Some(a), Some(pass)) = (atlas, shadow_pass) {
+            passes::shadows::add(&mut g, a, pass);
+        }
+        passes::opaque::add(
+            &mut g,
+            hdr,
+            depth,
+            settings.background,
+            opaque,
+            scene_set,
+            atlas,
+        );
         if let Some(sky) = sky {
             passes::sky::add(&mut g, hdr, depth, sky);
         }
-        passes::transparent::add(&mut g, hdr, depth, transparent, scene_set);
+        passes::transparent::add(&mut g, hdr, depth, transparent, scene_set, atlas);
         passes::unsupported::add(&mut g, hdr, depth, unsupported, scene_set);
         if let Some(d) = gizmo_before {
             passes::gizmos::before_fx(&mut g, hdr, depth, d);
@@ -1331,7 +1625,11 @@ impl<'a> Renderer<'a> {
         stats.graph_ms = compile_start.elapsed().as_secs_f64() * 1e3;
         stats.passes = compiled.pass_names();
         stats.culled_passes = compiled.culled.clone();
-        stats.pipelines = self.pipelines.count();
+        stats.pipelines = self.pipelines.count()
+            + self
+                .shadows_gpu
+                .as_ref()
+                .map_or(0, |g| g.pipelines() as u32);
         stats.pipelines_created = (self.t.pipelines_made - made_before) as u32;
         stats.pipelines_compiling = self.compiling.len() as u32;
         stats.variants = self.shaders.compiles();
@@ -1385,6 +1683,14 @@ impl<'a> Renderer<'a> {
             end,
             count,
         });
+        // The atlas holds what this frame drew into it.
+        if let (Some(p), Some(a)) = (
+            plan,
+            self.shadows_gpu.as_mut().and_then(|g| g.atlas.as_mut()),
+        ) {
+            a.holds = p.holds;
+            a.written = true;
+        }
         // Reset only now: an error anywhere above leaves the fence signalled, so the next
         // frame on this slot does not wait forever.
         self.t.reset_fence(fence)?;
@@ -1397,6 +1703,16 @@ impl<'a> Renderer<'a> {
         stats.cpu_ms = started.elapsed().as_secs_f64() * 1e3;
         Ok(Some((stats, slot, acquired)))
     }
+}
+
+/// Set 0 of slot `slot` of any scene (shadow casters read only the frame constants and the
+/// draw ring, which every scene's set 0 binds).
+fn set0_for_casters(scenes: &[Option<SceneSlot>], slot: usize) -> vk::DescriptorSet {
+    scenes
+        .iter()
+        .flatten()
+        .next()
+        .map_or(vk::DescriptorSet::null(), |s| s.set0[slot])
 }
 
 /// The sky's push constants: the inverse view-projection and the gradient's colours.

@@ -61,6 +61,20 @@ pub struct FrameStats {
     /// Light-object pairs drawn: the sum over drawn objects of the lights whose range reaches
     /// their box.
     pub light_refs: u32,
+    /// Directional lights casting shadows this frame.
+    pub shadowed_lights: u32,
+    /// Their cascades (tiles of the directional atlas).
+    pub cascades: u32,
+    /// Directional atlas tiles drawn this frame, and kept from earlier frames because their
+    /// projection and casters did not change.
+    pub shadow_tiles_rendered: u32,
+    pub shadow_tiles_reused: u32,
+    /// Shadow casters this frame (each once, however many tiles draw it) and the
+    /// instanced caster draws over the tiles drawn.
+    pub shadow_casters: u32,
+    pub shadow_draws: u32,
+    /// Device bytes of the shadow atlases.
+    pub shadow_atlas_bytes: u64,
     pub memory: MemoryReport,
 }
 

@@ -3,6 +3,7 @@
 //! shadows and baked GI come as files here — and the CPU reference of the Lit BRDF (`brdf`).
 
 pub mod brdf;
+pub mod cascades;
 pub mod punctual;
 pub mod shadow_units;
 pub mod tiles;
@@ -11,6 +12,7 @@ use engine_core::math::Vec3;
 use engine_core::scene::{Scene, SceneAsset};
 
 use brdf::{AmbientSh, DirectionalLight};
+use punctual::{shadow_settings, LightError, ShadowSettings};
 
 /// The most directional lights a frame draws (the sun and three more).
 pub const MAX_DIRECTIONAL: usize = 4;
@@ -21,6 +23,8 @@ pub struct Lighting {
     pub sun: Option<DirectionalLight>,
     /// The scene's second to fourth directional lights, in node order.
     pub more_suns: [Option<DirectionalLight>; MAX_DIRECTIONAL - 1],
+    /// The directional lights' shadow settings: `[0]` the sun's, `[k + 1]` `more_suns[k]`'s.
+    pub shadows: [ShadowSettings; MAX_DIRECTIONAL],
     pub ambient: AmbientSh,
 }
 
@@ -28,13 +32,16 @@ pub struct Lighting {
 pub const DEFAULT_AMBIENT: f32 = 0.1;
 
 impl Lighting {
-    /// The scene's first four directional lights (each shining along its node's -Z), else the
-    /// default sun; ambient 0.1 either way (glTF has no ambient). Point and spot lights are
-    /// `punctual::lights_of`'s. A fifth directional light is not drawn.
-    pub fn from_scene(asset: &SceneAsset, scene: &Scene) -> Lighting {
+    /// The scene's first four directional lights (each shining along its node's -Z, with the
+    /// shadow settings of its node's extras: soft shadows unless they say otherwise), else
+    /// the default sun, which casts no shadow; ambient 0.1 either way (glTF has no ambient).
+    /// Point and spot lights are `punctual::lights_of`'s. A fifth directional light is not
+    /// drawn.
+    pub fn from_scene(asset: &SceneAsset, scene: &Scene) -> Result<Lighting, LightError> {
         let mut any_light = false;
         let mut suns: Vec<DirectionalLight> = Vec::new();
-        for node in &scene.nodes {
+        let mut shadows = [ShadowSettings::none(); MAX_DIRECTIONAL];
+        for (i, node) in scene.nodes.iter().enumerate() {
             let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
                 continue;
             };
@@ -44,6 +51,11 @@ impl Lighting {
             {
                 let dir = node.world.transform_vector3(-Vec3::Z).normalize_or_zero();
                 if dir != Vec3::ZERO {
+                    let label = match &node.name {
+                        Some(n) => format!("{n:?} (#{i})"),
+                        None => format!("#{i}"),
+                    };
+                    shadows[suns.len()] = shadow_settings(&label, node.extras.as_ref())?;
                     suns.push(DirectionalLight {
                         direction: dir,
                         color: Vec3::from(light.color),
@@ -56,14 +68,15 @@ impl Lighting {
         for (slot, s) in more_suns.iter_mut().zip(suns.iter().skip(1)) {
             *slot = Some(*s);
         }
-        Lighting {
+        Ok(Lighting {
             sun: if any_light {
                 suns.first().copied()
             } else {
                 Some(DirectionalLight::default_sun())
             },
             more_suns,
+            shadows,
             ambient: AmbientSh::constant(Vec3::splat(DEFAULT_AMBIENT)),
-        }
+        })
     }
 }

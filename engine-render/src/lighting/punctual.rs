@@ -41,6 +41,21 @@ pub struct ShadowSettings {
     pub near_plane: f32,
 }
 
+impl ShadowSettings {
+    /// No shadow (the other fields at their defaults).
+    pub fn none() -> ShadowSettings {
+        ShadowSettings {
+            mode: ShadowMode::None,
+            ..ShadowSettings::default()
+        }
+    }
+
+    /// Whether it casts a shadow at all (a mode other than none and a strength above 0).
+    pub fn casts(&self) -> bool {
+        self.mode != ShadowMode::None && self.strength > 0.0
+    }
+}
+
 impl Default for ShadowSettings {
     fn default() -> Self {
         ShadowSettings {

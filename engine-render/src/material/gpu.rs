@@ -158,10 +158,14 @@ pub(crate) struct Layouts {
     /// Set 2 of the variants lit by point and spot lights (the frame's lights and their tile
     /// grid), made when the first such variant is.
     pub lights_set: Option<vk::DescriptorSetLayout>,
-    /// The pipeline layouts of those variants by texture mask: sets 0, 1 (the mask's textures,
-    /// or an empty set for mask 0) and 2.
-    pub with_lights: HashMap<u8, vk::PipelineLayout>,
-    /// The empty set 1 of lit variants without textures.
+    /// Set 3 of the variants that read shadow maps (shadow data, atlas, comparison sampler),
+    /// made when the first such variant is.
+    pub shadows_set: Option<vk::DescriptorSetLayout>,
+    /// The pipeline layouts of variants with sets beyond 1, by (texture mask, lights,
+    /// shadows): sets 0, 1 (the mask's textures, or an empty set), 2 (the lights, or an
+    /// empty set) and 3 when shadowed.
+    pub with_sets: HashMap<(u8, bool, bool), vk::PipelineLayout>,
+    /// The empty set standing in for sets a variant does not read.
     empty_set: Option<vk::DescriptorSetLayout>,
 }
 
@@ -187,7 +191,8 @@ impl Layouts {
             frame_set,
             by_mask: HashMap::from([(0u8, (None, frame_layout))]),
             lights_set: None,
-            with_lights: HashMap::new(),
+            shadows_set: None,
+            with_sets: HashMap::new(),
             empty_set: None,
         })
     }
@@ -210,8 +215,42 @@ impl Layouts {
         Ok(l)
     }
 
+    /// The set layout of the shadow maps (set 3), made on first use: 0 the shadow data
+    /// (uniform), 1 the directional atlas, 2 the comparison sampler.
+    pub fn shadows_set(
+        &mut self,
+        t: &mut Tracker<'_>,
+    ) -> Result<vk::DescriptorSetLayout, GpuError> {
+        if let Some(l) = self.shadows_set {
+            return Ok(l);
+        }
+        let b = |binding: u32, ty| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(binding)
+                .descriptor_type(ty)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+        };
+        let l = t.set_layout(&[
+            b(0, vk::DescriptorType::UNIFORM_BUFFER),
+            b(1, vk::DescriptorType::SAMPLED_IMAGE),
+            b(2, vk::DescriptorType::SAMPLER),
+        ])?;
+        self.shadows_set = Some(l);
+        Ok(l)
+    }
+
+    fn empty(&mut self, t: &mut Tracker<'_>) -> Result<vk::DescriptorSetLayout, GpuError> {
+        if let Some(e) = self.empty_set {
+            return Ok(e);
+        }
+        let e = t.set_layout(&[])?;
+        self.empty_set = Some(e);
+        Ok(e)
+    }
+
     /// The pipeline layout of a variant with `keywords`: with the frame's lights as set 2 when
-    /// it has `AdditionalLights`.
+    /// it has `AdditionalLights`, the shadow maps as set 3 when it has `Shadows`.
     pub fn pipeline_layout(
         &mut self,
         t: &mut Tracker<'_>,
@@ -219,36 +258,44 @@ impl Layouts {
     ) -> Result<vk::PipelineLayout, GpuError> {
         let mask = texture_mask(keywords);
         let (textures, plain) = self.layout_for(t, mask)?;
-        if !keywords.has(Keyword::AdditionalLights) {
+        let (lights, shadows) = (
+            keywords.has(Keyword::AdditionalLights),
+            keywords.has(Keyword::Shadows),
+        );
+        if !lights && !shadows {
             return Ok(plain);
         }
-        if let Some(l) = self.with_lights.get(&mask) {
+        if let Some(l) = self.with_sets.get(&(mask, lights, shadows)) {
             return Ok(*l);
         }
-        let lights = self.lights_set(t)?;
         let set1 = match textures {
             Some(s) => s,
-            None => match self.empty_set {
-                Some(e) => e,
-                None => {
-                    let e = t.set_layout(&[])?;
-                    self.empty_set = Some(e);
-                    e
-                }
-            },
+            None => self.empty(t)?,
         };
-        let set_layouts = [self.frame_set, set1, lights];
+        let set2 = if lights {
+            self.lights_set(t)?
+        } else {
+            self.empty(t)?
+        };
+        let mut set_layouts = vec![self.frame_set, set1, set2];
+        if shadows {
+            set_layouts.push(self.shadows_set(t)?);
+        }
         let layout =
             t.layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts))?;
-        self.with_lights.insert(mask, layout);
+        self.with_sets.insert((mask, lights, shadows), layout);
         Ok(layout)
     }
 
     /// The pipeline layout made for `keywords` by [`Self::pipeline_layout`].
     pub fn made_layout(&self, keywords: Keywords) -> vk::PipelineLayout {
         let mask = texture_mask(keywords);
-        if keywords.has(Keyword::AdditionalLights) {
-            self.with_lights[&mask]
+        let (lights, shadows) = (
+            keywords.has(Keyword::AdditionalLights),
+            keywords.has(Keyword::Shadows),
+        );
+        if lights || shadows {
+            self.with_sets[&(mask, lights, shadows)]
         } else {
             self.by_mask[&mask].1
         }

@@ -101,7 +101,9 @@ pub trait MaterialKind: Send + Sync {
         }
     }
 
-    /// The state in pass `pass`, or None when the kind is not drawn there.
+    /// The state in pass `pass`, or None when the kind is not drawn there. By default opaque
+    /// materials cast shadows (drawn by the engine's depth-only caster shader, with the
+    /// material's culling) and transparent ones do not.
     fn state(&self, pass: PassTag, m: &Material) -> Option<PipelineState> {
         match pass {
             PassTag::Forward => Some(if self.queue(m) == Queue::Transparent {
@@ -109,7 +111,10 @@ pub trait MaterialKind: Send + Sync {
             } else {
                 PipelineState::OPAQUE
             }),
-            PassTag::ShadowCaster | PassTag::DepthOnly => None,
+            PassTag::ShadowCaster => {
+                (self.queue(m) == Queue::Opaque).then_some(PipelineState::OPAQUE)
+            }
+            PassTag::DepthOnly => None,
         }
     }
 

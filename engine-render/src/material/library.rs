@@ -36,10 +36,10 @@ impl ShaderDesc {
 }
 
 const fn keywords(list: &[Keyword]) -> Keywords {
-    let mut bits = 0u8;
+    let mut bits = 0u16;
     let mut i = 0;
     while i < list.len() {
-        bits |= 1 << list[i] as u8;
+        bits |= 1 << list[i] as u16;
         i += 1;
     }
     Keywords(bits)
@@ -53,7 +53,7 @@ pub mod builtin {
         file: "shaders/lit.wgsl",
         source: include_str!("../../../shaders/lit.wgsl"),
         keywords: keywords(&Keyword::ALL),
-        axes: &[],
+        axes: &[SHADOW_PCF],
     };
     pub const UNLIT: ShaderDesc = ShaderDesc {
         file: "shaders/unlit.wgsl",
@@ -88,8 +88,29 @@ pub mod builtin {
         include_str!("../../../shaders/post_fx/final.wgsl"),
     );
 
+    /// Depth-only shadow casters (frame/shadows_gpu.rs).
+    pub const SHADOW_CASTER: ShaderDesc = ShaderDesc::plain(
+        "shaders/shadow_caster.wgsl",
+        include_str!("../../../shaders/shadow_caster.wgsl"),
+    );
+
+    /// The shadow filter of lit shaders: a tent N texels wide (`RenderConfig::shadows.pcf`).
+    pub const SHADOW_PCF: GlobalAxis = GlobalAxis {
+        name: "SHADOW_PCF",
+        values: &["5", "2", "3", "7"],
+    };
+
     /// Every shader the engine ships (the exhaustive compile test walks these).
-    pub const ALL: [ShaderDesc; 7] = [LIT, UNLIT, ERROR, SKY, SKY_EQUIRECT, GIZMO, FINAL];
+    pub const ALL: [ShaderDesc; 8] = [
+        LIT,
+        UNLIT,
+        ERROR,
+        SKY,
+        SKY_EQUIRECT,
+        GIZMO,
+        FINAL,
+        SHADOW_CASTER,
+    ];
 }
 
 /// A variant's identity: (file, material keywords, the global axes' values).

@@ -38,10 +38,13 @@ pub enum Keyword {
     /// Point or spot lights reach the object (set per draw from its light list, not from the
     /// material; the pipeline then binds the frame's lights as set 2).
     AdditionalLights = 7,
+    /// Shadow maps exist this frame (set per frame when a drawn light casts shadows, not from
+    /// the material; the pipeline then binds the shadow atlases as set 3).
+    Shadows = 8,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 8] = [
+    pub const ALL: [Keyword; 9] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -50,6 +53,7 @@ impl Keyword {
         Keyword::VertexColor,
         Keyword::Uv1,
         Keyword::AdditionalLights,
+        Keyword::Shadows,
     ];
 
     /// The name used in `#if` lines.
@@ -63,6 +67,7 @@ impl Keyword {
             Keyword::VertexColor => "VERTEX_COLOR",
             Keyword::Uv1 => "UV1",
             Keyword::AdditionalLights => "ADDITIONAL_LIGHTS",
+            Keyword::Shadows => "SHADOWS",
         }
     }
 
@@ -73,25 +78,25 @@ impl Keyword {
 
 /// A set of keywords (a bit per [`Keyword`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, PartialOrd, Ord)]
-pub struct Keywords(pub u8);
+pub struct Keywords(pub u16);
 
 impl Keywords {
     pub const NONE: Keywords = Keywords(0);
 
     pub fn with(self, k: Keyword) -> Keywords {
-        Keywords(self.0 | 1 << k as u8)
+        Keywords(self.0 | 1 << k as u16)
     }
 
     pub fn set(self, k: Keyword, on: bool) -> Keywords {
         if on {
             self.with(k)
         } else {
-            Keywords(self.0 & !(1 << k as u8))
+            Keywords(self.0 & !(1 << k as u16))
         }
     }
 
     pub fn has(self, k: Keyword) -> bool {
-        self.0 & (1 << k as u8) != 0
+        self.0 & (1 << k as u16) != 0
     }
 
     /// Only the keywords in `allowed`.
@@ -201,6 +206,10 @@ pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
         "common/lighting.wgsl" => Some((
             "shaders/common/lighting.wgsl",
             include_str!("../../../shaders/common/lighting.wgsl"),
+        )),
+        "common/shadows.wgsl" => Some((
+            "shaders/common/shadows.wgsl",
+            include_str!("../../../shaders/common/shadows.wgsl"),
         )),
         "common/fullscreen.wgsl" => Some((
             "shaders/common/fullscreen.wgsl",

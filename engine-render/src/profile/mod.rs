@@ -32,6 +32,46 @@ impl HdrFormat {
     }
 }
 
+/// The shadow maps a profile affords. The 16 shadow units of spot and point lights are the
+/// same everywhere (design §3); a weaker profile lowers resolutions, cascades and filter.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ShadowConfig {
+    /// Texels on a side of one cascade's tile in the directional atlas.
+    pub directional_tile: u32,
+    /// Cascades per shadowed directional light, 1..=4.
+    pub cascades: u32,
+    /// Width in texels of the tent filter over the depth comparisons: 2 (one bilinear
+    /// tap), 3, 5 or 7 (the `SHADOW_PCF` shader axis).
+    pub pcf: u32,
+    /// Texels on a side of one of the 16 shadow units.
+    pub unit_tile: u32,
+}
+
+impl Default for ShadowConfig {
+    /// pc: 1024² cascades, four of them, a 5 × 5 tent, 512² units.
+    fn default() -> Self {
+        ShadowConfig {
+            directional_tile: 1024,
+            cascades: 4,
+            pcf: 5,
+            unit_tile: 512,
+        }
+    }
+}
+
+impl ShadowConfig {
+    /// The `SHADOW_PCF` axis value, or None for a width the shaders do not have.
+    pub fn pcf_axis(&self) -> Option<&'static str> {
+        match self.pcf {
+            2 => Some("2"),
+            3 => Some("3"),
+            5 => Some("5"),
+            7 => Some("7"),
+            _ => None,
+        }
+    }
+}
+
 /// What a profile configures. Built once when a renderer is created.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderConfig {
@@ -39,12 +79,40 @@ pub struct RenderConfig {
     /// Textures (and sky panoramas) larger than this on either side are halved on upload.
     pub max_texture_size: u32,
     /// Values of the global shader axes (`#if AXIS_VALUE` in WGSL), by axis name; an axis
-    /// not listed takes its first value. Empty until the shadow work adds PCF size, cascade
-    /// blend and shadow-mask mode.
+    /// not listed takes its first value. `SHADOW_PCF` comes from `shadows` (see
+    /// [`RenderConfig::globals`]).
     pub shader_globals: Vec<(&'static str, &'static str)>,
     /// Bytes a frame may upload for streamed scenes (geometry and texture pixels), through a
     /// staging ring of this size per frame in flight.
     pub upload_budget: u64,
+    pub shadows: ShadowConfig,
+}
+
+impl RenderConfig {
+    /// Every global axis value of the run: `shader_globals` and the shadow filter. An error
+    /// names a shadow setting the renderer cannot honour.
+    pub fn globals(&self) -> Result<Vec<(&'static str, &'static str)>, String> {
+        let s = &self.shadows;
+        let pcf = s
+            .pcf_axis()
+            .ok_or_else(|| format!("shadow filter width {} (2, 3, 5 or 7)", s.pcf))?;
+        if !(1..=4).contains(&s.cascades) {
+            return Err(format!("{} shadow cascades (1 to 4)", s.cascades));
+        }
+        for (what, t) in [("cascade", s.directional_tile), ("unit", s.unit_tile)] {
+            if !(16..=8192).contains(&t) {
+                return Err(format!("shadow {what} tiles of {t} texels (16 to 8192)"));
+            }
+        }
+        let mut g: Vec<_> = self
+            .shader_globals
+            .iter()
+            .copied()
+            .filter(|(a, _)| *a != "SHADOW_PCF")
+            .collect();
+        g.push(("SHADOW_PCF", pcf));
+        Ok(g)
+    }
 }
 
 impl Default for RenderConfig {
@@ -55,6 +123,7 @@ impl Default for RenderConfig {
             max_texture_size: 8192,
             shader_globals: Vec::new(),
             upload_budget: 8 << 20,
+            shadows: ShadowConfig::default(),
         }
     }
 }
@@ -104,5 +173,23 @@ mod tests {
         assert!(sw.max_texture_size <= 1024 && pc.max_texture_size >= 4096);
         assert_eq!(pc, RenderConfig::default());
         assert_eq!(sw.shader_globals, pc.shader_globals);
+        // Same 16 units everywhere; switch: smaller tiles, fewer cascades, a narrower filter.
+        assert!(sw.shadows.directional_tile < pc.shadows.directional_tile);
+        assert!(sw.shadows.unit_tile < pc.shadows.unit_tile);
+        assert!(sw.shadows.cascades < pc.shadows.cascades);
+        assert!(sw.shadows.pcf < pc.shadows.pcf);
+        assert_eq!(pc.globals().unwrap(), [("SHADOW_PCF", "5")]);
+        assert_eq!(sw.globals().unwrap(), [("SHADOW_PCF", "3")]);
+        let bad = |f: fn(&mut ShadowConfig)| {
+            let mut c = RenderConfig::default();
+            f(&mut c.shadows);
+            c.globals().unwrap_err()
+        };
+        assert_eq!(bad(|s| s.pcf = 4), "shadow filter width 4 (2, 3, 5 or 7)");
+        assert_eq!(bad(|s| s.cascades = 0), "0 shadow cascades (1 to 4)");
+        assert_eq!(
+            bad(|s| s.unit_tile = 9000),
+            "shadow unit tiles of 9000 texels (16 to 8192)"
+        );
     }
 }

@@ -1,8 +1,9 @@
 //! A low-memory handheld: a packed HDR target (4 bytes a pixel), textures at most 1024², a
-//! quarter of pc's streaming upload budget (2 MiB a frame).
+//! quarter of pc's streaming upload budget (2 MiB a frame), shadows at half pc's resolution
+//! with two cascades and a 3 × 3 filter (the same 16 shadow units).
 //! Every subsystem is the default one; only the configuration differs.
 
-use super::{HdrFormat, Profile, RenderConfig};
+use super::{HdrFormat, Profile, RenderConfig, ShadowConfig};
 
 pub struct Switch;
 
@@ -16,6 +17,12 @@ impl Profile for Switch {
             hdr_format: HdrFormat::B10G11R11Ufloat,
             max_texture_size: 1024,
             upload_budget: 2 << 20,
+            shadows: ShadowConfig {
+                directional_tile: 512,
+                cascades: 2,
+                pcf: 3,
+                unit_tile: 256,
+            },
             ..RenderConfig::default()
         }
     }

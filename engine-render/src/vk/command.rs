@@ -423,6 +423,64 @@ impl<'r> Recorder<'r> {
         Ok(())
     }
 
+    /// Points viewport and scissor at the `size` × `size` square at (`x`, `y`) of the current
+    /// rendering's attachments (one shadow tile).
+    pub(crate) fn set_tile(&mut self, x: u32, y: u32, size: u32) {
+        let viewport = [vk::Viewport {
+            x: x as f32,
+            y: y as f32,
+            width: size as f32,
+            height: size as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        }];
+        let rect = vk::Rect2D {
+            offset: vk::Offset2D {
+                x: x as i32,
+                y: y as i32,
+            },
+            extent: vk::Extent2D {
+                width: size,
+                height: size,
+            },
+        };
+        // SAFETY: inside a rendering instance (the pass records between begin and end);
+        // viewport and scissor are dynamic in every pipeline here.
+        unsafe {
+            self.d().cmd_set_viewport(self.cb, 0, &viewport);
+            self.d().cmd_set_scissor(self.cb, 0, &[rect]);
+        }
+    }
+
+    /// Clears the depth attachment of the current rendering to `depth` inside the square
+    /// at (`x`, `y`) (a shadow tile drawn again while the others are kept).
+    pub(crate) fn clear_depth_square(&mut self, x: u32, y: u32, size: u32, depth: f32) {
+        let attachment = [vk::ClearAttachment {
+            aspect_mask: vk::ImageAspectFlags::DEPTH,
+            color_attachment: 0,
+            clear_value: vk::ClearValue {
+                depth_stencil: vk::ClearDepthStencilValue { depth, stencil: 0 },
+            },
+        }];
+        let rect = [vk::ClearRect {
+            rect: vk::Rect2D {
+                offset: vk::Offset2D {
+                    x: x as i32,
+                    y: y as i32,
+                },
+                extent: vk::Extent2D {
+                    width: size,
+                    height: size,
+                },
+            },
+            base_array_layer: 0,
+            layer_count: 1,
+        }];
+        // SAFETY: inside a rendering instance with a depth attachment (the shadow pass
+        // declares one); the caller keeps the square inside the attachment.
+        unsafe { self.d().cmd_clear_attachments(self.cb, &attachment, &rect) };
+    }
+
     pub(crate) fn end_rendering(&mut self) {
         // SAFETY: called only after begin_rendering, once.
         unsafe { self.d().cmd_end_rendering(self.cb) };

@@ -121,6 +121,8 @@ pub struct GpuContext {
     pub(crate) command_pool: vk::CommandPool,
     /// The background pipeline compiler, started on first use.
     compiler: Mutex<Option<super::background::Compiler>>,
+    /// Whether depth clamp is enabled (shadow casters are then pancaked per fragment).
+    pub(crate) depth_clamp: bool,
 }
 
 impl GpuContext {
@@ -204,7 +206,11 @@ impl GpuContext {
         // clean up on error.
         match Self::device_part(&instance, options) {
             Ok((physical, device_name, device, queue, queue_family, allocator, command_pool)) => {
+                // SAFETY: a plain query; device_part enabled depth clamp exactly when this
+                // says the device has it.
+                let features = unsafe { instance.get_physical_device_features(physical) };
                 Ok(GpuContext {
+                    depth_clamp: features.depth_clamp == vk::TRUE,
                     entry,
                     instance,
                     debug,
@@ -302,9 +308,15 @@ impl GpuContext {
         let mut features13 = vk::PhysicalDeviceVulkan13Features::default()
             .dynamic_rendering(true)
             .synchronization2(true);
+        // Depth clamp (exact shadow pancaking) where the device has it.
+        // SAFETY: a plain query on the chosen physical device.
+        let supported = unsafe { instance.get_physical_device_features(physical) };
+        let depth_clamp = supported.depth_clamp == vk::TRUE;
+        let core = vk::PhysicalDeviceFeatures::default().depth_clamp(depth_clamp);
         let device_extensions = [ash::khr::swapchain::NAME.as_ptr()];
         let mut create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_features(&core)
             .push_next(&mut features13);
         if options.display.is_some() {
             create = create.enabled_extension_names(&device_extensions);
@@ -372,6 +384,16 @@ impl GpuContext {
         props
             .optimal_tiling_features
             .contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT)
+    }
+
+    /// The optimal-tiling features of `format` on this device.
+    pub fn format_features(&self, format: vk::Format) -> vk::FormatFeatureFlags {
+        // SAFETY: a plain query on the context's physical device.
+        let props = unsafe {
+            self.instance
+                .get_physical_device_format_properties(self.physical, format)
+        };
+        props.optimal_tiling_features
     }
 
     pub fn validation_enabled(&self) -> bool {

@@ -80,7 +80,7 @@ pub(super) fn create_pipeline(
     p: &PipelineDesc<'_>,
 ) -> Result<vk::Pipeline, GpuError> {
     {
-        let stages = [
+        let all_stages = [
             vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::VERTEX)
                 .module(p.module)
@@ -90,6 +90,12 @@ pub(super) fn create_pipeline(
                 .module(p.module)
                 .name(c"fs_main"),
         ];
+        // Depth-only pipelines have no fragment work: the vertex stage alone.
+        let stages = if p.depth_only {
+            &all_stages[..1]
+        } else {
+            &all_stages[..]
+        };
         let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
             .vertex_binding_descriptions(p.bindings)
             .vertex_attribute_descriptions(p.attributes);
@@ -98,6 +104,7 @@ pub(super) fn create_pipeline(
             .viewport_count(1)
             .scissor_count(1);
         let raster = vk::PipelineRasterizationStateCreateInfo::default()
+            .depth_clamp_enable(p.depth_clamp)
             .polygon_mode(vk::PolygonMode::FILL)
             .cull_mode(vk::CullModeFlags::NONE)
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
@@ -142,8 +149,11 @@ pub(super) fn create_pipeline(
                 .alpha_blend_op(vk::BlendOp::ADD);
         }
         let blend_attachments = [attachment];
-        let blend =
-            vk::PipelineColorBlendStateCreateInfo::default().attachments(&blend_attachments);
+        let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(if p.depth_only {
+            &[]
+        } else {
+            &blend_attachments[..]
+        });
         let dynamic_states: &[vk::DynamicState] = if p.dynamic_cull {
             &[
                 vk::DynamicState::VIEWPORT,
@@ -157,10 +167,10 @@ pub(super) fn create_pipeline(
         let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(dynamic_states);
         let formats = [p.colour];
         let mut rendering = vk::PipelineRenderingCreateInfo::default()
-            .color_attachment_formats(&formats)
+            .color_attachment_formats(if p.depth_only { &[] } else { &formats[..] })
             .depth_attachment_format(p.depth.unwrap_or(vk::Format::UNDEFINED));
         let mut info = vk::GraphicsPipelineCreateInfo::default()
-            .stages(&stages)
+            .stages(stages)
             .vertex_input_state(&vertex_input)
             .input_assembly_state(&assembly)
             .viewport_state(&viewport)
@@ -228,6 +238,11 @@ pub(crate) struct PipelineDesc<'a> {
     /// Cull mode and front face are dynamic state (set per draw) instead of "no culling".
     pub dynamic_cull: bool,
     pub topology: vk::PrimitiveTopology,
+    /// No colour attachment and no fragment stage (shadow casters; `colour` is ignored).
+    pub depth_only: bool,
+    /// Depth clamp instead of clipping at the near and far planes (the device must have
+    /// the feature enabled: `GpuContext::depth_clamp`).
+    pub depth_clamp: bool,
 }
 
 impl<'a> PipelineDesc<'a> {
@@ -250,6 +265,8 @@ impl<'a> PipelineDesc<'a> {
             depth_compare: vk::CompareOp::LESS,
             dynamic_cull: false,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
+            depth_only: false,
+            depth_clamp: false,
         }
     }
 }

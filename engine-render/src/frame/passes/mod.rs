@@ -4,6 +4,7 @@
 
 pub(crate) mod gizmos;
 pub(crate) mod opaque;
+pub(crate) mod shadows;
 pub(crate) mod sky;
 pub(crate) mod transparent;
 pub(crate) mod unsupported;
@@ -22,8 +23,10 @@ pub(crate) struct SceneSet {
 }
 
 /// A pass that draws one queue's batches over the colour and depth already in `hdr` and
-/// `depth` (both kept), writing depth or not; nothing is added when the queue is empty, so a
-/// scene without such draws pays nothing.
+/// `depth` (both kept), writing depth or not, sampling `sampled` (the shadow atlas) when
+/// given; nothing is added when the queue is empty, so a scene without such draws pays
+/// nothing.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn add_overlay_queue(
     g: &mut FrameGraph<'_>,
     name: &'static str,
@@ -32,17 +35,22 @@ pub(crate) fn add_overlay_queue(
     depth_write: bool,
     batches: Vec<Batch>,
     scene: SceneSet,
+    sampled: Option<Img>,
 ) {
     if batches.is_empty() {
         return;
     }
-    g.pass(name)
+    let mut p = g
+        .pass(name)
         .uses(hdr, Use::Color(Load::Keep))
-        .uses(depth, Use::Depth(Load::Keep, depth_write))
-        .record(move |rec, _| {
-            draw_batches(rec, &batches, scene);
-            Ok(())
-        });
+        .uses(depth, Use::Depth(Load::Keep, depth_write));
+    if let Some(s) = sampled {
+        p = p.uses(s, Use::Sampled);
+    }
+    p.record(move |rec, _| {
+        draw_batches(rec, &batches, scene);
+        Ok(())
+    });
 }
 
 /// Draws `batches` (one queue's, in order), binding only what changes between them.
@@ -51,15 +59,17 @@ pub(crate) fn draw_batches(rec: &mut Recorder<'_>, batches: &[Batch], scene: Sce
     let mut pipeline = vk::Pipeline::null();
     let mut set = None;
     let mut lights = None;
+    let mut shadows = None;
     let mut geometry = None;
     let mut state = None;
     for b in batches {
         if set0 != Some(b.set0) {
             rec.bind_sets(scene.layout, 0, &[b.set0]);
             set0 = Some(b.set0);
-            // Binding set 0 disturbs sets 1 and 2.
+            // Binding set 0 disturbs sets 1 to 3.
             set = None;
             lights = None;
+            shadows = None;
         }
         if pipeline != b.pipeline {
             rec.bind_pipeline(b.pipeline);
@@ -69,14 +79,22 @@ pub(crate) fn draw_batches(rec: &mut Recorder<'_>, batches: &[Batch], scene: Sce
             if set != Some(s) {
                 rec.bind_sets(b.layout, 1, &[s]);
                 set = Some(s);
-                // (Set 2 is bound with the layout that follows.)
+                // (Sets 2 and 3 are bound with the layout that follows.)
                 lights = None;
+                shadows = None;
             }
         }
         if let Some(l) = b.lights_set {
             if lights != Some((l, b.layout)) {
                 rec.bind_sets(b.layout, 2, &[l]);
                 lights = Some((l, b.layout));
+                shadows = None;
+            }
+        }
+        if let Some(s) = b.shadow_set {
+            if shadows != Some((s, b.layout)) {
+                rec.bind_sets(b.layout, 3, &[s]);
+                shadows = Some((s, b.layout));
             }
         }
         if geometry != Some(b.vertices) {

@@ -1,5 +1,6 @@
 //! Opaque geometry: clears colour (to the background) and depth, draws state-sorted batches
-//! front to back. Always recorded (it clears the targets even when nothing is visible).
+//! front to back, sampling the shadow atlas when the frame has one. Always recorded (it
+//! clears the targets even when nothing is visible).
 
 use super::{draw_batches, SceneSet};
 use crate::frame::draw_list::Batch;
@@ -12,13 +13,18 @@ pub(crate) fn add(
     background: [f32; 3],
     batches: Vec<Batch>,
     scene: SceneSet,
+    shadow_atlas: Option<Img>,
 ) {
     let bg = [background[0], background[1], background[2], 1.0];
-    g.pass("opaque")
+    let mut p = g
+        .pass("opaque")
         .uses(hdr, Use::Color(Load::Clear(bg)))
-        .uses(depth, Use::Depth(Load::ClearDepth(1.0), true))
-        .record(move |rec, _| {
-            draw_batches(rec, &batches, scene);
-            Ok(())
-        });
+        .uses(depth, Use::Depth(Load::ClearDepth(1.0), true));
+    if let Some(a) = shadow_atlas {
+        p = p.uses(a, Use::Sampled);
+    }
+    p.record(move |rec, _| {
+        draw_batches(rec, &batches, scene);
+        Ok(())
+    });
 }

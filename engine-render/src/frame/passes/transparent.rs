@@ -10,6 +10,16 @@ pub(crate) fn add(
     depth: Img,
     batches: Vec<Batch>,
     scene: SceneSet,
+    shadow_atlas: Option<Img>,
 ) {
-    add_overlay_queue(g, "transparent", hdr, depth, false, batches, scene);
+    add_overlay_queue(
+        g,
+        "transparent",
+        hdr,
+        depth,
+        false,
+        batches,
+        scene,
+        shadow_atlas,
+    );
 }

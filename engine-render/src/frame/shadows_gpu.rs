@@ -1,0 +1,308 @@
+//! Directional shadows on the GPU: the atlas (one square tile per cascade of each shadowed
+//! directional light, D32), set 3 of the shadowed variants (per frame slot: the shadow data
+//! uniform, the atlas, a comparison sampler), the depth-only caster pipelines (one per vertex
+//! stride) and what each tile holds, so that a tile whose projection and casters did not
+//! change is not drawn again (static shadow caching).
+//!
+//! Everything here is made the first time a frame draws a receiver under a shadowed light; a
+//! renderer whose frames never do has none of it (no image, no set, no pipeline). The atlas
+//! is sized for the tiles the frame needs and remade only when that count or the profile's
+//! tile size changes. (Every object belongs to the renderer's tracker, which frees it.)
+
+use std::collections::HashMap;
+
+use ash::vk;
+use bytemuck::{Pod, Zeroable};
+use gpu_allocator::MemoryLocation;
+
+use super::view::FRAMES_IN_FLIGHT;
+use crate::material::library::{builtin, ShaderLibrary};
+use crate::material::Keywords;
+use crate::vk::descriptor::SetEntry;
+use crate::vk::pipeline::PipelineDesc;
+use crate::vk::{GpuError, Tracker};
+
+/// Tiles of the directional atlas: 4 directional lights × 4 cascades.
+pub(crate) const MAX_CASCADE_TILES: usize = 16;
+
+/// The atlas depth format.
+pub(crate) const SHADOW_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+/// `ShadowData` in shaders/common/shadows.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct ShadowData {
+    pub cascade_view_proj: [[f32; 16]; MAX_CASCADE_TILES],
+    /// xyz centre, w radius².
+    pub cascade_sphere: [[f32; 4]; MAX_CASCADE_TILES],
+    /// xy first texel in the atlas, z size in texels.
+    pub cascade_tile: [[f32; 4]; MAX_CASCADE_TILES],
+    /// Per directional light: x first cascade, y cascade count (0: unshadowed).
+    pub suns: [[u32; 4]; 4],
+    pub strength: [f32; 4],
+    /// 1 / atlas width, 1 / atlas height, 1 / shadow distance, 1 / distance fade fraction.
+    pub atlas: [f32; 4],
+    /// Forward of the camera the cascades were fitted to, cascade fade fraction.
+    pub view: [f32; 4],
+    /// Position of that camera (w 1).
+    pub origin: [f32; 4],
+    /// x cascade blend code.
+    pub mode: [u32; 4],
+}
+
+/// `Caster` in shaders/shadow_caster.wgsl (vertex push constants).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct CasterPush {
+    pub view_proj: [f32; 16],
+    /// xyz towards the light (w 0), or the light's position (w 1).
+    pub light: [f32; 4],
+    /// x depth bias (m), y normal bias (m), z 1: clamp depth at 0 in the vertex shader.
+    pub bias: [f32; 4],
+}
+
+/// Columns and rows of an atlas of `n` square tiles (as square as it gets).
+pub(crate) fn atlas_grid(n: u32) -> (u32, u32) {
+    let n = n.max(1);
+    let cols = (n as f64).sqrt().ceil() as u32;
+    (cols, n.div_ceil(cols))
+}
+
+/// The directional atlas.
+pub(crate) struct Atlas {
+    pub image: vk::Image,
+    pub view: vk::ImageView,
+    pub tile: u32,
+    pub cols: u32,
+    pub rows: u32,
+    /// Whether a frame has drawn into it (before that its contents are undefined).
+    pub written: bool,
+    /// Per tile: the identity of what it holds (projection and casters), None when nothing
+    /// valid.
+    pub holds: Vec<Option<u64>>,
+}
+
+impl Atlas {
+    pub fn extent(&self) -> (u32, u32) {
+        (self.tile * self.cols, self.tile * self.rows)
+    }
+
+    /// The first texel of tile `i`.
+    pub fn origin(&self, i: u32) -> (u32, u32) {
+        ((i % self.cols) * self.tile, (i / self.cols) * self.tile)
+    }
+
+    pub fn bytes(&self) -> u64 {
+        let (w, h) = self.extent();
+        w as u64 * h as u64 * 4
+    }
+}
+
+pub(crate) struct ShadowsGpu {
+    /// Per frame slot: the shadow data buffer and set 3.
+    slots: Vec<(vk::Buffer, vk::DescriptorSet)>,
+    pub atlas: Option<Atlas>,
+    /// Set 0 (frame constants and the draw ring) + the caster push constants.
+    pub caster_layout: vk::PipelineLayout,
+    /// Caster pipelines by vertex stride (bytes).
+    casters: HashMap<u32, vk::Pipeline>,
+}
+
+impl ShadowsGpu {
+    pub fn new(
+        t: &mut Tracker<'_>,
+        set_layout: vk::DescriptorSetLayout,
+        frame_set: vk::DescriptorSetLayout,
+    ) -> Result<Self, GpuError> {
+        let n = FRAMES_IN_FLIGHT as u32;
+        let size = |ty, descriptor_count| vk::DescriptorPoolSize {
+            ty,
+            descriptor_count,
+        };
+        let pool = t.descriptor_pool(
+            n,
+            &[
+                size(vk::DescriptorType::UNIFORM_BUFFER, n),
+                size(vk::DescriptorType::SAMPLED_IMAGE, n),
+                size(vk::DescriptorType::SAMPLER, n),
+            ],
+        )?;
+        // Gathers of depth comparisons: the filter is the shader's (no linear filtering of
+        // depth formats is assumed).
+        let sampler = t.sampler(
+            &vk::SamplerCreateInfo::default()
+                .mag_filter(vk::Filter::NEAREST)
+                .min_filter(vk::Filter::NEAREST)
+                .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+                .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+                .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+                .compare_enable(true)
+                .compare_op(vk::CompareOp::LESS_OR_EQUAL)
+                .max_lod(0.0),
+        )?;
+        let mut slots = Vec::with_capacity(FRAMES_IN_FLIGHT);
+        for _ in 0..FRAMES_IN_FLIGHT {
+            let set = t.allocate_set(pool, set_layout)?;
+            let (buffer, _) = t.buffer(
+                "shadow data",
+                std::mem::size_of::<ShadowData>() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            t.write_buffers(
+                set,
+                &[(
+                    0,
+                    vk::DescriptorType::UNIFORM_BUFFER,
+                    buffer,
+                    vk::WHOLE_SIZE,
+                )],
+            );
+            t.write_set(set, &[(2, SetEntry::Sampler(sampler))]);
+            slots.push((buffer, set));
+        }
+        let ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX,
+            offset: 0,
+            size: std::mem::size_of::<CasterPush>() as u32,
+        }];
+        let set_layouts = [frame_set];
+        let caster_layout = t.layout(
+            &vk::PipelineLayoutCreateInfo::default()
+                .set_layouts(&set_layouts)
+                .push_constant_ranges(&ranges),
+        )?;
+        Ok(ShadowsGpu {
+            slots,
+            atlas: None,
+            caster_layout,
+            casters: HashMap::new(),
+        })
+    }
+
+    /// Makes sure the atlas has `tiles` tiles of `tile` texels (remade, waiting for the GPU,
+    /// when the shape changes; its tiles then hold nothing). True when it was (re)made.
+    pub fn ensure_atlas(
+        &mut self,
+        t: &mut Tracker<'_>,
+        tiles: u32,
+        tile: u32,
+    ) -> Result<bool, GpuError> {
+        let (cols, rows) = atlas_grid(tiles);
+        if let Some(a) = &self.atlas {
+            if a.tile == tile && a.cols == cols && a.rows == rows {
+                return Ok(false);
+            }
+        }
+        t.ctx.wait_idle()?;
+        if let Some(old) = self.atlas.take() {
+            t.release_image(old.image, old.view, false);
+        }
+        let (image, view) = t.image(
+            "directional shadow atlas",
+            SHADOW_FORMAT,
+            tile * cols,
+            tile * rows,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            vk::ImageAspectFlags::DEPTH,
+        )?;
+        let layout = crate::graph::access_of(crate::graph::Use::Sampled, true).layout;
+        for (_, set) in &self.slots {
+            t.write_set(*set, &[(1, SetEntry::Image(view, layout))]);
+        }
+        self.atlas = Some(Atlas {
+            image,
+            view,
+            tile,
+            cols,
+            rows,
+            written: false,
+            holds: vec![None; (cols * rows) as usize],
+        });
+        Ok(true)
+    }
+
+    /// Writes this frame's shadow data into slot `slot` (its previous frame is done) and
+    /// returns the slot's set 3.
+    pub fn write(
+        &self,
+        t: &mut Tracker<'_>,
+        slot: usize,
+        data: &ShadowData,
+    ) -> Result<vk::DescriptorSet, GpuError> {
+        let (buffer, set) = self.slots[slot];
+        super::slots::write(t, buffer, 0, bytemuck::bytes_of(data))?;
+        Ok(set)
+    }
+
+    /// The caster pipeline for vertices of `stride` bytes (position at 0, normal at 12).
+    pub fn caster_pipeline(
+        &mut self,
+        t: &mut Tracker<'_>,
+        shaders: &mut ShaderLibrary,
+        stride: u32,
+    ) -> Result<vk::Pipeline, GpuError> {
+        if let Some(p) = self.casters.get(&stride) {
+            return Ok(*p);
+        }
+        let compiled = shaders.get(&builtin::SHADOW_CASTER, Keywords::NONE)?;
+        let module = t.shader(&compiled.spirv)?;
+        let bindings = [vk::VertexInputBindingDescription {
+            binding: 0,
+            stride,
+            input_rate: vk::VertexInputRate::VERTEX,
+        }];
+        let attribute = |location: u32, offset: u32| vk::VertexInputAttributeDescription {
+            location,
+            binding: 0,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset,
+        };
+        let attributes = [attribute(0, 0), attribute(1, 12)];
+        let depth_clamp = t.ctx.depth_clamp;
+        let p = t.simple_pipeline(&PipelineDesc {
+            bindings: &bindings,
+            attributes: &attributes,
+            dynamic_cull: true,
+            depth_only: true,
+            depth_clamp,
+            ..PipelineDesc::new(
+                module,
+                self.caster_layout,
+                vk::Format::UNDEFINED,
+                Some(SHADOW_FORMAT),
+            )
+        })?;
+        self.casters.insert(stride, p);
+        Ok(p)
+    }
+
+    /// The caster pipeline made for `stride`, if any.
+    pub fn caster(&self, stride: u32) -> Option<vk::Pipeline> {
+        self.casters.get(&stride).copied()
+    }
+
+    /// Caster pipelines made so far.
+    pub fn pipelines(&self) -> usize {
+        self.casters.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn atlas_grids_hold_their_tiles_and_stay_square_ish() {
+        for n in 1..=16u32 {
+            let (c, r) = atlas_grid(n);
+            assert!(c * r >= n, "{n}");
+            assert!(c * (r - 1) < n, "{n}: a row too many");
+            assert!(c >= r && c - r <= 1, "{n}: {c}x{r}");
+        }
+        assert_eq!(atlas_grid(1), (1, 1));
+        assert_eq!(atlas_grid(2), (2, 1));
+        assert_eq!(atlas_grid(4), (2, 2));
+        assert_eq!(atlas_grid(16), (4, 4));
+    }
+}

@@ -1,0 +1,167 @@
+// Shadows of the directional lights, read by lit shaders with SHADOWS (set 3). The Rust side
+// is engine-render/src/frame/shadows_gpu.rs (`ShadowData`; tests/gpu_layouts.rs checks it
+// against naga's reflection); the cascades are engine-render/src/lighting/cascades.rs.
+//
+// Filtering: the global axis SHADOW_PCF (the profile's) picks a tent filter N texels wide
+// over the depth comparisons of the atlas texels it touches, each texel weighted by the
+// exact integral of the tent over it; the comparisons come four at a time from
+// textureGatherCompare (no linear filtering of depth formats needed: lavapipe has none), so
+// N x N costs ((N + 1) / 2)^2 gathers. SHADOW_PCF_2 is one gather weighted bilinearly (what a
+// hardware 2x2 PCF tap returns).
+
+struct ShadowData {
+    // World -> shadow clip space of each cascade of each shadowed directional light.
+    cascade_view_proj: array<mat4x4<f32>, 16>,
+    // xyz the cascade sphere's centre, w its radius squared.
+    cascade_sphere: array<vec4<f32>, 16>,
+    // xy the tile's first texel in the atlas, z its size in texels.
+    cascade_tile: array<vec4<f32>, 16>,
+    // Per directional light (frame order: the sun, then the others): x first cascade,
+    // y cascade count (0: no shadow), z 1 for hard shadows (one bilinear gather).
+    suns: array<vec4<u32>, 4>,
+    // Per directional light: its shadow strength.
+    strength: vec4<f32>,
+    // x 1 / atlas width, y 1 / atlas height, z 1 / shadow distance, w 1 / distance fade.
+    atlas: vec4<f32>,
+    // xyz the forward direction of the camera the cascades were fitted to, w the cascade
+    // fade (fraction of a radius).
+    view: vec4<f32>,
+    // xyz that camera's position.
+    origin: vec4<f32>,
+    // x cascade blend (0 hard, 1 soft, 2 dither).
+    mode: vec4<u32>,
+};
+
+@group(3) @binding(0) var<uniform> shadow: ShadowData;
+@group(3) @binding(1) var sun_atlas: texture_depth_2d;
+@group(3) @binding(2) var shadow_smp: sampler_comparison;
+
+#if SHADOW_PCF_3
+const PCF_N: i32 = 3;
+#endif
+#if SHADOW_PCF_5
+const PCF_N: i32 = 5;
+#endif
+#if SHADOW_PCF_7
+const PCF_N: i32 = 7;
+#endif
+
+// The integral of a unit-area tent of half-width r from -infinity to x.
+fn tent_cdf(x: f32, r: f32) -> f32 {
+    let t = clamp(x, -r, r);
+    if t < 0.0 {
+        let a = t + r;
+        return a * a / (2.0 * r * r);
+    }
+    let b = r - t;
+    return 1.0 - b * b / (2.0 * r * r);
+}
+
+// One gather at atlas position `px` (texels; texel k covers [k, k + 1)) weighted bilinearly:
+// what a hardware 2x2 PCF tap returns. Kept inside the tile `tile`.
+fn filter_bilinear(px: vec2<f32>, depth: f32, tile: vec4<f32>) -> f32 {
+    let c = clamp(px - 0.5, tile.xy, tile.xy + tile.z - 2.0);
+    let base = floor(c);
+    let f = c - base;
+    let g = textureGatherCompare(sun_atlas, shadow_smp, (base + 1.0) * shadow.atlas.xy, depth);
+    // x (0, 1), y (1, 1), z (1, 0), w (0, 0).
+    return mix(mix(g.w, g.z, f.x), mix(g.x, g.y, f.x), f.y);
+}
+
+// The lit fraction at atlas position `px` for a receiver at shadow depth `depth`: the
+// profile's tent filter (or one bilinear gather for a light with hard shadows), never reading
+// outside the tile `tile`.
+fn filter_shadow(px: vec2<f32>, depth: f32, tile: vec4<f32>, hard: bool) -> f32 {
+#if SHADOW_PCF_2
+    return filter_bilinear(px, depth, tile);
+#else
+    if hard {
+        return filter_bilinear(px, depth, tile);
+    }
+    let r = f32(PCF_N) * 0.5;
+    // Texel-centre coordinates (texel k's centre at k), kept r + 1 texels inside the tile.
+    let c = clamp(px - 0.5, tile.xy + r + 1.0, tile.xy + tile.z - r - 2.0);
+    let k0 = floor(c) - f32((PCF_N - 1) / 2);
+    var wx: array<f32, 8>;
+    var wy: array<f32, 8>;
+    for (var k = 0; k <= PCF_N; k++) {
+        let t = k0 + f32(k);
+        wx[k] = tent_cdf(t.x + 0.5 - c.x, r) - tent_cdf(t.x - 0.5 - c.x, r);
+        wy[k] = tent_cdf(t.y + 0.5 - c.y, r) - tent_cdf(t.y - 0.5 - c.y, r);
+    }
+    var lit = 0.0;
+    for (var m = 0; m < (PCF_N + 1) / 2; m++) {
+        for (var l = 0; l < (PCF_N + 1) / 2; l++) {
+            let at = k0 + vec2<f32>(f32(2 * m + 1), f32(2 * l + 1));
+            let g = textureGatherCompare(sun_atlas, shadow_smp, at * shadow.atlas.xy, depth);
+            let x0 = wx[2 * m];
+            let x1 = wx[2 * m + 1];
+            let y0 = wy[2 * l];
+            let y1 = wy[2 * l + 1];
+            lit += x0 * y1 * g.x + x1 * y1 * g.y + x1 * y0 * g.z + x0 * y0 * g.w;
+        }
+    }
+    return lit;
+#endif
+}
+
+// The lit fraction of cascade `ci` at `p`.
+fn cascade_shadow(ci: u32, p: vec3<f32>, hard: bool) -> f32 {
+    let q = shadow.cascade_view_proj[ci] * vec4<f32>(p, 1.0);
+    let tile = shadow.cascade_tile[ci];
+    let px = tile.xy + (q.xy * 0.5 + 0.5) * tile.z;
+    return filter_shadow(px, q.z, tile, hard);
+}
+
+// A fixed per-pixel threshold in [0, 1) (interleaved gradient noise of the pixel position).
+fn dither_threshold(frag: vec2<f32>) -> f32 {
+    return fract(52.9829189 * fract(dot(floor(frag), vec2<f32>(0.06711056, 0.00583715))));
+}
+
+// How much of directional light `k` reaches `p` (1: all of it), at pixel `frag`.
+fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>) -> f32 {
+    let info = shadow.suns[k];
+    if info.y == 0u {
+        return 1.0;
+    }
+    // Fade out over the last part of the shadow distance (depth along the view direction).
+    let depth = dot(p - shadow.origin.xyz, shadow.view.xyz);
+    let fade = saturate((1.0 - depth * shadow.atlas.z) * shadow.atlas.w);
+    if fade <= 0.0 {
+        return 1.0;
+    }
+    // The first cascade whose sphere holds p.
+    var i = info.y;
+    var d2 = 0.0;
+    for (var c = 0u; c < info.y; c++) {
+        let s = shadow.cascade_sphere[info.x + c];
+        let to = p - s.xyz;
+        let dd = dot(to, to);
+        if dd < s.w {
+            i = c;
+            d2 = dd / s.w;
+            break;
+        }
+    }
+    if i == info.y {
+        return 1.0;
+    }
+    // The band at the sphere's edge where it meets the next cascade.
+    let f = shadow.view.w;
+    let inner = (1.0 - f) * (1.0 - f);
+    var w = 0.0;
+    if i + 1u < info.y && shadow.mode.x != 0u {
+        w = saturate((d2 - inner) / max(1.0 - inner, 1e-6));
+    }
+    let hard = info.z != 0u;
+    var lit: f32;
+    if shadow.mode.x == 2u && w > dither_threshold(frag) {
+        lit = cascade_shadow(info.x + i + 1u, p, hard);
+    } else {
+        lit = cascade_shadow(info.x + i, p, hard);
+        if shadow.mode.x == 1u && w > 0.0 {
+            lit = mix(lit, cascade_shadow(info.x + i + 1u, p, hard), w);
+        }
+    }
+    return 1.0 - shadow.strength[k] * fade * (1.0 - lit);
+}

@@ -35,11 +35,12 @@
 struct LightData {
     // xyz position, w 1 / range^2 (0: infinite range)
     position: vec4<f32>,
-    // rgb colour x candela / pi
+    // rgb colour x candela / pi, w 1 for hard shadows
     color: vec4<f32>,
     // xyz where a spot shines, w the falloff's scale (0 for a point light)
     direction: vec4<f32>,
-    // x the falloff's offset (1 for a point light: full strength everywhere)
+    // x the falloff's offset (1 for a point light: full strength everywhere); y 1 + its first
+    // shadow unit (0: unshadowed this frame), z its unit count, w its shadow strength
     spot: vec4<f32>,
 };
 @group(2) @binding(0) var<storage, read> lights: array<LightData>;
@@ -221,7 +222,13 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
             continue;
         }
         let li = lights[index];
-        let radiance = li.color.rgb * light_attenuation(li, to);
+        var radiance = li.color.rgb * light_attenuation(li, to);
+#if SHADOWS
+        if li.spot.y > 0.0 {
+            let lit = unit_shadow(u32(li.spot.y) - 1u, u32(li.spot.z), li.color.w > 0.5, position.xyz, in.world_pos);
+            radiance *= 1.0 - li.spot.w * (1.0 - lit);
+        }
+#endif
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * radiance;
     }
 #endif

@@ -11,7 +11,8 @@ struct Caster {
     view_proj: mat4x4<f32>,
     // xyz: unit vector towards the light (directional) or the light's position (w = 1).
     light: vec4<f32>,
-    // x depth bias (m), y normal bias (m), z 1: clamp depth at 0 here.
+    // x depth bias (m), y normal bias (m), z 1: clamp depth at 0 here, w 1: both biases are
+    // per metre of distance from the light (a perspective shadow's texels grow with it).
     bias: vec4<f32>,
 };
 var<immediate> caster: Caster;
@@ -33,12 +34,17 @@ fn vs_main(v: VsIn) -> @builtin(position) vec4<f32> {
         n = normalize(nw);
     }
     var l = caster.light.xyz;
+    var scale = 1.0;
     if caster.light.w > 0.5 {
         let to = caster.light.xyz - world;
-        l = to * inverseSqrt(max(dot(to, to), 1e-12));
+        let d = sqrt(dot(to, to));
+        l = to / max(d, 1e-6);
+        if caster.bias.w > 0.5 {
+            scale = d;
+        }
     }
     let inv_ndl = 1.0 - clamp(dot(l, n), 0.0, 1.0);
-    world = world - l * caster.bias.x - n * (caster.bias.y * inv_ndl);
+    world = world - l * (caster.bias.x * scale) - n * (caster.bias.y * scale * inv_ndl);
     var clip = caster.view_proj * vec4<f32>(world, 1.0);
     if caster.bias.z > 0.5 {
         clip.z = max(clip.z, 0.0);

@@ -216,6 +216,8 @@ fn the_shadow_structs_match_the_wgsl_structs() {
         ("view", offset_of!(ShadowData, view)),
         ("origin", offset_of!(ShadowData, origin)),
         ("mode", offset_of!(ShadowData, mode)),
+        ("unit_view_proj", offset_of!(ShadowData, unit_view_proj)),
+        ("units", offset_of!(ShadowData, units)),
     ];
     assert_eq!(
         members,

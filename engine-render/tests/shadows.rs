@@ -717,3 +717,158 @@ fn shadows_cost_nothing_unless_used_and_unchanged_tiles_are_not_drawn_again() {
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }
+
+/// Spot and point light shadows of the box against the ray cast towards the light's
+/// position; for the point light the ground spans several cube faces (their edges run under
+/// the light along |x| = |y| and |z| = |y|), and no unoccluded pixel may be darkened (a seam).
+#[test]
+fn spot_and_point_shadows_match_the_ray_cast_and_cube_faces_do_not_seam() {
+    use engine_render::lighting::punctual::{Cone, PunctualLight};
+    let (asset, lo, hi) = box_on_plane();
+    let scene = asset.main_scene().unwrap();
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
+    r.lighting.sun = None;
+    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+    let camera = look(Vec3::new(0.5, 4.5, 4.5), Vec3::new(0.5, 0.0, 0.3), 1.0);
+    let (w, h) = (128, 128);
+    let ground = ground_points(&camera, w, h, lo, hi);
+    let unit_tile = engine_render::profile::Profile::config(&Pc)
+        .shadows
+        .unit_tile;
+    let position = Vec3::new(-0.8, 1.6, -0.6);
+    let spot = PunctualLight {
+        node: 0,
+        position,
+        direction: (Vec3::new(0.6, 0.0, 0.5) - position).normalize(),
+        color: Vec3::ONE,
+        intensity: 30.0,
+        range: Some(12.0),
+        cone: Some(Cone {
+            inner: 0.5,
+            outer: 0.8,
+        }),
+        shadows: ShadowSettings::default(),
+    };
+    let point = PunctualLight {
+        cone: None,
+        direction: Vec3::ZERO,
+        ..spot.clone()
+    };
+    for light in [spot, point.clone()] {
+        let kind = if light.cone.is_some() {
+            "spot"
+        } else {
+            "point"
+        };
+        let units = light.units();
+        r.lights = vec![light.clone()];
+        let scene = asset.main_scene().unwrap();
+        let settings = FrameSettings {
+            width: w,
+            height: h,
+            background: [0.0; 3],
+            ..Default::default()
+        };
+        let with = r.render(&asset, scene, &camera, &settings).unwrap();
+        assert_eq!(
+            (with.stats.shadow_units_used, with.stats.shadow_units_asked),
+            (units, units)
+        );
+        assert!(with.stats.passes.contains(&"shadow units"));
+        assert_eq!(with.stats.cascades, 0, "no sun: no cascade");
+        r.lights[0].shadows = ShadowSettings::none();
+        let without = r.render(&asset, scene, &camera, &settings).unwrap();
+        // The tangent of the unit's half field of view: the cone's (widened a little) or 45°.
+        let tan = light.cone.map_or(1.0, |c| c.outer.tan()) * 1.02;
+        let (mut compared, mut in_shadow, mut worst, mut darkest_open) = (0, 0, 0.0f32, 1.0f32);
+        for (i, p) in ground.points.iter().enumerate() {
+            let Some(p) = *p else { continue };
+            let (a, b) = (luma(with.hdr.pixels[i]), luma(without.hdr.pixels[i]));
+            if b < 1e-3 {
+                continue;
+            }
+            let term = a / b;
+            let to = position - p;
+            let dist = to.length();
+            let truth =
+                ray_box(p + to / dist * 1e-4, to / dist, lo, hi).is_some_and(|t| (t as f32) < dist);
+            compared += 1;
+            in_shadow += truth as u32;
+            let texel = 2.0 * dist * tan / unit_tile as f32;
+            // Across the ray, in texels of the unit at this distance, to where the truth
+            // changes (searched up to 8 texels).
+            let edge = || {
+                let dir = to / dist;
+                let u = dir.cross(Vec3::Y).normalize();
+                let v = dir.cross(u);
+                for step in 1..=64 {
+                    let rr = 8.0 * texel * step as f32 / 64.0;
+                    for k in 0..48 {
+                        let an = k as f32 / 48.0 * std::f32::consts::TAU;
+                        let q = p + (u * an.cos() + v * an.sin()) * rr;
+                        let tq = position - q;
+                        let hit = ray_box(q + tq.normalize() * 1e-4, tq.normalize(), lo, hi)
+                            .is_some_and(|t| (t as f32) < tq.length());
+                        if hit != truth {
+                            return rr / texel;
+                        }
+                    }
+                }
+                f32::INFINITY
+            };
+            if truth != (term < 0.5) {
+                worst = worst.max(edge());
+            }
+            // Unoccluded and more than 4 texels from every shadow edge: fully lit (a seam
+            // between cube faces, or acne, would darken it).
+            if !truth && term < 0.98 && edge() > 4.0 {
+                darkest_open = darkest_open.min(term);
+            }
+        }
+        println!(
+            "{kind}: {compared} lit ground pixels, {in_shadow} in shadow, worst mismatch {worst:.2} texels, darkest open ground {darkest_open:.4}"
+        );
+        assert!(compared > 4000 && in_shadow > 300, "{compared} {in_shadow}");
+        // A texel plus the soft filter's normal-bias shrink (2.5 texels at most).
+        assert!(
+            worst <= 3.5,
+            "{kind}: a mismatch {worst} texels from the true edge"
+        );
+        assert!(
+            darkest_open > 0.98,
+            "{kind}: open ground darkened to {darkest_open}"
+        );
+        r.lights[0].shadows = ShadowSettings::default();
+    }
+    // Three shadowed point lights ask for 18 units: the two most important get 12, the third
+    // is drawn unshadowed; the next frame keeps the assignment and redraws no unit.
+    r.lights = (0..3)
+        .map(|k| PunctualLight {
+            position: Vec3::new(-1.0 + k as f32, 1.6, -0.6),
+            intensity: 10.0 + 10.0 * k as f32,
+            ..point.clone()
+        })
+        .collect();
+    let settings = FrameSettings {
+        width: 64,
+        height: 64,
+        ..Default::default()
+    };
+    let a = r.render(&asset, scene, &camera, &settings).unwrap();
+    assert_eq!(
+        (a.stats.shadow_units_used, a.stats.shadow_units_asked),
+        (12, 18)
+    );
+    assert_eq!(a.stats.shadowed_lights, 2);
+    let b = r.render(&asset, scene, &camera, &settings).unwrap();
+    assert_eq!(
+        (b.stats.unit_tiles_rendered, b.stats.unit_tiles_reused),
+        (0, 12)
+    );
+    assert_eq!(b.ldr, a.ldr);
+    drop(r);
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}

@@ -1,4 +1,5 @@
-// Shadows of the directional lights, read by lit shaders with SHADOWS (set 3). The Rust side
+// Shadows of the directional lights (cascades in one atlas) and of point and spot lights (16
+// shadow units in a second atlas), read by lit shaders with SHADOWS (set 3). The Rust side
 // is engine-render/src/frame/shadows_gpu.rs (`ShadowData`; tests/gpu_layouts.rs checks it
 // against naga's reflection); the cascades are engine-render/src/lighting/cascades.rs.
 //
@@ -30,11 +31,16 @@ struct ShadowData {
     origin: vec4<f32>,
     // x cascade blend (0 hard, 1 soft, 2 dither).
     mode: vec4<u32>,
+    // Per shadow unit of the point and spot lights: world -> clip (perspective).
+    unit_view_proj: array<mat4x4<f32>, 16>,
+    // x 1 / the unit atlas's size (texels; 4 x 4 units), y a unit's size in texels.
+    units: vec4<f32>,
 };
 
 @group(3) @binding(0) var<uniform> shadow: ShadowData;
 @group(3) @binding(1) var sun_atlas: texture_depth_2d;
 @group(3) @binding(2) var shadow_smp: sampler_comparison;
+@group(3) @binding(3) var unit_atlas: texture_depth_2d;
 
 #if SHADOW_PCF_3
 const PCF_N: i32 = 3;
@@ -59,11 +65,17 @@ fn tent_cdf(x: f32, r: f32) -> f32 {
 
 // One gather at atlas position `px` (texels; texel k covers [k, k + 1)) weighted bilinearly:
 // what a hardware 2x2 PCF tap returns. Kept inside the tile `tile`.
-fn filter_bilinear(px: vec2<f32>, depth: f32, tile: vec4<f32>) -> f32 {
+fn filter_bilinear(
+    atlas: texture_depth_2d,
+    inv_size: vec2<f32>,
+    px: vec2<f32>,
+    depth: f32,
+    tile: vec4<f32>,
+) -> f32 {
     let c = clamp(px - 0.5, tile.xy, tile.xy + tile.z - 2.0);
     let base = floor(c);
     let f = c - base;
-    let g = textureGatherCompare(sun_atlas, shadow_smp, (base + 1.0) * shadow.atlas.xy, depth);
+    let g = textureGatherCompare(atlas, shadow_smp, (base + 1.0) * inv_size, depth);
     // x (0, 1), y (1, 1), z (1, 0), w (0, 0).
     return mix(mix(g.w, g.z, f.x), mix(g.x, g.y, f.x), f.y);
 }
@@ -71,12 +83,19 @@ fn filter_bilinear(px: vec2<f32>, depth: f32, tile: vec4<f32>) -> f32 {
 // The lit fraction at atlas position `px` for a receiver at shadow depth `depth`: the
 // profile's tent filter (or one bilinear gather for a light with hard shadows), never reading
 // outside the tile `tile`.
-fn filter_shadow(px: vec2<f32>, depth: f32, tile: vec4<f32>, hard: bool) -> f32 {
+fn filter_shadow(
+    atlas: texture_depth_2d,
+    inv_size: vec2<f32>,
+    px: vec2<f32>,
+    depth: f32,
+    tile: vec4<f32>,
+    hard: bool,
+) -> f32 {
 #if SHADOW_PCF_2
-    return filter_bilinear(px, depth, tile);
+    return filter_bilinear(atlas, inv_size, px, depth, tile);
 #else
     if hard {
-        return filter_bilinear(px, depth, tile);
+        return filter_bilinear(atlas, inv_size, px, depth, tile);
     }
     let r = f32(PCF_N) * 0.5;
     // Texel-centre coordinates (texel k's centre at k), kept r + 1 texels inside the tile.
@@ -93,7 +112,7 @@ fn filter_shadow(px: vec2<f32>, depth: f32, tile: vec4<f32>, hard: bool) -> f32 
     for (var m = 0; m < (PCF_N + 1) / 2; m++) {
         for (var l = 0; l < (PCF_N + 1) / 2; l++) {
             let at = k0 + vec2<f32>(f32(2 * m + 1), f32(2 * l + 1));
-            let g = textureGatherCompare(sun_atlas, shadow_smp, at * shadow.atlas.xy, depth);
+            let g = textureGatherCompare(atlas, shadow_smp, at * inv_size, depth);
             let x0 = wx[2 * m];
             let x1 = wx[2 * m + 1];
             let y0 = wy[2 * l];
@@ -110,7 +129,34 @@ fn cascade_shadow(ci: u32, p: vec3<f32>, hard: bool) -> f32 {
     let q = shadow.cascade_view_proj[ci] * vec4<f32>(p, 1.0);
     let tile = shadow.cascade_tile[ci];
     let px = tile.xy + (q.xy * 0.5 + 0.5) * tile.z;
-    return filter_shadow(px, q.z, tile, hard);
+    return filter_shadow(sun_atlas, shadow.atlas.xy, px, q.z, tile, hard);
+}
+
+// How much of a point or spot light at `light` reaches `p` through its shadow units `first`
+// (one for a spot light; six cube faces, +x -x +y -y +z -z, for a point light): 1 all of it.
+fn unit_shadow(first: u32, count: u32, hard: bool, light: vec3<f32>, p: vec3<f32>) -> f32 {
+    var face = 0u;
+    if count == 6u {
+        let d = p - light;
+        let a = abs(d);
+        if a.x >= a.y && a.x >= a.z {
+            face = select(1u, 0u, d.x > 0.0);
+        } else if a.y >= a.z {
+            face = select(3u, 2u, d.y > 0.0);
+        } else {
+            face = select(5u, 4u, d.z > 0.0);
+        }
+    }
+    let u = first + face;
+    let q = shadow.unit_view_proj[u] * vec4<f32>(p, 1.0);
+    if q.w <= 0.0 {
+        return 1.0;
+    }
+    let ndc = q.xyz / q.w;
+    let size = shadow.units.y;
+    let tile = vec4<f32>(f32(u % 4u) * size, f32(u / 4u) * size, size, 0.0);
+    let px = tile.xy + (ndc.xy * 0.5 + 0.5) * size;
+    return filter_shadow(unit_atlas, shadow.units.xx, px, ndc.z, tile, hard);
 }
 
 // A fixed per-pixel threshold in [0, 1) (interleaved gradient noise of the pixel position).

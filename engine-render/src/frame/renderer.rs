@@ -24,14 +24,15 @@ use super::passes::{self, gizmos::GizmoDraw, sky::SkyDraw, SceneSet};
 use super::prepared::{prepare_scene, PreparedScene};
 use super::scene_gpu::SceneGpu;
 use super::shadow_plan::{self, PlanInput, ShadowedSun};
-use super::shadows_gpu::{ShadowsGpu, SHADOW_FORMAT};
+use super::shadows_gpu::{ShadowData, ShadowsGpu, SHADOW_FORMAT};
 use super::slots::{self, Slots, DRAW_BYTES, MAX_QUERIES};
 use super::view::{
     Frame, FrameData, FrameSettings, FrameStats, Sky, SkyGradient, SkyPush, FRAMES_IN_FLIGHT,
 };
 use crate::camera::CameraSetup;
 use crate::graph::{self, pool::Pool, FrameGraph, ImageDesc, Prior, Use};
-use crate::lighting::punctual::{PunctualLight, MAX_LIGHTS};
+use crate::lighting::punctual::{PunctualLight, ShadowMode, MAX_LIGHTS};
+use crate::lighting::shadow_units::{importance, ShadowUnits, UnitRequest};
 use crate::lighting::Lighting;
 use crate::material::gpu::{texture_mask, Layouts, MaterialEditError, Materials};
 use crate::material::library::{builtin, ShaderDesc, ShaderLibrary};
@@ -117,7 +118,7 @@ struct SceneSlot {
     aliases: HashMap<((usize, usize), usize), DrawRef>,
     /// Pipelines of a streamed scene the background compiler is still making (it is drawn
     /// once they and its uploads are done).
-    awaiting: Vec<PipelineKey>,
+    awaiting: Vec<Pending>,
     /// Why a pipeline it needs could not be made (it is then never drawn; the others are).
     failed: Option<GpuError>,
 }
@@ -135,7 +136,7 @@ pub struct Renderer<'a> {
     /// that the pipeline cache outlives every request that uses it).
     background: PipelineQueue<'a>,
     /// Background requests in flight: tag → pipeline.
-    compiling: HashMap<u64, PipelineKey>,
+    compiling: HashMap<u64, Pending>,
     next_tag: u64,
     t: Tracker<'a>,
     config: RenderConfig,
@@ -181,8 +182,11 @@ pub struct Renderer<'a> {
     /// The directional shadow atlas and what goes with it, made at the first frame that
     /// draws a receiver under a shadowed directional light.
     shadows_gpu: Option<ShadowsGpu>,
-    /// Frames since the directional atlas was last used (it is freed after a few).
-    shadow_idle: usize,
+    /// Frames since the directional and the unit atlas were last used (each is freed after
+    /// a few).
+    shadow_idle: [usize; 2],
+    /// Who holds which of the 16 shadow units, between frames.
+    shadow_units: ShadowUnits,
     /// Lines for the gizmo hooks; edit freely between frames.
     pub gizmos: super::view::Gizmos,
 }
@@ -248,7 +252,8 @@ impl<'a> Renderer<'a> {
             },
             shadows_gpu: None,
             shadow_camera: None,
-            shadow_idle: 0,
+            shadow_idle: [0; 2],
+            shadow_units: ShadowUnits::new(),
             config,
             hdr_format,
             development: options.development,
@@ -323,6 +328,12 @@ impl<'a> Renderer<'a> {
         for (mi, mask, refs) in p.set_keys {
             materials.make_set(&mut self.t, &mut self.layouts, pool, mi, mask, refs)?;
         }
+        let strides: Vec<u32> = p
+            .geometry
+            .buffers
+            .iter()
+            .map(|(layout, _, _)| 4 * layout.floats() as u32)
+            .collect();
         let gpu = SceneGpu::create(&mut self.t, p.geometry, &mut jobs)?;
         let mut set0 = Vec::with_capacity(FRAMES_IN_FLIGHT);
         for _ in 0..FRAMES_IN_FLIGHT {
@@ -336,7 +347,8 @@ impl<'a> Renderer<'a> {
             // lights, the shadowed variants.
             let mut keys = p.pipeline_keys.clone();
             let lights = !self.lights.is_empty();
-            let shadows = !self.shadowed_suns().is_empty();
+            let shadows =
+                !self.shadowed_suns().is_empty() || self.lights.iter().any(|l| l.shadows.casts());
             for &(key, queue) in &p.pipeline_keys {
                 let shader = self.kinds.get(key.kind).shader();
                 let lit = lights && shader.keywords.has(Keyword::AdditionalLights);
@@ -361,11 +373,29 @@ impl<'a> Renderer<'a> {
                 if self.pipelines.scene.contains_key(&key) {
                     continue;
                 }
-                let asked = self.compiling.values().any(|k| *k == key);
+                let asked = self.compiling.values().any(|k| *k == Pending::Scene(key));
                 if !asked {
                     self.request_pipeline(key)?;
                 }
-                awaiting.push(key);
+                awaiting.push(Pending::Scene(key));
+            }
+            // With shadows in the world, the caster pipelines of its vertex layouts too.
+            if shadows {
+                self.ensure_shadows_gpu()?;
+                for stride in strides {
+                    let made = self
+                        .shadows_gpu
+                        .as_ref()
+                        .is_some_and(|g| g.caster(stride).is_some());
+                    let pending = Pending::Caster(stride);
+                    if made || awaiting.contains(&pending) {
+                        continue;
+                    }
+                    if !self.compiling.values().any(|k| *k == pending) {
+                        self.request_caster(stride)?;
+                    }
+                    awaiting.push(pending);
+                }
             }
         } else {
             self.t.run_jobs(&mut jobs)?;
@@ -463,7 +493,16 @@ impl<'a> Renderer<'a> {
             match d.result {
                 Ok(p) => {
                     self.t.adopt_pipeline(p);
-                    self.pipelines.scene.entry(key).or_insert(p);
+                    match key {
+                        Pending::Scene(k) => {
+                            self.pipelines.scene.entry(k).or_insert(p);
+                        }
+                        Pending::Caster(stride) => {
+                            if let Some(g) = self.shadows_gpu.as_mut() {
+                                g.adopt_caster(stride, p);
+                            }
+                        }
+                    }
                 }
                 Err(e) => {
                     for s in self.scenes.iter_mut().flatten() {
@@ -491,7 +530,37 @@ impl<'a> Renderer<'a> {
             shader: job,
             spec,
         })?;
-        self.compiling.insert(tag, key);
+        self.compiling.insert(tag, Pending::Scene(key));
+        Ok(())
+    }
+
+    /// Asks the background compiler for the shadow caster pipeline of `stride`-byte vertices.
+    fn request_caster(&mut self, stride: u32) -> Result<(), GpuError> {
+        let job = self.shaders.job(&builtin::SHADOW_CASTER, Keywords::NONE)?;
+        let gpu = self.shadows_gpu.as_ref().expect("made by the caller");
+        let spec = gpu.caster_spec(stride, self.t.ctx.depth_clamp);
+        let tag = self.next_tag;
+        self.next_tag += 1;
+        self.background.submit(PipelineRequest {
+            tag,
+            cache: self.t.pipeline_cache,
+            shader: job,
+            spec,
+        })?;
+        self.compiling.insert(tag, Pending::Caster(stride));
+        Ok(())
+    }
+
+    /// The shadow GPU objects (sets, sampler, caster layout; no atlas), made on first need.
+    fn ensure_shadows_gpu(&mut self) -> Result<(), GpuError> {
+        if self.shadows_gpu.is_none() {
+            let set_layout = self.layouts.shadows_set(&mut self.t)?;
+            self.shadows_gpu = Some(ShadowsGpu::new(
+                &mut self.t,
+                set_layout,
+                self.layouts.frame_set,
+            )?);
+        }
         Ok(())
     }
 
@@ -668,6 +737,8 @@ impl<'a> Renderer<'a> {
             blend: key.state.blend,
             depth_write: key.state.depth_write,
             dynamic_cull: true,
+            depth_only: false,
+            depth_clamp: false,
         };
         Ok((shader, k, spec))
     }
@@ -1023,15 +1094,16 @@ impl<'a> Renderer<'a> {
         Ok((out, used, Some(ring)))
     }
 
-    /// Plans this frame's directional shadows (None when no shadowed light shines on a drawn
-    /// receiver): makes the shadow GPU objects and the atlas on first need, marks the
+    /// Plans this frame's shadows (None when no shadowed light shines on a drawn receiver):
+    /// the directional cascades, the 16 units handed to point and spot lights by importance,
+    /// the casters. Makes the shadow GPU objects and the atlases on first need, marks the
     /// receivers' variants shadowed, and makes the caster pipelines the plan draws with.
     fn plan_shadows(
         &mut self,
         world: &[WorldScene<'_>],
         camera: &CameraSetup,
         items: &mut [Item],
-    ) -> Result<Option<shadow_plan::Plan>, GpuError> {
+    ) -> Result<Option<ShadowFrame>, GpuError> {
         let receives = |kinds: &MaterialRegistry, i: &Item| {
             i.queue != Queue::Unsupported
                 && kinds
@@ -1044,7 +1116,26 @@ impl<'a> Renderer<'a> {
             return Ok(None);
         }
         let suns = self.shadowed_suns();
-        if suns.is_empty() {
+        // Point and spot lights that cast and whose range reaches the view ask for units.
+        let frustum = crate::camera::Frustum::from_clip(camera.proj * camera.view);
+        let lit_receiver = items
+            .iter()
+            .any(|i| i.light_count > 0 && receives(&self.kinds, i));
+        let requests: Vec<UnitRequest> = self
+            .lights
+            .iter()
+            .take(MAX_LIGHTS)
+            .enumerate()
+            .filter(|_| lit_receiver)
+            .filter(|(_, l)| l.shadows.casts() && l.units() > 0)
+            .map(|(i, l)| UnitRequest {
+                light: light_key(i, l),
+                units: l.units(),
+                importance: importance(l, camera.position, &frustum),
+            })
+            .collect();
+        let assignment = self.shadow_units.assign(&requests);
+        if suns.is_empty() && assignment.used == 0 {
             return Ok(None);
         }
         let mut casters = Vec::new();
@@ -1062,64 +1153,105 @@ impl<'a> Renderer<'a> {
                 &self.kinds,
             );
         }
+        shadow_plan::sort_casters(&mut casters);
         let cfg = self.config.shadows;
-        let holds = self
-            .shadows_gpu
-            .as_ref()
-            .and_then(|g| g.atlas.as_ref())
-            .filter(|a| a.written)
-            .map(|a| a.holds.clone());
-        let Some(plan) = shadow_plan::plan(
-            &suns,
-            casters,
-            &PlanInput {
-                camera: self.shadow_camera.as_ref().unwrap_or(camera),
-                settings: &self.shadow_cascades,
-                tile: cfg.directional_tile,
-                pcf: cfg.pcf,
-                depth_clamp: self.t.ctx.depth_clamp,
-                holds: holds.as_deref(),
-            },
-        ) else {
-            return Ok(None);
+        let holds = |a: Option<&super::shadows_gpu::Atlas>| {
+            a.filter(|a| a.written).map(|a| a.holds.clone())
         };
-        if self.shadows_gpu.is_none() {
-            let set_layout = self.layouts.shadows_set(&mut self.t)?;
-            self.shadows_gpu = Some(ShadowsGpu::new(
-                &mut self.t,
-                set_layout,
-                self.layouts.frame_set,
-            )?);
+        let gpu = self.shadows_gpu.as_ref();
+        let sun_holds = holds(gpu.and_then(|g| g.atlas.as_ref()));
+        let unit_holds = holds(gpu.and_then(|g| g.units.as_ref()));
+        let mut data = ShadowData::zeroed_data();
+        let sun = if suns.is_empty() {
+            None
+        } else {
+            shadow_plan::plan(
+                &suns,
+                &casters,
+                &PlanInput {
+                    camera: self.shadow_camera.as_ref().unwrap_or(camera),
+                    settings: &self.shadow_cascades,
+                    tile: cfg.directional_tile,
+                    pcf: cfg.pcf,
+                    depth_clamp: self.t.ctx.depth_clamp,
+                    holds: sun_holds.as_deref(),
+                },
+                &mut data,
+            )
+        };
+        let units = if assignment.used > 0 {
+            let keys: Vec<u64> = self
+                .lights
+                .iter()
+                .take(MAX_LIGHTS)
+                .enumerate()
+                .map(|(i, l)| light_key(i, l))
+                .collect();
+            let u = shadow_plan::plan_units(
+                &self.lights[..self.lights.len().min(MAX_LIGHTS)],
+                &keys,
+                &assignment,
+                &casters,
+                cfg.unit_tile,
+                cfg.pcf,
+                unit_holds.as_deref(),
+            );
+            data.unit_view_proj = u.view_proj;
+            data.units = [
+                1.0 / (4 * cfg.unit_tile) as f32,
+                cfg.unit_tile as f32,
+                0.0,
+                0.0,
+            ];
+            Some(u).filter(|u| !u.lights.is_empty())
+        } else {
+            None
+        };
+        if sun.is_none() && units.is_none() {
+            return Ok(None);
         }
+        self.ensure_shadows_gpu()?;
         let gpu = self.shadows_gpu.as_mut().expect("made above");
-        gpu.ensure_atlas(&mut self.t, plan.tiles, cfg.directional_tile)?;
-        for c in &plan.casters {
+        if let Some(p) = &sun {
+            gpu.ensure_atlas(&mut self.t, p.tiles, cfg.directional_tile)?;
+        }
+        if units.is_some() {
+            gpu.ensure_units(&mut self.t, cfg.unit_tile)?;
+        }
+        for c in &casters {
             gpu.caster_pipeline(&mut self.t, &mut self.shaders, c.stride)?;
         }
         for i in items.iter_mut().filter(|i| receives(&self.kinds, i)) {
             i.key.keywords = i.key.keywords.with(Keyword::Shadows);
         }
-        Ok(Some(plan))
+        Ok(Some(ShadowFrame {
+            casters,
+            data,
+            sun,
+            units,
+        }))
     }
 
-    /// The shadow pass of `plan`: per tile to draw, its casters merged into instanced draws
-    /// (the plan's casters lie in the ring from instance `first` on).
+    /// A shadow pass drawing `draws` into `atlas`: per tile, its casters merged into
+    /// instanced draws (the frame's casters lie in the ring from instance `first` on).
     fn shadow_pass(
         &self,
-        plan: &shadow_plan::Plan,
+        casters: &[shadow_plan::Caster],
+        draws: &[shadow_plan::TileDraw],
+        atlas: &super::shadows_gpu::Atlas,
+        clear_all: bool,
         first: u32,
         set0: vk::DescriptorSet,
     ) -> Result<passes::shadows::ShadowPass, GpuError> {
         let gpu = self.shadows_gpu.as_ref().expect("made by plan_shadows");
-        let atlas = gpu.atlas.as_ref().expect("made by plan_shadows");
-        let mut tiles = Vec::with_capacity(plan.draws.len());
-        for d in &plan.draws {
+        let mut tiles = Vec::with_capacity(draws.len());
+        for d in draws {
             let mut batches: Vec<passes::shadows::CasterBatch> = Vec::new();
             let mut last: Option<u32> = None;
             for &j in &d.casters {
-                let c = &plan.casters[j as usize];
+                let c = &casters[j as usize];
                 let same = last.is_some_and(|l| {
-                    let p = &plan.casters[l as usize];
+                    let p = &casters[l as usize];
                     l + 1 == j
                         && (p.scene, p.prim, p.cull, p.mirrored)
                             == (c.scene, c.prim, c.cull, c.mirrored)
@@ -1167,7 +1299,7 @@ impl<'a> Renderer<'a> {
         Ok(passes::shadows::ShadowPass {
             set0,
             layout: gpu.caster_layout,
-            clear_all: plan.reused == 0,
+            clear_all,
             tiles,
         })
     }
@@ -1276,19 +1408,46 @@ impl<'a> Renderer<'a> {
             );
         }
         stats.lights = self.lights.len() as u32;
+        // Shadows: planned when a shadowed light shines on a drawn receiver. An atlas no
+        // frame has used since every frame in flight finished is freed.
+        let plan = self.plan_shadows(world, camera, &mut items)?;
+        let used = [
+            plan.as_ref().is_some_and(|p| p.sun.is_some()),
+            plan.as_ref().is_some_and(|p| p.units.is_some()),
+        ];
+        for (k, u) in used.iter().enumerate() {
+            self.shadow_idle[k] = if *u { 0 } else { self.shadow_idle[k] + 1 };
+        }
+        let free = self.shadow_idle.map(|n| n == FRAMES_IN_FLIGHT + 1);
+        if let Some(g) = self.shadows_gpu.as_mut() {
+            let present = [g.atlas.is_some(), g.units.is_some()];
+            if (free[0] && present[0]) || (free[1] && present[1]) {
+                self.t.ctx.wait_idle()?;
+                g.release(&mut self.t, free[0], free[1]);
+            }
+        }
         // The frame's point and spot lights, for the objects they reach (made at the first
-        // frame that has such an object).
+        // frame that has such an object), with their shadow units.
         let lights_set = if items.iter().any(|i| i.light_count > 0) {
             if self.lights_gpu.is_none() {
                 let layout = self.layouts.lights_set(&mut self.t)?;
                 self.lights_gpu = Some(LightsGpu::new(&mut self.t, layout)?);
             }
-            let data: Vec<_> = self
+            let mut data: Vec<_> = self
                 .lights
                 .iter()
                 .take(MAX_LIGHTS)
                 .map(|l| l.gpu())
                 .collect();
+            if let Some(u) = plan.as_ref().and_then(|p| p.units.as_ref()) {
+                for &(li, first, count) in &u.lights {
+                    let l = &self.lights[li];
+                    data[li].spot[1] = first as f32 + 1.0;
+                    data[li].spot[2] = count as f32;
+                    data[li].spot[3] = l.shadows.strength.clamp(0.0, 1.0);
+                    data[li].color[3] = (l.shadows.mode == ShadowMode::Hard) as u32 as f32;
+                }
+            }
             let tiles = crate::lighting::tiles::light_tiles(
                 &self.lights,
                 camera.view,
@@ -1301,20 +1460,6 @@ impl<'a> Renderer<'a> {
         } else {
             None
         };
-        // Directional shadows: planned when a shadowed light shines on a drawn receiver. An
-        // atlas no frame has used since every frame in flight finished is freed.
-        let plan = self.plan_shadows(world, camera, &mut items)?;
-        if plan.is_some() {
-            self.shadow_idle = 0;
-        } else {
-            self.shadow_idle += 1;
-            if self.shadow_idle > FRAMES_IN_FLIGHT {
-                if let Some(a) = self.shadows_gpu.as_mut().and_then(|g| g.atlas.take()) {
-                    self.t.ctx.wait_idle()?;
-                    self.t.release_image(a.image, a.view, false);
-                }
-            }
-        }
         // Equal objects of different scenes: draw them from one owner's data, so they merge.
         for item in items.iter_mut() {
             let aliased = self.scenes[item.scene as usize]
@@ -1443,29 +1588,46 @@ impl<'a> Renderer<'a> {
             None => vk::DescriptorSet::null(),
         };
         // The shadow casters' records follow the camera's items in the ring.
-        let shadow_pass = match &plan {
-            Some(p) => {
-                let first = base_instance + items.len() as u32;
-                records.extend(p.casters.iter().map(|c| c.record()));
-                Some(self.shadow_pass(p, first, set0_for_casters(&self.scenes, slot))?)
-            }
-            None => None,
-        };
+        let mut shadow_passes = (None, None);
         if let Some(p) = &plan {
-            stats.shadowed_lights = p.data.suns.iter().filter(|s| s[1] > 0).count() as u32;
-            stats.cascades = p.tiles;
-            stats.shadow_tiles_rendered = p.draws.len() as u32;
-            stats.shadow_tiles_reused = p.reused;
+            let first = base_instance + items.len() as u32;
+            records.extend(p.casters.iter().map(|c| c.record()));
+            let set0 = set0_for_casters(&self.scenes, slot);
+            let gpu = self.shadows_gpu.as_ref().expect("made by plan_shadows");
+            if let (Some(sp), Some(atlas)) = (&p.sun, gpu.atlas.as_ref()) {
+                let clear = sp.reused == 0;
+                shadow_passes.0 =
+                    Some(self.shadow_pass(&p.casters, &sp.draws, atlas, clear, first, set0)?);
+            }
+            if let (Some(up), Some(atlas)) = (&p.units, gpu.units.as_ref()) {
+                // Units no light holds are never read: clear the atlas when nothing is kept.
+                let clear = up.reused == 0;
+                shadow_passes.1 =
+                    Some(self.shadow_pass(&p.casters, &up.draws, atlas, clear, first, set0)?);
+            }
+            stats.shadowed_lights = p.data.suns.iter().filter(|s| s[1] > 0).count() as u32
+                + p.units.as_ref().map_or(0, |u| u.lights.len() as u32);
+            if let Some(sp) = &p.sun {
+                stats.cascades = sp.tiles;
+                stats.shadow_tiles_rendered = sp.draws.len() as u32;
+                stats.shadow_tiles_reused = sp.reused;
+            }
+            if let Some(up) = &p.units {
+                stats.shadow_units_used = up.used;
+                stats.shadow_units_asked = up.asked;
+                stats.unit_tiles_rendered = up.draws.len() as u32;
+                stats.unit_tiles_reused = up.reused;
+            }
             stats.shadow_casters = p.casters.len() as u32;
-            stats.shadow_draws = shadow_pass
-                .as_ref()
-                .map_or(0, |s| s.tiles.iter().map(|t| t.batches.len() as u32).sum());
+            stats.shadow_draws = [&shadow_passes.0, &shadow_passes.1]
+                .iter()
+                .flat_map(|s| s.iter())
+                .map(|s| s.tiles.iter().map(|t| t.batches.len() as u32).sum::<u32>())
+                .sum();
         }
-        stats.shadow_atlas_bytes = self
-            .shadows_gpu
-            .as_ref()
-            .and_then(|g| g.atlas.as_ref())
-            .map_or(0, |a| a.bytes());
+        stats.shadow_atlas_bytes = self.shadows_gpu.as_ref().map_or(0, |g| {
+            g.atlas.as_ref().map_or(0, |a| a.bytes()) + g.units.as_ref().map_or(0, |a| a.bytes())
+        });
         self.t.reset_pool(transient)?;
         slots::write(
             &mut self.t,
@@ -1538,28 +1700,35 @@ impl<'a> Renderer<'a> {
             queues[q].push(b);
         }
         let [opaque, transparent, unsupported] = queues;
-        // The directional atlas: kept across frames (tiles are reused), imported each frame.
-        let atlas = match (
-            &plan,
-            self.shadows_gpu.as_ref().and_then(|g| g.atlas.as_ref()),
-        ) {
-            (Some(_), Some(a)) => {
-                let prior = if a.written {
-                    Prior::after(Use::Sampled, true)
-                } else {
-                    Prior::discard(vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS)
-                };
-                let (w, h) = a.extent();
-                Some(g.import(
-                    "shadow atlas",
-                    GraphImage::new(a.image, a.view, SHADOW_FORMAT, (w, h)),
-                    prior,
-                ))
-            }
-            _ => None,
+        // The atlases: kept across frames (tiles are reused), imported each frame.
+        let import = |g: &mut FrameGraph<'_>, name, a: &super::shadows_gpu::Atlas| {
+            let prior = if a.written {
+                Prior::after(Use::Sampled, true)
+            } else {
+                Prior::discard(vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS)
+            };
+            g.import(
+                name,
+                GraphImage::new(a.image, a.view, SHADOW_FORMAT, a.extent()),
+                prior,
+            )
         };
-        if let (Some(a), Some(pass)) = (atlas, shadow_pass) {
-            passes::shadows::add(&mut g, a, pass);
+        let mut atlases = Vec::new();
+        if let (Some(p), Some(gpu)) = (&plan, self.shadows_gpu.as_ref()) {
+            if let (Some(_), Some(a)) = (&p.sun, gpu.atlas.as_ref()) {
+                let img = import(&mut g, "shadow atlas", a);
+                if let Some(pass) = shadow_passes.0.take() {
+                    passes::shadows::add(&mut g, "shadows", img, pass);
+                }
+                atlases.push(img);
+            }
+            if let (Some(_), Some(a)) = (&p.units, gpu.units.as_ref()) {
+                let img = import(&mut g, "shadow units", a);
+                if let Some(pass) = shadow_passes.1.take() {
+                    passes::shadows::add(&mut g, "shadow units", img, pass);
+                }
+                atlases.push(img);
+            }
         }
         passes::opaque::add(
             &mut g,
@@ -1568,12 +1737,12 @@ impl<'a> Renderer<'a> {
             settings.background,
             opaque,
             scene_set,
-            atlas,
+            &atlases,
         );
         if let Some(sky) = sky {
             passes::sky::add(&mut g, hdr, depth, sky);
         }
-        passes::transparent::add(&mut g, hdr, depth, transparent, scene_set, atlas);
+        passes::transparent::add(&mut g, hdr, depth, transparent, scene_set, &atlases);
         passes::unsupported::add(&mut g, hdr, depth, unsupported, scene_set);
         if let Some(d) = gizmo_before {
             passes::gizmos::before_fx(&mut g, hdr, depth, d);
@@ -1683,13 +1852,16 @@ impl<'a> Renderer<'a> {
             end,
             count,
         });
-        // The atlas holds what this frame drew into it.
-        if let (Some(p), Some(a)) = (
-            plan,
-            self.shadows_gpu.as_mut().and_then(|g| g.atlas.as_mut()),
-        ) {
-            a.holds = p.holds;
-            a.written = true;
+        // The atlases hold what this frame drew into them.
+        if let (Some(p), Some(g)) = (plan, self.shadows_gpu.as_mut()) {
+            if let (Some(sp), Some(a)) = (p.sun, g.atlas.as_mut()) {
+                a.holds = sp.holds;
+                a.written = true;
+            }
+            if let (Some(up), Some(a)) = (p.units, g.units.as_mut()) {
+                a.holds = up.holds;
+                a.written = true;
+            }
         }
         // Reset only now: an error anywhere above leaves the fence signalled, so the next
         // frame on this slot does not wait forever.
@@ -1703,6 +1875,29 @@ impl<'a> Renderer<'a> {
         stats.cpu_ms = started.elapsed().as_secs_f64() * 1e3;
         Ok(Some((stats, slot, acquired)))
     }
+}
+
+/// A pipeline the background compiler is making: a scene pipeline, or the shadow caster of
+/// a vertex stride.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Pending {
+    Scene(PipelineKey),
+    Caster(u32),
+}
+
+/// A frame's shadows: its casters (ring order), the data the lit shaders read, the
+/// directional plan and the units plan (either may be absent, not both).
+struct ShadowFrame {
+    casters: Vec<shadow_plan::Caster>,
+    data: ShadowData,
+    sun: Option<shadow_plan::Plan>,
+    units: Option<shadow_plan::UnitPlan>,
+}
+
+/// The key a light holds its shadow units by across frames: its node and its place in the
+/// renderer's list (a light added or removed before it counts as another light).
+fn light_key(index: usize, light: &PunctualLight) -> u64 {
+    (index as u64) << 32 | light.node as u64 & 0xffff_ffff
 }
 
 /// Set 0 of slot `slot` of any scene (shadow casters read only the frame constants and the

@@ -14,9 +14,10 @@ use engine_core::scene::{Scene, SceneAsset};
 use super::scene_gpu::PrimGpu;
 use super::shadows_gpu::{atlas_grid, CasterPush, ShadowData, MAX_CASCADE_TILES};
 use super::view::DrawData;
-use crate::camera::{transform_box, CameraSetup};
+use crate::camera::{transform_box, CameraSetup, Frustum};
 use crate::lighting::cascades::{cascades, casts_into, CascadeSettings};
-use crate::lighting::punctual::{ShadowMode, ShadowSettings};
+use crate::lighting::punctual::{PunctualLight, ShadowMode, ShadowSettings};
+use crate::lighting::shadow_units::{Assignment, SHADOW_UNITS};
 use crate::material::gpu::MaterialGpu;
 use crate::material::{Cull, MaterialRegistry, PassTag, Queue};
 
@@ -135,9 +136,6 @@ pub(crate) struct TileDraw {
 
 /// The frame's directional shadows.
 pub(crate) struct Plan {
-    pub data: ShadowData,
-    /// Ring order (sorted so that equal geometry is adjacent).
-    pub casters: Vec<Caster>,
     pub draws: Vec<TileDraw>,
     /// What each tile holds after this frame.
     pub holds: Vec<Option<u64>>,
@@ -163,11 +161,11 @@ pub(crate) struct PlanInput<'a> {
 /// light has a cascade (a degenerate camera or light).
 pub(crate) fn plan(
     suns: &[ShadowedSun],
-    mut casters: Vec<Caster>,
+    casters: &[Caster],
     input: &PlanInput<'_>,
+    data: &mut ShadowData,
 ) -> Option<Plan> {
     let s = input.settings;
-    let mut data = ShadowData::zeroed_data();
     let mut all = Vec::new();
     for sun in suns.iter().take(4) {
         let cs = cascades(
@@ -213,29 +211,6 @@ pub(crate) fn plan(
     data.view = forward.extend(s.cascade_fade.clamp(0.0, 1.0)).to_array();
     data.origin = input.camera.position.extend(1.0).to_array();
     data.mode = [s.blend.code(), 0, 0, 0];
-    // Equal geometry adjacent, so that a tile's casters merge into instanced draws; then by
-    // transform, so that the order (and what a tile is found to hold) does not depend on the
-    // order the scenes listed them in.
-    let bits = |m: &Mat4| m.to_cols_array().map(f32::to_bits);
-    casters.sort_by(|a, b| {
-        (
-            a.stride,
-            a.content,
-            a.scene,
-            a.prim,
-            a.cull.as_raw(),
-            a.mirrored,
-        )
-            .cmp(&(
-                b.stride,
-                b.content,
-                b.scene,
-                b.prim,
-                b.cull.as_raw(),
-                b.mirrored,
-            ))
-            .then_with(|| bits(&a.world).cmp(&bits(&b.world)))
-    });
     let mut draws = Vec::new();
     let mut holds = Vec::with_capacity(tiles as usize);
     let mut reused = 0;
@@ -269,16 +244,7 @@ pub(crate) fn plan(
             .filter(|(_, k)| casts_into(c, k.center, k.radius))
             .map(|(j, _)| j as u32)
             .collect();
-        let mut hasher = std::collections::hash_map::DefaultHasher::new();
-        bytemuck::bytes_of(&push).hash(&mut hasher);
-        (w, h).hash(&mut hasher);
-        for &j in &inside {
-            let k = &casters[j as usize];
-            k.content.hash(&mut hasher);
-            bytemuck::bytes_of(&k.world.to_cols_array()).hash(&mut hasher);
-            (k.cull.as_raw(), k.mirrored).hash(&mut hasher);
-        }
-        let id = hasher.finish();
+        let id = tile_identity(&push, (input.tile, w * h), casters, &inside);
         holds.push(Some(id));
         let kept = input
             .holds
@@ -295,8 +261,6 @@ pub(crate) fn plan(
         }
     }
     Some(Plan {
-        data,
-        casters,
         draws,
         holds,
         tiles,
@@ -304,10 +268,221 @@ pub(crate) fn plan(
     })
 }
 
+/// Sorts the frame's casters into ring order: equal geometry adjacent, so that a tile's
+/// casters merge into instanced draws; then by transform, so that the order (and what a tile
+/// is found to hold) does not depend on the order the scenes listed them in.
+pub(crate) fn sort_casters(casters: &mut [Caster]) {
+    let bits = |m: &Mat4| m.to_cols_array().map(f32::to_bits);
+    casters.sort_by(|a, b| {
+        (
+            a.stride,
+            a.content,
+            a.scene,
+            a.prim,
+            a.cull.as_raw(),
+            a.mirrored,
+        )
+            .cmp(&(
+                b.stride,
+                b.content,
+                b.scene,
+                b.prim,
+                b.cull.as_raw(),
+                b.mirrored,
+            ))
+            .then_with(|| bits(&a.world).cmp(&bits(&b.world)))
+    });
+}
+
 impl ShadowData {
-    fn zeroed_data() -> ShadowData {
+    pub(crate) fn zeroed_data() -> ShadowData {
         bytemuck::Zeroable::zeroed()
     }
+}
+
+/// The cube faces of a point light in unit order: the axis each looks along and its up.
+pub(crate) const CUBE_FACES: [(Vec3, Vec3); 6] = [
+    (Vec3::X, Vec3::NEG_Y),
+    (Vec3::NEG_X, Vec3::NEG_Y),
+    (Vec3::Y, Vec3::Z),
+    (Vec3::NEG_Y, Vec3::NEG_Z),
+    (Vec3::Z, Vec3::NEG_Y),
+    (Vec3::NEG_Z, Vec3::NEG_Y),
+];
+
+/// How far a light's shadow reaches: its range, or for an infinite range the distance at
+/// which its inverse-square light falls to 1% of a candela-metre (at least 10 m).
+pub(crate) fn shadow_far(light: &PunctualLight) -> f32 {
+    match light.reach() {
+        Some(r) => r,
+        None => (light.intensity.max(0.0) * 100.0).sqrt().max(10.0),
+    }
+}
+
+/// The world → clip matrices of a light's shadow units (one for a spot light, six for a
+/// point light), each for a `tile`-texel tile whose field of view is widened so that a
+/// filter `pcf` texels wide at its edge stays inside it; and the tangent of the half field of
+/// view. None for a light that cannot have them (a spot cone wider than 170°, a light that
+/// reaches nothing or is not finite).
+pub(crate) fn unit_projections(
+    light: &PunctualLight,
+    tile: u32,
+    pcf: u32,
+) -> Option<(Vec<Mat4>, f32)> {
+    let near = light.shadows.near_plane.max(1e-3);
+    let far = shadow_far(light);
+    if !light.position.is_finite() || far.is_nan() || far <= near || !far.is_finite() {
+        return None;
+    }
+    // Texels of margin at each edge: the filter's reach plus one for the bilinear step.
+    let margin = (pcf as f32 * 0.5 + 1.5) * 2.0 / tile as f32;
+    let look = |dir: Vec3, up: Vec3| {
+        engine_core::math::camera::rh::view::look_at_mat4(light.position, light.position + dir, up)
+    };
+    match light.cone {
+        Some(cone) => {
+            let half = cone.outer.clamp(1e-3, 85f32.to_radians());
+            if cone.outer.is_nan() || cone.outer > 85f32.to_radians() {
+                return None;
+            }
+            let tan = half.tan() * (1.0 + margin);
+            let dir = light.direction;
+            if dir == Vec3::ZERO || !dir.is_finite() {
+                return None;
+            }
+            let up = if dir.y.abs() > 0.99 { Vec3::X } else { Vec3::Y };
+            let proj = CameraSetup::vulkan_perspective(2.0 * tan.atan(), 1.0, near, far);
+            Some((vec![proj * look(dir, up)], tan))
+        }
+        None => {
+            let tan = 1.0 + margin;
+            let proj = CameraSetup::vulkan_perspective(2.0 * tan.atan(), 1.0, near, far);
+            Some((
+                CUBE_FACES
+                    .iter()
+                    .map(|(d, u)| proj * look(*d, *u))
+                    .collect(),
+                tan,
+            ))
+        }
+    }
+}
+
+/// The point and spot lights' shadow units of a frame.
+pub(crate) struct UnitPlan {
+    /// Per unit: its world → clip matrix (zero where unused).
+    pub view_proj: [[f32; 16]; SHADOW_UNITS],
+    /// Per light (index into the frame's lights) with units: its first unit, unit count and
+    /// the tile draws of its units.
+    pub lights: Vec<(usize, u8, u8)>,
+    pub draws: Vec<TileDraw>,
+    /// What each unit holds after this frame.
+    pub holds: Vec<Option<u64>>,
+    pub reused: u32,
+    pub asked: u32,
+    pub used: u32,
+}
+
+/// Plans the units `assignment` gave the frame's `lights`: their projections, the casters
+/// each unit draws (those whose bounds meet its frustum) and which units are kept (same
+/// projection and casters as what they hold).
+pub(crate) fn plan_units(
+    lights: &[PunctualLight],
+    keys: &[u64],
+    assignment: &Assignment,
+    casters: &[Caster],
+    tile: u32,
+    pcf: u32,
+    holds: Option<&[Option<u64>]>,
+) -> UnitPlan {
+    let mut out = UnitPlan {
+        view_proj: [[0.0; 16]; SHADOW_UNITS],
+        lights: Vec::new(),
+        draws: Vec::new(),
+        holds: vec![None; SHADOW_UNITS],
+        reused: 0,
+        asked: assignment.asked,
+        used: 0,
+    };
+    for (li, light) in lights.iter().enumerate() {
+        let Some(units) = keys.get(li).and_then(|k| assignment.units.get(k)) else {
+            continue;
+        };
+        let Some((projections, tan)) = unit_projections(light, tile, pcf) else {
+            continue;
+        };
+        if projections.len() != units.len() {
+            continue;
+        }
+        // Units of one light are handed out lowest first: contiguous for a new light, and a
+        // kept light keeps its own. The shader reads first + face, so insist on contiguity.
+        let first = units[0];
+        if units.iter().enumerate().any(|(k, u)| *u != first + k as u8) {
+            continue;
+        }
+        out.lights.push((li, first, units.len() as u8));
+        out.used += units.len() as u32;
+        let filter = if light.shadows.mode == ShadowMode::Hard {
+            1.0
+        } else {
+            (pcf as f32 * 0.5).max(1.0)
+        };
+        // A texel at 1 m from the light, in metres; the caster scales it by its distance.
+        let texel = 2.0 * tan / tile as f32 * filter;
+        for (k, vp) in projections.iter().enumerate() {
+            let unit = units[k] as usize;
+            out.view_proj[unit] = vp.to_cols_array();
+            let push = CasterPush {
+                view_proj: vp.to_cols_array(),
+                light: light.position.extend(1.0).to_array(),
+                bias: [
+                    light.shadows.depth_bias * texel,
+                    light.shadows.normal_bias * texel,
+                    0.0,
+                    1.0,
+                ],
+            };
+            let frustum = Frustum::from_clip(*vp);
+            let inside: Vec<u32> = casters
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| {
+                    let r = Vec3::splat(c.radius);
+                    frustum.intersects_box(c.center - r, c.center + r)
+                })
+                .map(|(j, _)| j as u32)
+                .collect();
+            let id = tile_identity(&push, (tile, 4 * tile), casters, &inside);
+            out.holds[unit] = Some(id);
+            let kept = holds
+                .and_then(|h| h.get(unit).copied().flatten())
+                .is_some_and(|old| old == id);
+            if kept {
+                out.reused += 1;
+            } else {
+                out.draws.push(TileDraw {
+                    tile: unit as u32,
+                    push,
+                    casters: inside,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// What a tile drawn with `push` over `casters[inside]` into an atlas of `shape` holds.
+fn tile_identity(push: &CasterPush, shape: (u32, u32), casters: &[Caster], inside: &[u32]) -> u64 {
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    bytemuck::bytes_of(push).hash(&mut hasher);
+    shape.hash(&mut hasher);
+    for &j in inside {
+        let k = &casters[j as usize];
+        k.content.hash(&mut hasher);
+        bytemuck::bytes_of(&k.world.to_cols_array()).hash(&mut hasher);
+        (k.cull.as_raw(), k.mirrored).hash(&mut hasher);
+    }
+    hasher.finish()
 }
 
 /// Whether `p` lies in a cascade of `plan`'s data for light `index` (the shader's test).
@@ -373,38 +548,123 @@ mod tests {
         };
         let near = caster(Vec3::new(0.0, 0.0, 3.0));
         let far = caster(Vec3::new(0.0, 0.0, -30.0));
-        let first = plan(&[sun()], vec![near, far], &input(None)).unwrap();
+        let run = |list: Vec<Caster>, holds| {
+            let mut list = list;
+            sort_casters(&mut list);
+            let mut data = ShadowData::zeroed_data();
+            let p = plan(&[sun()], &list, &input(holds), &mut data).unwrap();
+            (p, list)
+        };
+        let (first, first_casters) = run(vec![near, far], None);
         assert_eq!(first.tiles, 4);
         assert_eq!((first.draws.len(), first.reused), (4, 0));
         // Same everything: nothing drawn.
-        let again = plan(&[sun()], vec![far, near], &input(Some(&first.holds))).unwrap();
+        let (again, _) = run(vec![far, near], Some(&first.holds));
         assert_eq!((again.draws.len(), again.reused), (0, 4));
         // The far caster moves: only tiles it is in (or was in) are drawn again.
         let moved = caster(Vec3::new(0.5, 0.0, -30.0));
-        let third = plan(&[sun()], vec![near, moved], &input(Some(&again.holds))).unwrap();
-        let with_far = |p: &Plan| -> Vec<u32> {
+        let (third, third_casters) = run(vec![near, moved], Some(&again.holds));
+        let with_far = |p: &Plan, casters: &[Caster]| -> Vec<u32> {
             p.draws
                 .iter()
                 .filter(|d| {
                     d.casters
                         .iter()
-                        .any(|&j| p.casters[j as usize].center.z < -10.0)
+                        .any(|&j| casters[j as usize].center.z < -10.0)
                 })
                 .map(|d| d.tile)
                 .collect()
         };
-        let far_tiles = with_far(&first);
+        let far_tiles = with_far(&first, &first_casters);
         let redrawn: Vec<u32> = third.draws.iter().map(|d| d.tile).collect();
         assert!(!far_tiles.is_empty() && far_tiles.len() < 4);
         // Drawn again: the tiles the caster was in or is in now, and no other.
         let mut expected = far_tiles.clone();
-        expected.extend(with_far(&third));
+        expected.extend(with_far(&third, &third_casters));
         expected.sort();
         expected.dedup();
         assert_eq!(redrawn, expected);
         // The nearest cascade holds only the near caster: kept.
         assert!(!redrawn.contains(&0));
         assert_eq!(third.reused as usize, 4 - redrawn.len());
+    }
+
+    #[test]
+    fn cube_faces_cover_every_direction_with_room_for_the_filter() {
+        let light = PunctualLight {
+            node: 0,
+            position: Vec3::new(1.0, 2.0, 3.0),
+            direction: Vec3::ZERO,
+            color: Vec3::ONE,
+            intensity: 10.0,
+            range: Some(8.0),
+            cone: None,
+            shadows: ShadowSettings::default(),
+        };
+        let (faces, tan) = unit_projections(&light, 512, 5).unwrap();
+        assert_eq!(faces.len(), 6);
+        // Widened by (2.5 + 1.5) texels at each edge of a 512-texel face.
+        assert!((tan - (1.0 + 8.0 / 512.0)).abs() < 1e-6);
+        for i in 0..2000 {
+            let f = i as f32;
+            let d = Vec3::new((f * 0.71).sin(), (f * 1.37).cos(), (f * 0.23).sin()).normalize();
+            // The shader's face: the major axis.
+            let a = d.abs();
+            let face = if a.x >= a.y && a.x >= a.z {
+                if d.x > 0.0 {
+                    0
+                } else {
+                    1
+                }
+            } else if a.y >= a.z {
+                if d.y > 0.0 {
+                    2
+                } else {
+                    3
+                }
+            } else if d.z > 0.0 {
+                4
+            } else {
+                5
+            };
+            let q = faces[face] * (light.position + d * 4.0).extend(1.0);
+            let ndc = q.truncate() / q.w;
+            // Inside the face, with the filter's margin to spare, and in depth range.
+            assert!(
+                q.w > 0.0 && ndc.x.abs() <= 1.0 / (1.0 + 7.9 / 512.0),
+                "{d} {ndc}"
+            );
+            assert!(ndc.y.abs() <= 1.0 / (1.0 + 7.9 / 512.0), "{d} {ndc}");
+            assert!((0.0..=1.0).contains(&ndc.z), "{d} {ndc}");
+        }
+        // A spot light: one unit; a cone wider than 170° or a light that reaches nothing: none.
+        let spot = PunctualLight {
+            direction: Vec3::NEG_Y,
+            cone: Some(crate::lighting::punctual::Cone {
+                inner: 0.3,
+                outer: 0.6,
+            }),
+            ..light.clone()
+        };
+        assert_eq!(unit_projections(&spot, 512, 5).unwrap().0.len(), 1);
+        let wide = PunctualLight {
+            cone: Some(crate::lighting::punctual::Cone {
+                inner: 1.0,
+                outer: 1.5,
+            }),
+            ..spot.clone()
+        };
+        assert!(unit_projections(&wide, 512, 5).is_none());
+        let none = PunctualLight {
+            range: Some(0.0),
+            ..light.clone()
+        };
+        assert!(unit_projections(&none, 512, 5).is_none());
+        let nan = PunctualLight {
+            position: Vec3::NAN,
+            ..light
+        };
+        assert!(unit_projections(&nan, 512, 5).is_none());
     }
 
     #[test]
@@ -423,28 +683,30 @@ mod tests {
         hard.index = 2;
         hard.settings.mode = ShadowMode::Hard;
         hard.settings.strength = 0.5;
-        let p = plan(&[sun(), hard], vec![], &input).unwrap();
+        let mut data = ShadowData::zeroed_data();
+        let p = plan(&[sun(), hard], &[], &input, &mut data).unwrap();
+        let p_data = data;
         assert_eq!(p.tiles, 8);
-        assert_eq!(p.data.suns[0], [0, 4, 0, 0]);
-        assert_eq!(p.data.suns[2], [4, 4, 1, 0]);
-        assert_eq!(p.data.suns[1], [0, 0, 0, 0]);
-        assert_eq!(p.data.strength, [1.0, 0.0, 0.5, 0.0]);
+        assert_eq!(p_data.suns[0], [0, 4, 0, 0]);
+        assert_eq!(p_data.suns[2], [4, 4, 1, 0]);
+        assert_eq!(p_data.suns[1], [0, 0, 0, 0]);
+        assert_eq!(p_data.strength, [1.0, 0.0, 0.5, 0.0]);
         // 8 tiles: a 3 × 3 grid of 512² tiles.
-        assert_eq!(p.data.atlas[0], 1.0 / 1536.0);
-        assert_eq!(p.data.cascade_tile[4], [512.0, 512.0, 512.0, 0.0]);
+        assert_eq!(p_data.atlas[0], 1.0 / 1536.0);
+        assert_eq!(p_data.cascade_tile[4], [512.0, 512.0, 512.0, 0.0]);
         // A point just in front of the camera is in cascade 0; one 49 m ahead in the last.
         let fwd = Vec3::new(0.0, -0.5, -1.0).normalize();
-        assert_eq!(cascade_of(&p.data, 0, cam.position + fwd * 1.0), Some(0));
-        assert_eq!(cascade_of(&p.data, 0, cam.position + fwd * 49.0), Some(3));
+        assert_eq!(cascade_of(&p_data, 0, cam.position + fwd * 1.0), Some(0));
+        assert_eq!(cascade_of(&p_data, 0, cam.position + fwd * 49.0), Some(3));
         // Farther along the view: never a nearer cascade.
         let mut last = 0;
         for d in 1..50 {
-            let c = cascade_of(&p.data, 0, cam.position + fwd * d as f32).unwrap();
+            let c = cascade_of(&p_data, 0, cam.position + fwd * d as f32).unwrap();
             assert!(c >= last, "{d} m: cascade {c} after {last}");
             last = c;
         }
         assert_eq!(last, 3);
-        assert_eq!(cascade_of(&p.data, 0, cam.position + fwd * 150.0), None);
+        assert_eq!(cascade_of(&p_data, 0, cam.position + fwd * 150.0), None);
         // No depth clamp: the caster shader clamps.
         assert!(p.draws.iter().all(|d| d.push.bias[2] == 1.0));
     }

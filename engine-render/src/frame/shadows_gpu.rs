@@ -1,6 +1,7 @@
-//! Directional shadows on the GPU: the atlas (one square tile per cascade of each shadowed
-//! directional light, D32), set 3 of the shadowed variants (per frame slot: the shadow data
-//! uniform, the atlas, a comparison sampler), the depth-only caster pipelines (one per vertex
+//! Shadows on the GPU: the directional atlas (one square tile per cascade of each shadowed
+//! directional light, D32), the unit atlas (16 tiles for point and spot lights), set 3 of the
+//! shadowed variants (per frame slot: the shadow data uniform, both atlases, a comparison
+//! sampler), the depth-only caster pipelines (one per vertex
 //! stride) and what each tile holds, so that a tile whose projection and casters did not
 //! change is not drawn again (static shadow caching).
 //!
@@ -16,10 +17,11 @@ use bytemuck::{Pod, Zeroable};
 use gpu_allocator::MemoryLocation;
 
 use super::view::FRAMES_IN_FLIGHT;
+use crate::lighting::shadow_units::SHADOW_UNITS;
 use crate::material::library::{builtin, ShaderLibrary};
 use crate::material::Keywords;
 use crate::vk::descriptor::SetEntry;
-use crate::vk::pipeline::PipelineDesc;
+use crate::vk::pipeline::PipelineSpec;
 use crate::vk::{GpuError, Tracker};
 
 /// Tiles of the directional atlas: 4 directional lights × 4 cascades.
@@ -48,6 +50,10 @@ pub struct ShadowData {
     pub origin: [f32; 4],
     /// x cascade blend code.
     pub mode: [u32; 4],
+    /// Per shadow unit (point and spot lights): world → clip.
+    pub unit_view_proj: [[f32; 16]; SHADOW_UNITS],
+    /// 1 / unit atlas size, a unit's size in texels.
+    pub units: [f32; 4],
 }
 
 /// `Caster` in shaders/shadow_caster.wgsl (vertex push constants).
@@ -57,7 +63,8 @@ pub struct CasterPush {
     pub view_proj: [f32; 16],
     /// xyz towards the light (w 0), or the light's position (w 1).
     pub light: [f32; 4],
-    /// x depth bias (m), y normal bias (m), z 1: clamp depth at 0 in the vertex shader.
+    /// x depth bias (m), y normal bias (m), z 1: clamp depth at 0 in the vertex shader, w 1:
+    /// the biases are per metre from the light.
     pub bias: [f32; 4],
 }
 
@@ -83,6 +90,32 @@ pub(crate) struct Atlas {
 }
 
 impl Atlas {
+    fn new(
+        t: &mut Tracker<'_>,
+        name: &str,
+        tile: u32,
+        cols: u32,
+        rows: u32,
+    ) -> Result<Atlas, GpuError> {
+        let (image, view) = t.image(
+            name,
+            SHADOW_FORMAT,
+            tile * cols,
+            tile * rows,
+            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+            vk::ImageAspectFlags::DEPTH,
+        )?;
+        Ok(Atlas {
+            image,
+            view,
+            tile,
+            cols,
+            rows,
+            written: false,
+            holds: vec![None; (cols * rows) as usize],
+        })
+    }
+
     pub fn extent(&self) -> (u32, u32) {
         (self.tile * self.cols, self.tile * self.rows)
     }
@@ -102,6 +135,9 @@ pub(crate) struct ShadowsGpu {
     /// Per frame slot: the shadow data buffer and set 3.
     slots: Vec<(vk::Buffer, vk::DescriptorSet)>,
     pub atlas: Option<Atlas>,
+    /// The 16 shadow units of point and spot lights (4 × 4 tiles), made when a light first
+    /// gets one.
+    pub units: Option<Atlas>,
     /// Set 0 (frame constants and the draw ring) + the caster push constants.
     pub caster_layout: vk::PipelineLayout,
     /// Caster pipelines by vertex stride (bytes).
@@ -123,7 +159,7 @@ impl ShadowsGpu {
             n,
             &[
                 size(vk::DescriptorType::UNIFORM_BUFFER, n),
-                size(vk::DescriptorType::SAMPLED_IMAGE, n),
+                size(vk::DescriptorType::SAMPLED_IMAGE, 2 * n),
                 size(vk::DescriptorType::SAMPLER, n),
             ],
         )?;
@@ -175,6 +211,7 @@ impl ShadowsGpu {
         Ok(ShadowsGpu {
             slots,
             atlas: None,
+            units: None,
             caster_layout,
             casters: HashMap::new(),
         })
@@ -198,32 +235,39 @@ impl ShadowsGpu {
         if let Some(old) = self.atlas.take() {
             t.release_image(old.image, old.view, false);
         }
-        let (image, view) = t.image(
-            "directional shadow atlas",
-            SHADOW_FORMAT,
-            tile * cols,
-            tile * rows,
-            vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
-            vk::ImageAspectFlags::DEPTH,
-        )?;
-        let layout = crate::graph::access_of(crate::graph::Use::Sampled, true).layout;
-        for (_, set) in &self.slots {
-            t.write_set(*set, &[(1, SetEntry::Image(view, layout))]);
-        }
-        self.atlas = Some(Atlas {
-            image,
-            view,
-            tile,
-            cols,
-            rows,
-            written: false,
-            holds: vec![None; (cols * rows) as usize],
-        });
+        self.atlas = Some(Atlas::new(t, "directional shadow atlas", tile, cols, rows)?);
         Ok(true)
     }
 
-    /// Writes this frame's shadow data into slot `slot` (its previous frame is done) and
-    /// returns the slot's set 3.
+    /// Makes sure the unit atlas exists with units of `tile` texels (remade, waiting for
+    /// the GPU, when the size changes). True when it was (re)made.
+    pub fn ensure_units(&mut self, t: &mut Tracker<'_>, tile: u32) -> Result<bool, GpuError> {
+        if self.units.as_ref().is_some_and(|a| a.tile == tile) {
+            return Ok(false);
+        }
+        t.ctx.wait_idle()?;
+        if let Some(old) = self.units.take() {
+            t.release_image(old.image, old.view, false);
+        }
+        self.units = Some(Atlas::new(t, "shadow unit atlas", tile, 4, 4)?);
+        Ok(true)
+    }
+
+    /// Frees the atlases no frame uses any more (`sun`, `units`: which to free). The caller
+    /// guarantees no frame in flight reads them.
+    pub fn release(&mut self, t: &mut Tracker<'_>, sun: bool, units: bool) {
+        for (free, a) in [(sun, &mut self.atlas), (units, &mut self.units)] {
+            if free {
+                if let Some(a) = a.take() {
+                    t.release_image(a.image, a.view, false);
+                }
+            }
+        }
+    }
+
+    /// Writes this frame's shadow data into slot `slot` (its previous frame is done), points
+    /// the slot's set 3 at the atlases (one stands in for the other where a frame has only
+    /// one: the shader then never reads it) and returns the set.
     pub fn write(
         &self,
         t: &mut Tracker<'_>,
@@ -232,10 +276,55 @@ impl ShadowsGpu {
     ) -> Result<vk::DescriptorSet, GpuError> {
         let (buffer, set) = self.slots[slot];
         super::slots::write(t, buffer, 0, bytemuck::bytes_of(data))?;
+        let view = |a: &Option<Atlas>| a.as_ref().map(|a| a.view);
+        let (Some(sun), Some(units)) = (
+            view(&self.atlas).or(view(&self.units)),
+            view(&self.units).or(view(&self.atlas)),
+        ) else {
+            return Err(GpuError::Unsupported(
+                "shadow data for a frame without a shadow atlas".into(),
+            ));
+        };
+        let layout = crate::graph::access_of(crate::graph::Use::Sampled, true).layout;
+        t.write_set(
+            set,
+            &[
+                (1, SetEntry::Image(sun, layout)),
+                (3, SetEntry::Image(units, layout)),
+            ],
+        );
         Ok(set)
     }
 
-    /// The caster pipeline for vertices of `stride` bytes (position at 0, normal at 12).
+    /// The caster pipeline's description for vertices of `stride` bytes (position at 0,
+    /// normal at 12): depth only, culling dynamic, depth clamp where the device has it.
+    pub fn caster_spec(&self, stride: u32, depth_clamp: bool) -> PipelineSpec {
+        let attribute = |location: u32, offset: u32| vk::VertexInputAttributeDescription {
+            location,
+            binding: 0,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset,
+        };
+        PipelineSpec {
+            layout: self.caster_layout,
+            colour: vk::Format::UNDEFINED,
+            depth: Some(SHADOW_FORMAT),
+            bindings: vec![vk::VertexInputBindingDescription {
+                binding: 0,
+                stride,
+                input_rate: vk::VertexInputRate::VERTEX,
+            }],
+            attributes: vec![attribute(0, 0), attribute(1, 12)],
+            blend: crate::material::Blend::Opaque,
+            depth_write: true,
+            dynamic_cull: true,
+            depth_only: true,
+            depth_clamp,
+        }
+    }
+
+    /// The caster pipeline for vertices of `stride` bytes, made here (on this thread) if the
+    /// background compiler has not made it.
     pub fn caster_pipeline(
         &mut self,
         t: &mut Tracker<'_>,
@@ -247,34 +336,15 @@ impl ShadowsGpu {
         }
         let compiled = shaders.get(&builtin::SHADOW_CASTER, Keywords::NONE)?;
         let module = t.shader(&compiled.spirv)?;
-        let bindings = [vk::VertexInputBindingDescription {
-            binding: 0,
-            stride,
-            input_rate: vk::VertexInputRate::VERTEX,
-        }];
-        let attribute = |location: u32, offset: u32| vk::VertexInputAttributeDescription {
-            location,
-            binding: 0,
-            format: vk::Format::R32G32B32_SFLOAT,
-            offset,
-        };
-        let attributes = [attribute(0, 0), attribute(1, 12)];
-        let depth_clamp = t.ctx.depth_clamp;
-        let p = t.simple_pipeline(&PipelineDesc {
-            bindings: &bindings,
-            attributes: &attributes,
-            dynamic_cull: true,
-            depth_only: true,
-            depth_clamp,
-            ..PipelineDesc::new(
-                module,
-                self.caster_layout,
-                vk::Format::UNDEFINED,
-                Some(SHADOW_FORMAT),
-            )
-        })?;
+        let spec = self.caster_spec(stride, t.ctx.depth_clamp);
+        let p = t.simple_pipeline(&spec.desc(module))?;
         self.casters.insert(stride, p);
         Ok(p)
+    }
+
+    /// Takes a caster pipeline the background compiler made (the tracker owns it).
+    pub fn adopt_caster(&mut self, stride: u32, p: vk::Pipeline) {
+        self.casters.entry(stride).or_insert(p);
     }
 
     /// The caster pipeline made for `stride`, if any.

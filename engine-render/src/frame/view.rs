@@ -61,7 +61,8 @@ pub struct FrameStats {
     /// Light-object pairs drawn: the sum over drawn objects of the lights whose range reaches
     /// their box.
     pub light_refs: u32,
-    /// Directional lights casting shadows this frame.
+    /// Lights casting shadows this frame (directional lights with cascades, point and spot
+    /// lights with units).
     pub shadowed_lights: u32,
     /// Their cascades (tiles of the directional atlas).
     pub cascades: u32,
@@ -69,6 +70,13 @@ pub struct FrameStats {
     /// projection and casters did not change.
     pub shadow_tiles_rendered: u32,
     pub shadow_tiles_reused: u32,
+    /// Shadow units of point and spot lights in use, and asked for (more than 16 asked: the
+    /// least important lights are drawn unshadowed).
+    pub shadow_units_used: u32,
+    pub shadow_units_asked: u32,
+    /// Unit tiles drawn this frame, and kept from earlier frames.
+    pub unit_tiles_rendered: u32,
+    pub unit_tiles_reused: u32,
     /// Shadow casters this frame (each once, however many tiles draw it) and the
     /// instanced caster draws over the tiles drawn.
     pub shadow_casters: u32,

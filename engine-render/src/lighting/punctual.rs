@@ -195,11 +195,13 @@ pub const MAX_LIGHTS: usize = 256;
 pub struct LightData {
     /// xyz position, w 1 / range² (0: infinite range).
     pub position: [f32; 4],
-    /// rgb colour × candela / π.
+    /// rgb colour × candela / π, w 1 for hard shadows.
     pub color: [f32; 4],
     /// xyz where a spot shines, w the falloff's scale (0 for a point light).
     pub direction: [f32; 4],
-    /// x the falloff's offset (1 for a point light: full strength everywhere).
+    /// x the falloff's offset (1 for a point light: full strength everywhere); y 1 + its first
+    /// shadow unit (0: unshadowed this frame), z its unit count, w its shadow strength (the
+    /// renderer fills y..w for the lights that got units).
     pub spot: [f32; 4],
 }
 

@@ -216,7 +216,7 @@ impl Layouts {
     }
 
     /// The set layout of the shadow maps (set 3), made on first use: 0 the shadow data
-    /// (uniform), 1 the directional atlas, 2 the comparison sampler.
+    /// (uniform), 1 the directional atlas, 2 the comparison sampler, 3 the unit atlas.
     pub fn shadows_set(
         &mut self,
         t: &mut Tracker<'_>,
@@ -235,6 +235,7 @@ impl Layouts {
             b(0, vk::DescriptorType::UNIFORM_BUFFER),
             b(1, vk::DescriptorType::SAMPLED_IMAGE),
             b(2, vk::DescriptorType::SAMPLER),
+            b(3, vk::DescriptorType::SAMPLED_IMAGE),
         ])?;
         self.shadows_set = Some(l);
         Ok(l)

@@ -205,6 +205,8 @@ pub(crate) struct PipelineSpec {
     pub blend: Blend,
     pub depth_write: bool,
     pub dynamic_cull: bool,
+    pub depth_only: bool,
+    pub depth_clamp: bool,
 }
 
 impl PipelineSpec {
@@ -215,6 +217,8 @@ impl PipelineSpec {
             blend: self.blend,
             depth_write: self.depth_write,
             dynamic_cull: self.dynamic_cull,
+            depth_only: self.depth_only,
+            depth_clamp: self.depth_clamp,
             ..PipelineDesc::new(module, self.layout, self.colour, self.depth)
         }
     }

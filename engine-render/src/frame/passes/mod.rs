@@ -23,8 +23,7 @@ pub(crate) struct SceneSet {
 }
 
 /// A pass that draws one queue's batches over the colour and depth already in `hdr` and
-/// `depth` (both kept), writing depth or not, sampling `sampled` (the shadow atlas) when
-/// given; nothing is added when the queue is empty, so a scene without such draws pays
+/// `depth` (both kept), writing depth or not, sampling `sampled` (the shadow atlases); nothing is added when the queue is empty, so a scene without such draws pays
 /// nothing.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn add_overlay_queue(
@@ -35,7 +34,7 @@ pub(crate) fn add_overlay_queue(
     depth_write: bool,
     batches: Vec<Batch>,
     scene: SceneSet,
-    sampled: Option<Img>,
+    sampled: &[Img],
 ) {
     if batches.is_empty() {
         return;
@@ -44,8 +43,8 @@ pub(crate) fn add_overlay_queue(
         .pass(name)
         .uses(hdr, Use::Color(Load::Keep))
         .uses(depth, Use::Depth(Load::Keep, depth_write));
-    if let Some(s) = sampled {
-        p = p.uses(s, Use::Sampled);
+    for s in sampled {
+        p = p.uses(*s, Use::Sampled);
     }
     p.record(move |rec, _| {
         draw_batches(rec, &batches, scene);

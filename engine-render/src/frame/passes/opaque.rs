@@ -13,15 +13,15 @@ pub(crate) fn add(
     background: [f32; 3],
     batches: Vec<Batch>,
     scene: SceneSet,
-    shadow_atlas: Option<Img>,
+    shadow_atlases: &[Img],
 ) {
     let bg = [background[0], background[1], background[2], 1.0];
     let mut p = g
         .pass("opaque")
         .uses(hdr, Use::Color(Load::Clear(bg)))
         .uses(depth, Use::Depth(Load::ClearDepth(1.0), true));
-    if let Some(a) = shadow_atlas {
-        p = p.uses(a, Use::Sampled);
+    for a in shadow_atlases {
+        p = p.uses(*a, Use::Sampled);
     }
     p.record(move |rec, _| {
         draw_batches(rec, &batches, scene);

@@ -1,4 +1,4 @@
-//! The directional shadow atlas: each tile to draw this frame gets its viewport, is cleared
+//! A shadow atlas (directional cascades, or the 16 units of point and spot lights): each tile to draw this frame gets its viewport, is cleared
 //! (the whole atlas at once when every tile is drawn) and draws its casters depth-only with
 //! the tile's projection and biases as push constants. Not added when every tile is kept from
 //! an earlier frame (static shadow caching) or nothing casts.
@@ -40,7 +40,8 @@ pub(crate) struct ShadowPass {
     pub clear_all: bool,
 }
 
-pub(crate) fn add(g: &mut FrameGraph<'_>, atlas: Img, pass: ShadowPass) {
+/// Adds the pass `name` drawing `pass` into `atlas`.
+pub(crate) fn add(g: &mut FrameGraph<'_>, name: &'static str, atlas: Img, pass: ShadowPass) {
     if pass.tiles.is_empty() {
         return;
     }
@@ -49,7 +50,7 @@ pub(crate) fn add(g: &mut FrameGraph<'_>, atlas: Img, pass: ShadowPass) {
     } else {
         Load::Keep
     };
-    g.pass("shadows")
+    g.pass(name)
         .uses(atlas, Use::Depth(load, true))
         .record(move |rec, _| {
             rec.bind_sets(pass.layout, 0, &[pass.set0]);

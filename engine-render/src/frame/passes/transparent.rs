@@ -10,7 +10,7 @@ pub(crate) fn add(
     depth: Img,
     batches: Vec<Batch>,
     scene: SceneSet,
-    shadow_atlas: Option<Img>,
+    shadow_atlases: &[Img],
 ) {
     add_overlay_queue(
         g,
@@ -20,6 +20,6 @@ pub(crate) fn add(
         false,
         batches,
         scene,
-        shadow_atlas,
+        shadow_atlases,
     );
 }

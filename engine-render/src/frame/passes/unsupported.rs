@@ -12,5 +12,5 @@ pub(crate) fn add(
     batches: Vec<Batch>,
     scene: SceneSet,
 ) {
-    add_overlay_queue(g, "unsupported", hdr, depth, true, batches, scene, None);
+    add_overlay_queue(g, "unsupported", hdr, depth, true, batches, scene, &[]);
 }

@@ -872,3 +872,62 @@ fn spot_and_point_shadows_match_the_ray_cast_and_cube_faces_do_not_seam() {
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }
+
+#[test]
+fn the_switch_profile_draws_fewer_smaller_cascades_and_units_with_the_same_16() {
+    use engine_render::lighting::punctual::PunctualLight;
+    use engine_render::profile::{Profile, Switch};
+    let (asset, _, _) = box_on_plane();
+    let scene = asset.main_scene().unwrap();
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
+    let settings = FrameSettings {
+        width: 64,
+        height: 64,
+        ..Default::default()
+    };
+    let mut bytes = Vec::new();
+    for profile in [&Pc as &dyn Profile, &Switch] {
+        let cfg = profile.config().shadows;
+        let mut r = Renderer::new(&ctx, profile, &asset, scene, Default::default()).unwrap();
+        r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
+            direction: sun_dir(),
+            color: Vec3::ONE,
+            intensity: 3.0,
+        });
+        r.lighting.shadows[0] = ShadowSettings::default();
+        r.lights = vec![PunctualLight {
+            node: 0,
+            position: Vec3::new(-0.8, 1.6, -0.6),
+            direction: Vec3::ZERO,
+            color: Vec3::ONE,
+            intensity: 20.0,
+            range: Some(10.0),
+            cone: None,
+            shadows: ShadowSettings::default(),
+        }];
+        let f = r.render(&asset, scene, &camera, &settings).unwrap();
+        assert_eq!(f.stats.cascades, cfg.cascades, "{}", profile.name());
+        assert_eq!(f.stats.shadow_units_used, 6);
+        // Cascade tiles in a grid as square as it gets, plus the 4 × 4 units, D32.
+        let (cols, rows) = match cfg.cascades {
+            1 => (1, 1),
+            2 => (2, 1),
+            _ => (2, 2),
+        };
+        let sun = (cols * rows * cfg.directional_tile * cfg.directional_tile * 4) as u64;
+        let units = (16 * cfg.unit_tile * cfg.unit_tile * 4) as u64;
+        assert_eq!(
+            f.stats.shadow_atlas_bytes,
+            sun + units,
+            "{}",
+            profile.name()
+        );
+        bytes.push(f.stats.shadow_atlas_bytes);
+    }
+    // pc: 16 MiB + 16 MiB; switch: 2 MiB + 4 MiB.
+    assert_eq!(bytes, [32 << 20, 6 << 20]);
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}

@@ -1408,6 +1408,25 @@ impl<'a> Renderer<'a> {
             );
         }
         stats.lights = self.lights.len() as u32;
+        {
+            let l = &self.lighting;
+            stats.directional_lights =
+                l.sun.is_some() as u32 + l.more_suns.iter().flatten().count() as u32;
+            stats.spot_lights = self.lights.iter().filter(|l| l.cone.is_some()).count() as u32;
+            stats.point_lights = stats.lights - stats.spot_lights;
+            let frustum = crate::camera::Frustum::from_clip(camera.proj * camera.view);
+            stats.lights_culled = self
+                .lights
+                .iter()
+                .filter(|l| match l.reach() {
+                    Some(r) => {
+                        let r = Vec3::splat(r);
+                        r.x <= 0.0 || !frustum.intersects_box(l.position - r, l.position + r)
+                    }
+                    None => !l.position.is_finite(),
+                })
+                .count() as u32;
+        }
         // Shadows: planned when a shadowed light shines on a drawn receiver. An atlas no
         // frame has used since every frame in flight finished is freed.
         let plan = self.plan_shadows(world, camera, &mut items)?;

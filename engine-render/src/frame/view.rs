@@ -61,6 +61,12 @@ pub struct FrameStats {
     /// Light-object pairs drawn: the sum over drawn objects of the lights whose range reaches
     /// their box.
     pub light_refs: u32,
+    /// Directional lights drawn, point and spot lights given (of `lights`), and those of the
+    /// latter whose range reaches no part of the view (culled: no pixel pays for them).
+    pub directional_lights: u32,
+    pub point_lights: u32,
+    pub spot_lights: u32,
+    pub lights_culled: u32,
     /// Lights casting shadows this frame (directional lights with cascades, point and spot
     /// lights with units).
     pub shadowed_lights: u32,

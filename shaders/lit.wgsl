@@ -192,7 +192,10 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let l = frame.to_light.xyz;
     var incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
 #if SHADOWS
-    incoming *= sun_shadow(0u, in.world_pos, in.clip.xy);
+    // (Surfaces facing away get no direct light: their shadow is not looked up.)
+    if dot(incoming, incoming) > 0.0 {
+        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy);
+    }
 #endif
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
     var colour = indirect(s, b) + direct + emission;
@@ -201,7 +204,9 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
         let lk = frame.more_suns[2u * k].xyz;
         var incoming_k = saturate(dot(s.normal, lk)) * frame.more_suns[2u * k + 1u].rgb;
 #if SHADOWS
-        incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy);
+        if dot(incoming_k, incoming_k) > 0.0 {
+            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy);
+        }
 #endif
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
     }

@@ -1,8 +1,8 @@
 //! CPU cost of the light work a frame does before any pass, for 9 and 64 lights: which lights
 //! reach each object of the design's §9 reference layout (400 boxes and 48 spheres;
 //! `reaches_box`, as the draw list does), the screen tiles' light lists at 640×360
-//! (`light_tiles`), and the 16 shadow units' importance and assignment (not used by a frame
-//! yet). `cargo bench -p engine-render --bench lights`. Medians of 21 timed runs after 5
+//! (`light_tiles`), and the 16 shadow units' importance and assignment (what a shadowed
+//! frame does, `frame/shadow_plan.rs`). `cargo bench -p engine-render --bench lights`. Medians of 21 timed runs after 5
 //! warm-up runs, with [min–max]. The correctness of each step is in the unit tests (brute
 //! force: box distances, points seen at pixels).
 

@@ -52,15 +52,12 @@ const PCF_N: i32 = 5;
 const PCF_N: i32 = 7;
 #endif
 
-// The integral of a unit-area tent of half-width r from -infinity to x.
+// The integral of a unit-area tent of half-width r from -infinity to x (without a branch:
+// 1/2 +- (1/2 - (r - |x|)^2 / 2r^2)).
 fn tent_cdf(x: f32, r: f32) -> f32 {
     let t = clamp(x, -r, r);
-    if t < 0.0 {
-        let a = t + r;
-        return a * a / (2.0 * r * r);
-    }
-    let b = r - t;
-    return 1.0 - b * b / (2.0 * r * r);
+    let b = r - abs(t);
+    return 0.5 + sign(t) * (0.5 - b * b / (2.0 * r * r));
 }
 
 // One gather at atlas position `px` (texels; texel k covers [k, k + 1)) weighted bilinearly:

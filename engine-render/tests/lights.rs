@@ -3,6 +3,8 @@
 //! attenuation written here again in f64; objects pay only for the lights that reach them; a scene without point or
 //! spot lights compiles no lit variant and allocates no light buffer.
 
+mod common;
+use common::{context, pixel_ray};
 use engine_core::math::{Mat4, Vec3, Vec4};
 use engine_core::procedural::{cuboid, ground, SceneBuilder};
 use engine_core::scene::Material;
@@ -11,16 +13,7 @@ use engine_render::camera::CameraSetup;
 use engine_render::lighting::punctual::{Cone, PunctualLight, ShadowSettings};
 use engine_render::material::variant::Keyword;
 use engine_render::profile::Pc;
-use engine_render::vk::{ContextOptions, GpuContext};
 use engine_render::{FrameSettings, Renderer};
-
-fn context() -> GpuContext {
-    GpuContext::new(&ContextOptions {
-        validation: true,
-        ..Default::default()
-    })
-    .unwrap()
-}
 
 fn point(position: Vec3, intensity: f32, range: f32) -> PunctualLight {
     PunctualLight {
@@ -42,18 +35,6 @@ fn look(eye: Vec3, up: Vec3, fov: f32) -> CameraSetup {
         proj: CameraSetup::vulkan_perspective(fov, 1.0, 0.1, 50.0),
         position: eye,
     }
-}
-
-/// The eye ray through the centre of pixel (x, y) of a `w` × `h` frame: its origin on the
-/// near plane and its unit direction.
-fn pixel_ray(camera: &CameraSetup, x: u32, y: u32, w: u32, h: u32) -> (Vec3, Vec3) {
-    let inv = (camera.proj * camera.view).inverse();
-    let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
-    let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
-    let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
-    let e = inv * Vec4::new(nx, ny, 1.0, 1.0);
-    let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
-    (o, (e - o).normalize())
 }
 
 /// Design §3 in f64: inverse square (1 cm minimum) × range fade × spot falloff.

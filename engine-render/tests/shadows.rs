@@ -3,6 +3,8 @@
 //! shadow term of a pixel is measured as the ratio of two renders of the same frame, one with
 //! the light's shadows and one without (ambient off), so it does not depend on the BRDF.
 
+mod common;
+use common::{context, pixel_ray};
 use engine_core::math::{Mat4, Vec3, Vec4};
 use engine_core::procedural::{cuboid, ground, SceneBuilder};
 use engine_core::scene::{Material, SceneAsset};
@@ -11,16 +13,7 @@ use engine_render::camera::CameraSetup;
 use engine_render::lighting::cascades::{cascades, CascadeBlend};
 use engine_render::lighting::punctual::{ShadowMode, ShadowSettings};
 use engine_render::profile::Pc;
-use engine_render::vk::{ContextOptions, GpuContext};
 use engine_render::{FrameSettings, Renderer};
-
-fn context() -> GpuContext {
-    GpuContext::new(&ContextOptions {
-        validation: true,
-        ..Default::default()
-    })
-    .unwrap()
-}
 
 fn look(eye: Vec3, at: Vec3, fov: f32) -> CameraSetup {
     CameraSetup {
@@ -28,17 +21,6 @@ fn look(eye: Vec3, at: Vec3, fov: f32) -> CameraSetup {
         proj: CameraSetup::vulkan_perspective(fov, 1.0, 0.1, 100.0),
         position: eye,
     }
-}
-
-/// The eye ray through the centre of pixel (x, y): origin on the near plane, unit direction.
-fn pixel_ray(camera: &CameraSetup, x: u32, y: u32, w: u32, h: u32) -> (Vec3, Vec3) {
-    let inv = (camera.proj * camera.view).inverse();
-    let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
-    let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
-    let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
-    let e = inv * Vec4::new(nx, ny, 1.0, 1.0);
-    let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
-    (o, (e - o).normalize())
 }
 
 /// Slab test in f64: the entry distance of the ray into the box, if it hits.
@@ -190,6 +172,15 @@ fn texel_at(cs: &[engine_render::lighting::cascades::Cascade], fade: f32, p: Vec
     }
 }
 
+/// A white 3 lux sun shining along `direction` (the shadow settings are the test's).
+fn sun(r: &mut Renderer<'_>, direction: Vec3) {
+    r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
+        direction,
+        color: Vec3::ONE,
+        intensity: 3.0,
+    });
+}
+
 fn sun_dir() -> Vec3 {
     Vec3::new(0.6, -1.0, 0.25).normalize()
 }
@@ -201,11 +192,7 @@ fn a_box_on_a_plane_casts_the_ray_cast_shadow_within_a_texel_of_its_edge() {
     let ctx = context();
     let messages = ctx.validation_messages();
     let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
-        direction: sun_dir(),
-        color: Vec3::ONE,
-        intensity: 3.0,
-    });
+    sun(&mut r, sun_dir());
     r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
     let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
     let (w, h) = (128, 128);
@@ -355,11 +342,7 @@ fn a_plane_lit_at_80_degrees_has_no_acne() {
         let e = (90.0 - incidence).to_radians();
         // Towards the light: elevation 10°, from the side (across the view).
         let to_light = Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6);
-        r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
-            direction: -to_light,
-            color: Vec3::ONE,
-            intensity: 3.0,
-        });
+        sun(&mut r, -to_light);
         r.lighting.shadows[0] = ShadowSettings {
             mode,
             depth_bias: db,
@@ -432,11 +415,7 @@ fn stable_cascades_do_not_shimmer_when_the_camera_moves_or_turns() {
     let ctx = context();
     let messages = ctx.validation_messages();
     let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
-        direction: sun_dir(),
-        color: Vec3::ONE,
-        intensity: 3.0,
-    });
+    sun(&mut r, sun_dir());
     r.lighting.shadows[0] = ShadowSettings {
         mode: ShadowMode::Hard,
         ..Default::default()
@@ -531,11 +510,7 @@ fn soft_cascade_blend_leaves_no_seam_and_dither_is_deterministic() {
     let messages = ctx.validation_messages();
     let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
     let to_light = Vec3::new(0.7, 1.0, 0.0).normalize();
-    r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
-        direction: -to_light,
-        color: Vec3::ONE,
-        intensity: 3.0,
-    });
+    sun(&mut r, -to_light);
     r.lighting.shadows[0] = ShadowSettings::default();
     r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
     // The cascades are fitted to a camera looking along the wall (-z), so their boundaries
@@ -891,11 +866,7 @@ fn the_switch_profile_draws_fewer_smaller_cascades_and_units_with_the_same_16() 
     for profile in [&Pc as &dyn Profile, &Switch] {
         let cfg = profile.config().shadows;
         let mut r = Renderer::new(&ctx, profile, &asset, scene, Default::default()).unwrap();
-        r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
-            direction: sun_dir(),
-            color: Vec3::ONE,
-            intensity: 3.0,
-        });
+        sun(&mut r, sun_dir());
         r.lighting.shadows[0] = ShadowSettings::default();
         r.lights = vec![PunctualLight {
             node: 0,

@@ -83,16 +83,9 @@ pub(crate) fn collect(
         let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m).map(|x| (m, x))) else {
             continue;
         };
-        if !node.world.is_finite() {
+        let Some((normal, mirrored)) = node_frame(node.world) else {
             continue;
-        }
-        let normal = Mat3::from_mat4(node.world).inverse().transpose();
-        let normal = if normal.is_finite() {
-            normal
-        } else {
-            Mat3::IDENTITY
         };
-        let mirrored = Mat3::from_mat4(node.world).determinant() < 0.0;
         for (pi, p) in mesh.1.primitives.iter().enumerate() {
             let Some(gpu) = prims.get(&(mesh.0, pi)) else {
                 continue;
@@ -136,12 +129,7 @@ pub(crate) fn collect(
                     stats.light_refs += n as u32;
                 }
             }
-            let cull = match key.state.cull {
-                Cull::Material if mg.double_sided => vk::CullModeFlags::NONE,
-                Cull::Material | Cull::Back => vk::CullModeFlags::BACK,
-                Cull::Front => vk::CullModeFlags::FRONT,
-                Cull::None => vk::CullModeFlags::NONE,
-            };
+            let cull = cull_mode(key.state.cull, mg.double_sided);
             let centre = (lo + hi) * 0.5;
             items.push(Item {
                 queue: mg.queue,
@@ -159,6 +147,32 @@ pub(crate) fn collect(
             stats.triangles += gpu.index_count as u64 / 3;
         }
     }
+}
+
+/// The Vulkan cull mode of a kind's `cull` for a material that is or is not double-sided.
+pub(crate) fn cull_mode(cull: Cull, double_sided: bool) -> vk::CullModeFlags {
+    match cull {
+        Cull::Material if double_sided => vk::CullModeFlags::NONE,
+        Cull::Material | Cull::Back => vk::CullModeFlags::BACK,
+        Cull::Front => vk::CullModeFlags::FRONT,
+        Cull::None => vk::CullModeFlags::NONE,
+    }
+}
+
+/// What drawing a node with transform `world` needs besides it: the normal matrix (identity
+/// when the inverse is not finite) and whether it mirrors (front faces swap). None for a
+/// transform that is not finite (the node is not drawn).
+pub(crate) fn node_frame(world: Mat4) -> Option<(Mat3, bool)> {
+    if !world.is_finite() {
+        return None;
+    }
+    let normal = Mat3::from_mat4(world).inverse().transpose();
+    let normal = if normal.is_finite() {
+        normal
+    } else {
+        Mat3::IDENTITY
+    };
+    Some((normal, Mat3::from_mat4(world).determinant() < 0.0))
 }
 
 /// Sorts the draw list: opaque by state (pipeline, scene, material, mesh) then front to back;

@@ -522,16 +522,7 @@ impl<'a> Renderer<'a> {
     fn request_pipeline(&mut self, key: PipelineKey) -> Result<(), GpuError> {
         let (shader, k, spec) = self.scene_spec(key)?;
         let job = self.shaders.job(&shader, k)?;
-        let tag = self.next_tag;
-        self.next_tag += 1;
-        self.background.submit(PipelineRequest {
-            tag,
-            cache: self.t.pipeline_cache,
-            shader: job,
-            spec,
-        })?;
-        self.compiling.insert(tag, Pending::Scene(key));
-        Ok(())
+        self.submit(job, spec, Pending::Scene(key))
     }
 
     /// Asks the background compiler for the shadow caster pipeline of `stride`-byte vertices.
@@ -539,15 +530,25 @@ impl<'a> Renderer<'a> {
         let job = self.shaders.job(&builtin::SHADOW_CASTER, Keywords::NONE)?;
         let gpu = self.shadows_gpu.as_ref().expect("made by the caller");
         let spec = gpu.caster_spec(stride, self.t.ctx.depth_clamp);
+        self.submit(job, spec, Pending::Caster(stride))
+    }
+
+    /// Hands one pipeline to the background compiler and remembers what its reply is for.
+    fn submit(
+        &mut self,
+        shader: crate::material::library::VariantJob,
+        spec: PipelineSpec,
+        pending: Pending,
+    ) -> Result<(), GpuError> {
         let tag = self.next_tag;
         self.next_tag += 1;
         self.background.submit(PipelineRequest {
             tag,
             cache: self.t.pipeline_cache,
-            shader: job,
+            shader,
             spec,
         })?;
-        self.compiling.insert(tag, Pending::Caster(stride));
+        self.compiling.insert(tag, pending);
         Ok(())
     }
 

@@ -19,7 +19,7 @@ use crate::lighting::cascades::{cascades, casts_into, CascadeSettings};
 use crate::lighting::punctual::{PunctualLight, ShadowMode, ShadowSettings};
 use crate::lighting::shadow_units::{Assignment, SHADOW_UNITS};
 use crate::material::gpu::MaterialGpu;
-use crate::material::{Cull, MaterialRegistry, PassTag, Queue};
+use crate::material::{MaterialRegistry, PassTag, Queue};
 
 /// One shadow caster of the frame (an opaque primitive of a node whose kind casts).
 #[derive(Debug, Clone, Copy)]
@@ -68,16 +68,9 @@ pub(crate) fn collect_casters(
         let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m).map(|x| (m, x))) else {
             continue;
         };
-        if !node.world.is_finite() {
+        let Some((normal, mirrored)) = super::draw_list::node_frame(node.world) else {
             continue;
-        }
-        let normal = Mat3::from_mat4(node.world).inverse().transpose();
-        let normal = if normal.is_finite() {
-            normal
-        } else {
-            Mat3::IDENTITY
         };
-        let mirrored = Mat3::from_mat4(node.world).determinant() < 0.0;
         for (pi, p) in mesh.1.primitives.iter().enumerate() {
             let Some(gpu) = prims.get(&(mesh.0, pi)) else {
                 continue;
@@ -95,12 +88,7 @@ pub(crate) fn collect_casters(
             if !lo.is_finite() || !hi.is_finite() {
                 continue;
             }
-            let cull = match state.cull {
-                Cull::Material if mg.double_sided => vk::CullModeFlags::NONE,
-                Cull::Material | Cull::Back => vk::CullModeFlags::BACK,
-                Cull::Front => vk::CullModeFlags::FRONT,
-                Cull::None => vk::CullModeFlags::NONE,
-            };
+            let cull = super::draw_list::cull_mode(state.cull, mg.double_sided);
             out.push(Caster {
                 scene: slot,
                 prim: (mesh.0, pi),

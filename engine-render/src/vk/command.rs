@@ -434,16 +434,7 @@ impl<'r> Recorder<'r> {
             min_depth: 0.0,
             max_depth: 1.0,
         }];
-        let rect = vk::Rect2D {
-            offset: vk::Offset2D {
-                x: x as i32,
-                y: y as i32,
-            },
-            extent: vk::Extent2D {
-                width: size,
-                height: size,
-            },
-        };
+        let rect = square(x, y, size);
         // SAFETY: inside a rendering instance (the pass records between begin and end);
         // viewport and scissor are dynamic in every pipeline here.
         unsafe {
@@ -463,16 +454,7 @@ impl<'r> Recorder<'r> {
             },
         }];
         let rect = [vk::ClearRect {
-            rect: vk::Rect2D {
-                offset: vk::Offset2D {
-                    x: x as i32,
-                    y: y as i32,
-                },
-                extent: vk::Extent2D {
-                    width: size,
-                    height: size,
-                },
-            },
+            rect: square(x, y, size),
             base_array_layer: 0,
             layer_count: 1,
         }];
@@ -653,5 +635,19 @@ impl Tracker<'_> {
                 .limits
                 .timestamp_period as f64
         }
+    }
+}
+
+/// The `size` × `size` square at (`x`, `y`).
+fn square(x: u32, y: u32, size: u32) -> vk::Rect2D {
+    vk::Rect2D {
+        offset: vk::Offset2D {
+            x: x as i32,
+            y: y as i32,
+        },
+        extent: vk::Extent2D {
+            width: size,
+            height: size,
+        },
     }
 }

@@ -1,0 +1,28 @@
+//! What the GPU tests share: a validating context and the eye ray through a pixel.
+
+#![allow(dead_code)]
+
+use engine_core::math::{Vec3, Vec4};
+use engine_render::camera::CameraSetup;
+use engine_render::vk::{ContextOptions, GpuContext};
+
+/// A context on the loader's device with the validation layer on.
+pub fn context() -> GpuContext {
+    GpuContext::new(&ContextOptions {
+        validation: true,
+        ..Default::default()
+    })
+    .unwrap()
+}
+
+/// The eye ray through the centre of pixel (x, y) of a `w` × `h` frame: its origin on the
+/// near plane and its unit direction.
+pub fn pixel_ray(camera: &CameraSetup, x: u32, y: u32, w: u32, h: u32) -> (Vec3, Vec3) {
+    let inv = (camera.proj * camera.view).inverse();
+    let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
+    let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
+    let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
+    let e = inv * Vec4::new(nx, ny, 1.0, 1.0);
+    let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
+    (o, (e - o).normalize())
+}

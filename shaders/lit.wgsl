@@ -44,14 +44,20 @@ struct LightData {
     spot: vec4<f32>,
 };
 @group(2) @binding(0) var<storage, read> lights: array<LightData>;
-// The screen in tiles, each listing the lights that can reach its pixels
-// (engine-render/src/lighting/tiles.rs): tiles across, tile edge in pixels, words per tile, then
-// per tile the count and the 8-bit indices four to a word.
+// The screen in tiles, each cut into depth slices, each cluster listing the lights that can
+// reach it (engine-render/src/lighting/tiles.rs): tiles across, tile edge in pixels, words per
+// cluster, slices, the slicing (slice = ln(depth) x scale + bias), the camera's forward, then
+// per cluster the count and the 8-bit indices four to a word.
 struct LightTiles {
     tiles_x: u32,
     tile_pixels: u32,
     words: u32,
-    pad: u32,
+    slices: u32,
+    slice_scale: f32,
+    slice_bias: f32,
+    pad0: u32,
+    pad1: u32,
+    forward: vec4<f32>,
     data: array<u32>,
 };
 @group(2) @binding(1) var<storage, read> tiles: LightTiles;
@@ -212,12 +218,14 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     }
 #if ADDITIONAL_LIGHTS
     let tile = vec2<u32>(in.clip.xy) / tiles.tile_pixels;
-    let at = (tile.y * tiles.tiles_x + tile.x) * tiles.words;
+    let depth = max(dot(in.world_pos - frame.camera_pos.xyz, tiles.forward.xyz), 1e-4);
+    let slice = u32(clamp(floor(log(depth) * tiles.slice_scale + tiles.slice_bias), 0.0, f32(tiles.slices - 1u)));
+    let at = ((tile.y * tiles.tiles_x + tile.x) * tiles.slices + slice) * tiles.words;
     let count = tiles.data[at];
     for (var k = 0u; k < count; k++) {
         let word = tiles.data[at + 1u + k / 4u];
         let index = (word >> ((k % 4u) * 8u)) & 0xffu;
-        // The tile's list is conservative (a light's box on screen): beyond the range (or behind
+        // The cluster's list is conservative (a light's box): beyond the range (or behind
         // the surface) nothing more of the light is read and the BRDF is not evaluated.
         let position = lights[index].position;
         let to = position.xyz - in.world_pos;

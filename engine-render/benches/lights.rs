@@ -1,6 +1,6 @@
 //! CPU cost of the light work a frame does before any pass, for 9 and 64 lights: which lights
 //! reach each object of the design's §9 reference layout (400 boxes and 48 spheres;
-//! `reaches_box`, as the draw list does), the screen tiles' light lists at 640×360
+//! `reaches_box`, as the draw list does), the clusters' light lists at 640×360
 //! (`light_tiles`), and the 16 shadow units' importance and assignment (what a shadowed
 //! frame does, `frame/shadow_plan.rs`). `cargo bench -p engine-render --bench lights`. Medians of 21 timed runs after 5
 //! warm-up runs, with [min–max]. The correctness of each step is in the unit tests (brute
@@ -66,7 +66,7 @@ fn main() {
         position: eye,
     };
     let frustum = Frustum::from_clip(camera.proj * camera.view);
-    println!("| lights | objects | object reach µs (median [min–max]) | lights per object (mean) | tiles µs (640×360) | lights per tile (mean) | importance + unit assignment µs | units asked / used |");
+    println!("| lights | objects | object reach µs (median [min–max]) | lights per object (mean) | clusters µs (640×360, 16 slices) | lights per non-empty cluster (mean) | importance + unit assignment µs | units asked / used |");
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     for n in [9usize, 64] {
         let ls = lights(n);
@@ -108,10 +108,15 @@ fn main() {
                 tiles.push(g);
                 units.push(b);
             }
-            let per_tile = (0..grid.tiles_x * grid.tiles_y)
-                .map(|i| grid.words[4 + i as usize * engine_render::lighting::tiles::TILE_WORDS])
-                .sum::<u32>() as f64
-                / (grid.tiles_x * grid.tiles_y) as f64;
+            // Mean lights listed per non-empty cluster (tile × depth slice).
+            let counts: Vec<u32> = (0..grid.tiles_x * grid.tiles_y * grid.slices)
+                .map(|i| {
+                    grid.words[engine_render::lighting::tiles::HEADER_WORDS
+                        + i as usize * engine_render::lighting::tiles::TILE_WORDS]
+                })
+                .filter(|c| *c > 0)
+                .collect();
+            let per_tile = counts.iter().sum::<u32>() as f64 / counts.len().max(1) as f64;
             last = Some((total, per_tile, assignment));
         }
         let (total, per_tile, assignment) = last.expect("ran");

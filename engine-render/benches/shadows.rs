@@ -33,13 +33,14 @@ use engine_render::{FrameSettings, Renderer, RendererOptions};
 mod common;
 use common::{median, peak_rss_mb, reference_camera, reference_scene, spread};
 
-const CASES: [&str; 6] = [
+const CASES: [&str; 7] = [
     "sun",
     "sun+cascades",
     "sun+cascades+9 shadowed points",
     "64 points",
     "sun+cascades (switch)",
     "sun+cascades+9 shadowed points (switch)",
+    "64 points (low camera)",
 ];
 
 /// One set-up in this process: prints `RESULT first_ms steady... | redraw... | peak_mb`.
@@ -53,7 +54,17 @@ fn run_case(case: &str) {
         read_hdr: false,
         ..Default::default()
     };
-    let camera = reference_camera();
+    let mut camera = reference_camera();
+    if case.contains("(low camera)") {
+        // Along the grid, 1.5 m up: lights at every depth share the screen's tiles.
+        let eye = Vec3::new(0.0, 1.5, 18.0);
+        camera.view = engine_core::math::camera::rh::view::look_at_mat4(
+            eye,
+            Vec3::new(0.0, 1.0, -15.0),
+            Vec3::Y,
+        );
+        camera.position = eye;
+    }
     let t = Instant::now();
     let profile: &dyn Profile = if case.ends_with("(switch)") {
         &engine_render::profile::Switch
@@ -68,7 +79,10 @@ fn run_case(case: &str) {
     } else {
         ShadowSettings::none()
     };
-    let (n, range, shadows) = match case.trim_end_matches(" (switch)") {
+    let (n, range, shadows) = match case
+        .trim_end_matches(" (switch)")
+        .trim_end_matches(" (low camera)")
+    {
         "sun+cascades+9 shadowed points" => (9, 6.0, ShadowSettings::default()),
         "64 points" => (64, 4.0, ShadowSettings::none()),
         _ => (0, 0.0, ShadowSettings::none()),

@@ -1,8 +1,11 @@
-//! Tiled light culling: the screen in tiles of [`TILE_PIXELS`]², each with the list of point
-//! and spot lights whose range sphere can cover a pixel of it (the sphere's bounding box
-//! projected, conservatively: a box reaching behind the camera covers the whole screen). A lit
-//! pixel loops over its tile's lights only, skipping those out of its range, so a large object
-//! (a floor reached by many lights) pays per pixel only for the lights near that pixel.
+//! Clustered light culling: the screen in tiles of [`TILE_PIXELS`]², each cut along the view
+//! direction into [`SLICES`] depth slices (exponentially spaced between the camera's near and
+//! far planes, as Doom 2016 and Bevy do), each cluster with the list of point and spot lights
+//! whose range sphere can reach it: the sphere's bounding box projected onto the screen
+//! (conservatively: a box reaching behind the camera covers the whole screen) and its depth
+//! range along the view. A lit pixel loops over its cluster's lights only, skipping those out
+//! of its range, so a large object (a floor reached by many lights) pays per pixel only for the
+//! lights near that pixel — in front or behind it too, not only beside it on screen.
 
 use engine_core::math::{Mat4, Vec3, Vec4};
 
@@ -14,30 +17,66 @@ pub const TILE_PIXELS: u32 = 32;
 /// The most lights a tile lists (lights beyond, in index order, do not light its pixels).
 pub const MAX_LIGHTS_PER_TILE: usize = 32;
 
-/// Words per tile: the count, then the 8-bit indices four to a word.
+/// Words per cluster: the count, then the 8-bit indices four to a word.
 pub const TILE_WORDS: usize = 1 + MAX_LIGHTS_PER_TILE / 4;
 
-/// The tile grid as the Lit shader reads it: a header of four words (tiles across, tile edge in
-/// pixels, words per tile, 0), then [`TILE_WORDS`] per tile, row by row.
+/// Depth slices per tile.
+pub const SLICES: u32 = 16;
+
+/// Words of the header.
+pub const HEADER_WORDS: usize = 12;
+
+/// The cluster grid as the Lit shader reads it (`LightTiles` in shaders/lit.wgsl): a header of
+/// [`HEADER_WORDS`] words — tiles across, tile edge in pixels, words per cluster, slices; the
+/// slice of view depth d is `floor(ln d × scale + bias)` (two f32); two unused; the camera's
+/// forward direction (three f32) and one unused — then [`TILE_WORDS`] per cluster, slice by
+/// slice within each tile, tiles row by row.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LightTiles {
     pub tiles_x: u32,
     pub tiles_y: u32,
+    pub slices: u32,
     pub words: Vec<u32>,
 }
 
 impl LightTiles {
-    /// The lights listed for the tile holding pixel (`x`, `y`).
-    pub fn at(&self, x: u32, y: u32) -> Vec<u8> {
+    /// The lights listed for the cluster holding pixel (`x`, `y`) at view depth `depth`.
+    pub fn at(&self, x: u32, y: u32, depth: f32) -> Vec<u8> {
         let (tx, ty) = (x / TILE_PIXELS, y / TILE_PIXELS);
         if tx >= self.tiles_x || ty >= self.tiles_y {
             return Vec::new();
         }
-        let base = 4 + (ty * self.tiles_x + tx) as usize * TILE_WORDS;
+        let slice = self.slice(depth);
+        let base =
+            HEADER_WORDS + ((ty * self.tiles_x + tx) * self.slices + slice) as usize * TILE_WORDS;
         let n = self.words[base] as usize;
         (0..n)
             .map(|k| (self.words[base + 1 + k / 4] >> ((k % 4) * 8)) as u8)
             .collect()
+    }
+
+    /// The slice of view depth `depth` (the shader's formula).
+    pub fn slice(&self, depth: f32) -> u32 {
+        let (scale, bias) = (f32::from_bits(self.words[4]), f32::from_bits(self.words[5]));
+        let s = (depth.max(1e-4).ln() * scale + bias).floor();
+        (s.max(0.0) as u32).min(self.slices - 1)
+    }
+}
+
+/// The slicing of a camera's view range: (scale, bias) with slice = ln d × scale + bias, from
+/// its near and far planes (one slice for a projection without a usable range).
+fn slicing(proj: Mat4) -> (u32, f32, f32) {
+    let inv = proj.inverse();
+    let depth_at = |z: f32| {
+        let p = inv * Vec4::new(0.0, 0.0, z, 1.0);
+        -(p.z / p.w)
+    };
+    let (near, far) = (depth_at(0.0), depth_at(1.0).min(1e5));
+    if near.is_finite() && far.is_finite() && near > 0.0 && far > near * 1.01 {
+        let scale = SLICES as f32 / (far / near).ln();
+        (SLICES, scale, -near.ln() * scale)
+    } else {
+        (1, 0.0, 0.0)
     }
 }
 
@@ -108,28 +147,60 @@ pub fn light_tiles(
     let (w, h) = (width.max(1), height.max(1));
     let tiles_x = w.div_ceil(TILE_PIXELS);
     let tiles_y = h.div_ceil(TILE_PIXELS);
-    let mut words = vec![0u32; 4 + (tiles_x * tiles_y) as usize * TILE_WORDS];
-    words[..4].copy_from_slice(&[tiles_x, TILE_PIXELS, TILE_WORDS as u32, 0]);
+    let (slices, scale, bias) = slicing(proj);
+    let forward = -view.row(2).truncate();
+    let mut words = vec![0u32; HEADER_WORDS + (tiles_x * tiles_y * slices) as usize * TILE_WORDS];
+    words[..HEADER_WORDS].copy_from_slice(&[
+        tiles_x,
+        TILE_PIXELS,
+        TILE_WORDS as u32,
+        slices,
+        scale.to_bits(),
+        bias.to_bits(),
+        0,
+        0,
+        forward.x.to_bits(),
+        forward.y.to_bits(),
+        forward.z.to_bits(),
+        0,
+    ]);
+    let grid = LightTiles {
+        tiles_x,
+        tiles_y,
+        slices,
+        words: Vec::new(),
+    };
+    let slice_of = |d: f32| {
+        let s = (d.max(1e-4).ln() * scale + bias).floor();
+        (s.max(0.0) as u32).min(slices - 1)
+    };
     for (i, l) in lights.iter().take(MAX_LIGHTS).enumerate() {
         let Some((x0, y0, x1, y1)) = screen_rect(l, view, proj, w, h) else {
             continue;
         };
+        // The view-depth range its range sphere spans (every slice for an infinite range).
+        let (s0, s1) = match l.reach() {
+            Some(r) if slices > 1 => {
+                let d = -(view * l.position.extend(1.0)).z;
+                (slice_of(d - r), slice_of(d + r))
+            }
+            _ => (0, slices - 1),
+        };
         for ty in y0 / TILE_PIXELS..=y1 / TILE_PIXELS {
             for tx in x0 / TILE_PIXELS..=x1 / TILE_PIXELS {
-                let base = 4 + (ty * tiles_x + tx) as usize * TILE_WORDS;
-                let n = words[base] as usize;
-                if n < MAX_LIGHTS_PER_TILE {
-                    words[base + 1 + n / 4] |= (i as u32) << ((n % 4) * 8);
-                    words[base] += 1;
+                for s in s0..=s1 {
+                    let base =
+                        HEADER_WORDS + ((ty * tiles_x + tx) * slices + s) as usize * TILE_WORDS;
+                    let n = words[base] as usize;
+                    if n < MAX_LIGHTS_PER_TILE {
+                        words[base + 1 + n / 4] |= (i as u32) << ((n % 4) * 8);
+                        words[base] += 1;
+                    }
                 }
             }
         }
     }
-    LightTiles {
-        tiles_x,
-        tiles_y,
-        words,
-    }
+    LightTiles { words, ..grid }
 }
 
 #[cfg(test)]
@@ -193,7 +264,8 @@ mod tests {
             }
             let x = ((ndc.x * 0.5 + 0.5) * w as f32) as u32;
             let y = ((ndc.y * 0.5 + 0.5) * h as f32) as u32;
-            let listed = tiles.at(x, y);
+            let depth = -(view * p.extend(1.0)).z;
+            let listed = tiles.at(x, y, depth);
             if listed.len() == MAX_LIGHTS_PER_TILE {
                 continue;
             }
@@ -215,7 +287,26 @@ mod tests {
             ..lights[0].clone()
         };
         let t = light_tiles(&[behind], view, proj, w, h);
-        assert!((0..t.tiles_x * t.tiles_y).all(|i| t.words[4 + i as usize * TILE_WORDS] == 0));
+        assert!(t.words[HEADER_WORDS..].iter().all(|w| *w == 0));
+        // Depth culls: a small light 5 m in front of the camera is listed at its own depth
+        // and not at 30 m behind it, in the same tile.
+        let near = PunctualLight {
+            position: eye + (Vec3::ZERO - eye).normalize() * 5.0,
+            range: Some(0.5),
+            ..lights[0].clone()
+        };
+        let t = light_tiles(&[near.clone()], view, proj, w, h);
+        let c = vp * near.position.extend(1.0);
+        let ndc = c.truncate() / c.w;
+        let (x, y) = (
+            ((ndc.x * 0.5 + 0.5) * w as f32) as u32,
+            ((ndc.y * 0.5 + 0.5) * h as f32) as u32,
+        );
+        assert_eq!(t.slices, SLICES);
+        assert_eq!(t.at(x, y, 5.0), vec![0]);
+        assert_eq!(t.at(x, y, 4.6), vec![0]);
+        assert_eq!(t.at(x, y, 30.0), Vec::<u8>::new());
+        assert_eq!(t.at(x, y, 0.5), Vec::<u8>::new());
     }
 
     #[test]
@@ -237,11 +328,17 @@ mod tests {
             .collect();
         let t = light_tiles(&many, view, proj, 1, 1);
         assert_eq!((t.tiles_x, t.tiles_y), (1, 1));
-        assert_eq!(
-            t.at(0, 0),
-            (0..MAX_LIGHTS_PER_TILE as u8).collect::<Vec<_>>()
-        );
+        for depth in [0.1, 1.0, 5.0, 9.9] {
+            assert_eq!(
+                t.at(0, 0, depth),
+                (0..MAX_LIGHTS_PER_TILE as u8).collect::<Vec<_>>()
+            );
+        }
         let t = light_tiles(&[], view, proj, 0, 0);
-        assert_eq!(t.at(0, 0), Vec::<u8>::new());
+        assert_eq!(t.at(0, 0, 1.0), Vec::<u8>::new());
+        // A projection without a usable depth range: one slice, tiles only.
+        let t = light_tiles(&many[..1], view, Mat4::IDENTITY, 8, 8);
+        assert_eq!(t.slices, 1);
+        assert_eq!(t.at(0, 0, 3.0), vec![0]);
     }
 }

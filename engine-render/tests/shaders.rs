@@ -74,9 +74,9 @@ fn every_variant_of_every_shader_compiles_and_validates() {
         compiles += lib.compiles();
     }
     let _ = std::fs::remove_dir_all(&dir);
-    // Lit 2^9, Unlit 2^4, error, sky, final, gizmo, equirectangular sky, shadow caster; in two
-    // configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
-    assert_eq!(count, 2 * (512 + 16 + 6));
+    // Lit 2^9, Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo, equirectangular sky; in
+    // two configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
+    assert_eq!(count, 2 * (512 + 16 + 16 + 5));
     assert_eq!(compiles, count);
 }
 

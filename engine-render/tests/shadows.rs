@@ -902,3 +902,119 @@ fn the_switch_profile_draws_fewer_smaller_cascades_and_units_with_the_same_16() 
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }
+
+#[test]
+fn alpha_clipped_casters_cast_the_shadow_of_what_they_draw() {
+    use engine_core::scene::{AlphaMode, Image, TextureUse};
+    // A 2 m square 1 m above the ground, its texture a 2 × 2 checker of opaque and clear
+    // quarters (alpha test at 0.5), under a sun straight down: the ground under the clear
+    // quarters is lit.
+    let mut b = SceneBuilder::new("checker");
+    let plain = b.material(Material {
+        roughness: 1.0,
+        ..Default::default()
+    });
+    let g = b.mesh(ground(20.0), Some(plain));
+    b.node(Some(g), Mat4::IDENTITY);
+    let mut pixels = Vec::new();
+    for y in 0..8u32 {
+        for x in 0..8u32 {
+            let opaque = (x < 4) == (y < 4);
+            pixels.extend_from_slice(&[200, 200, 200, if opaque { 255 } else { 0 }]);
+        }
+    }
+    let tex = b.texture(
+        Image {
+            source: "checker".into(),
+            width: 8,
+            height: 8,
+            pixels,
+        },
+        TextureUse::BaseColor,
+    );
+    let clipped = b.material(Material {
+        base_texture: Some(tex),
+        alpha_mode: AlphaMode::Mask,
+        alpha_cutoff: 0.5,
+        roughness: 1.0,
+        ..Default::default()
+    });
+    let q = b.mesh(ground(2.0), Some(clipped));
+    b.node(Some(q), Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)));
+    let asset = b.build();
+    let scene = asset.main_scene().unwrap();
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
+    sun(&mut r, Vec3::NEG_Y);
+    r.lighting.shadows[0] = ShadowSettings {
+        mode: ShadowMode::Hard,
+        ..Default::default()
+    };
+    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+    let camera = look(Vec3::new(0.0, 4.0, 3.0), Vec3::ZERO, 0.9);
+    let (w, h) = (128, 128);
+    let (terms, _, stats) = shadow_terms(&mut r, &asset, &camera, w, h);
+    assert_eq!(stats.shadow_casters, 2);
+    let tile = engine_render::profile::Profile::config(&Pc)
+        .shadows
+        .directional_tile;
+    let cs = cascades(
+        camera.view,
+        camera.proj,
+        Vec3::Y,
+        &r.shadow_cascades,
+        tile,
+        0.1,
+    );
+    // The truth: straight up from a ground point, the square's texel there is opaque.
+    let opaque_above = |p: Vec3| p.x.abs() < 1.0 && p.z.abs() < 1.0 && (p.x < 0.0) == (p.z < 0.0);
+    let (mut lit_holes, mut shadowed_quarters, mut worst) = (0, 0, 0.0f32);
+    for y in 0..h {
+        for x in 0..w {
+            let (o, d) = pixel_ray(&camera, x, y, w, h);
+            // Seen through the square's plane at y = 1 inside it: not a ground pixel.
+            let t1 = (1.0 - o.y) / d.y;
+            let q = o + d * t1;
+            if q.x.abs() < 1.0 && q.z.abs() < 1.0 {
+                continue;
+            }
+            let p = o + d * (-o.y / d.y);
+            let i = (y * w + x) as usize;
+            let truth = opaque_above(p);
+            let seen = terms[i] < 0.5;
+            if p.x.abs() < 1.0 && p.z.abs() < 1.0 {
+                if truth && seen {
+                    shadowed_quarters += 1;
+                }
+                if !truth && !seen {
+                    lit_holes += 1;
+                }
+            }
+            if truth != seen {
+                // Distance to the nearest checker edge (x = 0, z = 0, |x| = 1, |z| = 1).
+                let edge = [
+                    p.x.abs(),
+                    p.z.abs(),
+                    (p.x.abs() - 1.0).abs(),
+                    (p.z.abs() - 1.0).abs(),
+                ]
+                .into_iter()
+                .fold(f32::INFINITY, f32::min);
+                worst = worst.max(edge / texel_at(&cs, r.shadow_cascades.cascade_fade, p));
+            }
+        }
+    }
+    println!("alpha-clipped caster: {shadowed_quarters} pixels under opaque quarters shadowed, {lit_holes} under clear ones lit, worst mismatch {worst:.2} texels from an edge");
+    assert!(
+        shadowed_quarters > 300 && lit_holes > 300,
+        "{shadowed_quarters} {lit_holes}"
+    );
+    assert!(
+        worst <= 2.0,
+        "a mismatch {worst} texels from the checker's edges"
+    );
+    drop(r);
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}

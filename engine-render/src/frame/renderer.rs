@@ -24,7 +24,7 @@ use super::passes::{self, gizmos::GizmoDraw, sky::SkyDraw, SceneSet};
 use super::prepared::{prepare_scene, PreparedScene};
 use super::scene_gpu::SceneGpu;
 use super::shadow_plan::{self, PlanInput, ShadowedSun};
-use super::shadows_gpu::{ShadowData, ShadowsGpu, SHADOW_FORMAT};
+use super::shadows_gpu::{CasterKey, ShadowData, ShadowsGpu, SHADOW_FORMAT};
 use super::slots::{self, Slots, DRAW_BYTES, MAX_QUERIES};
 use super::view::{
     Frame, FrameData, FrameSettings, FrameStats, Sky, SkyGradient, SkyPush, FRAMES_IN_FLIGHT,
@@ -328,12 +328,23 @@ impl<'a> Renderer<'a> {
         for (mi, mask, refs) in p.set_keys {
             materials.make_set(&mut self.t, &mut self.layouts, pool, mi, mask, refs)?;
         }
-        let strides: Vec<u32> = p
+        // The caster pipelines its primitives would draw with (the alpha-clipped ones by their
+        // material's forward keywords).
+        let mut caster_keys: Vec<CasterKey> = p
             .geometry
-            .buffers
-            .iter()
-            .map(|(layout, _, _)| 4 * layout.floats() as u32)
+            .prims
+            .values()
+            .map(|g| {
+                let kind = materials
+                    .list
+                    .get(g.material)
+                    .map(|m| self.kinds.get(m.kind).shader().keywords)
+                    .unwrap_or(Keywords::NONE);
+                CasterKey::of(g.layout, g.keywords.masked(kind))
+            })
             .collect();
+        caster_keys.sort();
+        caster_keys.dedup();
         let gpu = SceneGpu::create(&mut self.t, p.geometry, &mut jobs)?;
         let mut set0 = Vec::with_capacity(FRAMES_IN_FLIGHT);
         for _ in 0..FRAMES_IN_FLIGHT {
@@ -379,20 +390,20 @@ impl<'a> Renderer<'a> {
                 }
                 awaiting.push(Pending::Scene(key));
             }
-            // With shadows in the world, the caster pipelines of its vertex layouts too.
+            // With shadows in the world, its caster pipelines too.
             if shadows {
                 self.ensure_shadows_gpu()?;
-                for stride in strides {
+                for key in caster_keys {
                     let made = self
                         .shadows_gpu
                         .as_ref()
-                        .is_some_and(|g| g.caster(stride).is_some());
-                    let pending = Pending::Caster(stride);
+                        .is_some_and(|g| g.caster(&key).is_some());
+                    let pending = Pending::Caster(key);
                     if made || awaiting.contains(&pending) {
                         continue;
                     }
                     if !self.compiling.values().any(|k| *k == pending) {
-                        self.request_caster(stride)?;
+                        self.request_caster(key)?;
                     }
                     awaiting.push(pending);
                 }
@@ -497,9 +508,9 @@ impl<'a> Renderer<'a> {
                         Pending::Scene(k) => {
                             self.pipelines.scene.entry(k).or_insert(p);
                         }
-                        Pending::Caster(stride) => {
+                        Pending::Caster(key) => {
                             if let Some(g) = self.shadows_gpu.as_mut() {
-                                g.adopt_caster(stride, p);
+                                g.adopt_caster(key, p);
                             }
                         }
                     }
@@ -525,12 +536,13 @@ impl<'a> Renderer<'a> {
         self.submit(job, spec, Pending::Scene(key))
     }
 
-    /// Asks the background compiler for the shadow caster pipeline of `stride`-byte vertices.
-    fn request_caster(&mut self, stride: u32) -> Result<(), GpuError> {
-        let job = self.shaders.job(&builtin::SHADOW_CASTER, Keywords::NONE)?;
-        let gpu = self.shadows_gpu.as_ref().expect("made by the caller");
-        let spec = gpu.caster_spec(stride, self.t.ctx.depth_clamp);
-        self.submit(job, spec, Pending::Caster(stride))
+    /// Asks the background compiler for the shadow caster pipeline `key`.
+    fn request_caster(&mut self, key: CasterKey) -> Result<(), GpuError> {
+        let job = self.shaders.job(&builtin::SHADOW_CASTER, key.keywords)?;
+        let gpu = self.shadows_gpu.as_mut().expect("made by the caller");
+        let layout = gpu.caster_layout(&mut self.t, &mut self.layouts, key.mask)?;
+        let spec = gpu.caster_spec(&key, layout, self.t.ctx.depth_clamp);
+        self.submit(job, spec, Pending::Caster(key))
     }
 
     /// Hands one pipeline to the background compiler and remembers what its reply is for.
@@ -739,6 +751,7 @@ impl<'a> Renderer<'a> {
             depth_write: key.state.depth_write,
             dynamic_cull: true,
             depth_only: false,
+            fragment: true,
             depth_clamp: false,
         };
         Ok((shader, k, spec))
@@ -1150,7 +1163,7 @@ impl<'a> Renderer<'a> {
                 w.asset,
                 w.scene,
                 &s.gpu.prims,
-                &s.materials.list,
+                &s.materials,
                 &self.kinds,
             );
         }
@@ -1220,7 +1233,7 @@ impl<'a> Renderer<'a> {
             gpu.ensure_units(&mut self.t, cfg.unit_tile)?;
         }
         for c in &casters {
-            gpu.caster_pipeline(&mut self.t, &mut self.shaders, c.stride)?;
+            gpu.caster_pipeline(&mut self.t, &mut self.layouts, &mut self.shaders, &c.key)?;
         }
         for i in items.iter_mut().filter(|i| receives(&self.kinds, i)) {
             i.key.keywords = i.key.keywords.with(Keyword::Shadows);
@@ -1254,8 +1267,8 @@ impl<'a> Renderer<'a> {
                 let same = last.is_some_and(|l| {
                     let p = &casters[l as usize];
                     l + 1 == j
-                        && (p.scene, p.prim, p.cull, p.mirrored)
-                            == (c.scene, c.prim, c.cull, c.mirrored)
+                        && (p.scene, p.prim, p.cull, p.mirrored, p.key, p.material_set)
+                            == (c.scene, c.prim, c.cull, c.mirrored, c.key, c.material_set)
                 });
                 last = Some(j);
                 if same {
@@ -1271,10 +1284,13 @@ impl<'a> Renderer<'a> {
                     continue;
                 };
                 let (vertices, indices) = s.gpu.geometry[&p.layout];
+                let (pipeline, layout) = gpu.caster(&c.key).ok_or_else(|| {
+                    GpuError::Unsupported("a shadow caster without its pipeline".into())
+                })?;
                 batches.push(passes::shadows::CasterBatch {
-                    pipeline: gpu.caster(c.stride).ok_or_else(|| {
-                        GpuError::Unsupported("a shadow caster without its pipeline".into())
-                    })?,
+                    pipeline,
+                    layout,
+                    material_set: c.material_set,
                     vertices,
                     indices,
                     index_count: p.index_count,
@@ -1902,7 +1918,7 @@ impl<'a> Renderer<'a> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Pending {
     Scene(PipelineKey),
-    Caster(u32),
+    Caster(CasterKey),
 }
 
 /// A frame's shadows: its casters (ring order), the data the lit shaders read, the

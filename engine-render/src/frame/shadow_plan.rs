@@ -12,14 +12,14 @@ use engine_core::math::{Mat3, Mat4, Vec3};
 use engine_core::scene::{Scene, SceneAsset};
 
 use super::scene_gpu::PrimGpu;
-use super::shadows_gpu::{atlas_grid, CasterPush, ShadowData, MAX_CASCADE_TILES};
+use super::shadows_gpu::{atlas_grid, CasterKey, CasterPush, ShadowData, MAX_CASCADE_TILES};
 use super::view::DrawData;
 use crate::camera::{transform_box, CameraSetup, Frustum};
 use crate::lighting::cascades::{cascades, casts_into, CascadeSettings};
 use crate::lighting::punctual::{PunctualLight, ShadowMode, ShadowSettings};
 use crate::lighting::shadow_units::{Assignment, SHADOW_UNITS};
-use crate::material::gpu::MaterialGpu;
-use crate::material::{MaterialRegistry, PassTag, Queue};
+use crate::material::gpu::{texture_mask, Materials};
+use crate::material::{Keywords, MaterialRegistry, PassTag, Queue};
 
 /// One shadow caster of the frame (an opaque primitive of a node whose kind casts).
 #[derive(Debug, Clone, Copy)]
@@ -28,8 +28,12 @@ pub(crate) struct Caster {
     pub prim: (usize, usize),
     /// Its geometry's content identity (what a tile holds does not depend on slots).
     pub content: u128,
-    /// Bytes per vertex (position at 0, normal at 12).
-    pub stride: u32,
+    /// Its caster pipeline (and with it the stride: position at 0, normal at 12).
+    pub key: CasterKey,
+    /// For an alpha-clipped one: its material's set 1 and material slot (the alpha test
+    /// reads them).
+    pub material_set: Option<vk::DescriptorSet>,
+    pub material_slot: u32,
     pub world: Mat4,
     pub normal: Mat3,
     pub cull: vk::CullModeFlags,
@@ -46,7 +50,7 @@ impl Caster {
             n0: n.x_axis.extend(0.0).to_array(),
             n1: n.y_axis.extend(0.0).to_array(),
             n2: n.z_axis.extend(0.0).to_array(),
-            material: [0; 4],
+            material: [self.material_slot, 0, 0, 0],
         }
     }
 }
@@ -60,7 +64,7 @@ pub(crate) fn collect_casters(
     asset: &SceneAsset,
     scene: &Scene,
     prims: &HashMap<(usize, usize), PrimGpu>,
-    materials: &[MaterialGpu],
+    materials: &Materials,
     kinds: &MaterialRegistry,
 ) {
     let default_material = engine_core::scene::Material::default();
@@ -75,8 +79,8 @@ pub(crate) fn collect_casters(
             let Some(gpu) = prims.get(&(mesh.0, pi)) else {
                 continue;
             };
-            let material = crate::material::gpu::Materials::index_of(asset, p);
-            let mg = &materials[material];
+            let material = Materials::index_of(asset, p);
+            let mg = &materials.list[material];
             if mg.queue != Queue::Opaque {
                 continue;
             }
@@ -89,11 +93,27 @@ pub(crate) fn collect_casters(
                 continue;
             }
             let cull = super::draw_list::cull_mode(state.cull, mg.double_sided);
+            // Alpha-clipped: the material's test in the caster, when its data is on the GPU;
+            // else (never drawn by the camera's kinds) cast solid.
+            let forward = gpu.keywords.masked(kinds.get(mg.kind).shader().keywords);
+            let mut key = CasterKey::of(gpu.layout, forward);
+            let material_set = materials
+                .sets
+                .get(&(material, texture_mask(forward)))
+                .copied();
+            let material_slot = mg.slot.unwrap_or(0);
+            if key.clip.is_some()
+                && (mg.slot.is_none() || (key.mask != 0 && material_set.is_none()))
+            {
+                key = CasterKey::of(gpu.layout, Keywords::NONE);
+            }
             out.push(Caster {
                 scene: slot,
                 prim: (mesh.0, pi),
                 content: gpu.content,
-                stride: 4 * gpu.layout.floats() as u32,
+                material_set: material_set.filter(|_| key.mask != 0),
+                material_slot,
+                key,
                 world: node.world,
                 normal,
                 cull,
@@ -263,7 +283,7 @@ pub(crate) fn sort_casters(casters: &mut [Caster]) {
     let bits = |m: &Mat4| m.to_cols_array().map(f32::to_bits);
     casters.sort_by(|a, b| {
         (
-            a.stride,
+            a.key,
             a.content,
             a.scene,
             a.prim,
@@ -271,7 +291,7 @@ pub(crate) fn sort_casters(casters: &mut [Caster]) {
             a.mirrored,
         )
             .cmp(&(
-                b.stride,
+                b.key,
                 b.content,
                 b.scene,
                 b.prim,
@@ -468,7 +488,12 @@ fn tile_identity(push: &CasterPush, shape: (u32, u32), casters: &[Caster], insid
         let k = &casters[j as usize];
         k.content.hash(&mut hasher);
         bytemuck::bytes_of(&k.world.to_cols_array()).hash(&mut hasher);
-        (k.cull.as_raw(), k.mirrored).hash(&mut hasher);
+        (k.cull.as_raw(), k.mirrored, k.key).hash(&mut hasher);
+        // What an alpha test reads: the material (its slot and set).
+        if k.key.clip.is_some() {
+            use ash::vk::Handle;
+            (k.scene, k.material_slot, k.material_set.map(|s| s.as_raw())).hash(&mut hasher);
+        }
     }
     hasher.finish()
 }
@@ -504,7 +529,9 @@ mod tests {
             scene: 0,
             prim: (0, 0),
             content: 7,
-            stride: 24,
+            key: CasterKey::of(Default::default(), Keywords::NONE),
+            material_set: None,
+            material_slot: 0,
             world: Mat4::from_translation(center),
             normal: Mat3::IDENTITY,
             cull: vk::CullModeFlags::BACK,

@@ -19,7 +19,8 @@ use gpu_allocator::MemoryLocation;
 use super::view::FRAMES_IN_FLIGHT;
 use crate::lighting::shadow_units::SHADOW_UNITS;
 use crate::material::library::{builtin, ShaderLibrary};
-use crate::material::Keywords;
+use crate::material::vertex::VertexLayout;
+use crate::material::{Keyword, Keywords};
 use crate::vk::descriptor::SetEntry;
 use crate::vk::pipeline::PipelineSpec;
 use crate::vk::{GpuError, Tracker};
@@ -140,8 +141,43 @@ pub(crate) struct ShadowsGpu {
     pub units: Option<Atlas>,
     /// Set 0 (frame constants and the draw ring) + the caster push constants.
     pub caster_layout: vk::PipelineLayout,
-    /// Caster pipelines by vertex stride (bytes).
-    casters: HashMap<u32, vk::Pipeline>,
+    /// Caster pipelines.
+    casters: HashMap<CasterKey, vk::Pipeline>,
+    /// Caster pipeline layouts whose set 1 holds a material's textures, by texture mask.
+    masked_layouts: HashMap<u8, vk::PipelineLayout>,
+}
+
+/// What selects a caster pipeline: vertex stride for plain casters (position and normal lie
+/// at the start of every layout); for alpha-clipped ones also the vertex layout, the caster
+/// keywords (`ALPHA_CLIP` with `BASE_MAP`, `UV1`, `VERTEX_COLOR` as the material has them) and
+/// the texture mask of the material's set 1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub(crate) struct CasterKey {
+    pub stride: u32,
+    pub clip: Option<VertexLayout>,
+    pub keywords: Keywords,
+    pub mask: u8,
+}
+
+impl CasterKey {
+    /// The key of a primitive drawn with `keywords` (its forward variant's) in `layout`.
+    pub fn of(layout: VertexLayout, keywords: Keywords) -> CasterKey {
+        let stride = 4 * layout.floats() as u32;
+        if !keywords.has(Keyword::AlphaClip) {
+            return CasterKey {
+                stride,
+                clip: None,
+                keywords: Keywords::NONE,
+                mask: 0,
+            };
+        }
+        CasterKey {
+            stride,
+            clip: Some(layout),
+            keywords: keywords.masked(builtin::SHADOW_CASTER.keywords),
+            mask: crate::material::gpu::texture_mask(keywords),
+        }
+    }
 }
 
 impl ShadowsGpu {
@@ -214,6 +250,7 @@ impl ShadowsGpu {
             units: None,
             caster_layout,
             casters: HashMap::new(),
+            masked_layouts: HashMap::new(),
         })
     }
 
@@ -296,60 +333,115 @@ impl ShadowsGpu {
         Ok(set)
     }
 
-    /// The caster pipeline's description for vertices of `stride` bytes (position at 0,
-    /// normal at 12): depth only, culling dynamic, depth clamp where the device has it.
-    pub fn caster_spec(&self, stride: u32, depth_clamp: bool) -> PipelineSpec {
-        let attribute = |location: u32, offset: u32| vk::VertexInputAttributeDescription {
-            location,
-            binding: 0,
-            format: vk::Format::R32G32B32_SFLOAT,
-            offset,
+    /// The pipeline layout of casters whose set 1 has the textures of `mask` (0: none).
+    pub fn caster_layout(
+        &mut self,
+        t: &mut Tracker<'_>,
+        layouts: &mut crate::material::gpu::Layouts,
+        mask: u8,
+    ) -> Result<vk::PipelineLayout, GpuError> {
+        if mask == 0 {
+            return Ok(self.caster_layout);
+        }
+        if let Some(l) = self.masked_layouts.get(&mask) {
+            return Ok(*l);
+        }
+        let (set1, _) = layouts.layout_for(t, mask)?;
+        let set1 = set1.expect("a non-zero mask has a set");
+        let ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::VERTEX,
+            offset: 0,
+            size: std::mem::size_of::<CasterPush>() as u32,
+        }];
+        let set_layouts = [layouts.frame_set, set1];
+        let l = t.layout(
+            &vk::PipelineLayoutCreateInfo::default()
+                .set_layouts(&set_layouts)
+                .push_constant_ranges(&ranges),
+        )?;
+        self.masked_layouts.insert(mask, l);
+        Ok(l)
+    }
+
+    /// The caster pipeline's description for `key` with pipeline layout `layout`: depth only
+    /// (a fragment stage only for the alpha test), culling dynamic, depth clamp where the
+    /// device has it.
+    pub fn caster_spec(
+        &self,
+        key: &CasterKey,
+        layout: vk::PipelineLayout,
+        depth_clamp: bool,
+    ) -> PipelineSpec {
+        let attributes = match key.clip {
+            // Position and normal: the first two streams of every layout.
+            None => VertexLayout::default().attributes(),
+            Some(v) => {
+                let wanted = |loc: u32| match loc {
+                    0 | 1 => true,
+                    2 => key.keywords.has(Keyword::BaseMap),
+                    3 => key.keywords.has(Keyword::Uv1),
+                    5 => key.keywords.has(Keyword::VertexColor),
+                    _ => false,
+                };
+                v.attributes()
+                    .into_iter()
+                    .filter(|a| wanted(a.location))
+                    .collect()
+            }
         };
         PipelineSpec {
-            layout: self.caster_layout,
+            layout,
             colour: vk::Format::UNDEFINED,
             depth: Some(SHADOW_FORMAT),
             bindings: vec![vk::VertexInputBindingDescription {
                 binding: 0,
-                stride,
+                stride: key.stride,
                 input_rate: vk::VertexInputRate::VERTEX,
             }],
-            attributes: vec![attribute(0, 0), attribute(1, 12)],
+            attributes,
             blend: crate::material::Blend::Opaque,
             depth_write: true,
             dynamic_cull: true,
             depth_only: true,
+            fragment: key.clip.is_some(),
             depth_clamp,
         }
     }
 
-    /// The caster pipeline for vertices of `stride` bytes, made here (on this thread) if the
-    /// background compiler has not made it.
+    /// The caster pipeline for `key`, made here (on this thread) if the background compiler
+    /// has not made it.
     pub fn caster_pipeline(
         &mut self,
         t: &mut Tracker<'_>,
+        layouts: &mut crate::material::gpu::Layouts,
         shaders: &mut ShaderLibrary,
-        stride: u32,
+        key: &CasterKey,
     ) -> Result<vk::Pipeline, GpuError> {
-        if let Some(p) = self.casters.get(&stride) {
+        if let Some(p) = self.casters.get(key) {
             return Ok(*p);
         }
-        let compiled = shaders.get(&builtin::SHADOW_CASTER, Keywords::NONE)?;
+        let compiled = shaders.get(&builtin::SHADOW_CASTER, key.keywords)?;
         let module = t.shader(&compiled.spirv)?;
-        let spec = self.caster_spec(stride, t.ctx.depth_clamp);
+        let layout = self.caster_layout(t, layouts, key.mask)?;
+        let spec = self.caster_spec(key, layout, t.ctx.depth_clamp);
         let p = t.simple_pipeline(&spec.desc(module))?;
-        self.casters.insert(stride, p);
+        self.casters.insert(*key, p);
         Ok(p)
     }
 
     /// Takes a caster pipeline the background compiler made (the tracker owns it).
-    pub fn adopt_caster(&mut self, stride: u32, p: vk::Pipeline) {
-        self.casters.entry(stride).or_insert(p);
+    pub fn adopt_caster(&mut self, key: CasterKey, p: vk::Pipeline) {
+        self.casters.entry(key).or_insert(p);
     }
 
-    /// The caster pipeline made for `stride`, if any.
-    pub fn caster(&self, stride: u32) -> Option<vk::Pipeline> {
-        self.casters.get(&stride).copied()
+    /// The caster pipeline made for `key`, if any, and its layout.
+    pub fn caster(&self, key: &CasterKey) -> Option<(vk::Pipeline, vk::PipelineLayout)> {
+        let layout = if key.mask == 0 {
+            self.caster_layout
+        } else {
+            *self.masked_layouts.get(&key.mask)?
+        };
+        self.casters.get(key).map(|p| (*p, layout))
     }
 
     /// Caster pipelines made so far.

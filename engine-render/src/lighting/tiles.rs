@@ -295,7 +295,7 @@ mod tests {
             range: Some(0.5),
             ..lights[0].clone()
         };
-        let t = light_tiles(&[near.clone()], view, proj, w, h);
+        let t = light_tiles(std::slice::from_ref(&near), view, proj, w, h);
         let c = vp * near.position.extend(1.0);
         let ndc = c.truncate() / c.w;
         let (x, y) = (

@@ -88,11 +88,19 @@ pub mod builtin {
         include_str!("../../../shaders/post_fx/final.wgsl"),
     );
 
-    /// Depth-only shadow casters (frame/shadows_gpu.rs).
-    pub const SHADOW_CASTER: ShaderDesc = ShaderDesc::plain(
-        "shaders/shadow_caster.wgsl",
-        include_str!("../../../shaders/shadow_caster.wgsl"),
-    );
+    /// Depth-only shadow casters (frame/shadows_gpu.rs), with the material's alpha test
+    /// for alpha-clipped ones.
+    pub const SHADOW_CASTER: ShaderDesc = ShaderDesc {
+        file: "shaders/shadow_caster.wgsl",
+        source: include_str!("../../../shaders/shadow_caster.wgsl"),
+        keywords: keywords(&[
+            Keyword::AlphaClip,
+            Keyword::BaseMap,
+            Keyword::Uv1,
+            Keyword::VertexColor,
+        ]),
+        axes: &[],
+    };
 
     /// The shadow filter of lit shaders: a tent N texels wide (`RenderConfig::shadows.pcf`).
     pub const SHADOW_PCF: GlobalAxis = GlobalAxis {

@@ -5,7 +5,7 @@ use ash::vk;
 use super::variant::{Keyword, Keywords};
 
 /// The vertex streams a variant reads, interleaved in this order after position and normal.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Default)]
 pub(crate) struct VertexLayout {
     pub uv0: bool,
     pub uv1: bool,

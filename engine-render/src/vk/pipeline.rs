@@ -90,8 +90,8 @@ pub(super) fn create_pipeline(
                 .module(p.module)
                 .name(c"fs_main"),
         ];
-        // Depth-only pipelines have no fragment work: the vertex stage alone.
-        let stages = if p.depth_only {
+        // Depth-only pipelines without fragment work: the vertex stage alone.
+        let stages = if p.depth_only && !p.fragment {
             &all_stages[..1]
         } else {
             &all_stages[..]
@@ -206,6 +206,8 @@ pub(crate) struct PipelineSpec {
     pub depth_write: bool,
     pub dynamic_cull: bool,
     pub depth_only: bool,
+    /// With `depth_only`: a fragment stage all the same (an alpha test).
+    pub fragment: bool,
     pub depth_clamp: bool,
 }
 
@@ -218,6 +220,7 @@ impl PipelineSpec {
             depth_write: self.depth_write,
             dynamic_cull: self.dynamic_cull,
             depth_only: self.depth_only,
+            fragment: self.fragment,
             depth_clamp: self.depth_clamp,
             ..PipelineDesc::new(module, self.layout, self.colour, self.depth)
         }
@@ -242,8 +245,11 @@ pub(crate) struct PipelineDesc<'a> {
     /// Cull mode and front face are dynamic state (set per draw) instead of "no culling".
     pub dynamic_cull: bool,
     pub topology: vk::PrimitiveTopology,
-    /// No colour attachment and no fragment stage (shadow casters; `colour` is ignored).
+    /// No colour attachment (shadow casters; `colour` is ignored) and, unless `fragment`,
+    /// no fragment stage.
     pub depth_only: bool,
+    /// With `depth_only`: keep the fragment stage (an alpha test that discards).
+    pub fragment: bool,
     /// Depth clamp instead of clipping at the near and far planes (the device must have
     /// the feature enabled: `GpuContext::depth_clamp`).
     pub depth_clamp: bool,
@@ -270,6 +276,7 @@ impl<'a> PipelineDesc<'a> {
             dynamic_cull: false,
             topology: vk::PrimitiveTopology::TRIANGLE_LIST,
             depth_only: false,
+            fragment: true,
             depth_clamp: false,
         }
     }

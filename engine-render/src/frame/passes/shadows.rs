@@ -12,6 +12,10 @@ use crate::graph::{FrameGraph, Img, Load, Use};
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CasterBatch {
     pub pipeline: vk::Pipeline,
+    /// The pipeline's layout (set 1 of an alpha-clipped caster is bound with it).
+    pub layout: vk::PipelineLayout,
+    /// An alpha-clipped caster's material textures.
+    pub material_set: Option<vk::DescriptorSet>,
     pub vertices: vk::Buffer,
     pub indices: vk::Buffer,
     pub index_count: u32,
@@ -55,6 +59,7 @@ pub(crate) fn add(g: &mut FrameGraph<'_>, name: &'static str, atlas: Img, pass: 
         .record(move |rec, _| {
             rec.bind_sets(pass.layout, 0, &[pass.set0]);
             let mut pipeline = vk::Pipeline::null();
+            let mut material = None;
             for t in &pass.tiles {
                 rec.set_tile(t.origin.0, t.origin.1, t.size);
                 if !pass.clear_all {
@@ -69,6 +74,12 @@ pub(crate) fn add(g: &mut FrameGraph<'_>, name: &'static str, atlas: Img, pass: 
                     if b.pipeline != pipeline {
                         rec.bind_pipeline(b.pipeline);
                         pipeline = b.pipeline;
+                    }
+                    if let Some(set) = b.material_set {
+                        if material != Some((set, b.layout)) {
+                            rec.bind_sets(b.layout, 1, &[set]);
+                            material = Some((set, b.layout));
+                        }
                     }
                     rec.bind_geometry(b.vertices, Some(b.indices));
                     rec.set_cull(b.cull, b.front);

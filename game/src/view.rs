@@ -110,6 +110,16 @@ struct ViewReport {
     validation: bool,
     validation_messages: usize,
     mean_cpu_frame_ms: f64,
+    /// The last presented frame's lights and shadows (docs/rendering.md, "Lights and
+    /// shadows").
+    shadowed_lights: u32,
+    cascades: u32,
+    shadow_units_used: u32,
+    shadow_units_asked: u32,
+    /// Shadow tiles (cascades + units) the last frame drew and kept from earlier frames.
+    shadow_tiles_rendered: u32,
+    shadow_tiles_reused: u32,
+    shadow_atlas_bytes: u64,
 }
 
 /// Field order is drop order: the swapchain and surface go before the window they belong to.
@@ -235,6 +245,14 @@ impl App<'_> {
             Ok(Some(stats)) => {
                 self.report.frames_presented += 1;
                 self.cpu_ms_sum += stats.cpu_ms;
+                let r = &mut self.report;
+                r.shadowed_lights = stats.shadowed_lights;
+                r.cascades = stats.cascades;
+                r.shadow_units_used = stats.shadow_units_used;
+                r.shadow_units_asked = stats.shadow_units_asked;
+                r.shadow_tiles_rendered = stats.shadow_tiles_rendered + stats.unit_tiles_rendered;
+                r.shadow_tiles_reused = stats.shadow_tiles_reused + stats.unit_tiles_reused;
+                r.shadow_atlas_bytes = stats.shadow_atlas_bytes;
                 if let Some(e) = live.target.extent() {
                     if self.report.extents.last() != Some(&e) {
                         self.report.extents.push(e);

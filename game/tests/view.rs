@@ -215,3 +215,49 @@ fn view_streams_a_multi_scene_level_in_a_window() {
     assert_eq!(s["validation_messages"], 0);
     std::fs::remove_file(&stats).ok();
 }
+
+/// The Blender-exported level (a sun, a point and a spot light, every one casting soft shadows
+/// by default) in a window on both profiles: every light shadowed, the profile's cascades,
+/// and once the view holds still no shadow tile is drawn again.
+#[test]
+fn view_draws_every_light_s_shadows_on_pc_and_switch() {
+    if std::env::var_os("ALONE_SKIP_WINDOW_TESTS").is_some() {
+        return;
+    }
+    let x = start_xvfb();
+    let level = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../test-assets/blender/blender_level.gltf"
+    );
+    for (profile, cascades) in [("pc", 4), ("switch", 2)] {
+        let stats = std::env::temp_dir().join(format!(
+            "alone-view-shadows-{profile}-{}.json",
+            std::process::id()
+        ));
+        let out = Command::new(env!("CARGO_BIN_EXE_game"))
+            .args(["view", level, "--size", "160x90", "--frames", "6"])
+            .args(["--profile", profile, "--validation", "--stats"])
+            .arg(&stats)
+            .env("DISPLAY", &x.display)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{profile}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        std::fs::remove_file(&stats).ok();
+        assert_eq!(s["validation_messages"], 0, "{profile}");
+        assert_eq!(s["shadowed_lights"], 3, "{profile}: {s}");
+        assert_eq!(s["cascades"], cascades, "{profile}");
+        // Point 6 + spot 1 units.
+        assert_eq!(s["shadow_units_used"], 7, "{profile}");
+        assert_eq!(
+            s["shadow_tiles_rendered"], 0,
+            "{profile}: a still view redraws nothing"
+        );
+        assert_eq!(s["shadow_tiles_reused"], cascades + 7, "{profile}");
+    }
+}

@@ -5,6 +5,7 @@
 //! `-difference.png` (FLIP's error map in magma) under `target/golden-failures/`.
 //! `UPDATE_GOLDENS=1` rewrites the goldens; look at every image before committing one.
 
+mod common;
 use std::path::PathBuf;
 
 use engine_render::camera::CameraSetup;
@@ -87,24 +88,11 @@ fn render_with(
 }
 
 fn mean_flip(a: &[u8], b: &[u8]) -> f32 {
-    let error = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(SIZE, SIZE, a),
-        nv_flip::FlipImageRgb8::with_data(SIZE, SIZE, b),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    nv_flip::FlipPool::from_image(&error).mean()
+    common::mean_flip(a, b, SIZE)
 }
 
 fn save(path: &std::path::Path, rgb: &[u8]) {
-    image::save_buffer_with_format(
-        path,
-        rgb,
-        SIZE,
-        SIZE,
-        image::ColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .unwrap();
+    common::save_png(path, rgb, SIZE)
 }
 
 #[test]

@@ -10,6 +10,7 @@
 //! `losing_the_shadows_exceeds_each_threshold` checks that on every run. A correct render on
 //! lavapipe scores 0.000.
 
+mod common;
 use std::path::PathBuf;
 
 use engine_core::math::{Mat4, Vec3, Vec4};
@@ -172,24 +173,11 @@ fn render(ctx: &GpuContext, camera: &CameraSetup, setup: Setup, shadows: bool) -
 }
 
 fn mean_flip(a: &[u8], b: &[u8]) -> f32 {
-    let error = nv_flip::flip(
-        nv_flip::FlipImageRgb8::with_data(SIZE, SIZE, a),
-        nv_flip::FlipImageRgb8::with_data(SIZE, SIZE, b),
-        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-    );
-    nv_flip::FlipPool::from_image(&error).mean()
+    common::mean_flip(a, b, SIZE)
 }
 
 fn save(path: &std::path::Path, rgb: &[u8]) {
-    image::save_buffer_with_format(
-        path,
-        rgb,
-        SIZE,
-        SIZE,
-        image::ColorType::Rgb8,
-        image::ImageFormat::Png,
-    )
-    .unwrap();
+    common::save_png(path, rgb, SIZE)
 }
 
 #[test]

@@ -26,3 +26,26 @@ pub fn pixel_ray(camera: &CameraSetup, x: u32, y: u32, w: u32, h: u32) -> (Vec3,
     let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
     (o, (e - o).normalize())
 }
+
+/// The mean NVIDIA FLIP error between two `size` × `size` RGB8 images.
+pub fn mean_flip(a: &[u8], b: &[u8], size: u32) -> f32 {
+    let error = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(size, size, a),
+        nv_flip::FlipImageRgb8::with_data(size, size, b),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    nv_flip::FlipPool::from_image(&error).mean()
+}
+
+/// Writes a `size` × `size` RGB8 image as PNG.
+pub fn save_png(path: &std::path::Path, rgb: &[u8], size: u32) {
+    image::save_buffer_with_format(
+        path,
+        rgb,
+        size,
+        size,
+        image::ColorType::Rgb8,
+        image::ImageFormat::Png,
+    )
+    .unwrap();
+}

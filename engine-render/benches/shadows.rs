@@ -1,11 +1,12 @@
 //! Lights and shadows, speed against error: `cargo bench -p engine-render --bench shadows`.
 //!
 //! 1. The design's §9 reference scene at 640×360, pc profile (1024² cascade tiles, 5 × 5
-//!    tent, 512² units), in four set-ups: the sun without shadows; the sun with four
-//!    cascades; the sun and 9 shadowed point lights (54 units asked of the 16); 64 point
-//!    lights without shadows; and the two shadowed ones on the switch profile (512² tiles,
-//!    two cascades, 3 × 3 tent, 256² units). Each set-up runs in a process of its own (so that its peak
-//!    memory is its own), twice: first-frame time (renderer creation to the first frame's
+//!    tent, 512² units): the sun without shadows; the sun with four cascades; that and 9
+//!    point lights, unshadowed and shadowed (54 units asked of the 16); 64 point lights
+//!    without shadows, from the reference camera and from a low one along the grid (what the
+//!    clusters' depth slices are for); and the two shadowed sun set-ups on the switch profile
+//!    (512² tiles, two cascades, 3 × 3 tent, 256² units). Each set-up runs in a process of its
+//!    own (so that its peak memory is its own), twice: first-frame time (renderer creation to the first frame's
 //!    pixels), GPU frame ms (timestamps) as the median of 9 frames after 2 warm-up frames
 //!    (the scene is static, so after the first frame the shadow tiles are reused: the
 //!    steady-state cost), the same with every tile drawn each frame (a moving camera or
@@ -33,9 +34,10 @@ use engine_render::{FrameSettings, Renderer, RendererOptions};
 mod common;
 use common::{median, peak_rss_mb, reference_camera, reference_scene, spread};
 
-const CASES: [&str; 7] = [
+const CASES: [&str; 8] = [
     "sun",
     "sun+cascades",
+    "sun+cascades+9 points",
     "sun+cascades+9 shadowed points",
     "64 points",
     "sun+cascades (switch)",
@@ -84,6 +86,7 @@ fn run_case(case: &str) {
         .trim_end_matches(" (low camera)")
     {
         "sun+cascades+9 shadowed points" => (9, 6.0, ShadowSettings::default()),
+        "sun+cascades+9 points" => (9, 6.0, ShadowSettings::none()),
         "64 points" => (64, 4.0, ShadowSettings::none()),
         _ => (0, 0.0, ShadowSettings::none()),
     };

@@ -4,16 +4,17 @@
 // keep the two identical.
 //
 // Keywords (engine-render/src/variant.rs): BASE_MAP NORMAL_MAP MASK_MAP EMISSION ALPHA_CLIP
-// VERTEX_COLOR UV1 ADDITIONAL_LIGHTS SHADOWS; global axis SHADOW_PCF. Set 0 is per frame (frame constants, per-draw ring,
+// VERTEX_COLOR UV1 ADDITIONAL_LIGHTS SHADOWS UNIT_SHADOWS; global axis SHADOW_PCF. Set 0 is per frame (frame constants, per-draw ring,
 // materials); set 1 is the material's textures (only the bindings its variant reads exist in
 // the set); set 2, with ADDITIONAL_LIGHTS only (objects some point or spot light reaches), the
 // frame's point and spot lights and the screen tiles listing which can reach each tile's pixels;
-// set 3, with SHADOWS only (frames where a drawn light casts shadows), the shadow atlas and
-// its cascades (common/shadows.wgsl).
+// set 3, with SHADOWS (a shadowed directional light this frame) or UNIT_SHADOWS (point or spot
+// lights reaching the object hold shadow units), the shadow atlases and their data
+// (common/shadows.wgsl).
 
 #include "common/scene.wgsl"
 #include "common/lighting.wgsl"
-#if SHADOWS
+#if SHADOWS|UNIT_SHADOWS
 #include "common/shadows.wgsl"
 #endif
 
@@ -236,7 +237,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
         }
         let li = lights[index];
         var radiance = li.color.rgb * light_attenuation(li, to);
-#if SHADOWS
+#if UNIT_SHADOWS
         if li.spot.y > 0.0 {
             let lit = unit_shadow(u32(li.spot.y) - 1u, u32(li.spot.z), li.color.w > 0.5, position.xyz, in.world_pos);
             radiance *= 1.0 - li.spot.w * (1.0 - lit);

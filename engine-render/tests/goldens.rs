@@ -91,10 +91,6 @@ fn mean_flip(a: &[u8], b: &[u8]) -> f32 {
     common::mean_flip(a, b, SIZE)
 }
 
-fn save(path: &std::path::Path, rgb: &[u8]) {
-    common::save_png(path, rgb, SIZE)
-}
-
 #[test]
 fn sample_models_match_their_goldens() {
     let ctx = GpuContext::new(&ContextOptions {
@@ -104,38 +100,19 @@ fn sample_models_match_their_goldens() {
     })
     .unwrap();
     let messages = ctx.validation_messages();
-    let update = std::env::var_os("UPDATE_GOLDENS").is_some();
     let failures_dir = root().join("../target/golden-failures");
     let mut failures = Vec::new();
     for (model, threshold) in MODELS {
         let actual = render(&ctx, model);
         let golden = root().join(format!("tests/goldens/{model}.png"));
-        if update {
-            save(&golden, &actual);
-            continue;
-        }
-        let expected = image::open(&golden)
-            .unwrap_or_else(|e| panic!("{}: {e} (run with UPDATE_GOLDENS=1)", golden.display()))
-            .to_rgb8();
-        assert_eq!(expected.dimensions(), (SIZE, SIZE), "{model}");
-        let error = nv_flip::flip(
-            nv_flip::FlipImageRgb8::with_data(SIZE, SIZE, expected.as_raw()),
-            nv_flip::FlipImageRgb8::with_data(SIZE, SIZE, &actual),
-            nv_flip::DEFAULT_PIXELS_PER_DEGREE,
-        );
-        let mean = nv_flip::FlipPool::from_image(&error).mean();
-        println!("{model}: mean FLIP {mean:.5} (allowed {threshold})");
-        if mean > *threshold {
-            std::fs::create_dir_all(&failures_dir).unwrap();
-            save(&failures_dir.join(format!("{model}-actual.png")), &actual);
-            save(
-                &failures_dir.join(format!("{model}-expected.png")),
-                expected.as_raw(),
-            );
-            let diff = error.apply_color_lut(&nv_flip::magma_lut()).to_vec();
-            save(&failures_dir.join(format!("{model}-difference.png")), &diff);
-            failures.push(format!("{model}: mean FLIP {mean} > {threshold}"));
-        }
+        failures.extend(common::check_golden(
+            model,
+            &golden,
+            &actual,
+            *threshold,
+            SIZE,
+            &failures_dir,
+        ));
     }
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());

@@ -176,10 +176,6 @@ fn mean_flip(a: &[u8], b: &[u8]) -> f32 {
     common::mean_flip(a, b, SIZE)
 }
 
-fn save(path: &std::path::Path, rgb: &[u8]) {
-    common::save_png(path, rgb, SIZE)
-}
-
 #[test]
 fn lighting_scenes_match_their_goldens() {
     let ctx = GpuContext::new(&ContextOptions {
@@ -188,30 +184,19 @@ fn lighting_scenes_match_their_goldens() {
     })
     .unwrap();
     let messages = ctx.validation_messages();
-    let update = std::env::var_os("UPDATE_GOLDENS").is_some();
     let failures_dir = root().join("../target/golden-failures");
     let mut failures = Vec::new();
     for (name, threshold, camera, setup) in scenes() {
         let actual = render(&ctx, &camera, setup, true);
         let golden = root().join(format!("tests/goldens/{name}.png"));
-        if update {
-            save(&golden, &actual);
-            continue;
-        }
-        let expected = image::open(&golden)
-            .unwrap_or_else(|e| panic!("{}: {e} (run with UPDATE_GOLDENS=1)", golden.display()))
-            .to_rgb8();
-        let mean = mean_flip(expected.as_raw(), &actual);
-        println!("{name}: mean FLIP {mean:.5} (allowed {threshold})");
-        if mean > threshold {
-            std::fs::create_dir_all(&failures_dir).unwrap();
-            save(&failures_dir.join(format!("{name}-actual.png")), &actual);
-            save(
-                &failures_dir.join(format!("{name}-expected.png")),
-                expected.as_raw(),
-            );
-            failures.push(format!("{name}: mean FLIP {mean} > {threshold}"));
-        }
+        failures.extend(common::check_golden(
+            name,
+            &golden,
+            &actual,
+            threshold,
+            SIZE,
+            &failures_dir,
+        ));
     }
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());

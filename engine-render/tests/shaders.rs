@@ -74,9 +74,9 @@ fn every_variant_of_every_shader_compiles_and_validates() {
         compiles += lib.compiles();
     }
     let _ = std::fs::remove_dir_all(&dir);
-    // Lit 2^9, Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo, equirectangular sky; in
-    // two configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
-    assert_eq!(count, 2 * (512 + 16 + 16 + 5));
+    // Lit 2^10, Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo, equirectangular sky;
+    // in two configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
+    assert_eq!(count, 2 * (1024 + 16 + 16 + 5));
     assert_eq!(compiles, count);
 }
 
@@ -101,10 +101,15 @@ fn a_broken_shader_reports_its_file_line_and_column() {
         .collect();
     // The shader includes shaders/include/scene.wgsl above that line: the error is still
     // reported at the line of lit.wgsl.
-    // (Without SHADOWS: its include reads a global axis this plain compile does not set.)
+    // (Without SHADOWS and UNIT_SHADOWS: their include reads a global axis this plain compile
+    // does not set.)
     let k = builtin::LIT
         .keywords
-        .set(engine_render::material::variant::Keyword::Shadows, false);
+        .set(engine_render::material::variant::Keyword::Shadows, false)
+        .set(
+            engine_render::material::variant::Keyword::UnitShadows,
+            false,
+        );
     let e = compile_variant("shaders/lit.wgsl", &broken, k).unwrap_err();
     assert_eq!(e.line as usize, line + 1, "{e}");
     assert!(e.column > 0);

@@ -355,25 +355,31 @@ impl<'a> Renderer<'a> {
         if streamed {
             // With point or spot lights in the world, each lit kind's variant with them too
             // (which objects they reach is known only per frame); with shadowed directional
-            // lights, the shadowed variants.
+            // lights, the shadowed variants; with shadowed point or spot lights, the variants
+            // with their units.
             let mut keys = p.pipeline_keys.clone();
             let lights = !self.lights.is_empty();
-            let shadows =
-                !self.shadowed_suns().is_empty() || self.lights.iter().any(|l| l.shadows.casts());
+            let sun_shadows = !self.shadowed_suns().is_empty();
+            let unit_shadows = self.lights.iter().any(|l| l.shadows.casts());
+            let shadows = sun_shadows || unit_shadows;
             for &(key, queue) in &p.pipeline_keys {
                 let shader = self.kinds.get(key.kind).shader();
                 let lit = lights && shader.keywords.has(Keyword::AdditionalLights);
-                let shadowed =
-                    shadows && shader.keywords.has(Keyword::Shadows) && queue != Queue::Unsupported;
-                for (l, s) in [(true, false), (false, true), (true, true)] {
-                    if (l && !lit) || (s && !shadowed) {
+                let receives = queue != Queue::Unsupported;
+                let sun = sun_shadows && receives && shader.keywords.has(Keyword::Shadows);
+                let units = unit_shadows && receives && shader.keywords.has(Keyword::UnitShadows);
+                for bits in 1..8u8 {
+                    let (l, s, u) = (bits & 1 != 0, bits & 2 != 0, bits & 4 != 0);
+                    // Units only with the lights they shadow.
+                    if (l && !lit) || (s && !sun) || (u && (!units || !l)) {
                         continue;
                     }
                     let mut k = key;
                     k.keywords = k
                         .keywords
                         .set(Keyword::AdditionalLights, l)
-                        .set(Keyword::Shadows, s);
+                        .set(Keyword::Shadows, s)
+                        .set(Keyword::UnitShadows, u);
                     keys.push((k, queue));
                 }
             }
@@ -1119,12 +1125,9 @@ impl<'a> Renderer<'a> {
         items: &mut [Item],
     ) -> Result<Option<ShadowFrame>, GpuError> {
         let receives = |kinds: &MaterialRegistry, i: &Item| {
+            let k = kinds.get(i.key.kind).shader().keywords;
             i.queue != Queue::Unsupported
-                && kinds
-                    .get(i.key.kind)
-                    .shader()
-                    .keywords
-                    .has(Keyword::Shadows)
+                && (k.has(Keyword::Shadows) || k.has(Keyword::UnitShadows))
         };
         if !items.iter().any(|i| receives(&self.kinds, i)) {
             return Ok(None);
@@ -1235,8 +1238,18 @@ impl<'a> Renderer<'a> {
         for c in &casters {
             gpu.caster_pipeline(&mut self.t, &mut self.layouts, &mut self.shaders, &c.key)?;
         }
+        // Receivers: the cascades' variant where a sun is shadowed, the units' where a
+        // point or spot light reaches the object and some light holds units (each only if the
+        // kind's shader has it).
         for i in items.iter_mut().filter(|i| receives(&self.kinds, i)) {
-            i.key.keywords = i.key.keywords.with(Keyword::Shadows);
+            let k = self.kinds.get(i.key.kind).shader().keywords;
+            let sun_on = sun.is_some() && k.has(Keyword::Shadows);
+            let units_on = units.is_some() && i.light_count > 0 && k.has(Keyword::UnitShadows);
+            i.key.keywords = i
+                .key
+                .keywords
+                .set(Keyword::Shadows, sun_on)
+                .set(Keyword::UnitShadows, units_on);
         }
         Ok(Some(ShadowFrame {
             casters,
@@ -1562,7 +1575,8 @@ impl<'a> Renderer<'a> {
                         layout: layouts.made_layout(k),
                         material_set: s.materials.sets.get(&(item.material, mask)).copied(),
                         lights_set: lights_set.filter(|_| item.light_count > 0),
-                        shadow_set: shadow_set.filter(|_| k.has(Keyword::Shadows)),
+                        shadow_set: shadow_set
+                            .filter(|_| k.has(Keyword::Shadows) || k.has(Keyword::UnitShadows)),
                         gpu_material: s.materials.list[item.material].slot.unwrap_or(0),
                     }
                 },

@@ -367,9 +367,14 @@ mod tests {
                     let u = (o.x * 0.5 + 0.5) * 1024.0;
                     let off = (u - u.round()).abs();
                     all_whole &= off < 2e-3;
-                    // Light space → centre agrees with the sphere.
-                    let lc = rot.transform_point3(c.center);
-                    assert!(lc.is_finite());
+                    // The sphere's centre projects to the tile's centre, and, snapped, lies a
+                    // whole number of texels from the light-space origin.
+                    let m = c.view_proj * c.center.extend(1.0);
+                    assert!(m.x.abs() < 1e-3 && m.y.abs() < 1e-3, "{m}");
+                    let lc = rot.transform_point3(c.center) / c.texel;
+                    let whole =
+                        (lc.x - lc.x.round()).abs() < 1e-2 && (lc.y - lc.y.round()).abs() < 1e-2;
+                    all_whole &= whole;
                 }
             }
             assert_eq!(all_whole, stable, "stable {stable}");

@@ -261,7 +261,7 @@ impl Layouts {
         let (textures, plain) = self.layout_for(t, mask)?;
         let (lights, shadows) = (
             keywords.has(Keyword::AdditionalLights),
-            keywords.has(Keyword::Shadows),
+            keywords.has(Keyword::Shadows) || keywords.has(Keyword::UnitShadows),
         );
         if !lights && !shadows {
             return Ok(plain);
@@ -293,7 +293,7 @@ impl Layouts {
         let mask = texture_mask(keywords);
         let (lights, shadows) = (
             keywords.has(Keyword::AdditionalLights),
-            keywords.has(Keyword::Shadows),
+            keywords.has(Keyword::Shadows) || keywords.has(Keyword::UnitShadows),
         );
         if lights || shadows {
             self.with_sets[&(mask, lights, shadows)]

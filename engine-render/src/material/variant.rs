@@ -38,13 +38,18 @@ pub enum Keyword {
     /// Point or spot lights reach the object (set per draw from its light list, not from the
     /// material; the pipeline then binds the frame's lights as set 2).
     AdditionalLights = 7,
-    /// Shadow maps exist this frame (set per frame when a drawn light casts shadows, not from
-    /// the material; the pipeline then binds the shadow atlases as set 3).
+    /// Directional shadow cascades exist this frame (set per frame when a shadowed
+    /// directional light shines, not from the material; the pipeline then binds the shadow
+    /// atlases as set 3).
     Shadows = 8,
+    /// Point or spot lights reaching the object hold shadow units this frame (set per draw,
+    /// with `AdditionalLights`; set 3 as for `Shadows`). Separate from `Shadows` because the
+    /// unit lookup in the light loop costs lavapipe even where no light has units.
+    UnitShadows = 9,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 9] = [
+    pub const ALL: [Keyword; 10] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -54,6 +59,7 @@ impl Keyword {
         Keyword::Uv1,
         Keyword::AdditionalLights,
         Keyword::Shadows,
+        Keyword::UnitShadows,
     ];
 
     /// The name used in `#if` lines.
@@ -68,6 +74,7 @@ impl Keyword {
             Keyword::Uv1 => "UV1",
             Keyword::AdditionalLights => "ADDITIONAL_LIGHTS",
             Keyword::Shadows => "SHADOWS",
+            Keyword::UnitShadows => "UNIT_SHADOWS",
         }
     }
 

@@ -49,3 +49,49 @@ pub fn save_png(path: &std::path::Path, rgb: &[u8], size: u32) {
     )
     .unwrap();
 }
+
+/// Compares `actual` with the golden PNG at `golden` (rewriting it instead when
+/// `UPDATE_GOLDENS` is set): None when within `threshold` mean FLIP, else the failure's
+/// message, with `<name>-actual.png`, `-expected.png` and `-difference.png` (FLIP's error map)
+/// written under `failures`.
+pub fn check_golden(
+    name: &str,
+    golden: &std::path::Path,
+    actual: &[u8],
+    threshold: f32,
+    size: u32,
+    failures: &std::path::Path,
+) -> Option<String> {
+    if std::env::var_os("UPDATE_GOLDENS").is_some() {
+        save_png(golden, actual, size);
+        return None;
+    }
+    let expected = image::open(golden)
+        .unwrap_or_else(|e| panic!("{}: {e} (run with UPDATE_GOLDENS=1)", golden.display()))
+        .to_rgb8();
+    assert_eq!(expected.dimensions(), (size, size), "{name}");
+    let error = nv_flip::flip(
+        nv_flip::FlipImageRgb8::with_data(size, size, expected.as_raw()),
+        nv_flip::FlipImageRgb8::with_data(size, size, actual),
+        nv_flip::DEFAULT_PIXELS_PER_DEGREE,
+    );
+    let mean = nv_flip::FlipPool::from_image(&error).mean();
+    println!("{name}: mean FLIP {mean:.5} (allowed {threshold})");
+    if mean <= threshold {
+        return None;
+    }
+    std::fs::create_dir_all(failures).unwrap();
+    save_png(&failures.join(format!("{name}-actual.png")), actual, size);
+    save_png(
+        &failures.join(format!("{name}-expected.png")),
+        expected.as_raw(),
+        size,
+    );
+    let diff = error.apply_color_lut(&nv_flip::magma_lut()).to_vec();
+    save_png(
+        &failures.join(format!("{name}-difference.png")),
+        &diff,
+        size,
+    );
+    Some(format!("{name}: mean FLIP {mean} > {threshold}"))
+}

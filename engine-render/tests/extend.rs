@@ -382,16 +382,21 @@ fn an_inactive_effect_costs_nothing_and_changes_no_byte() {
 #[test]
 fn the_stack_keeps_hdr_effects_before_ldr_ones_and_names_unique() {
     let mut s = engine_render::PostStack::standard();
-    assert_eq!(s.names(), ["final"]);
+    // Design order: bloom -> user HDR effects -> grading + tone mapping -> FXAA -> user LDR.
+    assert_eq!(s.names(), ["bloom", "final", "fxaa"]);
     s.insert(Position::End, Box::new(DepthView)).unwrap();
-    assert_eq!(s.names(), ["depth view", "final"], "End of the HDR stage");
+    assert_eq!(
+        s.names(),
+        ["bloom", "depth view", "final", "fxaa"],
+        "End of the HDR stage"
+    );
     assert_eq!(
         s.insert(Position::After("final"), Box::new(Off)),
         Err(PostFxError::WrongStage("off"))
     );
     assert_eq!(
-        s.insert(Position::Before("bloom"), Box::new(Off)),
-        Err(PostFxError::NoAnchor("bloom"))
+        s.insert(Position::Before("fog"), Box::new(Off)),
+        Err(PostFxError::NoAnchor("fog"))
     );
     assert_eq!(
         s.insert(Position::End, Box::new(DepthView)),
@@ -403,8 +408,8 @@ fn the_stack_keeps_hdr_effects_before_ldr_ones_and_names_unique() {
         "\"off\" would put an HDR effect after an LDR one (HDR effects come first)"
     );
     assert_eq!(
-        PostFxError::NoAnchor("bloom").to_string(),
-        "there is no post effect named \"bloom\" to insert next to"
+        PostFxError::NoAnchor("fog").to_string(),
+        "there is no post effect named \"fog\" to insert next to"
     );
     assert_eq!(
         PostFxError::Duplicate("depth view").to_string(),
@@ -413,7 +418,7 @@ fn the_stack_keeps_hdr_effects_before_ldr_ones_and_names_unique() {
     assert!(s.get_mut::<DepthView>("depth view").is_some());
     assert!(s.get_mut::<Off>("depth view").is_none(), "wrong type");
     assert!(s.remove("depth view").is_some());
-    assert_eq!(s.names(), ["final"]);
+    assert_eq!(s.names(), ["bloom", "final", "fxaa"]);
     assert_eq!(DepthView.stage(), PostStage::Hdr);
 }
 
@@ -438,7 +443,10 @@ fn a_stack_that_cannot_write_the_output_is_an_error_not_a_crash() {
     assert!(e.to_string().contains("HDR"), "{e}");
     // Put back, it renders again.
     r.post_fx()
-        .insert(Position::End, Box::new(engine_render::post_fx::FinalPass))
+        .insert(
+            Position::End,
+            Box::new(engine_render::post_fx::FinalPass::default()),
+        )
         .unwrap();
     r.render(&asset, scene, &overhead(), &settings([0.0; 3]))
         .unwrap();

@@ -9,7 +9,9 @@ use engine_render::frame::view::{DrawData, FrameData, SkyPush};
 use engine_render::material::library::builtin;
 use engine_render::material::variant::{preprocess, Keywords};
 use engine_render::material::MaterialData;
-use engine_render::post_fx::FinalPush;
+use engine_render::post_fx::{
+    BakeLinearPush, BakePush, BloomPush, FinalLutPush, FinalPush, FxaaPush,
+};
 
 /// (span, [(member name, offset)]) of the WGSL struct `name` in `source` (after includes).
 fn reflect(file: &'static str, source: &str, name: &str) -> (u32, Vec<(String, u32)>) {
@@ -128,7 +130,7 @@ fn push_constants_match_the_wgsl_structs() {
         ("horizon", offset_of!(SkyPush, horizon)),
         ("ground", offset_of!(SkyPush, ground)),
     ];
-    for s in [builtin::SKY, builtin::SKY_EQUIRECT] {
+    for s in [builtin::SKY, builtin::SKY_EQUIRECT, builtin::SKY_BACKDROP] {
         check(s.file, s.source, "Sky", size_of::<SkyPush>(), &sky);
     }
     check(
@@ -141,8 +143,87 @@ fn push_constants_match_the_wgsl_structs() {
             ("encode", offset_of!(FinalPush, encode)),
         ],
     );
+    check(
+        builtin::FINAL_LUT.file,
+        builtin::FINAL_LUT.source,
+        "FinalLut",
+        size_of::<FinalLutPush>(),
+        &[
+            ("exposure", offset_of!(FinalLutPush, exposure)),
+            ("encode", offset_of!(FinalLutPush, encode)),
+            ("size", offset_of!(FinalLutPush, size)),
+            ("pad", offset_of!(FinalLutPush, pad)),
+        ],
+    );
+    check(
+        builtin::LUT_BAKE_LINEAR.file,
+        builtin::LUT_BAKE_LINEAR.source,
+        "BakeLinear",
+        size_of::<BakeLinearPush>(),
+        &[
+            ("wb0", offset_of!(BakeLinearPush, wb)),
+            ("wb1", offset_of!(BakeLinearPush, wb) + 16),
+            ("wb2", offset_of!(BakeLinearPush, wb) + 32),
+            (
+                "filter_contrast",
+                offset_of!(BakeLinearPush, filter_contrast),
+            ),
+            ("split_shadows", offset_of!(BakeLinearPush, split_shadows)),
+            (
+                "split_highlights",
+                offset_of!(BakeLinearPush, split_highlights),
+            ),
+        ],
+    );
+    check(
+        builtin::LUT_BAKE.file,
+        builtin::LUT_BAKE.source,
+        "Bake",
+        size_of::<BakePush>(),
+        &[
+            ("mix0", offset_of!(BakePush, mix)),
+            ("mix1", offset_of!(BakePush, mix) + 16),
+            ("mix2", offset_of!(BakePush, mix) + 32),
+            ("shadows", offset_of!(BakePush, shadows)),
+            ("midtones", offset_of!(BakePush, midtones)),
+            ("highlights", offset_of!(BakePush, highlights)),
+            ("misc", offset_of!(BakePush, misc)),
+        ],
+    );
+    let bloom = [
+        ("threshold", offset_of!(BloomPush, threshold)),
+        ("mode", offset_of!(BloomPush, mode)),
+        ("extra", offset_of!(BloomPush, extra)),
+    ];
+    for s in [
+        builtin::BLOOM_PREFILTER,
+        builtin::BLOOM_DOWN,
+        builtin::BLOOM_BLUR,
+        builtin::BLOOM_UP,
+        builtin::BLOOM_COMBINE,
+    ] {
+        check(
+            s.file,
+            s.source,
+            "BloomParams",
+            size_of::<BloomPush>(),
+            &bloom,
+        );
+    }
+    check(
+        builtin::FXAA.file,
+        builtin::FXAA.source,
+        "Fxaa",
+        size_of::<FxaaPush>(),
+        &[
+            ("inv_size", offset_of!(FxaaPush, inv_size)),
+            ("steps", offset_of!(FxaaPush, steps)),
+            ("linear", offset_of!(FxaaPush, linear)),
+        ],
+    );
     // Within lavapipe's 128 bytes of push constants.
     assert!(size_of::<SkyPush>() <= 128);
+    assert!(size_of::<BakeLinearPush>() <= 128 && size_of::<BakePush>() <= 128);
 }
 
 #[test]

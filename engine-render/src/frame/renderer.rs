@@ -38,7 +38,9 @@ use crate::material::gpu::{texture_mask, Layouts, MaterialEditError, Materials};
 use crate::material::library::{builtin, ShaderDesc, ShaderLibrary};
 use crate::material::vertex::VertexLayout;
 use crate::material::{Blend, Keyword, Keywords, MaterialRegistry, Queue, VertexInputs};
-use crate::post_fx::{FullscreenKey, GpuCache, PostStack, ViewInfo};
+use crate::post_fx::{
+    FullscreenKey, GpuCache, PersistentImages, PostFxSettings, PostStack, ViewInfo,
+};
 use crate::profile::{Profile, RenderConfig};
 use crate::vk::background::{PipelineDone, PipelineQueue, PipelineRequest};
 use crate::vk::descriptor::{texture_bindings, SetEntry};
@@ -71,6 +73,7 @@ struct Pipelines {
     scene: HashMap<PipelineKey, vk::Pipeline>,
     sky: Option<(vk::PipelineLayout, vk::Pipeline)>,
     sky_equirect: Option<(vk::PipelineLayout, vk::Pipeline, vk::DescriptorSetLayout)>,
+    sky_backdrop: Option<(vk::PipelineLayout, vk::Pipeline)>,
     gizmos: HashMap<(vk::Format, bool), vk::Pipeline>,
     fullscreen: HashMap<FullscreenKey, FullscreenPipeline>,
 }
@@ -80,6 +83,7 @@ impl Pipelines {
         (self.scene.len()
             + self.sky.is_some() as usize
             + self.sky_equirect.is_some() as usize
+            + self.sky_backdrop.is_some() as usize
             + self.gizmos.len()
             + self.fullscreen.len()) as u32
     }
@@ -165,6 +169,10 @@ pub struct Renderer<'a> {
     staging_idle: usize,
     sampler: vk::Sampler,
     post_fx: PostStack,
+    /// The post-FX settings the stack was last configured with (exposure included).
+    post_settings: PostFxSettings,
+    /// Images post effects keep across frames (the colour LUT).
+    post_images: PersistentImages,
     /// The scene's light; edit freely between frames.
     pub lighting: Lighting,
     /// The frame's point and spot lights, world space (the scene's, for a renderer made with
@@ -237,7 +245,8 @@ impl<'a> Renderer<'a> {
                 .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
                 .max_lod(0.25),
         )?;
-        let post_fx = profile.post_effects(&config);
+        let mut post_fx = profile.post_effects(&config);
+        post_fx.configure(&PostFxSettings::none(), &config.post);
         Ok(Renderer {
             background: PipelineQueue::new(ctx),
             compiling: HashMap::new(),
@@ -271,6 +280,8 @@ impl<'a> Renderer<'a> {
             staging_idle: 0,
             sampler,
             post_fx,
+            post_settings: PostFxSettings::none(),
+            post_images: PersistentImages::default(),
             lighting: Lighting {
                 sun: Some(crate::lighting::brdf::DirectionalLight::default_sun()),
                 more_suns: [None; crate::lighting::MAX_DIRECTIONAL - 1],
@@ -653,6 +664,21 @@ impl<'a> Renderer<'a> {
     }
 
     /// The post-effect stack (insert, remove or configure effects between frames).
+    /// Configures the engine's post effects and the exposure: bloom, grading and tone
+    /// mapping, FXAA, and the physical camera exposure (lights are pre-exposed by
+    /// `settings.light_exposure()` before shading, so the HDR target holds display-relative
+    /// values; emission, ambient light and skies are authored display-relative). Takes
+    /// effect at the next frame; a LUT is re-baked only if its settings changed.
+    pub fn set_post_fx(&mut self, settings: &PostFxSettings) {
+        self.post_settings = *settings;
+        self.post_fx.configure(settings, &self.config.post);
+    }
+
+    /// The settings given to [`Self::set_post_fx`] (none: [`PostFxSettings::none`]).
+    pub fn post_fx_settings(&self) -> &PostFxSettings {
+        &self.post_settings
+    }
+
     pub fn post_fx(&mut self) -> &mut PostStack {
         &mut self.post_fx
     }
@@ -816,6 +842,16 @@ impl<'a> Renderer<'a> {
             self.background_pipeline(&builtin::SKY_EQUIRECT, Some(set_layout))?;
         self.pipelines.sky_equirect = Some((layout, pipeline, set_layout));
         Ok((layout, pipeline, set_layout))
+    }
+
+    fn sky_backdrop_pipeline(&mut self) -> Result<(vk::PipelineLayout, vk::Pipeline), GpuError> {
+        if let Some(s) = self.pipelines.sky_backdrop {
+            return Ok(s);
+        }
+        let (_, _, set_layout) = self.sky_equirect_pipeline()?;
+        let made = self.background_pipeline(&builtin::SKY_BACKDROP, Some(set_layout))?;
+        self.pipelines.sky_backdrop = Some(made);
+        Ok(made)
     }
 
     fn sky_pipeline(&mut self) -> Result<(vk::PipelineLayout, vk::Pipeline), GpuError> {
@@ -1477,6 +1513,7 @@ impl<'a> Renderer<'a> {
         }
         // The frame's point and spot lights, for the objects they reach (made at the first
         // frame that has such an object), with their shadow units.
+        let light_exposure = self.post_settings.light_exposure();
         let lights_set = if items.iter().any(|i| i.light_count > 0) {
             if self.lights_gpu.is_none() {
                 let layout = self.layouts.lights_set(&mut self.t)?;
@@ -1486,7 +1523,13 @@ impl<'a> Renderer<'a> {
                 .lights
                 .iter()
                 .take(MAX_LIGHTS)
-                .map(|l| l.gpu())
+                .map(|l| {
+                    let mut d = l.gpu();
+                    for c in &mut d.color[..3] {
+                        *c *= light_exposure;
+                    }
+                    d
+                })
                 .collect();
             if let Some(u) = plan.as_ref().and_then(|p| p.units.as_ref()) {
                 for &(li, first, count) in &u.lights {
@@ -1600,6 +1643,25 @@ impl<'a> Renderer<'a> {
                     push: sky_push(camera, g),
                 })
             }
+            Some(Sky::Backdrop) => {
+                let set = self.panorama.as_ref().map(|p| p.0).ok_or_else(|| {
+                    GpuError::Unsupported(
+                        "Sky::Backdrop before Renderer::set_sky_texture gave an image".into(),
+                    )
+                })?;
+                let (layout, pipeline) = self.sky_backdrop_pipeline()?;
+                let size = SkyGradient {
+                    zenith: [width as f32, height as f32, 0.0],
+                    horizon: [0.0; 3],
+                    ground: [0.0; 3],
+                };
+                Some(SkyDraw {
+                    pipeline,
+                    layout,
+                    panorama: Some(set),
+                    push: sky_push(camera, size),
+                })
+            }
             Some(Sky::Equirect) => {
                 let set = self.panorama.as_ref().map(|p| p.0).ok_or_else(|| {
                     GpuError::Unsupported(
@@ -1685,7 +1747,7 @@ impl<'a> Renderer<'a> {
             (base_instance as u64 * DRAW_BYTES) as usize,
             bytemuck::cast_slice(&records),
         )?;
-        let constants = frame_data(camera, &self.lighting);
+        let constants = frame_data(camera, &self.lighting, light_exposure);
         slots::write(&mut self.t, frame_ubo, 0, bytemuck::bytes_of(&constants))?;
         let gizmos = match self.gizmo_bytes() {
             Some((bytes, before, after)) => {
@@ -1818,13 +1880,16 @@ impl<'a> Renderer<'a> {
             output_format,
             encode_srgb: !crate::vk::conv::is_srgb(output_format),
         };
+        let hdr_read;
         {
             let mut gpu = GpuCache {
                 t: &mut self.t,
                 shaders: &mut self.shaders,
                 pipelines: &mut self.pipelines.fullscreen,
+                persistent: &mut self.post_images,
             };
-            self.post_fx
+            hdr_read = self
+                .post_fx
                 .plan(&mut g, &mut gpu, &view, hdr, depth, out)?;
         }
         if let Some(d) = gizmo_after {
@@ -1834,7 +1899,7 @@ impl<'a> Renderer<'a> {
         if readback {
             g.output(out, Use::CopySrc);
             if settings.read_hdr {
-                g.output(hdr, Use::CopySrc);
+                g.output(hdr_read, Use::CopySrc);
             }
         } else {
             g.output(out, Use::Present);
@@ -1851,6 +1916,10 @@ impl<'a> Renderer<'a> {
                 .map_or(0, |g| g.pipelines() as u32);
         stats.pipelines_created = (self.t.pipelines_made - made_before) as u32;
         stats.pipelines_compiling = self.compiling.len() as u32;
+        self.post_images
+            .end_frame(&mut self.t, FRAMES_IN_FLIGHT + 1);
+        stats.post_persistent_bytes = self.post_images.bytes();
+        stats.post_persistent = self.post_images.names();
         stats.variants = self.shaders.compiles();
 
         let pooled = self
@@ -1877,9 +1946,11 @@ impl<'a> Renderer<'a> {
             if let Some(img) = images[out.0 as usize].as_ref() {
                 rec.copy_to_buffer(img, rb.buffer);
             }
-            if let (true, Some(b), Some(img)) =
-                (settings.read_hdr, rb.hdr, images[hdr.0 as usize].as_ref())
-            {
+            if let (true, Some(b), Some(img)) = (
+                settings.read_hdr,
+                rb.hdr,
+                images[hdr_read.0 as usize].as_ref(),
+            ) {
                 rec.copy_to_buffer(img, b);
             }
         }
@@ -1972,9 +2043,9 @@ fn sky_push(camera: &CameraSetup, g: SkyGradient) -> SkyPush {
 }
 
 /// The frame constants of `camera` under `lighting`.
-fn frame_data(camera: &CameraSetup, lighting: &Lighting) -> FrameData {
+fn frame_data(camera: &CameraSetup, lighting: &Lighting, light_exposure: f32) -> FrameData {
     let (to_light, radiance) = match lighting.sun {
-        Some(s) => (s.to_light(), s.radiance_scale()),
+        Some(s) => (s.to_light(), s.radiance_scale() * light_exposure),
         None => (Vec3::Y, Vec3::ZERO),
     };
     let mut sh = [[0.0; 4]; 9];
@@ -1986,7 +2057,7 @@ fn frame_data(camera: &CameraSetup, lighting: &Lighting) -> FrameData {
     let mut count = 0u32;
     for s in lighting.more_suns.iter().flatten() {
         more[2 * count as usize] = s.to_light().extend(0.0).to_array();
-        more[2 * count as usize + 1] = s.radiance_scale().extend(0.0).to_array();
+        more[2 * count as usize + 1] = (s.radiance_scale() * light_exposure).extend(0.0).to_array();
         count += 1;
     }
     FrameData {

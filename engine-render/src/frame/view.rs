@@ -89,6 +89,10 @@ pub struct FrameStats {
     pub shadow_draws: u32,
     /// Device bytes of the shadow atlases.
     pub shadow_atlas_bytes: u64,
+    /// Bytes of the images post effects keep across frames (the colour LUT).
+    pub post_persistent_bytes: u64,
+    /// Their names (empty when no effect keeps one).
+    pub post_persistent: Vec<&'static str>,
     pub memory: MemoryReport,
 }
 
@@ -124,6 +128,9 @@ pub enum Sky {
     Gradient(SkyGradient),
     /// The equirectangular HDR panorama given to `Renderer::set_sky_texture`.
     Equirect,
+    /// The image given to `Renderer::set_sky_texture` in screen space (one texel per pixel
+    /// at its own size): an HDR plate behind the scene, or an exact input for post effects.
+    Backdrop,
 }
 
 /// Size, background and exposure of a frame.
@@ -159,7 +166,9 @@ pub const DEFAULT_BACKGROUND: [f32; 3] = [0.02, 0.025, 0.035];
 /// The output of a frame.
 #[derive(Debug, Clone)]
 pub struct Frame {
-    /// The linear HDR target (empty unless `read_hdr`).
+    /// The linear HDR image the final pass converted (empty unless `read_hdr`): the scene
+    /// after the HDR post effects (bloom, a user's HDR effects), before exposure, grading
+    /// and tone mapping.
     pub hdr: HdrImage,
     /// The post stack's output: exposure applied, clamped, sRGB-encoded RGBA8.
     pub ldr: RgbaImage,

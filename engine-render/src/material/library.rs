@@ -87,6 +87,46 @@ pub mod builtin {
         "shaders/post_fx/final.wgsl",
         include_str!("../../../shaders/post_fx/final.wgsl"),
     );
+    pub const FINAL_LUT: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/final_lut.wgsl",
+        include_str!("../../../shaders/post_fx/final_lut.wgsl"),
+    );
+    pub const LUT_BAKE_LINEAR: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/lut_bake_linear.wgsl",
+        include_str!("../../../shaders/post_fx/lut_bake_linear.wgsl"),
+    );
+    pub const LUT_BAKE: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/lut_bake.wgsl",
+        include_str!("../../../shaders/post_fx/lut_bake.wgsl"),
+    );
+    pub const BLOOM_PREFILTER: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/bloom_prefilter.wgsl",
+        include_str!("../../../shaders/post_fx/bloom_prefilter.wgsl"),
+    );
+    pub const BLOOM_DOWN: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/bloom_down.wgsl",
+        include_str!("../../../shaders/post_fx/bloom_down.wgsl"),
+    );
+    pub const BLOOM_BLUR: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/bloom_blur.wgsl",
+        include_str!("../../../shaders/post_fx/bloom_blur.wgsl"),
+    );
+    pub const BLOOM_UP: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/bloom_up.wgsl",
+        include_str!("../../../shaders/post_fx/bloom_up.wgsl"),
+    );
+    pub const BLOOM_COMBINE: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/bloom_combine.wgsl",
+        include_str!("../../../shaders/post_fx/bloom_combine.wgsl"),
+    );
+    pub const FXAA: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/fxaa.wgsl",
+        include_str!("../../../shaders/post_fx/fxaa.wgsl"),
+    );
+    pub const SKY_BACKDROP: ShaderDesc = ShaderDesc::plain(
+        "shaders/sky_backdrop.wgsl",
+        include_str!("../../../shaders/sky_backdrop.wgsl"),
+    );
 
     /// Depth-only shadow casters (frame/shadows_gpu.rs), with the material's alpha test
     /// for alpha-clipped ones.

@@ -222,6 +222,14 @@ pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
             "shaders/common/fullscreen.wgsl",
             include_str!("../../../shaders/common/fullscreen.wgsl"),
         )),
+        "post_fx/color.wgsl" => Some((
+            "shaders/post_fx/color.wgsl",
+            include_str!("../../../shaders/post_fx/color.wgsl"),
+        )),
+        "post_fx/bloom_common.wgsl" => Some((
+            "shaders/post_fx/bloom_common.wgsl",
+            include_str!("../../../shaders/post_fx/bloom_common.wgsl"),
+        )),
         _ => None,
     }
 }

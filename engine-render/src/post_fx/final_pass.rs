@@ -1,9 +1,12 @@
-//! The final pass as the stack's built-in converting effect: exposure, clamp to [0, 1], and
-//! the sRGB curve when the output format does not encode it (a UNORM swapchain). Tone mapping
-//! and grading come as effects before it with the post-FX work.
+//! The final pass as the stack's built-in converting effect: exposure, then — when the
+//! grading is not the identity or a tone curve is chosen — the colour LUT (grading and tone
+//! mapping, color_grading.rs), and the sRGB curve when the output format does not encode it
+//! (a UNORM swapchain). Without a LUT it is exposure × clamp × encode, byte for byte the
+//! pass it has always been (tested), and no LUT, bake pass or LUT pipeline exists.
 
 use bytemuck::{Pod, Zeroable};
 
+use super::settings::{GradingSettings, ToneMapping};
 use super::{fullscreen, GpuCache, PostEffect, PostInput, PostStage, ViewInfo};
 use crate::graph::{FrameGraph, ImageDesc, Img};
 use crate::material::library::builtin;
@@ -18,8 +21,41 @@ pub struct FinalPush {
     pub encode: f32,
 }
 
+/// `FinalLut` in shaders/post_fx/final_lut.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct FinalLutPush {
+    pub exposure: f32,
+    pub encode: f32,
+    /// The LUT's size n (n³ entries).
+    pub size: f32,
+    pub pad: f32,
+}
+
 /// The effect named `final`.
-pub struct FinalPass;
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FinalPass {
+    pub grading: GradingSettings,
+    pub tone_mapping: ToneMapping,
+    /// The LUT's size (the profile's `PostConfig::lut_size`).
+    pub lut_size: u32,
+}
+
+impl Default for FinalPass {
+    fn default() -> Self {
+        FinalPass {
+            grading: GradingSettings::IDENTITY,
+            tone_mapping: ToneMapping::None,
+            lut_size: 32,
+        }
+    }
+}
+
+impl FinalPass {
+    pub fn needs_lut(&self) -> bool {
+        self.tone_mapping != ToneMapping::None || !self.grading.is_identity()
+    }
+}
 
 impl PostEffect for FinalPass {
     fn name(&self) -> &'static str {
@@ -41,17 +77,41 @@ impl PostEffect for FinalPass {
             .target
             .unwrap_or_else(|| g.create(ImageDesc::view("ldr", view.output_format)));
         let format = g.desc(dst).map_or(view.output_format, |d| d.format);
-        let encode = !crate::vk::conv::is_srgb(format);
-        let pipeline = gpu.fullscreen_pipeline(&builtin::FINAL, format, 1, 8)?;
-        let push = FinalPush {
+        let encode = if crate::vk::conv::is_srgb(format) {
+            0.0
+        } else {
+            1.0
+        };
+        if !self.needs_lut() {
+            let pipeline = gpu.fullscreen_pipeline(&builtin::FINAL, format, 1, 8)?;
+            let push = FinalPush {
+                exposure: view.exposure,
+                encode,
+            };
+            fullscreen(
+                g,
+                "final",
+                pipeline,
+                &[input.color],
+                dst,
+                bytemuck::bytes_of(&push).to_vec(),
+            );
+            return Ok(dst);
+        }
+        let n = self.lut_size.clamp(4, 64);
+        let lut = super::color_grading::lut(g, gpu, &self.grading, self.tone_mapping, n)?;
+        let pipeline = gpu.fullscreen_pipeline(&builtin::FINAL_LUT, format, 2, 16)?;
+        let push = FinalLutPush {
             exposure: view.exposure,
-            encode: if encode { 1.0 } else { 0.0 },
+            encode,
+            size: n as f32,
+            pad: 0.0,
         };
         fullscreen(
             g,
             "final",
             pipeline,
-            &[input.color],
+            &[input.color, lut],
             dst,
             bytemuck::bytes_of(&push).to_vec(),
         );

@@ -10,9 +10,21 @@
 //! so no copy is made; an inactive effect ([`PostEffect::active`] false) costs nothing — no
 //! pass, no image, no pipeline.
 
+mod bloom;
+mod color_grading;
 mod final_pass;
+mod fxaa;
+pub mod reference;
+pub mod settings;
 
-pub use final_pass::{FinalPass, FinalPush};
+pub use bloom::{Bloom, BloomPush};
+pub use color_grading::{lut_bake_pushes, BakeLinearPush, BakePush};
+pub use final_pass::{FinalLutPush, FinalPass, FinalPush};
+pub use fxaa::{Fxaa, FxaaPush};
+pub use settings::{
+    BloomMode, BloomSettings, FxaaQuality, GradingSettings, PostFxSettings, PostFxSettingsError,
+    ToneMapping,
+};
 
 use std::any::Any;
 use std::collections::HashMap;
@@ -23,7 +35,7 @@ use crate::graph::{FrameGraph, ImageDesc, Img, Load, Use};
 use crate::material::library::{ShaderDesc, ShaderLibrary};
 use crate::vk::descriptor::sampled_bindings;
 use crate::vk::pipeline::PipelineDesc;
-use crate::vk::{FullscreenPipeline, GpuError, Tracker};
+use crate::vk::{FullscreenPipeline, GpuError, GraphImage, Tracker};
 
 /// Where an effect runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -127,7 +139,28 @@ impl PostStack {
     /// post-FX work, as effects before it).
     pub fn standard() -> PostStack {
         PostStack {
-            effects: vec![Box::new(FinalPass)],
+            effects: vec![
+                Box::new(Bloom::default()),
+                Box::new(FinalPass::default()),
+                Box::new(Fxaa::default()),
+            ],
+        }
+    }
+
+    /// Hands `settings` to the engine's effects (bloom, final, fxaa) that are in the stack.
+    pub fn configure(&mut self, settings: &PostFxSettings, config: &crate::profile::PostConfig) {
+        if let Some(b) = self.get_mut::<Bloom>("bloom") {
+            b.settings = settings.bloom;
+            b.levels = config.bloom_levels;
+            b.start = config.bloom_start;
+        }
+        if let Some(f) = self.get_mut::<FinalPass>("final") {
+            f.grading = settings.grading;
+            f.tone_mapping = settings.tone_mapping;
+            f.lut_size = config.lut_size;
+        }
+        if let Some(f) = self.get_mut::<Fxaa>("fxaa") {
+            f.quality = settings.fxaa;
         }
     }
 
@@ -187,6 +220,8 @@ impl PostStack {
     }
 
     /// Adds the active effects' passes: `hdr` in, `out` written by the last active effect.
+    /// Returns the HDR image the converting (first LDR) effect reads: the scene after the
+    /// HDR effects.
     pub(crate) fn plan<'f>(
         &mut self,
         g: &mut FrameGraph<'f>,
@@ -195,7 +230,7 @@ impl PostStack {
         hdr: Img,
         depth: Img,
         out: Img,
-    ) -> Result<(), GpuError> {
+    ) -> Result<Img, GpuError> {
         let active: Vec<usize> = (0..self.effects.len())
             .filter(|&i| self.effects[i].active(view))
             .collect();
@@ -211,7 +246,11 @@ impl PostStack {
             )));
         }
         let mut color = hdr;
+        let mut converted = None;
         for &i in &active {
+            if converted.is_none() && self.effects[i].stage() == PostStage::Ldr {
+                converted = Some(color);
+            }
             let target = (i == last).then_some(out);
             let e = &mut self.effects[i];
             let wrote = e.add(
@@ -232,7 +271,7 @@ impl PostStack {
             }
             color = wrote;
         }
-        Ok(())
+        Ok(converted.unwrap_or(hdr))
     }
 }
 
@@ -242,6 +281,79 @@ pub struct GpuCache<'c, 'a> {
     pub(crate) t: &'c mut Tracker<'a>,
     pub(crate) shaders: &'c mut ShaderLibrary,
     pub(crate) pipelines: &'c mut HashMap<FullscreenKey, FullscreenPipeline>,
+    pub(crate) persistent: &'c mut PersistentImages,
+}
+
+/// An image an effect keeps across frames (a LUT, an exposure history), with the tag its
+/// effect gave its contents (None: new, contents undefined).
+#[derive(Debug)]
+pub(crate) struct PersistentImage {
+    image: vk::Image,
+    view: vk::ImageView,
+    format: vk::Format,
+    extent: (u32, u32),
+    tag: Option<u64>,
+    /// Frames since an effect last asked for it.
+    idle: usize,
+}
+
+/// The renderer's persistent post-effect images, by name; one no frame asked for since every
+/// frame in flight finished is freed (an effect turned off costs nothing).
+#[derive(Debug, Default)]
+pub(crate) struct PersistentImages {
+    images: HashMap<&'static str, PersistentImage>,
+}
+
+impl PersistentImages {
+    /// After a frame: counts idle frames and frees images idle for `after` frames.
+    pub(crate) fn end_frame(&mut self, t: &mut Tracker<'_>, after: usize) {
+        let mut free = Vec::new();
+        for (name, img) in self.images.iter_mut() {
+            img.idle += 1;
+            if img.idle > after {
+                free.push(*name);
+            }
+        }
+        if free.is_empty() {
+            return;
+        }
+        let _ = t.ctx.wait_idle();
+        for name in free {
+            if let Some(img) = self.images.remove(name) {
+                t.release_image(img.image, img.view, false);
+            }
+        }
+    }
+
+    pub(crate) fn bytes(&self) -> u64 {
+        self.images
+            .values()
+            .map(|i| i.extent.0 as u64 * i.extent.1 as u64 * texel_bytes(i.format))
+            .sum()
+    }
+
+    pub(crate) fn names(&self) -> Vec<&'static str> {
+        let mut n: Vec<_> = self.images.keys().copied().collect();
+        n.sort();
+        n
+    }
+}
+
+/// Bytes a texel of the formats post effects use.
+fn texel_bytes(f: vk::Format) -> u64 {
+    match f {
+        vk::Format::R32G32B32A32_SFLOAT => 16,
+        vk::Format::R16G16B16A16_SFLOAT => 8,
+        _ => 4,
+    }
+}
+
+/// A persistent image as an effect sees it this frame.
+#[derive(Debug, Clone)]
+pub struct Persistent {
+    pub image: GraphImage,
+    /// What the effect said its contents are (None: new or remade, undefined).
+    pub tag: Option<u64>,
 }
 
 pub(crate) type FullscreenKey = (&'static str, vk::Format, u32, u32);
@@ -288,6 +400,60 @@ impl GpuCache<'_, '_> {
         };
         self.pipelines.insert(key, p);
         Ok(p)
+    }
+
+    /// The image `name` kept across frames (made, or remade at another format or size, with
+    /// undefined contents). Usable as a colour attachment and sampled.
+    pub fn persistent_image(
+        &mut self,
+        name: &'static str,
+        format: vk::Format,
+        extent: (u32, u32),
+    ) -> Result<Persistent, GpuError> {
+        let stale = self
+            .persistent
+            .images
+            .get(name)
+            .is_some_and(|i| i.format != format || i.extent != extent);
+        if stale {
+            let _ = self.t.ctx.wait_idle();
+            let old = self.persistent.images.remove(name).expect("checked");
+            self.t.release_image(old.image, old.view, false);
+        }
+        if !self.persistent.images.contains_key(name) {
+            let (image, view) = self.t.image(
+                name,
+                format,
+                extent.0,
+                extent.1,
+                vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED,
+                vk::ImageAspectFlags::COLOR,
+            )?;
+            self.persistent.images.insert(
+                name,
+                PersistentImage {
+                    image,
+                    view,
+                    format,
+                    extent,
+                    tag: None,
+                    idle: 0,
+                },
+            );
+        }
+        let img = self.persistent.images.get_mut(name).expect("made above");
+        img.idle = 0;
+        Ok(Persistent {
+            image: GraphImage::new(img.image, img.view, img.format, img.extent),
+            tag: img.tag,
+        })
+    }
+
+    /// Records what the persistent image `name` holds once this frame's passes have run.
+    pub fn set_tag(&mut self, name: &'static str, tag: u64) {
+        if let Some(i) = self.persistent.images.get_mut(name) {
+            i.tag = Some(tag);
+        }
     }
 
     /// The shader library (to register includes an effect's shaders use).

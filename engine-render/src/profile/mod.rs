@@ -73,6 +73,25 @@ impl ShadowConfig {
 }
 
 /// What a profile configures. Built once when a renderer is created.
+/// What a profile gives the post effects: the grading LUT's size (n³ entries), bloom's level
+/// count and the prefilter's resolution divisor (2: half the view, 4: a quarter).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PostConfig {
+    pub lut_size: u32,
+    pub bloom_levels: u32,
+    pub bloom_start: u32,
+}
+
+impl Default for PostConfig {
+    fn default() -> Self {
+        PostConfig {
+            lut_size: 32,
+            bloom_levels: 6,
+            bloom_start: 2,
+        }
+    }
+}
+
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderConfig {
     pub hdr_format: HdrFormat,
@@ -86,6 +105,7 @@ pub struct RenderConfig {
     /// staging ring of this size per frame in flight.
     pub upload_budget: u64,
     pub shadows: ShadowConfig,
+    pub post: PostConfig,
 }
 
 impl RenderConfig {
@@ -96,6 +116,16 @@ impl RenderConfig {
         let pcf = s
             .pcf_axis()
             .ok_or_else(|| format!("shadow filter width {} (2, 3, 5 or 7)", s.pcf))?;
+        let p = &self.post;
+        if !(4..=64).contains(&p.lut_size) {
+            return Err(format!("a colour LUT of {}³ (4 to 64)", p.lut_size));
+        }
+        if !(2..=8).contains(&p.bloom_levels) || !matches!(p.bloom_start, 1 | 2 | 4) {
+            return Err(format!(
+                "bloom of {} levels from 1/{} (2 to 8 levels, from 1/1, 1/2 or 1/4)",
+                p.bloom_levels, p.bloom_start
+            ));
+        }
         if !(1..=4).contains(&s.cascades) {
             return Err(format!("{} shadow cascades (1 to 4)", s.cascades));
         }
@@ -124,6 +154,7 @@ impl Default for RenderConfig {
             shader_globals: Vec::new(),
             upload_budget: 8 << 20,
             shadows: ShadowConfig::default(),
+            post: PostConfig::default(),
         }
     }
 }

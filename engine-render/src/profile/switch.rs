@@ -1,9 +1,10 @@
 //! A low-memory handheld: a packed HDR target (4 bytes a pixel), textures at most 1024², a
 //! quarter of pc's streaming upload budget (2 MiB a frame), shadows at half pc's resolution
-//! with two cascades and a 3 × 3 filter (the same 16 shadow units).
+//! with two cascades and a 3 × 3 filter (the same 16 shadow units), a 16³ colour LUT and a
+//! bloom of 4 levels from a quarter of the view.
 //! Every subsystem is the default one; only the configuration differs.
 
-use super::{HdrFormat, Profile, RenderConfig, ShadowConfig};
+use super::{HdrFormat, PostConfig, Profile, RenderConfig, ShadowConfig};
 
 pub struct Switch;
 
@@ -22,6 +23,11 @@ impl Profile for Switch {
                 cascades: 2,
                 pcf: 3,
                 unit_tile: 256,
+            },
+            post: PostConfig {
+                lut_size: 16,
+                bloom_levels: 4,
+                bloom_start: 4,
             },
             ..RenderConfig::default()
         }

@@ -1,0 +1,648 @@
+//! What a level (or a caller) says about its post effects: exposure, bloom, colour grading,
+//! tone mapping and FXAA, read from a `post_fx` object in the scene's or the camera node's
+//! `extras` (docs/level-format.md) or from a `--post-fx settings.json` file, validated with
+//! typed errors that name the field. Unknown fields are errors (a typo must not silently do
+//! nothing).
+//!
+//! Two sets of defaults: [`PostFxSettings::none`] (the engine API's: no effect, unit exposure,
+//! byte-identical to a bare final pass) and [`PostFxSettings::level_default`] (what a level
+//! that says nothing gets: AgX tone mapping, a modest scattering bloom, FXAA medium, and the
+//! physical exposure when the level has glTF lights).
+
+use serde_json::{Map, Value};
+
+/// The EV100 at which glTF's photometric lights (lux, candela) render as Blender renders its
+/// radiometric ones: Blender's exporter multiplies watts by 683 lm/W, and a camera at EV100
+/// `e` maps luminance L to `L / (1.2 × 2^e)`, so `1.2 × 2^e = 683`.
+pub const PHYSICAL_EV100: f32 = 9.152_717;
+
+/// The exposure multiplier of a camera at `ev100` (the saturation-based sensor model with
+/// K = 12.5, q = 0.65: maximum luminance 1.2 × 2^EV100 maps to 1).
+pub fn ev100_to_exposure(ev100: f32) -> f32 {
+    1.0 / (1.2 * 2f32.powf(ev100))
+}
+
+/// How the view is exposed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ExposureSettings {
+    /// A physical camera exposure: lights are divided by `1.2 × 2^ev100` before shading
+    /// (pre-exposure: the HDR target holds display-relative values, so f16 does not
+    /// overflow). None: lights as given (the engine's own units, exposure 1).
+    pub ev100: Option<f32>,
+}
+
+/// Bloom's two modes (design §3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BloomMode {
+    /// Adds the blurred light above the threshold (cheaper look, adds energy).
+    Additive,
+    /// Moves a fraction (`intensity`) of the light above the threshold into its blur:
+    /// total energy is kept.
+    Scattering,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BloomSettings {
+    /// None: no bloom (no pass, no image).
+    pub mode: Option<BloomMode>,
+    /// Additive: the blur's weight; scattering: the fraction scattered, in [0, 1].
+    pub intensity: f32,
+    /// Brightness (max of r, g, b, after exposure) where bloom starts.
+    pub threshold: f32,
+    /// Soft knee in [0, 1]: the fraction of the threshold over which bloom fades in.
+    pub knee: f32,
+    /// How much each coarser level contributes when upsampling, in [0, 1].
+    pub scatter: f32,
+    /// Firefly suppression: the prefilter weights samples by 1 / (1 + luminance).
+    pub fireflies: bool,
+    /// Bicubic (B-spline) upsampling instead of bilinear.
+    pub bicubic: bool,
+}
+
+impl BloomSettings {
+    pub fn off() -> BloomSettings {
+        BloomSettings {
+            mode: None,
+            ..BloomSettings::modest()
+        }
+    }
+
+    /// The level default: scattering, 20 % of the light above 1.0 with a half knee.
+    pub fn modest() -> BloomSettings {
+        BloomSettings {
+            mode: Some(BloomMode::Scattering),
+            intensity: 0.2,
+            threshold: 1.0,
+            knee: 0.5,
+            scatter: 0.7,
+            fireflies: true,
+            bicubic: false,
+        }
+    }
+}
+
+/// Split toning: shadows and highlights tinted in gamma space, with a balance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SplitToning {
+    /// Grey 0.5 is neutral.
+    pub shadows: [f32; 3],
+    pub highlights: [f32; 3],
+    /// -100..100: moves the split towards the highlights (positive) or the shadows.
+    pub balance: f32,
+}
+
+/// Shadows / midtones / highlights tints, weighted by luminance ranges.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShadowsMidtonesHighlights {
+    pub shadows: [f32; 3],
+    pub midtones: [f32; 3],
+    pub highlights: [f32; 3],
+    pub shadows_start: f32,
+    pub shadows_end: f32,
+    pub highlights_start: f32,
+    pub highlights_end: f32,
+}
+
+/// The colour-grading operations, in the order they are applied (design §3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GradingSettings {
+    /// Stops: c × 2^post_exposure.
+    pub post_exposure: f32,
+    /// -100..100: temperature and tint of the white balance (LMS).
+    pub temperature: f32,
+    pub tint: f32,
+    /// -100..100, around ACEScc mid grey in ACEScc.
+    pub contrast: f32,
+    /// Multiplies the colour (linear RGB, may exceed 1).
+    pub color_filter: [f32; 3],
+    pub split_toning: SplitToning,
+    /// Rows: the weights of (r, g, b) in the output red, green and blue.
+    pub channel_mixer: [[f32; 3]; 3],
+    pub smh: ShadowsMidtonesHighlights,
+    /// Degrees, -180..180.
+    pub hue_shift: f32,
+    /// -100..100.
+    pub saturation: f32,
+}
+
+impl GradingSettings {
+    pub const IDENTITY: GradingSettings = GradingSettings {
+        post_exposure: 0.0,
+        temperature: 0.0,
+        tint: 0.0,
+        contrast: 0.0,
+        color_filter: [1.0; 3],
+        split_toning: SplitToning {
+            shadows: [0.5; 3],
+            highlights: [0.5; 3],
+            balance: 0.0,
+        },
+        channel_mixer: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        smh: ShadowsMidtonesHighlights {
+            shadows: [1.0; 3],
+            midtones: [1.0; 3],
+            highlights: [1.0; 3],
+            shadows_start: 0.0,
+            shadows_end: 0.3,
+            highlights_start: 0.55,
+            highlights_end: 1.0,
+        },
+        hue_shift: 0.0,
+        saturation: 0.0,
+    };
+
+    pub fn is_identity(&self) -> bool {
+        let mut a = *self;
+        // The ranges do nothing when every tint is white.
+        a.smh.shadows_start = 0.0;
+        a.smh.shadows_end = 0.3;
+        a.smh.highlights_start = 0.55;
+        a.smh.highlights_end = 1.0;
+        a.split_toning.balance = 0.0;
+        let neutral_split =
+            self.split_toning.shadows == [0.5; 3] && self.split_toning.highlights == [0.5; 3];
+        let mut b = GradingSettings::IDENTITY;
+        if !neutral_split {
+            b.split_toning = a.split_toning;
+        }
+        a == b
+    }
+}
+
+/// The tone curves, applied after grading through the same LUT.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ToneMapping {
+    /// Clamp to [0, 1].
+    None,
+    /// c / (1 + c) per channel.
+    Reinhard,
+    /// Unity's "Neutral" (Hable's curve with Unity's parameters, white 5.3).
+    Neutral,
+    /// Stephen Hill's fit of the ACES RRT + sRGB ODT (with its AP1 matrices).
+    Aces,
+    /// Troy Sobotka's AgX base with Benjamin Wrensch's polynomial fit (Blender 4's default).
+    Agx,
+    /// Khronos PBR Neutral (base colours survive: for product-like materials).
+    KhronosNeutral,
+}
+
+impl ToneMapping {
+    pub const ALL: [ToneMapping; 6] = [
+        ToneMapping::None,
+        ToneMapping::Reinhard,
+        ToneMapping::Neutral,
+        ToneMapping::Aces,
+        ToneMapping::Agx,
+        ToneMapping::KhronosNeutral,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            ToneMapping::None => "none",
+            ToneMapping::Reinhard => "reinhard",
+            ToneMapping::Neutral => "neutral",
+            ToneMapping::Aces => "aces",
+            ToneMapping::Agx => "agx",
+            ToneMapping::KhronosNeutral => "khronos_neutral",
+        }
+    }
+
+    /// The shader's code for it (lut_bake.wgsl's `tonemap`).
+    pub fn code(self) -> u32 {
+        self as u32
+    }
+}
+
+/// FXAA's quality presets: how far the edge search walks.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FxaaQuality {
+    Low,
+    Medium,
+    High,
+}
+
+impl FxaaQuality {
+    /// Search steps along the edge in each direction.
+    pub fn steps(self) -> u32 {
+        match self {
+            FxaaQuality::Low => 4,
+            FxaaQuality::Medium => 8,
+            FxaaQuality::High => 12,
+        }
+    }
+}
+
+/// Every post-FX setting of a view.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PostFxSettings {
+    pub exposure: ExposureSettings,
+    pub bloom: BloomSettings,
+    pub grading: GradingSettings,
+    pub tone_mapping: ToneMapping,
+    pub fxaa: Option<FxaaQuality>,
+}
+
+impl Default for PostFxSettings {
+    fn default() -> Self {
+        PostFxSettings::none()
+    }
+}
+
+impl PostFxSettings {
+    /// No effect at all: the frame is exposure × clamp × encode.
+    pub fn none() -> PostFxSettings {
+        PostFxSettings {
+            exposure: ExposureSettings { ev100: None },
+            bloom: BloomSettings::off(),
+            grading: GradingSettings::IDENTITY,
+            tone_mapping: ToneMapping::None,
+            fxaa: None,
+        }
+    }
+
+    /// What a level that says nothing gets: tone mapping (AgX) so that values above 1 keep
+    /// their gradation, a modest scattering bloom so bright emitters read as bright, FXAA
+    /// medium, and the physical exposure [`PHYSICAL_EV100`] when `physical_lights` (the level
+    /// has glTF lights, which are photometric).
+    pub fn level_default(physical_lights: bool) -> PostFxSettings {
+        PostFxSettings {
+            exposure: ExposureSettings {
+                ev100: physical_lights.then_some(PHYSICAL_EV100),
+            },
+            bloom: BloomSettings::modest(),
+            grading: GradingSettings::IDENTITY,
+            tone_mapping: ToneMapping::Agx,
+            fxaa: Some(FxaaQuality::Medium),
+        }
+    }
+
+    /// The multiplier lights are pre-exposed by (1 without a physical exposure).
+    pub fn light_exposure(&self) -> f32 {
+        match self.exposure.ev100 {
+            Some(ev) if ev.is_finite() => ev100_to_exposure(ev),
+            _ => 1.0,
+        }
+    }
+
+    /// Whether the final pass needs the grading LUT.
+    pub fn needs_lut(&self) -> bool {
+        self.tone_mapping != ToneMapping::None || !self.grading.is_identity()
+    }
+
+    /// The level's settings: `level_default(physical_lights)` with the fields `post_fx`
+    /// gives replaced. `source` names where it came from in errors (e.g. `scene extras`).
+    pub fn from_json(
+        post_fx: &Value,
+        base: PostFxSettings,
+        source: &str,
+    ) -> Result<PostFxSettings, PostFxSettingsError> {
+        let mut s = base;
+        let r = Reader::object(post_fx, source, "post_fx")?;
+        r.only(&["exposure", "bloom", "grading", "tone_mapping", "fxaa"])?;
+        if let Some(e) = r.child("exposure")? {
+            e.only(&["ev100"])?;
+            if let Some(v) = e.get("ev100") {
+                s.exposure.ev100 = if v.is_null() {
+                    None
+                } else {
+                    Some(e.number("ev100", -20.0, 30.0)?.expect("present"))
+                };
+            }
+        }
+        if let Some(b) = r.child("bloom")? {
+            b.only(&[
+                "mode",
+                "intensity",
+                "threshold",
+                "knee",
+                "scatter",
+                "fireflies",
+                "bicubic",
+            ])?;
+            if let Some(m) = b.choice("mode", &["off", "additive", "scattering"])? {
+                s.bloom.mode = match m {
+                    0 => None,
+                    1 => Some(BloomMode::Additive),
+                    _ => Some(BloomMode::Scattering),
+                };
+            }
+            let max_intensity = if s.bloom.mode == Some(BloomMode::Additive) {
+                100.0
+            } else {
+                1.0
+            };
+            b.set(&mut s.bloom.intensity, "intensity", 0.0, max_intensity)?;
+            b.set(&mut s.bloom.threshold, "threshold", 0.0, 1e4)?;
+            b.set(&mut s.bloom.knee, "knee", 0.0, 1.0)?;
+            b.set(&mut s.bloom.scatter, "scatter", 0.0, 1.0)?;
+            b.flag(&mut s.bloom.fireflies, "fireflies")?;
+            b.flag(&mut s.bloom.bicubic, "bicubic")?;
+        }
+        if let Some(g) = r.child("grading")? {
+            g.only(&[
+                "post_exposure",
+                "temperature",
+                "tint",
+                "contrast",
+                "color_filter",
+                "split_toning",
+                "channel_mixer",
+                "shadows_midtones_highlights",
+                "hue_shift",
+                "saturation",
+            ])?;
+            let gr = &mut s.grading;
+            g.set(&mut gr.post_exposure, "post_exposure", -16.0, 16.0)?;
+            g.set(&mut gr.temperature, "temperature", -100.0, 100.0)?;
+            g.set(&mut gr.tint, "tint", -100.0, 100.0)?;
+            g.set(&mut gr.contrast, "contrast", -100.0, 100.0)?;
+            g.color(&mut gr.color_filter, "color_filter", 0.0, 100.0)?;
+            g.set(&mut gr.hue_shift, "hue_shift", -180.0, 180.0)?;
+            g.set(&mut gr.saturation, "saturation", -100.0, 100.0)?;
+            if let Some(t) = g.child("split_toning")? {
+                t.only(&["shadows", "highlights", "balance"])?;
+                t.color(&mut gr.split_toning.shadows, "shadows", 0.0, 1.0)?;
+                t.color(&mut gr.split_toning.highlights, "highlights", 0.0, 1.0)?;
+                t.set(&mut gr.split_toning.balance, "balance", -100.0, 100.0)?;
+            }
+            if let Some(m) = g.child("channel_mixer")? {
+                m.only(&["red", "green", "blue"])?;
+                for (i, row) in ["red", "green", "blue"].into_iter().enumerate() {
+                    m.color(&mut gr.channel_mixer[i], row, -2.0, 2.0)?;
+                }
+            }
+            if let Some(t) = g.child("shadows_midtones_highlights")? {
+                t.only(&[
+                    "shadows",
+                    "midtones",
+                    "highlights",
+                    "shadows_start",
+                    "shadows_end",
+                    "highlights_start",
+                    "highlights_end",
+                ])?;
+                let smh = &mut gr.smh;
+                t.color(&mut smh.shadows, "shadows", 0.0, 100.0)?;
+                t.color(&mut smh.midtones, "midtones", 0.0, 100.0)?;
+                t.color(&mut smh.highlights, "highlights", 0.0, 100.0)?;
+                t.set(&mut smh.shadows_start, "shadows_start", 0.0, 100.0)?;
+                t.set(&mut smh.shadows_end, "shadows_end", 0.0, 100.0)?;
+                t.set(&mut smh.highlights_start, "highlights_start", 0.0, 100.0)?;
+                t.set(&mut smh.highlights_end, "highlights_end", 0.0, 100.0)?;
+                if smh.shadows_start > smh.shadows_end || smh.highlights_start > smh.highlights_end
+                {
+                    return Err(t.err(
+                        "shadows_start",
+                        "each range's start must not exceed its end".into(),
+                    ));
+                }
+            }
+        }
+        let names: Vec<&str> = ToneMapping::ALL.iter().map(|t| t.name()).collect();
+        if let Some(i) = r.choice("tone_mapping", &names)? {
+            s.tone_mapping = ToneMapping::ALL[i];
+        }
+        if let Some(i) = r.choice("fxaa", &["off", "low", "medium", "high"])? {
+            s.fxaa = [
+                None,
+                Some(FxaaQuality::Low),
+                Some(FxaaQuality::Medium),
+                Some(FxaaQuality::High),
+            ][i];
+        }
+        Ok(s)
+    }
+}
+
+/// A `post_fx` setting that is not valid, with where it was and what is wrong.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{source_name}: {path}: {problem}")]
+pub struct PostFxSettingsError {
+    pub source_name: String,
+    /// e.g. `post_fx.bloom.threshold`.
+    pub path: String,
+    pub problem: String,
+}
+
+/// Reads one JSON object of the settings, with typed errors that name the field.
+struct Reader<'v> {
+    map: &'v Map<String, Value>,
+    source: &'v str,
+    path: String,
+}
+
+impl<'v> Reader<'v> {
+    fn object(v: &'v Value, source: &'v str, path: &str) -> Result<Self, PostFxSettingsError> {
+        match v.as_object() {
+            Some(map) => Ok(Reader {
+                map,
+                source,
+                path: path.to_string(),
+            }),
+            None => Err(PostFxSettingsError {
+                source_name: source.to_string(),
+                path: path.to_string(),
+                problem: format!("expected an object, found {v}"),
+            }),
+        }
+    }
+
+    fn err(&self, field: &str, problem: String) -> PostFxSettingsError {
+        PostFxSettingsError {
+            source_name: self.source.to_string(),
+            path: format!("{}.{field}", self.path),
+            problem,
+        }
+    }
+
+    fn get(&self, field: &str) -> Option<&'v Value> {
+        self.map.get(field)
+    }
+
+    fn only(&self, known: &[&str]) -> Result<(), PostFxSettingsError> {
+        for k in self.map.keys() {
+            if !known.contains(&k.as_str()) {
+                return Err(self.err(
+                    k,
+                    format!(
+                        "unknown setting (the settings here are {})",
+                        known.join(", ")
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    fn child(&self, field: &str) -> Result<Option<Reader<'v>>, PostFxSettingsError> {
+        match self.map.get(field) {
+            None => Ok(None),
+            Some(v) => Reader::object(v, self.source, &format!("{}.{field}", self.path)).map(Some),
+        }
+    }
+
+    fn number(&self, field: &str, lo: f32, hi: f32) -> Result<Option<f32>, PostFxSettingsError> {
+        match self.map.get(field) {
+            None => Ok(None),
+            Some(v) => match v.as_f64() {
+                Some(x) if x >= lo as f64 && x <= hi as f64 => Ok(Some(x as f32)),
+                _ => Err(self.err(field, format!("{v} must be a number in [{lo}, {hi}]"))),
+            },
+        }
+    }
+
+    fn set(&self, out: &mut f32, field: &str, lo: f32, hi: f32) -> Result<(), PostFxSettingsError> {
+        if let Some(x) = self.number(field, lo, hi)? {
+            *out = x;
+        }
+        Ok(())
+    }
+
+    fn flag(&self, out: &mut bool, field: &str) -> Result<(), PostFxSettingsError> {
+        match self.map.get(field) {
+            None => Ok(()),
+            Some(Value::Bool(b)) => {
+                *out = *b;
+                Ok(())
+            }
+            Some(v) => Err(self.err(field, format!("{v} must be true or false"))),
+        }
+    }
+
+    fn color(
+        &self,
+        out: &mut [f32; 3],
+        field: &str,
+        lo: f32,
+        hi: f32,
+    ) -> Result<(), PostFxSettingsError> {
+        let Some(v) = self.map.get(field) else {
+            return Ok(());
+        };
+        let bad = || {
+            self.err(
+                field,
+                format!("{v} must be [r, g, b] with each number in [{lo}, {hi}]"),
+            )
+        };
+        let a = v.as_array().filter(|a| a.len() == 3).ok_or_else(bad)?;
+        let mut c = [0.0; 3];
+        for (o, x) in c.iter_mut().zip(a) {
+            match x.as_f64() {
+                Some(x) if x >= lo as f64 && x <= hi as f64 => *o = x as f32,
+                _ => return Err(bad()),
+            }
+        }
+        *out = c;
+        Ok(())
+    }
+
+    fn choice(&self, field: &str, names: &[&str]) -> Result<Option<usize>, PostFxSettingsError> {
+        match self.map.get(field) {
+            None => Ok(None),
+            Some(v) => v
+                .as_str()
+                .and_then(|s| names.iter().position(|n| *n == s))
+                .map(Some)
+                .ok_or_else(|| {
+                    self.err(
+                        field,
+                        format!(
+                            "{v} is not one of {}",
+                            names
+                                .iter()
+                                .map(|n| format!("\"{n}\""))
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    )
+                }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn physical_ev100_maps_683_lux_to_one() {
+        assert!((ev100_to_exposure(PHYSICAL_EV100) * 683.0 - 1.0).abs() < 1e-5);
+        // EV100 0: luminance 1.2 maps to 1.
+        assert!((ev100_to_exposure(0.0) - 1.0 / 1.2).abs() < 1e-7);
+    }
+
+    #[test]
+    fn a_file_that_says_nothing_gets_the_level_defaults() {
+        let s = PostFxSettings::from_json(&json!({}), PostFxSettings::level_default(true), "t")
+            .unwrap();
+        assert_eq!(s, PostFxSettings::level_default(true));
+        assert_eq!(s.tone_mapping, ToneMapping::Agx);
+        assert_eq!(s.bloom.mode, Some(BloomMode::Scattering));
+        assert_eq!(s.exposure.ev100, Some(PHYSICAL_EV100));
+        assert_eq!(PostFxSettings::level_default(false).exposure.ev100, None);
+        assert!(!PostFxSettings::none().needs_lut());
+        assert!(s.needs_lut());
+    }
+
+    #[test]
+    fn fields_are_read_and_bad_ones_named() {
+        let base = PostFxSettings::none();
+        let s = PostFxSettings::from_json(
+            &json!({"exposure": {"ev100": 12.5}, "tone_mapping": "aces", "fxaa": "high",
+                    "bloom": {"mode": "additive", "intensity": 2.0, "threshold": 0.8},
+                    "grading": {"contrast": 20, "channel_mixer": {"red": [0.5, 0.5, 0]},
+                                "split_toning": {"balance": -30}}}),
+            base,
+            "scene extras",
+        )
+        .unwrap();
+        assert_eq!(s.exposure.ev100, Some(12.5));
+        assert_eq!(s.tone_mapping, ToneMapping::Aces);
+        assert_eq!(s.fxaa, Some(FxaaQuality::High));
+        assert_eq!(s.bloom.mode, Some(BloomMode::Additive));
+        assert_eq!(s.bloom.intensity, 2.0);
+        assert_eq!(s.grading.contrast, 20.0);
+        assert_eq!(s.grading.channel_mixer[0], [0.5, 0.5, 0.0]);
+        assert_eq!(s.grading.channel_mixer[1], [0.0, 1.0, 0.0]);
+        // A balance alone does nothing (both tints grey).
+        let mut g = GradingSettings::IDENTITY;
+        g.split_toning.balance = -30.0;
+        assert!(g.is_identity());
+        let cases = [
+            (
+                json!({"bloom": {"threshold": -1}}),
+                "post_fx.bloom.threshold",
+            ),
+            (json!({"tone_mapping": "filmic"}), "post_fx.tone_mapping"),
+            (
+                json!({"grading": {"contrst": 1}}),
+                "post_fx.grading.contrst",
+            ),
+            (
+                json!({"grading": {"color_filter": [1, 1]}}),
+                "post_fx.grading.color_filter",
+            ),
+            (
+                json!({"bloom": {"mode": "scattering", "intensity": 1.5}}),
+                "post_fx.bloom.intensity",
+            ),
+            (
+                json!({"exposure": {"ev100": "bright"}}),
+                "post_fx.exposure.ev100",
+            ),
+            (json!({"fxaa": true}), "post_fx.fxaa"),
+            (json!([1]), "post_fx"),
+            (
+                json!({"grading": {"shadows_midtones_highlights": {"shadows_start": 0.5, "shadows_end": 0.2}}}),
+                "post_fx.grading.shadows_midtones_highlights.shadows_start",
+            ),
+        ];
+        for (v, path) in cases {
+            let e = PostFxSettings::from_json(&v, base, "scene extras").unwrap_err();
+            assert_eq!(e.path, path, "{v}: {e}");
+            assert_eq!(e.source_name, "scene extras");
+        }
+    }
+}

@@ -1,0 +1,532 @@
+//! The post-FX stack on lavapipe with validation: exact HDR inputs (a screen-space backdrop of
+//! the test's own image) through the LUT (every grading operation and tone curve against the
+//! CPU reference of `post_fx::reference`, ΔE2000), bloom (symmetry, energy, fireflies, the
+//! threshold formula), FXAA (against a supersampled coverage reference), what inactive
+//! effects cost (nothing), and the LUT re-baked only when its settings change.
+
+mod common;
+
+use engine_core::image::{linear_to_srgb, srgb_to_linear, HdrImage};
+use engine_core::math::{Mat4, Vec3};
+use engine_render::camera::CameraSetup;
+use engine_render::post_fx::reference as cpu;
+use engine_render::post_fx::{
+    Bloom, BloomMode, BloomSettings, FxaaQuality, GradingSettings, PostFxSettings, ToneMapping,
+};
+use engine_render::profile::{Pc, Profile, Switch};
+use engine_render::vk::GpuContext;
+use engine_render::{Frame, FrameSettings, Renderer, RendererOptions, Sky};
+
+fn camera() -> CameraSetup {
+    CameraSetup {
+        view: Mat4::IDENTITY,
+        proj: CameraSetup::vulkan_perspective(1.0, 1.0, 0.1, 10.0),
+        position: Vec3::ZERO,
+    }
+}
+
+/// Renders `input` as the whole frame through the post stack configured by `post`.
+fn renderer<'a>(ctx: &'a GpuContext, profile: &'a dyn Profile, input: &HdrImage) -> Renderer<'a> {
+    let mut r = Renderer::empty(ctx, profile, RendererOptions::default()).unwrap();
+    r.set_sky_texture(input).unwrap();
+    r
+}
+
+fn frame(r: &mut Renderer<'_>, input: &HdrImage) -> Frame {
+    r.render_world(
+        &[],
+        &camera(),
+        &FrameSettings {
+            width: input.width,
+            height: input.height,
+            sky: Some(Sky::Backdrop),
+            read_hdr: true,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+fn run(ctx: &GpuContext, profile: &dyn Profile, post: &PostFxSettings, input: &HdrImage) -> Frame {
+    let mut r = renderer(ctx, profile, input);
+    r.set_post_fx(post);
+    frame(&mut r, input)
+}
+
+/// f16 as the backdrop stores it.
+fn f16(v: f32) -> f32 {
+    half::f16::from_f32(v).to_f32()
+}
+
+fn image(w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 3]) -> HdrImage {
+    let mut pixels = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let c = f(x, y);
+            pixels.push([c[0], c[1], c[2], 1.0]);
+        }
+    }
+    HdrImage {
+        width: w,
+        height: h,
+        pixels,
+    }
+}
+
+/// A chart of HDR colours: hue along x, saturation in bands, luminance from 2^-8 to 2^5 up y.
+fn chart() -> HdrImage {
+    image(64, 64, |x, y| {
+        let hue = x as f64 / 64.0;
+        let sat = [0.0, 0.35, 0.7, 1.0][(x % 4) as usize];
+        let v = 2f64.powf(-8.0 + 13.0 * y as f64 / 63.0);
+        cpu::hsv_to_rgb([hue, sat, v]).map(|c| c as f32)
+    })
+}
+
+/// The frame's passes after the scene's (the opaque pass clears, the sky is the input).
+fn post_passes(f: &Frame) -> Vec<&'static str> {
+    f.stats
+        .passes
+        .iter()
+        .copied()
+        .filter(|p| !matches!(*p, "opaque" | "sky"))
+        .collect()
+}
+
+fn rgb8(px: &[u8]) -> [u8; 3] {
+    [px[0], px[1], px[2]]
+}
+
+/// Mean and max ΔE2000 of the frame's output against `reference` applied to the HDR the
+/// final pass read.
+fn delta_e(frame: &Frame, reference: impl Fn(cpu::Rgb) -> cpu::Rgb) -> (f64, f64) {
+    let mut sum = 0.0;
+    let mut max: f64 = 0.0;
+    for (h, px) in frame
+        .hdr
+        .pixels
+        .iter()
+        .zip(frame.ldr.pixels.chunks_exact(4))
+    {
+        let c = reference([h[0] as f64, h[1] as f64, h[2] as f64]);
+        let want = c.map(|v| (cpu::srgb_encode(v.clamp(0.0, 1.0)) * 255.0).round() as u8);
+        let d = cpu::delta_e_srgb8(rgb8(px), want);
+        if d > 4.0 && std::env::var_os("POST_FX_DEBUG").is_some() {
+            println!("{h:?} -> {:?} vs {want:?} ({d})", rgb8(px));
+        }
+        sum += d;
+        max = max.max(d);
+    }
+    (sum / frame.hdr.pixels.len() as f64, max)
+}
+
+#[test]
+fn without_effects_the_frame_is_exposure_clamp_and_encode() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let input = chart();
+    let f = run(&ctx, &Pc, &PostFxSettings::none(), &input);
+    for (h, px) in f.hdr.pixels.iter().zip(f.ldr.pixels.chunks_exact(4)) {
+        for c in 0..3 {
+            let want = linear_to_srgb(h[c].clamp(0.0, 1.0)) * 255.0;
+            assert!((px[c] as f32 - want).abs() <= 1.0, "{h:?}: {px:?}");
+        }
+    }
+    // The backdrop is the input, texel for texel (f16).
+    for (h, i) in f.hdr.pixels.iter().zip(&input.pixels) {
+        assert_eq!(h[0], f16(i[0]));
+    }
+    // Only the bare final pass: no LUT, no bloom, no FXAA, nothing kept.
+    assert_eq!(post_passes(&f), ["final"]);
+    assert!(f.stats.post_persistent.is_empty());
+    assert_eq!(f.stats.post_persistent_bytes, 0);
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn every_grading_operation_and_tone_curve_matches_the_cpu_reference() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let input = chart();
+    let id = GradingSettings::IDENTITY;
+    let mut cases: Vec<(String, GradingSettings, ToneMapping)> = Vec::new();
+    let mut add = |name: &str, f: &dyn Fn(&mut GradingSettings)| {
+        let mut g = id;
+        f(&mut g);
+        cases.push((name.to_string(), g, ToneMapping::Aces));
+    };
+    add("post exposure", &|g| g.post_exposure = 1.5);
+    add("white balance", &|g| {
+        g.temperature = 40.0;
+        g.tint = -25.0
+    });
+    add("contrast", &|g| g.contrast = 45.0);
+    add("colour filter", &|g| g.color_filter = [1.0, 0.6, 0.3]);
+    add("split toning", &|g| {
+        g.split_toning.shadows = [0.3, 0.45, 0.7];
+        g.split_toning.highlights = [0.8, 0.6, 0.3];
+        g.split_toning.balance = 20.0;
+    });
+    add("channel mixer", &|g| {
+        g.channel_mixer = [[0.8, 0.3, -0.1], [0.1, 0.9, 0.0], [0.2, -0.2, 1.1]]
+    });
+    add("shadows midtones highlights", &|g| {
+        g.smh.shadows = [0.6, 0.8, 1.3];
+        g.smh.midtones = [1.1, 1.0, 0.9];
+        g.smh.highlights = [1.2, 1.1, 0.7];
+    });
+    add("hue shift", &|g| g.hue_shift = 75.0);
+    add("saturation", &|g| g.saturation = -60.0);
+    for t in ToneMapping::ALL {
+        cases.push((format!("tone curve {}", t.name()), id, t));
+    }
+    let mut r = renderer(&ctx, &Pc, &input);
+    let mut report = String::new();
+    let mut failures = Vec::new();
+    for (name, g, t) in &cases {
+        let mut post = PostFxSettings::none();
+        post.grading = *g;
+        post.tone_mapping = *t;
+        r.set_post_fx(&post);
+        if let Some(n) = std::env::var("POST_FX_LUT")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
+            r.post_fx()
+                .get_mut::<engine_render::post_fx::FinalPass>("final")
+                .unwrap()
+                .lut_size = n;
+        }
+        let f = frame(&mut r, &input);
+        let baked = f.stats.passes.contains(&"lut bake");
+        assert_eq!(baked, post.needs_lut(), "{name}: {:?}", f.stats.passes);
+        let (mean, max) = delta_e(&f, |c| cpu::tonemap(cpu::grade(c, g), *t));
+        report += &format!("{name}: mean ΔE2000 {mean:.3}, max {max:.2}\n");
+        // Hue rotation is piecewise linear in RGB with kinks where the channels' order
+        // changes: trilinear interpolation across a kink misses saturated colours by up to
+        // ~10 ΔE at 32³ (~5 at 64³); every other operation stays within 2.
+        let max_allowed = if name == "hue shift" { 12.0 } else { 2.5 };
+        if mean > 0.6 || max > max_allowed {
+            failures.push(name.clone());
+        }
+    }
+    println!("{report}");
+    assert!(
+        failures.is_empty(),
+        "{failures:?} over the bound:\n{report}"
+    );
+    drop(r);
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn the_lut_is_baked_only_when_its_settings_change_and_freed_when_unused() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let input = chart();
+    let mut r = renderer(&ctx, &Pc, &input);
+    let mut post = PostFxSettings::none();
+    post.tone_mapping = ToneMapping::Agx;
+    r.set_post_fx(&post);
+    let first = frame(&mut r, &input);
+    assert_eq!(
+        post_passes(&first),
+        ["lut bake (linear)", "lut bake", "final"]
+    );
+    // 32³ RGBA16F on pc.
+    assert_eq!(first.stats.post_persistent, ["colour grading lut"]);
+    assert_eq!(first.stats.post_persistent_bytes, 32 * 32 * 32 * 8);
+    let again = frame(&mut r, &input);
+    assert_eq!(post_passes(&again), ["final"]);
+    assert_eq!(again.ldr.pixels, first.ldr.pixels);
+    post.grading.saturation = 20.0;
+    r.set_post_fx(&post);
+    assert!(frame(&mut r, &input).stats.passes.contains(&"lut bake"));
+    assert_eq!(post_passes(&frame(&mut r, &input)), ["final"]);
+    // Back to no tone curve: the LUT goes unused and is freed a few frames later.
+    r.set_post_fx(&PostFxSettings::none());
+    let mut last = frame(&mut r, &input);
+    for _ in 0..4 {
+        last = frame(&mut r, &input);
+    }
+    assert!(last.stats.post_persistent.is_empty());
+    assert_eq!(last.stats.post_persistent_bytes, 0);
+    // switch: a 16³ LUT.
+    let mut s = renderer(&ctx, &Switch, &input);
+    s.set_post_fx(&post);
+    let f = frame(&mut s, &input);
+    assert_eq!(f.stats.post_persistent_bytes, 16 * 16 * 16 * 8);
+    drop((r, s));
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+fn bloom_only(settings: BloomSettings) -> PostFxSettings {
+    PostFxSettings {
+        bloom: settings,
+        ..PostFxSettings::none()
+    }
+}
+
+fn additive(threshold: f32, knee: f32) -> BloomSettings {
+    BloomSettings {
+        mode: Some(BloomMode::Additive),
+        intensity: 1.0,
+        threshold,
+        knee,
+        scatter: 0.7,
+        fireflies: false,
+        bicubic: false,
+    }
+}
+
+#[test]
+fn bloom_spreads_a_bright_spot_symmetrically_and_monotonically() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    // A 2 x 2 spot centred on (32, 32): one prefilter texel, on every level's grid.
+    let input = image(64, 64, |x, y| {
+        if (31..=32).contains(&x) && (31..=32).contains(&y) {
+            [100.0; 3]
+        } else {
+            [0.0; 3]
+        }
+    });
+    for bicubic in [false, true] {
+        let mut s = additive(1.0, 0.0);
+        s.bicubic = bicubic;
+        let f = run(&ctx, &Pc, &bloom_only(s), &input);
+        assert!(f.stats.passes.contains(&"bloom"), "{:?}", f.stats.passes);
+        let at = |x: u32, y: u32| f.hdr.texel(x, y)[0];
+        let mut worst: f32 = 0.0;
+        let mut where_ = (0, 0, 0.0, 0.0);
+        // Inside 4 px of the border: the two blur directions clamp at the edge differently
+        // (the horizontal pass samples the finer level), a 1 % difference there.
+        for y in 4..60 {
+            for x in 4..60 {
+                let v = at(x, y);
+                for m in [at(63 - x, y), at(x, 63 - y), at(y, x)] {
+                    let e = (v - m).abs() / (v.abs() + 1e-3);
+                    if e > worst {
+                        worst = e;
+                        where_ = (x, y, v, m);
+                    }
+                }
+            }
+        }
+        println!("bicubic {bicubic}: worst asymmetry {worst} at {where_:?}");
+        assert!(worst < 2e-3, "bicubic {bicubic}: asymmetry {worst}");
+        // Falls off from the spot along a row.
+        for x in 33..63 {
+            assert!(at(x, 32) >= at(x + 1, 32) - 1e-4, "x {x}");
+        }
+        assert!(at(40, 32) > 0.01, "the glow reaches 8 px");
+    }
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn scattering_bloom_keeps_the_energy_additive_adds_it() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let input = image(128, 128, |x, y| {
+        let d = ((x as f32 - 64.0).powi(2) + (y as f32 - 60.0).powi(2)).sqrt();
+        if d < 2.5 {
+            [30.0, 20.0, 10.0]
+        } else {
+            [0.2, 0.2, 0.2]
+        }
+    });
+    let total = |img: &HdrImage| -> f64 { img.pixels.iter().map(|p| p[0] as f64).sum() };
+    let sum_in: f64 = input.pixels.iter().map(|p| f16(p[0]) as f64).sum();
+    let mut s = additive(1.0, 0.5);
+    s.mode = Some(BloomMode::Scattering);
+    s.intensity = 0.8;
+    let mut r = renderer(&ctx, &Pc, &input);
+    r.set_post_fx(&bloom_only(s));
+    r.post_fx().get_mut::<Bloom>("bloom").unwrap().levels = 4;
+    let f = frame(&mut r, &input);
+    let kept = total(&f.hdr) / sum_in;
+    println!(
+        "scattering kept {kept}: centre {} -> {}, 6 px off {}",
+        input.texel(64, 60)[0],
+        f.hdr.texel(64, 60)[0],
+        f.hdr.texel(64, 66)[0]
+    );
+    // It did move light: the spot is dimmer, its surroundings brighter.
+    assert!(f.hdr.texel(64, 60)[0] < 0.6 * 30.0);
+    assert!(f.hdr.texel(64, 66)[0] > 0.3);
+    assert!((kept - 1.0).abs() < 0.01, "scattering kept {kept}");
+    s.mode = Some(BloomMode::Additive);
+    s.intensity = 0.8;
+    r.set_post_fx(&bloom_only(s));
+    r.post_fx().get_mut::<Bloom>("bloom").unwrap().levels = 4;
+    // Additive: the blur of what passes the threshold, which keeps its total, × intensity.
+    let share = |b: f32| {
+        let (t, k) = (1.0f32, 0.5f32);
+        let soft = (b - t + t * k).clamp(0.0, 2.0 * t * k).powi(2) / (4.0 * t * k + 1e-4);
+        soft.max(b - t) / b.max(1e-5)
+    };
+    let above: f64 = input
+        .pixels
+        .iter()
+        .map(|p| {
+            let c = [f16(p[0]), f16(p[1]), f16(p[2])];
+            (c[0] * share(c[0].max(c[1]).max(c[2]))) as f64
+        })
+        .sum();
+    let added = total(&frame(&mut r, &input).hdr) - sum_in;
+    println!(
+        "additive added {added}, 0.8 x the light above the threshold {}",
+        0.8 * above
+    );
+    // The coarsest levels (8 px here) blur across the border, where clamped taps lose a
+    // little of the tail: ~3 % of the bloom, 0.4 % of the frame in the scattering case.
+    assert!(
+        (added / (0.8 * above) - 1.0).abs() < 0.05,
+        "{added} vs {}",
+        0.8 * above
+    );
+    drop(r);
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn firefly_suppression_bounds_a_lone_bright_pixel() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let input = image(64, 64, |x, y| {
+        if (x, y) == (20, 37) {
+            [1000.0; 3]
+        } else {
+            [0.5; 3]
+        }
+    });
+    let glow = |fireflies: bool| {
+        let mut s = additive(1.0, 0.5);
+        s.fireflies = fireflies;
+        let f = run(&ctx, &Pc, &bloom_only(s), &input);
+        // The brightest the bloom made any other pixel.
+        let mut max: f32 = 0.0;
+        for y in 0..64 {
+            for x in 0..64 {
+                if (x, y) != (20, 37) {
+                    max = max.max(f.hdr.texel(x, y)[0] - 0.5);
+                }
+            }
+        }
+        max
+    };
+    let (on, off) = (glow(true), glow(false));
+    println!("firefly glow: {on} with suppression, {off} without");
+    // With 1 / (1 + l) weights a prefilter block holding one very bright sample among three
+    // dark ones averages to at most l / (1 + l) / 3 < 1/3, and the blur only spreads that.
+    assert!(on < 1.0 / 3.0, "{on}");
+    assert!(off > 5.0, "{off}");
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn the_threshold_and_knee_follow_the_formula() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let (t, k) = (1.0f32, 0.5f32);
+    // The formula (design §3), with b the brightest channel.
+    let share = |b: f32| {
+        let soft = (b - t + t * k).clamp(0.0, 2.0 * t * k).powi(2) / (4.0 * t * k + 1e-4);
+        soft.max(b - t) / b.max(1e-5)
+    };
+    let mut r = renderer(&ctx, &Pc, &image(16, 16, |_, _| [0.0; 3]));
+    for b in [0.3f32, 0.5, 0.6, 0.8, 1.0, 1.2, 1.5, 3.0, 8.0] {
+        let b = f16(b);
+        let input = image(16, 16, |_, _| [b, 0.5 * b, 0.25 * b]);
+        r.set_sky_texture(&input).unwrap();
+        r.set_post_fx(&bloom_only(additive(t, k)));
+        let f = frame(&mut r, &input);
+        // Uniform input: every level is uniform, so the bloom is exactly the prefilter.
+        let got = f.hdr.texel(8, 8);
+        let want = share(b);
+        for (c, base) in [b, 0.5 * b, 0.25 * b].into_iter().enumerate() {
+            let added = got[c] - base;
+            assert!(
+                (added - base * want).abs() <= 2e-3 * (1.0 + base),
+                "b {b} channel {c}: added {added}, formula {}",
+                base * want
+            );
+        }
+    }
+    drop(r);
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+/// A polygon's coverage of pixel (x, y) with `n` × `n` samples: a dark wedge edge at ~17°.
+fn coverage(x: u32, y: u32, n: u32) -> f32 {
+    let mut inside = 0;
+    for j in 0..n {
+        for i in 0..n {
+            let (px, py) = (
+                x as f32 + (i as f32 + 0.5) / n as f32,
+                y as f32 + (j as f32 + 0.5) / n as f32,
+            );
+            if py > 20.0 + 0.3 * px && py < 44.0 + 0.3 * px {
+                inside += 1;
+            }
+        }
+    }
+    inside as f32 / (n * n) as f32
+}
+
+#[test]
+fn fxaa_softens_a_staircase_towards_the_supersampled_edge_and_leaves_flat_areas() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    // One sample per pixel (aliased), white shape on black.
+    let input = image(64, 64, |x, y| [coverage(x, y, 1); 3]);
+    let truth: Vec<f32> = (0..64 * 64).map(|i| coverage(i % 64, i / 64, 16)).collect();
+    let error = |f: &Frame| {
+        let mut e = 0.0;
+        let mut n = 0;
+        for (i, px) in f.ldr.pixels.chunks_exact(4).enumerate() {
+            let t = truth[i];
+            if t > 0.0 && t < 1.0 {
+                e += (srgb_to_linear(px[0] as f32 / 255.0) - t).abs();
+                n += 1;
+            }
+        }
+        e / n as f32
+    };
+    let plain = run(&ctx, &Pc, &PostFxSettings::none(), &input);
+    let before = error(&plain);
+    for q in [FxaaQuality::Low, FxaaQuality::Medium, FxaaQuality::High] {
+        let mut post = PostFxSettings::none();
+        post.fxaa = Some(q);
+        let f = run(&ctx, &Pc, &post, &input);
+        assert_eq!(post_passes(&f), ["final", "fxaa"]);
+        let after = error(&f);
+        println!("fxaa {q:?}: edge error {after:.4} (aliased {before:.4})");
+        assert!(after < 0.75 * before, "{q:?}: {after} vs {before}");
+        // Pixels whose 3 x 3 neighbourhood is flat are returned as they were.
+        for y in 1..63u32 {
+            for x in 1..63u32 {
+                let flat = (0..9)
+                    .all(|k| input.texel(x + k % 3 - 1, y + k / 3 - 1)[0] == input.texel(x, y)[0]);
+                if flat {
+                    let i = ((y * 64 + x) * 4) as usize;
+                    assert_eq!(
+                        f.ldr.pixels[i..i + 3],
+                        plain.ldr.pixels[i..i + 3],
+                        "{x},{y}"
+                    );
+                }
+            }
+        }
+    }
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}

@@ -57,6 +57,8 @@ pub struct Scene {
     /// All nodes of the scene, each parent before its children.
     pub nodes: Vec<Node>,
     pub roots: Vec<NodeId>,
+    /// The glTF scene's `extras` (scene-wide settings such as `post_fx`), as authored.
+    pub extras: Option<serde_json::Value>,
 }
 
 impl Scene {

@@ -530,3 +530,152 @@ fn fxaa_softens_a_staircase_towards_the_supersampled_edge_and_leaves_flat_areas(
     drop(ctx);
     assert!(messages.take().is_empty());
 }
+
+fn blender_level() -> engine_core::scene::SceneAsset {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../test-assets/blender/blender_level.gltf"
+    );
+    engine_core::gltf::load_file(path).unwrap()
+}
+
+/// The Blender level from its own camera, square, with `post`.
+fn render_level(
+    ctx: &GpuContext,
+    asset: &engine_core::scene::SceneAsset,
+    post: &PostFxSettings,
+    size: u32,
+) -> Frame {
+    let scene = asset.main_scene().unwrap();
+    let camera = CameraSetup::from_scene(asset, scene, 0, 1.0).unwrap();
+    let mut r = Renderer::new(ctx, &Pc, asset, scene, RendererOptions::default()).unwrap();
+    r.set_post_fx(post);
+    r.finish_pipelines();
+    r.render(
+        asset,
+        scene,
+        &camera,
+        &FrameSettings {
+            width: size,
+            height: size,
+            ..Default::default()
+        },
+    )
+    .unwrap()
+}
+
+/// Rec. 709 luma of the sRGB-decoded output, and the share of pixels with a clipped channel.
+fn brightness(f: &Frame) -> (f32, f32) {
+    let n = f.ldr.pixels.len() / 4;
+    let mut luma = 0.0;
+    let mut clipped = 0;
+    for px in f.ldr.pixels.chunks_exact(4) {
+        let lin = [0, 1, 2].map(|c| srgb_to_linear(px[c] as f32 / 255.0));
+        luma += 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2];
+        clipped += px[..3].contains(&255) as usize;
+    }
+    (luma / n as f32, clipped as f32 / n as f32)
+}
+
+#[test]
+fn a_blender_level_in_physical_units_is_exposed_like_its_raw_export() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let physical = blender_level();
+    let scene = physical.main_scene().unwrap();
+    let level = PostFxSettings::from_scene(scene, Some(0)).unwrap();
+    assert_eq!(
+        level.exposure.ev100,
+        Some(engine_render::post_fx::settings::PHYSICAL_EV100),
+        "glTF lights: the physical default"
+    );
+    // Today's failure: the photometric sun (2,049 lux) at exposure 1 is white.
+    let mut unexposed = PostFxSettings::none();
+    unexposed.tone_mapping = ToneMapping::None;
+    let white = render_level(&ctx, &physical, &unexposed, 96);
+    let (_, clipped) = brightness(&white);
+    assert!(clipped > 0.5, "{clipped} of the pixels clip without exposure");
+    // The level's defaults: exposed, tone-mapped, not white.
+    let exposed = render_level(&ctx, &physical, &level, 96);
+    let (luma, clipped) = brightness(&exposed);
+    println!("physical level: mean luma {luma}, clipped {clipped}");
+    assert!((0.03..0.5).contains(&luma) && clipped < 0.02, "{luma} {clipped}");
+    // Blender's non-physical export divides by 683 lm/W (sun 3, point 500 W / 4π): with
+    // exposure 1 it must be the same image.
+    let mut raw = physical.clone();
+    for l in &mut raw.lights {
+        l.intensity /= 683.0;
+    }
+    let mut unit = level;
+    unit.exposure.ev100 = None;
+    let same = render_level(&ctx, &raw, &unit, 96);
+    let worst = same
+        .ldr
+        .pixels
+        .iter()
+        .zip(&exposed.ldr.pixels)
+        .map(|(a, b)| a.abs_diff(*b))
+        .max()
+        .unwrap();
+    let rgb = |f: &Frame| -> Vec<u8> {
+        f.ldr
+            .pixels
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect()
+    };
+    let flip = common::mean_flip(&rgb(&same), &rgb(&exposed), 96);
+    println!("raw export vs physical: {worst} steps at worst, mean FLIP {flip}");
+    // f32 rounding of 1/683 against 1.2 x 2^9.1527, amplified where FXAA's edge test flips.
+    assert!(worst <= 3 && flip < 0.002, "{worst} steps, FLIP {flip}");
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn goldens_of_bloom_and_grading_under_each_tone_curve() {
+    const SIZE: u32 = 128;
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let asset = blender_level();
+    let scene = asset.main_scene().unwrap();
+    let mut post = PostFxSettings::from_scene(scene, Some(0)).unwrap();
+    post.bloom.intensity = 0.4;
+    post.grading.contrast = 15.0;
+    post.grading.saturation = 10.0;
+    post.grading.split_toning.shadows = [0.4, 0.45, 0.6];
+    post.grading.split_toning.highlights = [0.6, 0.55, 0.45];
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let failures_dir = std::env::temp_dir().join("alone-post-fx-goldens");
+    let mut failures = Vec::new();
+    let mut images = Vec::new();
+    for t in ToneMapping::ALL {
+        post.tone_mapping = t;
+        let f = render_level(&ctx, &asset, &post, SIZE);
+        let rgb: Vec<u8> = f
+            .ldr
+            .pixels
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect();
+        let name = format!("post_fx_{}", t.name());
+        let golden = root.join(format!("tests/goldens/{name}.png"));
+        failures.extend(common::check_golden(
+            &name,
+            &golden,
+            &rgb,
+            0.01,
+            SIZE,
+            &failures_dir,
+        ));
+        images.push(rgb);
+    }
+    // The curves differ visibly from one another (a curve ignored would match its neighbour).
+    for i in 1..images.len() {
+        let d = common::mean_flip(&images[i - 1], &images[i], SIZE);
+        assert!(d > 0.02, "{:?} vs {:?}: {d}", ToneMapping::ALL[i - 1], ToneMapping::ALL[i]);
+    }
+    assert!(failures.is_empty(), "{failures:#?}");
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}

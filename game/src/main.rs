@@ -101,6 +101,12 @@ enum Command {
         /// Darken the corners (0 to 1): the example post effect in game/src/vignette.rs.
         #[arg(long, default_value_t = 0.0)]
         vignette: f32,
+        /// Post-FX settings (JSON, a `post_fx` object) overriding the level's.
+        #[arg(long)]
+        post_fx: Option<std::path::PathBuf>,
+        /// No post effects: exposure 1, clamp and encode only.
+        #[arg(long)]
+        no_post_fx: bool,
     },
     /// Open a window on a scene with a fly camera (WASD, Q/E, Shift, mouse button + drag to
     /// look, Escape).
@@ -142,6 +148,9 @@ enum Command {
         /// Draw the sky gradient.
         #[arg(long)]
         sky: bool,
+        /// Post-FX settings (JSON, a `post_fx` object) overriding the level's.
+        #[arg(long)]
+        post_fx: Option<std::path::PathBuf>,
     },
     /// Check a multi-scene level: every scene loads, volumes name real scenes, references find
     /// their targets, no GUID is in two scenes (docs/level-format.md). Exit 1 on a problem.
@@ -254,6 +263,8 @@ fn main() -> ExitCode {
             sky_exr,
             release,
             vignette,
+            post_fx,
+            no_post_fx,
         } => render::run(render::RenderArgs {
             scene: &scene,
             out: &out,
@@ -267,6 +278,8 @@ fn main() -> ExitCode {
             sky_exr: sky_exr.as_deref(),
             release,
             vignette,
+            post_fx: post_fx.as_deref(),
+            no_post_fx,
         }),
         Command::View {
             scene,
@@ -281,6 +294,7 @@ fn main() -> ExitCode {
             pause_at,
             stats,
             sky,
+            post_fx,
         } => view::run(view::ViewArgs {
             scene: &scene,
             size,
@@ -294,6 +308,7 @@ fn main() -> ExitCode {
             pause_at,
             stats: stats.as_deref(),
             sky,
+            post_fx: post_fx.as_deref(),
         }),
         Command::CheckLevel { manifest } => stream_demo::check(&manifest),
         Command::StreamBench { profile, runs } => stream_demo::bench(&profile, runs),

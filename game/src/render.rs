@@ -47,6 +47,32 @@ pub struct RenderArgs<'a> {
     pub release: bool,
     /// Strength of the example vignette effect (0: off).
     pub vignette: f32,
+    /// A JSON file of post-FX settings overriding the level's (docs/level-format.md).
+    pub post_fx: Option<&'a Path>,
+    /// No post effects at all: exposure 1, clamp, encode (the engine's bare final pass).
+    pub no_post_fx: bool,
+}
+
+/// The post-FX settings of a frame of `scene` seen from camera `camera` (an index among its
+/// camera nodes, None for an automatic camera): the level's (defaults, the scene's
+/// `extras.post_fx`, the camera node's), then the file `overrides` gives.
+pub fn post_fx_settings(
+    scene: &engine_core::scene::Scene,
+    camera: Option<usize>,
+    overrides: Option<&Path>,
+) -> Result<engine_render::post_fx::PostFxSettings, String> {
+    let mut s = engine_render::post_fx::PostFxSettings::from_scene(scene, camera)
+        .map_err(|e| e.to_string())?;
+    if let Some(path) = overrides {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let value: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+        // The file is a `post_fx` object, or a document holding one under "post_fx".
+        let v = value.get("post_fx").unwrap_or(&value);
+        s = engine_render::post_fx::PostFxSettings::from_json(v, s, &path.display().to_string())
+            .map_err(|e| e.to_string())?;
+    }
+    Ok(s)
 }
 
 /// The named platform profile, or an error listing the profiles.
@@ -78,6 +104,18 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
     let (w, h) = a.size;
     let aspect = w as f32 / h as f32;
     let has_camera = scene.nodes.iter().any(|n| n.camera.is_some());
+    let camera_index = match a.camera {
+        Some("auto") => None,
+        None if !has_camera => None,
+        None => Some(0),
+        Some(n) => n.parse::<usize>().ok(),
+    };
+    let post = if a.no_post_fx {
+        engine_render::post_fx::PostFxSettings::none()
+    } else {
+        post_fx_settings(scene, camera_index, a.post_fx)
+            .map_err(|e| format!("{}: {e}", a.scene.display()))?
+    };
     let camera = match a.camera {
         Some("auto") => CameraSetup::auto_checked(&scene.world_aabb(&asset), aspect)
             .map_err(|e| e.to_string())?,
@@ -115,6 +153,7 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
         },
     )
     .map_err(|e| e.to_string())?;
+    renderer.set_post_fx(&post);
     renderer
         .post_fx()
         .insert(
@@ -181,6 +220,15 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
                 "atlas_bytes": frame.stats.shadow_atlas_bytes,
             },
             "pass_gpu_ms": frame.stats.pass_gpu_ms.iter().map(|(n, ms)| serde_json::json!({"pass": n, "ms": ms})).collect::<Vec<_>>(),
+            "post_fx": {
+                "tone_mapping": post.tone_mapping.name(),
+                "ev100": post.exposure.ev100,
+                "light_exposure": post.light_exposure(),
+                "bloom": post.bloom.mode.map(|m| format!("{m:?}").to_lowercase()),
+                "fxaa": post.fxaa.map(|q| format!("{q:?}").to_lowercase()),
+                "graded": !post.grading.is_identity(),
+                "persistent_bytes": frame.stats.post_persistent_bytes,
+            },
             "instances": frame.stats.instances,
             "triangles": frame.stats.triangles,
             "pipelines_created": frame.stats.pipelines,

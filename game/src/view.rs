@@ -36,6 +36,64 @@ pub struct ViewArgs<'a> {
     pub pause_at: Option<u64>,
     pub stats: Option<&'a Path>,
     pub sky: bool,
+    /// Post-FX settings (JSON) overriding the level's.
+    pub post_fx: Option<&'a Path>,
+}
+
+/// The post-FX keys of `game view` (docs/rendering.md): B bloom, T the next tone curve,
+/// F FXAA, G grading, X the physical exposure — each on or off against the level's own
+/// settings `level`. Returns whether `key` is one of them.
+pub fn post_fx_key(
+    key: KeyCode,
+    now: &mut engine_render::post_fx::PostFxSettings,
+    level: &engine_render::post_fx::PostFxSettings,
+) -> bool {
+    use engine_render::post_fx::{
+        BloomMode, BloomSettings, FxaaQuality, GradingSettings, ToneMapping,
+    };
+    match key {
+        KeyCode::KeyB => {
+            now.bloom = if now.bloom.mode.is_some() {
+                BloomSettings::off()
+            } else if level.bloom.mode.is_some() {
+                level.bloom
+            } else {
+                BloomSettings {
+                    mode: Some(BloomMode::Scattering),
+                    ..BloomSettings::modest()
+                }
+            }
+        }
+        KeyCode::KeyT => {
+            let all = ToneMapping::ALL;
+            let i = all.iter().position(|t| *t == now.tone_mapping).unwrap_or(0);
+            now.tone_mapping = all[(i + 1) % all.len()];
+        }
+        KeyCode::KeyF => {
+            now.fxaa = match now.fxaa {
+                Some(_) => None,
+                None => level.fxaa.or(Some(FxaaQuality::Medium)),
+            }
+        }
+        KeyCode::KeyG => {
+            now.grading = if now.grading.is_identity() {
+                level.grading
+            } else {
+                GradingSettings::IDENTITY
+            }
+        }
+        KeyCode::KeyX => {
+            now.exposure.ev100 = match now.exposure.ev100 {
+                Some(_) => None,
+                None => level
+                    .exposure
+                    .ev100
+                    .or(Some(engine_render::post_fx::settings::PHYSICAL_EV100)),
+            }
+        }
+        _ => return false,
+    }
+    true
 }
 
 /// `FRAME:WxH`.
@@ -120,6 +178,8 @@ struct ViewReport {
     shadow_tiles_rendered: u32,
     shadow_tiles_reused: u32,
     shadow_atlas_bytes: u64,
+    /// The post effects of the last frame (tone curve, bloom, FXAA, exposure).
+    post_fx: String,
 }
 
 /// Field order is drop order: the swapchain and surface go before the window they belong to.
@@ -145,6 +205,9 @@ struct App<'a> {
     report: ViewReport,
     cpu_ms_sum: f64,
     error: Option<String>,
+    /// The level's post-FX settings and the ones the keys made of them.
+    level_post: engine_render::post_fx::PostFxSettings,
+    post: engine_render::post_fx::PostFxSettings,
 }
 
 impl App<'_> {
@@ -253,6 +316,16 @@ impl App<'_> {
                 r.shadow_tiles_rendered = stats.shadow_tiles_rendered + stats.unit_tiles_rendered;
                 r.shadow_tiles_reused = stats.shadow_tiles_reused + stats.unit_tiles_reused;
                 r.shadow_atlas_bytes = stats.shadow_atlas_bytes;
+                let p = &self.post;
+                r.post_fx = format!(
+                    "tone {} bloom {} fxaa {} graded {} ev100 {:?} passes {}",
+                    p.tone_mapping.name(),
+                    p.bloom.mode.is_some(),
+                    p.fxaa.is_some(),
+                    !p.grading.is_identity(),
+                    p.exposure.ev100,
+                    stats.passes.join(",")
+                );
                 if let Some(e) = live.target.extent() {
                     if self.report.extents.last() != Some(&e) {
                         self.report.extents.push(e);
@@ -329,10 +402,11 @@ impl ApplicationHandler for App<'_> {
         } else {
             Renderer::new(self.ctx, self.profile, self.asset, scene, options)
         };
-        let renderer = match made {
+        let mut renderer = match made {
             Ok(r) => r,
             Err(e) => return self.fail(el, e.to_string()),
         };
+        renderer.set_post_fx(&self.post);
         self.live = Some(Live {
             target,
             renderer,
@@ -355,6 +429,23 @@ impl ApplicationHandler for App<'_> {
             WindowEvent::KeyboardInput { event, .. } => {
                 let down = event.state == ElementState::Pressed;
                 if let PhysicalKey::Code(code) = event.physical_key {
+                    if down
+                        && !event.repeat
+                        && post_fx_key(code, &mut self.post, &self.level_post)
+                    {
+                        if let Some(live) = self.live.as_mut() {
+                            live.renderer.set_post_fx(&self.post);
+                        }
+                        let p = &self.post;
+                        println!(
+                            "post FX: tone curve {}, bloom {}, FXAA {}, grading {}, EV100 {}",
+                            p.tone_mapping.name(),
+                            if p.bloom.mode.is_some() { "on" } else { "off" },
+                            if p.fxaa.is_some() { "on" } else { "off" },
+                            if p.grading.is_identity() { "off" } else { "on" },
+                            p.exposure.ev100.map_or("none".into(), |e| format!("{e:.2}")),
+                        );
+                    }
                     match code {
                         KeyCode::KeyW => self.keys.forward = down,
                         KeyCode::KeyS => self.keys.back = down,
@@ -408,6 +499,9 @@ pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
     };
     let asset = crate::render::load_drawable(&first)?;
     let scene = asset.main_scene().expect("checked by load_drawable");
+    let has_camera = scene.nodes.iter().any(|n| n.camera.is_some());
+    let level_post = crate::render::post_fx_settings(scene, has_camera.then_some(0), a.post_fx)
+        .map_err(|e| format!("{}: {e}", first.display()))?;
     let event_loop =
         EventLoop::new().map_err(|e| format!("no display to open a window on: {e}"))?;
     event_loop.set_control_flow(ControlFlow::Poll);
@@ -465,6 +559,8 @@ pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
         },
         cpu_ms_sum: 0.0,
         error: None,
+        level_post,
+        post: level_post,
     };
     let run = event_loop.run_app(&mut app);
     let mut report = std::mem::take(&mut app.report);

@@ -12,7 +12,7 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
     let out = Command::new(env!("CARGO_BIN_EXE_game"))
         .arg("render")
         .arg(&scene)
-        .args(["--size", "64x48", "--validation"])
+        .args(["--size", "64x48", "--validation", "--no-post-fx"])
         .arg("--out")
         .arg(&png)
         .arg("--exr")
@@ -57,6 +57,72 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
         s["gpu_memory"]["render_targets"].as_u64().unwrap() >= 64 * 48 * 12,
         "colour + depth"
     );
+    assert_eq!(s["post_fx"]["tone_mapping"], "none");
+    // The level defaults (the Duck says nothing): AgX through a LUT, a modest scattering
+    // bloom, FXAA; the Duck has no glTF lights, so no physical exposure.
+    let out = Command::new(env!("CARGO_BIN_EXE_game"))
+        .arg("render")
+        .arg(&scene)
+        .args(["--size", "64x48", "--validation", "--out"])
+        .arg(&png)
+        .arg("--stats")
+        .arg(&stats)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["post_fx"]["tone_mapping"], "agx");
+    assert_eq!(s["post_fx"]["bloom"], "scattering");
+    assert_eq!(s["post_fx"]["fxaa"], "medium");
+    assert_eq!(s["post_fx"]["ev100"], serde_json::Value::Null);
+    assert_eq!(s["post_fx"]["persistent_bytes"], 32 * 32 * 32 * 8);
+    let passes: Vec<&str> = s["passes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    for p in ["bloom prefilter", "bloom", "lut bake", "final", "fxaa"] {
+        assert!(passes.contains(&p), "{p} in {passes:?}");
+    }
+    assert_eq!(s["validation_messages"], 0);
+    // A settings file overrides the level; a mistake in it is named.
+    let file = dir.join("fx.json");
+    std::fs::write(&file, r#"{"tone_mapping": "aces", "fxaa": "off", "bloom": {"mode": "off"}}"#)
+        .unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_game"))
+        .arg("render")
+        .arg(&scene)
+        .args(["--size", "64x48", "--out"])
+        .arg(&png)
+        .arg("--stats")
+        .arg(&stats)
+        .arg("--post-fx")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["post_fx"]["tone_mapping"], "aces");
+    assert_eq!(
+        s["passes"],
+        serde_json::json!(["opaque", "lut bake (linear)", "lut bake", "final"])
+    );
+    std::fs::write(&file, r#"{"bloom": {"treshold": 2}}"#).unwrap();
+    let bad = Command::new(env!("CARGO_BIN_EXE_game"))
+        .arg("render")
+        .arg(&scene)
+        .args(["--size", "64x48", "--out"])
+        .arg(&png)
+        .arg("--post-fx")
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(err.contains("post_fx.bloom.treshold") && err.contains("unknown setting"), "{err}");
     let bad = Command::new(env!("CARGO_BIN_EXE_game"))
         .arg("render")
         .arg(&scene)
@@ -95,6 +161,8 @@ fn cameras_skies_and_their_errors() {
     let os = |s: &str| std::ffi::OsString::from(s);
     let render = |scene: &Path, extra: &[&str]| {
         let mut args = vec![os("render"), scene.into(), os("--size"), os("48x32")];
+        // Exact pixel positions and the background: no post effects.
+        args.push(os("--no-post-fx"));
         args.extend([os("--validation"), os("--out"), png.clone().into()]);
         args.extend([os("--stats"), stats.clone().into()]);
         args.extend(extra.iter().map(|s| os(s)));

@@ -141,17 +141,16 @@ fn view_presents_resizes_and_exits_cleanly_under_xvfb() {
     );
 
     // What was on the screen: the window at the top left (no window manager), its corner
-    // the documented background (linear 0.02, 0.025, 0.035 -> sRGB about 40, 44, 53) and the
-    // yellow Duck in the middle.
+    // the documented background (linear 0.02, 0.025, 0.035) through the level's default
+    // tone curve (AgX, the CPU reference's value), and the yellow Duck in the middle.
     let (w, _, px) = screen.expect("a screenshot was taken");
     let at = |x: u32, y: u32| px[(y * w + x) as usize];
     let corner = at(5, 5);
+    let want = engine_render::post_fx::reference::agx([0.02, 0.025, 0.035])
+        .map(|c| (engine_render::post_fx::reference::srgb_encode(c) * 255.0).round() as u8);
     assert!(
-        corner
-            .iter()
-            .zip([40u8, 44, 53])
-            .all(|(a, b)| a.abs_diff(b) <= 3),
-        "{corner:?}"
+        corner.iter().zip(want).all(|(a, b)| a.abs_diff(b) <= 3),
+        "{corner:?} vs {want:?}"
     );
     let yellow = (0..240)
         .flat_map(|y| (0..320).map(move |x| (x, y)))

@@ -548,10 +548,21 @@ impl<'a> Importer<'a> {
                 .iter()
                 .filter_map(|r| local_id.get(&r.value()).copied())
                 .collect();
+            // Extras that do not parse are an error naming the scene (as for nodes).
+            let extras = match scene.extras.as_ref() {
+                Some(raw) => Some(serde_json::from_str(raw.get()).map_err(|e| {
+                    ImportError::InvalidExtras {
+                        what: format!("scene '{}'", scene.name.as_deref().unwrap_or("")),
+                        message: e.to_string(),
+                    }
+                })?),
+                None => None,
+            };
             scenes.push(Scene {
                 name: scene.name.clone(),
                 nodes: out_nodes,
                 roots,
+                extras,
             });
         }
 

@@ -289,6 +289,36 @@ impl PostFxSettings {
         self.tone_mapping != ToneMapping::None || !self.grading.is_identity()
     }
 
+    /// A level's settings: [`Self::level_default`] (physical exposure when the scene has glTF
+    /// lights), then the scene's `extras.post_fx`, then the `extras.post_fx` of the camera
+    /// node `camera` (the index among the scene's camera nodes, as `CameraSetup::from_scene`
+    /// counts them) when given: a camera's settings override the scene's, field by field.
+    pub fn from_scene(
+        scene: &engine_core::scene::Scene,
+        camera: Option<usize>,
+    ) -> Result<PostFxSettings, PostFxSettingsError> {
+        let physical = scene.nodes.iter().any(|n| n.light.is_some());
+        let mut s = PostFxSettings::level_default(physical);
+        let name = scene.name.as_deref().unwrap_or("");
+        if let Some(v) = scene.extras.as_ref().and_then(|e| e.get("post_fx")) {
+            s = PostFxSettings::from_json(v, s, &format!("scene {name:?} extras"))?;
+        }
+        if let Some(i) = camera {
+            let node = scene.nodes.iter().filter(|n| n.camera.is_some()).nth(i);
+            if let Some(node) = node {
+                if let Some(v) = node.extras.as_ref().and_then(|e| e.get("post_fx")) {
+                    let label = node.name.as_deref().unwrap_or("");
+                    s = PostFxSettings::from_json(
+                        v,
+                        s,
+                        &format!("camera node {label:?} extras"),
+                    )?;
+                }
+            }
+        }
+        Ok(s)
+    }
+
     /// The level's settings: `level_default(physical_lights)` with the fields `post_fx`
     /// gives replaced. `source` names where it came from in errors (e.g. `scene extras`).
     pub fn from_json(
@@ -584,6 +614,31 @@ mod tests {
         assert_eq!(PostFxSettings::level_default(false).exposure.ev100, None);
         assert!(!PostFxSettings::none().needs_lut());
         assert!(s.needs_lut());
+    }
+
+    #[test]
+    fn a_camera_overrides_its_scene_field_by_field() {
+        let mut b = engine_core::procedural::SceneBuilder::new("level");
+        b.node(None, engine_core::math::Mat4::IDENTITY);
+        let mut asset = b.build();
+        let scene = &mut asset.scenes[0];
+        scene.extras =
+            Some(json!({"post_fx": {"tone_mapping": "aces", "bloom": {"intensity": 0.5}}}));
+        scene.nodes[0].name = Some("cam".into());
+        scene.nodes[0].camera = Some(0);
+        scene.nodes[0].extras = Some(json!({"post_fx": {"bloom": {"threshold": 2.0}}}));
+        let scene = &mut asset.scenes[0];
+        let s = PostFxSettings::from_scene(&scene, Some(0)).unwrap();
+        assert_eq!(s.tone_mapping, ToneMapping::Aces);
+        assert_eq!((s.bloom.intensity, s.bloom.threshold), (0.5, 2.0));
+        // No lights: no physical exposure.
+        assert_eq!(s.exposure.ev100, None);
+        let scene_only = PostFxSettings::from_scene(&scene, None).unwrap();
+        assert_eq!(scene_only.bloom.threshold, 1.0);
+        scene.nodes[0].extras = Some(json!({"post_fx": {"bloom": {"threshold": "high"}}}));
+        let e = PostFxSettings::from_scene(&scene, Some(0)).unwrap_err();
+        assert_eq!(e.source_name, "camera node \"cam\" extras");
+        assert_eq!(e.path, "post_fx.bloom.threshold");
     }
 
     #[test]

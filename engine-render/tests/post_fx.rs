@@ -140,6 +140,8 @@ fn without_effects_the_frame_is_exposure_clamp_and_encode() {
     assert_eq!(post_passes(&f), ["final"]);
     assert!(f.stats.post_persistent.is_empty());
     assert_eq!(f.stats.post_persistent_bytes, 0);
+    // Two pipelines: the backdrop and the bare final pass (none for bloom, LUT or FXAA).
+    assert_eq!(f.stats.pipelines, 2);
     drop(ctx);
     assert!(messages.take().is_empty());
 }
@@ -205,7 +207,7 @@ fn every_grading_operation_and_tone_curve_matches_the_cpu_reference() {
         report += &format!("{name}: mean ΔE2000 {mean:.3}, max {max:.2}\n");
         // Hue rotation is piecewise linear in RGB with kinks where the channels' order
         // changes: trilinear interpolation across a kink misses saturated colours by up to
-        // ~10 ΔE at 32³ (~5 at 64³); every other operation stays within 2.
+        // ~9 ΔE at 32³ (~5 at 64³); every other operation stays within 2.
         let max_allowed = if name == "hue shift" { 12.0 } else { 2.5 };
         if mean > 0.6 || max > max_allowed {
             failures.push(name.clone());
@@ -594,12 +596,18 @@ fn a_blender_level_in_physical_units_is_exposed_like_its_raw_export() {
     unexposed.tone_mapping = ToneMapping::None;
     let white = render_level(&ctx, &physical, &unexposed, 96);
     let (_, clipped) = brightness(&white);
-    assert!(clipped > 0.5, "{clipped} of the pixels clip without exposure");
+    assert!(
+        clipped > 0.5,
+        "{clipped} of the pixels clip without exposure"
+    );
     // The level's defaults: exposed, tone-mapped, not white.
     let exposed = render_level(&ctx, &physical, &level, 96);
     let (luma, clipped) = brightness(&exposed);
     println!("physical level: mean luma {luma}, clipped {clipped}");
-    assert!((0.03..0.5).contains(&luma) && clipped < 0.02, "{luma} {clipped}");
+    assert!(
+        (0.03..0.5).contains(&luma) && clipped < 0.02,
+        "{luma} {clipped}"
+    );
     // Blender's non-physical export divides by 683 lm/W (sun 3, point 500 W / 4π): with
     // exposure 1 it must be the same image.
     let mut raw = physical.clone();
@@ -673,9 +681,55 @@ fn goldens_of_bloom_and_grading_under_each_tone_curve() {
     // The curves differ visibly from one another (a curve ignored would match its neighbour).
     for i in 1..images.len() {
         let d = common::mean_flip(&images[i - 1], &images[i], SIZE);
-        assert!(d > 0.02, "{:?} vs {:?}: {d}", ToneMapping::ALL[i - 1], ToneMapping::ALL[i]);
+        assert!(
+            d > 0.02,
+            "{:?} vs {:?}: {d}",
+            ToneMapping::ALL[i - 1],
+            ToneMapping::ALL[i]
+        );
     }
     assert!(failures.is_empty(), "{failures:#?}");
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn extreme_inputs_stay_finite_black_stays_black_and_the_largest_half_maps_to_white() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    // Black, the largest half, a tiny value and saturated red, in 16 x 16 blocks.
+    let input = image(32, 32, |x, y| match (x / 16, y / 16) {
+        (0, 0) => [0.0; 3],
+        (1, 0) => [65504.0; 3],
+        (0, 1) => [1e-7; 3],
+        _ => [1.0, 0.0, 0.0],
+    });
+    for t in ToneMapping::ALL {
+        let mut post = PostFxSettings::level_default(false);
+        post.tone_mapping = t;
+        post.bloom.knee = 0.0;
+        let f = run(&ctx, &Pc, &post, &input);
+        assert!(
+            f.hdr.pixels.iter().all(|p| p.iter().all(|v| v.is_finite())),
+            "{t:?}: a non-finite value after bloom"
+        );
+        let px = |x: u32, y: u32| {
+            let i = ((y * 32 + x) * 4) as usize;
+            [f.ldr.pixels[i], f.ldr.pixels[i + 1], f.ldr.pixels[i + 2]]
+        };
+        // (Bloom spreads the largest half over the whole image, as it should.)
+        assert!(px(0, 31).iter().all(|&c| c > 0), "{t:?}: the glow reaches the corner");
+        // Without bloom: black in, black out, and 1e-7 is black too.
+        post.bloom.mode = None;
+        let f = run(&ctx, &Pc, &post, &input);
+        for (x, y) in [(0, 0), (0, 31)] {
+            let i = ((y * 32 + x) * 4) as usize;
+            assert_eq!(f.ldr.pixels[i..i + 3], [0, 0, 0], "{t:?} at {x},{y}");
+        }
+        // The largest half: white under every curve but Khronos Neutral's and AgX's
+        // desaturated near-white, so at least 250 in every channel.
+        assert!(px(24, 8).iter().all(|&c| c >= 250), "{t:?}: {:?}", px(24, 8));
+    }
     drop(ctx);
     assert!(messages.take().is_empty());
 }

@@ -429,9 +429,7 @@ impl ApplicationHandler for App<'_> {
             WindowEvent::KeyboardInput { event, .. } => {
                 let down = event.state == ElementState::Pressed;
                 if let PhysicalKey::Code(code) = event.physical_key {
-                    if down
-                        && !event.repeat
-                        && post_fx_key(code, &mut self.post, &self.level_post)
+                    if down && !event.repeat && post_fx_key(code, &mut self.post, &self.level_post)
                     {
                         if let Some(live) = self.live.as_mut() {
                             live.renderer.set_post_fx(&self.post);
@@ -443,7 +441,9 @@ impl ApplicationHandler for App<'_> {
                             if p.bloom.mode.is_some() { "on" } else { "off" },
                             if p.fxaa.is_some() { "on" } else { "off" },
                             if p.grading.is_identity() { "off" } else { "on" },
-                            p.exposure.ev100.map_or("none".into(), |e| format!("{e:.2}")),
+                            p.exposure
+                                .ev100
+                                .map_or("none".into(), |e| format!("{e:.2}")),
                         );
                     }
                     match code {

@@ -69,7 +69,11 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
         .arg(&stats)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     assert_eq!(s["post_fx"]["tone_mapping"], "agx");
@@ -89,8 +93,11 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
     assert_eq!(s["validation_messages"], 0);
     // A settings file overrides the level; a mistake in it is named.
     let file = dir.join("fx.json");
-    std::fs::write(&file, r#"{"tone_mapping": "aces", "fxaa": "off", "bloom": {"mode": "off"}}"#)
-        .unwrap();
+    std::fs::write(
+        &file,
+        r#"{"tone_mapping": "aces", "fxaa": "off", "bloom": {"mode": "off"}}"#,
+    )
+    .unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_game"))
         .arg("render")
         .arg(&scene)
@@ -102,7 +109,11 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
         .arg(&file)
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     assert_eq!(s["post_fx"]["tone_mapping"], "aces");
@@ -122,7 +133,10 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
         .unwrap();
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
-    assert!(err.contains("post_fx.bloom.treshold") && err.contains("unknown setting"), "{err}");
+    assert!(
+        err.contains("post_fx.bloom.treshold") && err.contains("unknown setting"),
+        "{err}"
+    );
     let bad = Command::new(env!("CARGO_BIN_EXE_game"))
         .arg("render")
         .arg(&scene)

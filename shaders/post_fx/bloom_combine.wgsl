@@ -11,7 +11,7 @@
 
 @fragment
 fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
-    let c = max(textureLoad(hdr, vec2<i32>(p.xy), 0).rgb, vec3<f32>(0.0));
+    let c = sane(textureLoad(hdr, vec2<i32>(p.xy), 0).rgb);
     let uv = p.xy / vec2<f32>(textureDimensions(hdr));
     let b = sample_up(blur, smp, uv);
     if bloom.mode.x > 0.5 {

@@ -13,6 +13,11 @@ struct BloomParams {
 
 var<immediate> bloom: BloomParams;
 
+// NaN as black, negatives as 0, +inf as the largest half: what bloom reads of the HDR image.
+fn sane(c: vec3<f32>) -> vec3<f32> {
+    return clamp(select(vec3<f32>(0.0), c, c == c), vec3<f32>(0.0), vec3<f32>(65504.0));
+}
+
 // The share of c above the threshold: max(soft, b - t) / b with b the brightest channel and
 // soft = min(max(0, b - t + t k), 2 t k)^2 / (4 t k + 1e-4).
 fn bloom_threshold(c: vec3<f32>) -> vec3<f32> {

@@ -18,7 +18,7 @@ fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
     for (var y = 0; y < k; y++) {
         for (var x = 0; x < k; x++) {
             let at = min(base + vec2<i32>(x, y), size - 1);
-            let c = bloom_threshold(max(textureLoad(src, at, 0).rgb, vec3<f32>(0.0)));
+            let c = bloom_threshold(sane(textureLoad(src, at, 0).rgb));
             let w = select(1.0, 1.0 / (1.0 + luminance(c)), bloom.extra.y > 0.5);
             sum += c * w;
             weights += w;

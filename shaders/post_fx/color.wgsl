@@ -1,5 +1,6 @@
 // Colour helpers of the post effects: the LUT's input encoding (ARRI LogC EI 800, as Unity's
-// HDR grading LUT: [0, 1] covers linear 0 to ~59), luminance, and the 2D-strip LUT lookup.
+// HDR grading LUT, shifted so that 0 is a node: [0, 1] covers linear 0 to ~59), luminance,
+// and the 2D-strip LUT lookup.
 
 const LOGC_CUT: f32 = 0.011361;
 const LOGC_A: f32 = 5.555556;
@@ -21,6 +22,16 @@ fn logc_to_linear(t: vec3<f32>) -> vec3<f32> {
     let lo = (t - LOGC_F) / LOGC_E;
     let hi = (exp2((t - LOGC_D) / LOGC_C / INV_LOG2_10) - LOGC_B) / LOGC_A;
     return select(lo, hi, t > vec3<f32>(LOGC_E * LOGC_CUT + LOGC_F));
+}
+
+// The LUT's coordinate: LogC shifted so that linear 0 is exactly the first node (LogC(0) is
+// 0.0928, between nodes, which lifted black by ~2/255 through the interpolation).
+fn lut_encode(x: vec3<f32>) -> vec3<f32> {
+    return (linear_to_logc(x) - LOGC_F) / (1.0 - LOGC_F);
+}
+
+fn lut_decode(t: vec3<f32>) -> vec3<f32> {
+    return logc_to_linear(t * (1.0 - LOGC_F) + LOGC_F);
 }
 
 fn luminance(c: vec3<f32>) -> f32 {

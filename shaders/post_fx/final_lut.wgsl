@@ -22,8 +22,10 @@ var<immediate> fin: FinalLut;
 
 @fragment
 fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
-    let c = max(textureLoad(hdr, vec2<i32>(p.xy), 0).rgb * fin.exposure, vec3<f32>(0.0));
-    let v = sample_lut(lut, smp, linear_to_logc(c), fin.size);
+    let raw = textureLoad(hdr, vec2<i32>(p.xy), 0).rgb * fin.exposure;
+    // NaN reads as black, +inf as the largest half (the LUT clamps to its range anyway).
+    let c = clamp(select(vec3<f32>(0.0), raw, raw == raw), vec3<f32>(0.0), vec3<f32>(65504.0));
+    let v = sample_lut(lut, smp, lut_encode(c), fin.size);
     if fin.encode > 0.5 {
         let lo = v * 12.92;
         let hi = 1.055 * pow(v, vec3<f32>(1.0 / 2.4)) - 0.055;

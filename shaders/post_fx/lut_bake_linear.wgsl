@@ -55,7 +55,7 @@ fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
     let x = floor(p.x);
     let y = floor(p.y);
     let coord = vec3<f32>(x % n, y, floor(x / n)) / (n - 1.0);
-    var c = max(logc_to_linear(coord), vec3<f32>(0.0));
+    var c = max(lut_decode(coord), vec3<f32>(0.0));
     c = vec3<f32>(dot(bake.wb0.xyz, c), dot(bake.wb1.xyz, c), dot(bake.wb2.xyz, c));
     let k = bake.filter_contrast.w;
     c = vec3<f32>(

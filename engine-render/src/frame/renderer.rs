@@ -74,6 +74,9 @@ struct Pipelines {
     sky: Option<(vk::PipelineLayout, vk::Pipeline)>,
     sky_equirect: Option<(vk::PipelineLayout, vk::Pipeline, vk::DescriptorSetLayout)>,
     sky_backdrop: Option<(vk::PipelineLayout, vk::Pipeline)>,
+    /// The set layout of the sky image (a texture and its sampler), shared by both skies
+    /// that sample it.
+    sky_texture_layout: Option<vk::DescriptorSetLayout>,
     gizmos: HashMap<(vk::Format, bool), vk::Pipeline>,
     fullscreen: HashMap<FullscreenKey, FullscreenPipeline>,
 }
@@ -807,7 +810,7 @@ impl<'a> Renderer<'a> {
     /// one; waits for the GPU), halved down to the profile's maximum texture size.
     pub fn set_sky_texture(&mut self, image: &HdrImage) -> Result<(), GpuError> {
         self.t.ctx.wait_idle()?;
-        let (_, _, set_layout) = self.sky_equirect_pipeline()?;
+        let set_layout = self.sky_texture_layout()?;
         let tex = upload_hdr(&mut self.t, image, self.config.max_texture_size)?;
         let set = match &self.panorama {
             Some((s, _)) => *s,
@@ -837,18 +840,27 @@ impl<'a> Renderer<'a> {
         if let Some(s) = self.pipelines.sky_equirect {
             return Ok(s);
         }
-        let set_layout = self.t.set_layout(&texture_bindings(0))?;
+        let set_layout = self.sky_texture_layout()?;
         let (layout, pipeline) =
             self.background_pipeline(&builtin::SKY_EQUIRECT, Some(set_layout))?;
         self.pipelines.sky_equirect = Some((layout, pipeline, set_layout));
         Ok((layout, pipeline, set_layout))
     }
 
+    fn sky_texture_layout(&mut self) -> Result<vk::DescriptorSetLayout, GpuError> {
+        if let Some(l) = self.pipelines.sky_texture_layout {
+            return Ok(l);
+        }
+        let l = self.t.set_layout(&texture_bindings(0))?;
+        self.pipelines.sky_texture_layout = Some(l);
+        Ok(l)
+    }
+
     fn sky_backdrop_pipeline(&mut self) -> Result<(vk::PipelineLayout, vk::Pipeline), GpuError> {
         if let Some(s) = self.pipelines.sky_backdrop {
             return Ok(s);
         }
-        let (_, _, set_layout) = self.sky_equirect_pipeline()?;
+        let set_layout = self.sky_texture_layout()?;
         let made = self.background_pipeline(&builtin::SKY_BACKDROP, Some(set_layout))?;
         self.pipelines.sky_backdrop = Some(made);
         Ok(made)

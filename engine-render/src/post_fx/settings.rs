@@ -308,11 +308,7 @@ impl PostFxSettings {
             if let Some(node) = node {
                 if let Some(v) = node.extras.as_ref().and_then(|e| e.get("post_fx")) {
                     let label = node.name.as_deref().unwrap_or("");
-                    s = PostFxSettings::from_json(
-                        v,
-                        s,
-                        &format!("camera node {label:?} extras"),
-                    )?;
+                    s = PostFxSettings::from_json(v, s, &format!("camera node {label:?} extras"))?;
                 }
             }
         }

@@ -205,7 +205,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     }
 #endif
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
-    var colour = indirect(s, b) + direct + emission;
+    var colour = indirect(s, b) + direct + emission * frame.exposure.x;
     // The other directional lights (none in most scenes: the loop does not run).
     for (var k = 0u; k < frame.more_sun_count.x; k++) {
         let lk = frame.more_suns[2u * k].xyz;

@@ -38,5 +38,6 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     if e < 0.0 {
         c = mix(sky.horizon.rgb, sky.ground.rgb, clamp(-e, 0.0, 1.0));
     }
-    return vec4<f32>(c, 1.0);
+    // ground.w: the display-relative factor of auto exposure (1 otherwise).
+    return vec4<f32>(c * sky.ground.w, 1.0);
 }

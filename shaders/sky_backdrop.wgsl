@@ -26,5 +26,6 @@ fn vs_main(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
 fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
     let size = vec2<f32>(textureDimensions(panorama));
     let texel = min(vec2<i32>(floor(p.xy * size / max(sky.zenith.xy, vec2<f32>(1.0)))), vec2<i32>(size) - 1);
-    return vec4<f32>(textureLoad(panorama, texel, 0).rgb, 1.0);
+    // ground.w: the display-relative factor of auto exposure (1 otherwise).
+    return vec4<f32>(textureLoad(panorama, texel, 0).rgb * sky.ground.w, 1.0);
 }

@@ -42,5 +42,6 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let v = acos(clamp(dir.y, -1.0, 1.0)) / PI;
     // Level 0 explicitly: the wrap at u = 0/1 would otherwise pick a tiny mip (a seam).
     let c = textureSampleLevel(panorama, panorama_smp, vec2<f32>(u, v), 0.0);
-    return vec4<f32>(c.rgb, 1.0);
+    // ground.w: the display-relative factor of auto exposure (1 otherwise).
+    return vec4<f32>(c.rgb * sky.ground.w, 1.0);
 }

@@ -80,5 +80,5 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
         discard;
     }
 #endif
-    return base;
+    return vec4<f32>(base.rgb * frame.exposure.x, base.a);
 }

@@ -77,9 +77,10 @@ fn frame_constants_match_the_wgsl_struct() {
             ("sh", offset_of!(FrameData, sh)),
             ("more_suns", offset_of!(FrameData, more_suns)),
             ("more_sun_count", offset_of!(FrameData, more_sun_count)),
+            ("exposure", offset_of!(FrameData, exposure)),
         ],
     );
-    assert_eq!(size_of::<FrameData>(), 368);
+    assert_eq!(size_of::<FrameData>(), 384);
 }
 
 #[test]

@@ -718,7 +718,10 @@ fn extreme_inputs_stay_finite_black_stays_black_and_the_largest_half_maps_to_whi
             [f.ldr.pixels[i], f.ldr.pixels[i + 1], f.ldr.pixels[i + 2]]
         };
         // (Bloom spreads the largest half over the whole image, as it should.)
-        assert!(px(0, 31).iter().all(|&c| c > 0), "{t:?}: the glow reaches the corner");
+        assert!(
+            px(0, 31).iter().all(|&c| c > 0),
+            "{t:?}: the glow reaches the corner"
+        );
         // Without bloom: black in, black out, and 1e-7 is black too.
         post.bloom.mode = None;
         let f = run(&ctx, &Pc, &post, &input);
@@ -728,8 +731,77 @@ fn extreme_inputs_stay_finite_black_stays_black_and_the_largest_half_maps_to_whi
         }
         // The largest half: white under every curve but Khronos Neutral's and AgX's
         // desaturated near-white, so at least 250 in every channel.
-        assert!(px(24, 8).iter().all(|&c| c >= 250), "{t:?}: {:?}", px(24, 8));
+        assert!(
+            px(24, 8).iter().all(|&c| c >= 250),
+            "{t:?}: {:?}",
+            px(24, 8)
+        );
     }
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn auto_exposure_converges_to_the_expected_ev_and_stays_there() {
+    use engine_render::post_fx::auto_exposure::AutoExposureSettings;
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let auto = AutoExposureSettings {
+        speed_dark_to_light: 4.0,
+        speed_light_to_dark: 4.0,
+        ..Default::default()
+    };
+    let mut converged = Vec::new();
+    for v in [0.05f32, 0.5] {
+        // A uniform display-relative backdrop authored at the reference EV100 5: its scene
+        // luminance is v / k(5) = v × 1.2 × 2^5, so the eye should settle at
+        // EV100 = log2(8 × v × 38.4).
+        let input = image(32, 32, |_, _| [v; 3]);
+        let want = (8.0 * f16(v) * 1.2 * 32.0).log2();
+        let mut r = renderer(&ctx, &Pc, &input);
+        let mut post = PostFxSettings::none();
+        post.exposure.ev100 = Some(5.0);
+        post.exposure.auto = Some(auto);
+        r.set_post_fx(&post);
+        r.exposure_dt = Some(1.0 / 30.0);
+        let mut evs = Vec::new();
+        let mut last = None;
+        for _ in 0..90 {
+            let f = frame(&mut r, &input);
+            assert!(f.stats.passes.contains(&"luminance histogram"));
+            evs.push(f.stats.exposure_ev100.unwrap());
+            last = Some(f);
+        }
+        // Within a bin (0.094 EV) plus the dead band (0.057).
+        let first_close = evs.iter().position(|e| (e - want).abs() < 0.1);
+        println!(
+            "v {v}: target EV100 {want:.3}, frame 1 {:.3}, frame 60 {:.3}, within 0.1 at frame {first_close:?}",
+            evs[0], evs[59]
+        );
+        let n = first_close.expect("converges");
+        assert!(n <= 60, "took {n} frames");
+        // Stable: the last 30 frames do not move.
+        let tail = &evs[60..];
+        let spread = tail.iter().cloned().fold(f32::MIN, f32::max)
+            - tail.iter().cloned().fold(f32::MAX, f32::min);
+        assert!(spread < 1e-6, "{spread}");
+        // What the eye sees at that exposure: the mean scene luminance at 1 / 9.6 of white.
+        let f = last.unwrap();
+        let shown = (linear_to_srgb(1.0 / 9.6) * 255.0).round();
+        // (0.15 EV is 11 %: 4 steps of 8 bits around there.)
+        assert!(
+            (f.ldr.pixels[0] as f32 - shown).abs() <= 4.0,
+            "{} vs {shown}",
+            f.ldr.pixels[0]
+        );
+        converged.push(*evs.last().unwrap());
+        assert!(f.stats.post_persistent.contains(&"luminance histogram"));
+    }
+    // Ten times brighter: log2(10) stops higher.
+    assert!(
+        (converged[1] - converged[0] - 10f32.log2()).abs() < 0.2,
+        "{converged:?}"
+    );
     drop(ctx);
     assert!(messages.take().is_empty());
 }

@@ -168,6 +168,25 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
             .set_sky_texture(&panorama)
             .map_err(|e| format!("{}: {e}", path.display()))?;
     }
+    // Auto exposure adapts over frames: a still frame is rendered once the eye has settled
+    // (at most 120 frames of 1/30 s, reported every 10).
+    if post.exposure.auto.is_some() {
+        renderer.exposure_dt = Some(1.0 / 30.0);
+        let mut last = f32::NAN;
+        for n in 0..120 {
+            let f = renderer
+                .render(&asset, scene, &camera, &settings)
+                .map_err(|e| e.to_string())?;
+            let ev = f.stats.exposure_ev100.unwrap_or(f32::NAN);
+            if n % 10 == 9 {
+                eprintln!("auto exposure: frame {}, EV100 {ev:.2}", n + 1);
+            }
+            if n > 4 && (ev - last).abs() < 1e-4 {
+                break;
+            }
+            last = ev;
+        }
+    }
     let frame = renderer
         .render(&asset, scene, &camera, &settings)
         .map_err(|e| e.to_string())?;
@@ -223,6 +242,8 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
             "post_fx": {
                 "tone_mapping": post.tone_mapping.name(),
                 "ev100": post.exposure.ev100,
+                "auto_exposure": post.exposure.auto.is_some(),
+                "exposed_at_ev100": frame.stats.exposure_ev100,
                 "light_exposure": post.light_exposure(),
                 "bloom": post.bloom.mode.map(|m| format!("{m:?}").to_lowercase()),
                 "fxaa": post.fxaa.map(|q| format!("{q:?}").to_lowercase()),

@@ -41,7 +41,8 @@ pub struct ViewArgs<'a> {
 }
 
 /// The post-FX keys of `game view` (docs/rendering.md): B bloom, T the next tone curve,
-/// F FXAA, G grading, X the physical exposure — each on or off against the level's own
+/// F FXAA, G grading, X the physical exposure, Z auto exposure — each on or off against the
+/// level's own
 /// settings `level`. Returns whether `key` is one of them.
 pub fn post_fx_key(
     key: KeyCode,
@@ -89,6 +90,12 @@ pub fn post_fx_key(
                     .exposure
                     .ev100
                     .or(Some(engine_render::post_fx::settings::PHYSICAL_EV100)),
+            }
+        }
+        KeyCode::KeyZ => {
+            now.exposure.auto = match now.exposure.auto {
+                Some(_) => None,
+                None => Some(level.exposure.auto.unwrap_or_default()),
             }
         }
         _ => return false,
@@ -436,7 +443,7 @@ impl ApplicationHandler for App<'_> {
                         }
                         let p = &self.post;
                         println!(
-                            "post FX: tone curve {}, bloom {}, FXAA {}, grading {}, EV100 {}",
+                            "post FX: tone curve {}, bloom {}, FXAA {}, grading {}, EV100 {}, auto exposure {}",
                             p.tone_mapping.name(),
                             if p.bloom.mode.is_some() { "on" } else { "off" },
                             if p.fxaa.is_some() { "on" } else { "off" },
@@ -444,6 +451,7 @@ impl ApplicationHandler for App<'_> {
                             p.exposure
                                 .ev100
                                 .map_or("none".into(), |e| format!("{e:.2}")),
+                            if p.exposure.auto.is_some() { "on" } else { "off" },
                         );
                     }
                     match code {

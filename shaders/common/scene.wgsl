@@ -17,6 +17,10 @@ struct FrameData {
     more_suns: array<vec4<f32>, 6>,
     // x: how many.
     more_sun_count: vec4<u32>,
+    // x: the factor of display-relative sources (emission, Unlit colours; the ambient SH and
+    // skies have it applied on the CPU): auto exposure's current exposure over the level's
+    // reference one, 1 with a fixed exposure.
+    exposure: vec4<f32>,
 };
 
 struct DrawData {

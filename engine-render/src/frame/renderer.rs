@@ -176,6 +176,14 @@ pub struct Renderer<'a> {
     post_settings: PostFxSettings,
     /// Images post effects keep across frames (the colour LUT).
     post_images: PersistentImages,
+    /// Auto exposure's histogram pipeline and per-slot buffers (made when it is first on),
+    /// and the EV100 the adaptation stands at.
+    auto_exposure: Option<crate::post_fx::auto_exposure::AutoExposureGpu>,
+    adapted_ev: Option<f32>,
+    last_frame_at: Option<Instant>,
+    /// The seconds auto exposure adapts by per frame: None measures the time between
+    /// frames; Some makes it deterministic (tests, replays, a fixed-step game loop).
+    pub exposure_dt: Option<f32>,
     /// The scene's light; edit freely between frames.
     pub lighting: Lighting,
     /// The frame's point and spot lights, world space (the scene's, for a renderer made with
@@ -285,6 +293,10 @@ impl<'a> Renderer<'a> {
             post_fx,
             post_settings: PostFxSettings::none(),
             post_images: PersistentImages::default(),
+            auto_exposure: None,
+            adapted_ev: None,
+            last_frame_at: None,
+            exposure_dt: None,
             lighting: Lighting {
                 sun: Some(crate::lighting::brdf::DirectionalLight::default_sun()),
                 more_suns: [None; crate::lighting::MAX_DIRECTIONAL - 1],
@@ -673,8 +685,24 @@ impl<'a> Renderer<'a> {
     /// values; emission, ambient light and skies are authored display-relative). Takes
     /// effect at the next frame; a LUT is re-baked only if its settings changed.
     pub fn set_post_fx(&mut self, settings: &PostFxSettings) {
+        let was_auto = self.post_settings.exposure.auto.is_some();
+        if settings.exposure.auto.is_none() {
+            self.adapted_ev = None;
+            // Off: its buffers go (once no frame in flight may still write them).
+            if let Some(a) = self.auto_exposure.take() {
+                let _ = self.t.ctx.wait_idle();
+                a.release(&mut self.t);
+            }
+        } else if !was_auto {
+            self.adapted_ev = None;
+        }
         self.post_settings = *settings;
         self.post_fx.configure(settings, &self.config.post);
+    }
+
+    /// The EV100 auto exposure has adapted to (None when it is off or has not run).
+    pub fn adapted_ev100(&self) -> Option<f32> {
+        self.adapted_ev
     }
 
     /// The settings given to [`Self::set_post_fx`] (none: [`PostFxSettings::none`]).
@@ -1444,6 +1472,31 @@ impl<'a> Renderer<'a> {
             (s.cb, s.fence, s.frame_ubo, s.timestamps, s.transient)
         };
         self.t.wait_fence(fence)?;
+        // Auto exposure: the histogram of this slot's last frame (done: its fence was waited)
+        // moves the adaptation on.
+        let now = Instant::now();
+        let dt = self.exposure_dt.unwrap_or_else(|| {
+            self.last_frame_at
+                .map_or(0.0, |t| now.duration_since(t).as_secs_f32())
+        });
+        self.last_frame_at = Some(now);
+        if let Some(auto) = self.post_settings.exposure.auto {
+            let start = self.post_settings.exposure.ev100.unwrap_or(REFERENCE_EV100);
+            let current = *self
+                .adapted_ev
+                .get_or_insert(start.clamp(auto.min_ev100, auto.max_ev100.max(auto.min_ev100)));
+            if let Some((bins, k)) = self
+                .auto_exposure
+                .as_mut()
+                .and_then(|a| a.take(&mut self.t, slot))
+            {
+                if let Some(target) = crate::post_fx::auto_exposure::target_ev100(&bins, k, &auto) {
+                    self.adapted_ev = Some(crate::post_fx::auto_exposure::adapt(
+                        current, target, dt, &auto,
+                    ));
+                }
+            }
+        }
         let acquired = match window.as_deref_mut() {
             Some(w) => match w.acquire(slot)? {
                 Some(a) if w.extent() == Some((width, height)) => Some(a),
@@ -1525,7 +1578,20 @@ impl<'a> Renderer<'a> {
         }
         // The frame's point and spot lights, for the objects they reach (made at the first
         // frame that has such an object), with their shadow units.
-        let light_exposure = self.post_settings.light_exposure();
+        // The exposure: manual (the settings' EV100, or 1), or where auto exposure stands;
+        // display-relative sources scale by its ratio to the reference exposure.
+        let reference = self.post_settings.light_exposure();
+        let (light_exposure, relative) = match (self.post_settings.exposure.auto, self.adapted_ev) {
+            (Some(_), Some(ev)) => {
+                let k = crate::post_fx::settings::ev100_to_exposure(ev);
+                (k, k / reference)
+            }
+            _ => (reference, 1.0),
+        };
+        stats.exposure_ev100 = match (self.post_settings.exposure.auto, self.adapted_ev) {
+            (Some(_), Some(ev)) => Some(ev),
+            _ => self.post_settings.exposure.ev100,
+        };
         let lights_set = if items.iter().any(|i| i.light_count > 0) {
             if self.lights_gpu.is_none() {
                 let layout = self.layouts.lights_set(&mut self.t)?;
@@ -1652,7 +1718,7 @@ impl<'a> Renderer<'a> {
                     pipeline,
                     layout,
                     panorama: None,
-                    push: sky_push(camera, g),
+                    push: sky_push(camera, g, relative),
                 })
             }
             Some(Sky::Backdrop) => {
@@ -1671,7 +1737,7 @@ impl<'a> Renderer<'a> {
                     pipeline,
                     layout,
                     panorama: Some(set),
-                    push: sky_push(camera, size),
+                    push: sky_push(camera, size, relative),
                 })
             }
             Some(Sky::Equirect) => {
@@ -1690,7 +1756,7 @@ impl<'a> Renderer<'a> {
                     pipeline,
                     layout,
                     panorama: Some(set),
-                    push: sky_push(camera, black),
+                    push: sky_push(camera, black, relative),
                 })
             }
             None => None,
@@ -1759,7 +1825,7 @@ impl<'a> Renderer<'a> {
             (base_instance as u64 * DRAW_BYTES) as usize,
             bytemuck::cast_slice(&records),
         )?;
-        let constants = frame_data(camera, &self.lighting, light_exposure);
+        let constants = frame_data(camera, &self.lighting, light_exposure, relative);
         slots::write(&mut self.t, frame_ubo, 0, bytemuck::bytes_of(&constants))?;
         let gizmos = match self.gizmo_bytes() {
             Some((bytes, before, after)) => {
@@ -1858,7 +1924,7 @@ impl<'a> Renderer<'a> {
             &mut g,
             hdr,
             depth,
-            settings.background,
+            settings.background.map(|c| c * relative),
             opaque,
             scene_set,
             &atlases,
@@ -1872,6 +1938,18 @@ impl<'a> Renderer<'a> {
             passes::gizmos::before_fx(&mut g, hdr, depth, d);
         }
         let scene_passes = g.passes.len();
+        // Auto exposure's histogram of the scene (before bloom), read back in a later frame.
+        if self.post_settings.exposure.auto.is_some() {
+            if self.auto_exposure.is_none() {
+                self.auto_exposure = Some(crate::post_fx::auto_exposure::AutoExposureGpu::new(
+                    &mut self.t,
+                    &mut self.shaders,
+                    FRAMES_IN_FLIGHT,
+                )?);
+            }
+            let a = self.auto_exposure.as_mut().expect("made above");
+            a.add(&mut g, hdr, slot, light_exposure);
+        }
         let prior = if acquired.is_some() {
             // The acquire semaphore is waited at colour output.
             Prior::discard(vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT)
@@ -1932,6 +2010,10 @@ impl<'a> Renderer<'a> {
             .end_frame(&mut self.t, FRAMES_IN_FLIGHT + 1);
         stats.post_persistent_bytes = self.post_images.bytes();
         stats.post_persistent = self.post_images.names();
+        if let Some(a) = &self.auto_exposure {
+            stats.post_persistent_bytes += a.bytes();
+            stats.post_persistent.push("luminance histogram");
+        }
         stats.variants = self.shaders.compiles();
 
         let pooled = self
@@ -2044,25 +2126,39 @@ fn set0_for_casters(scenes: &[Option<SceneSlot>], slot: usize) -> vk::Descriptor
 }
 
 /// The sky's push constants: the inverse view-projection and the gradient's colours.
-fn sky_push(camera: &CameraSetup, g: SkyGradient) -> SkyPush {
+/// `relative`: the display-relative factor of auto exposure (ground.w; 1 otherwise).
+fn sky_push(camera: &CameraSetup, g: SkyGradient, relative: f32) -> SkyPush {
     let c = |v: [f32; 3]| [v[0], v[1], v[2], 1.0];
+    let ground = g.ground;
     SkyPush {
         inv_view_proj: (camera.proj * camera.view).inverse().to_cols_array(),
         zenith: c(g.zenith),
         horizon: c(g.horizon),
-        ground: c(g.ground),
+        ground: [ground[0], ground[1], ground[2], relative],
     }
 }
 
+/// The EV100 of exposure 1 (1.2 × 2^EV = 1): where auto exposure starts without one.
+const REFERENCE_EV100: f32 = -0.263_034_4;
+
 /// The frame constants of `camera` under `lighting`.
-fn frame_data(camera: &CameraSetup, lighting: &Lighting, light_exposure: f32) -> FrameData {
+fn frame_data(
+    camera: &CameraSetup,
+    lighting: &Lighting,
+    light_exposure: f32,
+    relative: f32,
+) -> FrameData {
     let (to_light, radiance) = match lighting.sun {
         Some(s) => (s.to_light(), s.radiance_scale() * light_exposure),
         None => (Vec3::Y, Vec3::ZERO),
     };
     let mut sh = [[0.0; 4]; 9];
     for (o, c) in sh.iter_mut().zip(lighting.ambient.coefficients) {
-        let c = if c.is_finite() { c } else { Vec3::ZERO };
+        let c = if c.is_finite() {
+            c * relative
+        } else {
+            Vec3::ZERO
+        };
         *o = c.extend(0.0).to_array();
     }
     let mut more = [[0.0; 4]; 6];
@@ -2080,6 +2176,7 @@ fn frame_data(camera: &CameraSetup, lighting: &Lighting, light_exposure: f32) ->
         sh,
         more_suns: more,
         more_sun_count: [count, 0, 0, 0],
+        exposure: [relative, 0.0, 0.0, 0.0],
     }
 }
 

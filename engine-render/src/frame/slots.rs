@@ -71,6 +71,11 @@ impl Slots {
                         ty: vk::DescriptorType::SAMPLER,
                         descriptor_count: TRANSIENT_SETS,
                     },
+                    // The luminance histogram's buffer.
+                    vk::DescriptorPoolSize {
+                        ty: vk::DescriptorType::STORAGE_BUFFER,
+                        descriptor_count: 2,
+                    },
                 ],
             )?;
             slots.push(Slot {

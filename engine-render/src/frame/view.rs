@@ -89,6 +89,9 @@ pub struct FrameStats {
     pub shadow_draws: u32,
     /// Device bytes of the shadow atlases.
     pub shadow_atlas_bytes: u64,
+    /// The EV100 this frame was exposed at (None without a physical exposure); with auto
+    /// exposure, where the adaptation stood.
+    pub exposure_ev100: Option<f32>,
     /// Bytes of the images post effects keep across frames (the colour LUT).
     pub post_persistent_bytes: u64,
     /// Their names (empty when no effect keeps one).
@@ -191,6 +194,9 @@ pub struct FrameData {
     /// pairs, `more_sun_count.x` of them.
     pub more_suns: [[f32; 4]; 6],
     pub more_sun_count: [u32; 4],
+    /// x: the factor of display-relative sources (auto exposure's exposure over the
+    /// reference one; 1 with a fixed exposure).
+    pub exposure: [f32; 4],
 }
 
 /// One record of the per-draw ring (`DrawData` in shaders/common/scene.wgsl).

@@ -57,6 +57,8 @@ pub enum Use {
     Depth(Load, bool),
     /// Read in a fragment shader (depth images too: fog, soft particles).
     Sampled,
+    /// Read in a compute shader (the luminance histogram).
+    ComputeSampled,
     /// Source of a copy.
     CopySrc,
     /// Presented to a window (outputs only).
@@ -75,7 +77,7 @@ impl Use {
     fn reads(self) -> bool {
         match self {
             Use::Color(l) | Use::Depth(l, _) => l == Load::Keep,
-            Use::Sampled | Use::CopySrc | Use::Present => true,
+            Use::Sampled | Use::ComputeSampled | Use::CopySrc | Use::Present => true,
         }
     }
 
@@ -102,7 +104,7 @@ pub fn usage_of(u: Use) -> vk::ImageUsageFlags {
     match u {
         Use::Color(_) => vk::ImageUsageFlags::COLOR_ATTACHMENT,
         Use::Depth(..) => vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
-        Use::Sampled => vk::ImageUsageFlags::SAMPLED,
+        Use::Sampled | Use::ComputeSampled => vk::ImageUsageFlags::SAMPLED,
         Use::CopySrc => vk::ImageUsageFlags::TRANSFER_SRC,
         Use::Present => vk::ImageUsageFlags::empty(),
     }
@@ -136,6 +138,15 @@ pub fn access_of(u: Use, depth: bool) -> Access {
         // SHADER_READ, not SHADER_SAMPLED_READ: layer 1.3.239 warns on the latter.
         Use::Sampled => (
             S::FRAGMENT_SHADER,
+            A::SHADER_READ,
+            if depth {
+                L::DEPTH_READ_ONLY_OPTIMAL
+            } else {
+                L::SHADER_READ_ONLY_OPTIMAL
+            },
+        ),
+        Use::ComputeSampled => (
+            S::COMPUTE_SHADER,
             A::SHADER_READ,
             if depth {
                 L::DEPTH_READ_ONLY_OPTIMAL

@@ -123,6 +123,10 @@ pub mod builtin {
         "shaders/post_fx/fxaa.wgsl",
         include_str!("../../../shaders/post_fx/fxaa.wgsl"),
     );
+    pub const LUMINANCE_HISTOGRAM: ShaderDesc = ShaderDesc::plain(
+        "shaders/post_fx/luminance_histogram.wgsl",
+        include_str!("../../../shaders/post_fx/luminance_histogram.wgsl"),
+    );
     pub const SKY_BACKDROP: ShaderDesc = ShaderDesc::plain(
         "shaders/sky_backdrop.wgsl",
         include_str!("../../../shaders/sky_backdrop.wgsl"),

@@ -10,6 +10,7 @@
 //! so no copy is made; an inactive effect ([`PostEffect::active`] false) costs nothing — no
 //! pass, no image, no pipeline.
 
+pub mod auto_exposure;
 mod bloom;
 mod color_grading;
 mod final_pass;

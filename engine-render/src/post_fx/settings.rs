@@ -27,8 +27,12 @@ pub fn ev100_to_exposure(ev100: f32) -> f32 {
 pub struct ExposureSettings {
     /// A physical camera exposure: lights are divided by `1.2 × 2^ev100` before shading
     /// (pre-exposure: the HDR target holds display-relative values, so f16 does not
-    /// overflow). None: lights as given (the engine's own units, exposure 1).
+    /// overflow). None: lights as given (the engine's own units, exposure 1). With `auto`,
+    /// the reference exposure display-relative sources are authored at, and where the
+    /// adaptation starts.
     pub ev100: Option<f32>,
+    /// Auto exposure (a luminance histogram; post_fx/auto_exposure.rs). None: manual.
+    pub auto: Option<super::auto_exposure::AutoExposureSettings>,
 }
 
 /// Bloom's two modes (design §3).
@@ -252,7 +256,10 @@ impl PostFxSettings {
     /// No effect at all: the frame is exposure × clamp × encode.
     pub fn none() -> PostFxSettings {
         PostFxSettings {
-            exposure: ExposureSettings { ev100: None },
+            exposure: ExposureSettings {
+                ev100: None,
+                auto: None,
+            },
             bloom: BloomSettings::off(),
             grading: GradingSettings::IDENTITY,
             tone_mapping: ToneMapping::None,
@@ -268,6 +275,7 @@ impl PostFxSettings {
         PostFxSettings {
             exposure: ExposureSettings {
                 ev100: physical_lights.then_some(PHYSICAL_EV100),
+                auto: None,
             },
             bloom: BloomSettings::modest(),
             grading: GradingSettings::IDENTITY,
@@ -326,7 +334,52 @@ impl PostFxSettings {
         let r = Reader::object(post_fx, source, "post_fx")?;
         r.only(&["exposure", "bloom", "grading", "tone_mapping", "fxaa"])?;
         if let Some(e) = r.child("exposure")? {
-            e.only(&["ev100"])?;
+            e.only(&["ev100", "auto"])?;
+            match e.get("auto") {
+                None => {}
+                Some(Value::Bool(false)) | Some(Value::Null) => s.exposure.auto = None,
+                Some(Value::Bool(true)) => {
+                    s.exposure.auto = Some(s.exposure.auto.unwrap_or_default());
+                }
+                Some(_) => {
+                    let a = e.child("auto")?.expect("present");
+                    a.only(&[
+                        "min_ev100",
+                        "max_ev100",
+                        "low_percent",
+                        "high_percent",
+                        "speed_dark_to_light",
+                        "speed_light_to_dark",
+                        "compensation",
+                    ])?;
+                    let mut x = s.exposure.auto.unwrap_or_default();
+                    a.set(&mut x.min_ev100, "min_ev100", -20.0, 30.0)?;
+                    a.set(&mut x.max_ev100, "max_ev100", -20.0, 30.0)?;
+                    a.set(&mut x.low_percent, "low_percent", 0.0, 100.0)?;
+                    a.set(&mut x.high_percent, "high_percent", 0.0, 100.0)?;
+                    a.set(
+                        &mut x.speed_dark_to_light,
+                        "speed_dark_to_light",
+                        0.0,
+                        100.0,
+                    )?;
+                    a.set(
+                        &mut x.speed_light_to_dark,
+                        "speed_light_to_dark",
+                        0.0,
+                        100.0,
+                    )?;
+                    a.set(&mut x.compensation, "compensation", -16.0, 16.0)?;
+                    if x.min_ev100 > x.max_ev100 || x.low_percent > x.high_percent {
+                        return Err(a.err(
+                            "min_ev100",
+                            "min_ev100 must not exceed max_ev100, nor low_percent high_percent"
+                                .into(),
+                        ));
+                    }
+                    s.exposure.auto = Some(x);
+                }
+            }
             if let Some(v) = e.get("ev100") {
                 s.exposure.ev100 = if v.is_null() {
                     None
@@ -624,15 +677,15 @@ mod tests {
         scene.nodes[0].camera = Some(0);
         scene.nodes[0].extras = Some(json!({"post_fx": {"bloom": {"threshold": 2.0}}}));
         let scene = &mut asset.scenes[0];
-        let s = PostFxSettings::from_scene(&scene, Some(0)).unwrap();
+        let s = PostFxSettings::from_scene(scene, Some(0)).unwrap();
         assert_eq!(s.tone_mapping, ToneMapping::Aces);
         assert_eq!((s.bloom.intensity, s.bloom.threshold), (0.5, 2.0));
         // No lights: no physical exposure.
         assert_eq!(s.exposure.ev100, None);
-        let scene_only = PostFxSettings::from_scene(&scene, None).unwrap();
+        let scene_only = PostFxSettings::from_scene(scene, None).unwrap();
         assert_eq!(scene_only.bloom.threshold, 1.0);
         scene.nodes[0].extras = Some(json!({"post_fx": {"bloom": {"threshold": "high"}}}));
-        let e = PostFxSettings::from_scene(&scene, Some(0)).unwrap_err();
+        let e = PostFxSettings::from_scene(scene, Some(0)).unwrap_err();
         assert_eq!(e.source_name, "camera node \"cam\" extras");
         assert_eq!(e.path, "post_fx.bloom.threshold");
     }
@@ -652,6 +705,18 @@ mod tests {
         assert_eq!(s.exposure.ev100, Some(12.5));
         assert_eq!(s.tone_mapping, ToneMapping::Aces);
         assert_eq!(s.fxaa, Some(FxaaQuality::High));
+        assert_eq!(s.exposure.auto, None);
+        let a = PostFxSettings::from_json(
+            &json!({"exposure": {"auto": {"compensation": 1.5, "max_ev100": 12}}}),
+            base,
+            "t",
+        )
+        .unwrap();
+        let auto = a.exposure.auto.unwrap();
+        assert_eq!((auto.compensation, auto.max_ev100), (1.5, 12.0));
+        assert_eq!(auto.low_percent, 40.0, "the rest default");
+        let on = PostFxSettings::from_json(&json!({"exposure": {"auto": true}}), base, "t");
+        assert_eq!(on.unwrap().exposure.auto, Some(Default::default()));
         assert_eq!(s.bloom.mode, Some(BloomMode::Additive));
         assert_eq!(s.bloom.intensity, 2.0);
         assert_eq!(s.grading.contrast, 20.0);
@@ -684,6 +749,14 @@ mod tests {
                 "post_fx.exposure.ev100",
             ),
             (json!({"fxaa": true}), "post_fx.fxaa"),
+            (
+                json!({"exposure": {"auto": {"speed": 2}}}),
+                "post_fx.exposure.auto.speed",
+            ),
+            (
+                json!({"exposure": {"auto": {"min_ev100": 10, "max_ev100": 2}}}),
+                "post_fx.exposure.auto.min_ev100",
+            ),
             (json!([1]), "post_fx"),
             (
                 json!({"grading": {"shadows_midtones_highlights": {"shadows_start": 0.5, "shadows_end": 0.2}}}),

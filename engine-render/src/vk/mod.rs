@@ -13,10 +13,12 @@
 //! - `background` — the context's pipeline-compile thread and each renderer's queue to it.
 //! - `conv` — every engine-enum → Vulkan mapping as tables (HDR formats, load/store ops).
 //! - `readback` — the offscreen output and its decoding; `swapchain` — [`WindowTarget`];
-//!   `offscreen` — the test triangle.
+//!   `offscreen` — the test triangle; `compute` — compute pipelines and the histogram
+//!   dispatch.
 
 pub(crate) mod background;
 pub(crate) mod command;
+pub(crate) mod compute;
 pub(crate) mod conv;
 pub(crate) mod descriptor;
 mod device;
@@ -30,6 +32,7 @@ mod tracker;
 pub(crate) mod upload;
 
 pub use command::{FullscreenPipeline, Recorder};
+pub use compute::ComputePipeline;
 pub use conv::decode_b10g11r11;
 pub use device::{ContextOptions, GpuContext, GpuError, ValidationMessages};
 pub use image::GraphImage;

@@ -3,7 +3,8 @@
 //! 1. The design's §9 reference scene (54k triangles, ~450 objects) under a shadowed sun with
 //!    the level defaults (scattering bloom, AgX through a LUT, FXAA medium), pc and switch, at
 //!    640×360 and 1280×720: GPU ms per effect (timestamps summed over each effect's passes)
-//!    and of the whole frame, and the frame without post effects. Each set-up runs in its own
+//!    and of the whole frame, and the frame without post effects; pc at 640×360 also with
+//!    MSAA 4× (the resolve counts as a scene pass). Each set-up runs in its own
 //!    process, twice; per process the median [min–max] of 9 frames after 2 warm-up frames
 //!    (the LUT bake happens in the first frame only and is timed separately).
 //! 2. LUT size against error: the LUT-graded image of an HDR colour chart (64×64, hues ×
@@ -28,8 +29,9 @@ use engine_render::{Frame, FrameSettings, Renderer, RendererOptions, Sky};
 mod common;
 use common::{reference_camera, reference_scene, spread};
 
-const CASES: [&str; 4] = [
+const CASES: [&str; 5] = [
     "pc 640x360",
+    "pc 640x360 msaa 4x",
     "pc 1280x720",
     "switch 640x360",
     "switch 1280x720",
@@ -64,7 +66,7 @@ fn ms_of(f: &Frame, g: &str) -> f64 {
 fn run_case(case: &str) {
     let ctx = GpuContext::new(&ContextOptions::default()).expect("a Vulkan device");
     let (profile, size): (&dyn Profile, (u32, u32)) = match case {
-        "pc 640x360" => (&Pc, (640, 360)),
+        "pc 640x360" | "pc 640x360 msaa 4x" => (&Pc, (640, 360)),
         "pc 1280x720" => (&Pc, (1280, 720)),
         "switch 640x360" => (&Switch, (640, 360)),
         _ => (&Switch, (1280, 720)),
@@ -79,8 +81,11 @@ fn run_case(case: &str) {
         read_hdr: false,
         ..Default::default()
     };
-    let mut r =
-        Renderer::new(&ctx, profile, &asset, scene, RendererOptions::default()).expect("renderer");
+    let options = RendererOptions {
+        msaa: if case.ends_with("msaa 4x") { 4 } else { 1 },
+        ..Default::default()
+    };
+    let mut r = Renderer::new(&ctx, profile, &asset, scene, options).expect("renderer");
     r.lighting.shadows[0] = ShadowSettings::default();
     r.set_post_fx(&PostFxSettings::level_default(false));
     let first = r.render(&asset, scene, &camera, &settings).expect("frame");

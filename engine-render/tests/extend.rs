@@ -304,25 +304,40 @@ fn a_post_effect_can_sample_depth_and_reads_the_projected_depth() {
     let scene = asset.main_scene().unwrap();
     let ctx = context();
     let messages = ctx.validation_messages();
-    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    r.post_fx()
-        .insert(Position::Before("final"), Box::new(DepthView))
-        .unwrap();
-    let camera = overhead();
-    let f = r
-        .render(&asset, scene, &camera, &settings([0.0; 3]))
-        .unwrap();
-    assert_eq!(f.stats.passes, ["opaque", "depth view", "final"]);
-    // The ground is 3 m below the eye: depth = clip.z / clip.w of that point (Vulkan's 0..1).
-    let clip = camera.proj * camera.view * Vec4::new(0.0, 0.0, 0.0, 1.0);
-    let d = clip.z / clip.w;
-    assert!(d > 0.9 && d < 1.0, "{d}");
-    let want = engine_core::image::linear_to_srgb(d) * 255.0;
-    let got = f.ldr.pixel(16, 16)[0] as f32;
-    assert!((got - want).abs() <= 1.5, "{got} vs {want}");
-    // Where nothing was drawn depth keeps its clear value, 1.
-    assert_eq!(f.ldr.pixel(0, 0)[0], 255);
-    drop(r);
+    // Without MSAA and with 4x, where the depth is resolved (sample 0) for the effect.
+    for msaa in [1, 4] {
+        let options = RendererOptions {
+            msaa,
+            ..Default::default()
+        };
+        let mut r = Renderer::new(&ctx, &Pc, &asset, scene, options).unwrap();
+        r.post_fx()
+            .insert(Position::Before("final"), Box::new(DepthView))
+            .unwrap();
+        let camera = overhead();
+        let f = r
+            .render(&asset, scene, &camera, &settings([0.0; 3]))
+            .unwrap();
+        if msaa == 1 {
+            assert_eq!(f.stats.passes, ["opaque", "depth view", "final"]);
+        } else {
+            // The effect reads depth only: the colour's resolve is culled.
+            assert_eq!(
+                f.stats.passes,
+                ["opaque", "msaa depth resolve", "depth view", "final"]
+            );
+        }
+        // The ground is 3 m below the eye: depth = clip.z / clip.w of that point (Vulkan's
+        // 0..1).
+        let clip = camera.proj * camera.view * Vec4::new(0.0, 0.0, 0.0, 1.0);
+        let d = clip.z / clip.w;
+        assert!(d > 0.9 && d < 1.0, "{d}");
+        let want = engine_core::image::linear_to_srgb(d) * 255.0;
+        let got = f.ldr.pixel(16, 16)[0] as f32;
+        assert!((got - want).abs() <= 1.5, "msaa {msaa}: {got} vs {want}");
+        // Where nothing was drawn depth keeps its clear value, 1.
+        assert_eq!(f.ldr.pixel(0, 0)[0], 255);
+    }
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }

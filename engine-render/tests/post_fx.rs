@@ -805,3 +805,141 @@ fn auto_exposure_converges_to_the_expected_ev_and_stays_there() {
     drop(ctx);
     assert!(messages.take().is_empty());
 }
+
+/// A dark box turned 30° on a bright ground, from above: long diagonal edges.
+fn edge_scene() -> engine_core::scene::SceneAsset {
+    use engine_core::math::{Quat, Vec4};
+    use engine_core::procedural::{cuboid, ground, SceneBuilder};
+    use engine_core::scene::Material;
+    let mut b = SceneBuilder::new("edges");
+    let light = b.material(Material {
+        base_color: Vec4::new(0.9, 0.9, 0.9, 1.0),
+        ..Default::default()
+    });
+    let dark = b.material(Material {
+        base_color: Vec4::new(0.05, 0.05, 0.08, 1.0),
+        ..Default::default()
+    });
+    let g = b.mesh(ground(10.0), Some(light));
+    b.node(Some(g), Mat4::IDENTITY);
+    let c = b.mesh(cuboid(Vec3::new(0.8, 0.3, 0.5)), Some(dark));
+    b.node(
+        Some(c),
+        Mat4::from_rotation_translation(Quat::from_rotation_y(0.52), Vec3::new(0.0, 0.3, 0.0)),
+    );
+    b.build()
+}
+
+fn edge_frame(ctx: &GpuContext, profile: &dyn Profile, msaa: u32, size: u32) -> Vec<[f32; 3]> {
+    let asset = edge_scene();
+    let scene = asset.main_scene().unwrap();
+    let eye = Vec3::new(0.0, 4.0, 0.01);
+    let camera = CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, -Vec3::Z),
+        proj: CameraSetup::vulkan_perspective(0.5, 1.0, 0.1, 50.0),
+        position: eye,
+    };
+    let mut r = Renderer::new(
+        ctx,
+        profile,
+        &asset,
+        scene,
+        RendererOptions {
+            msaa,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    r.finish_pipelines();
+    let f = r
+        .render(
+            &asset,
+            scene,
+            &camera,
+            &FrameSettings {
+                width: size,
+                height: size,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+    assert_eq!(
+        f.stats.passes.contains(&"msaa resolve"),
+        msaa > 1,
+        "{:?}",
+        f.stats.passes
+    );
+    // Nothing reads the resolved depth: its resolve is culled.
+    assert!(!f.stats.passes.contains(&"msaa depth resolve"));
+    f.ldr
+        .pixels
+        .chunks_exact(4)
+        .map(|p| [0, 1, 2].map(|c| srgb_to_linear(p[c] as f32 / 255.0)))
+        .collect()
+}
+
+#[test]
+fn msaa_4x_approaches_a_4x_supersampled_frame() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    const N: u32 = 64;
+    // The reference: twice the resolution, each 2 x 2 block averaged in linear light.
+    let big = edge_frame(&ctx, &Pc, 1, 2 * N);
+    let mut reference = Vec::new();
+    for y in 0..N {
+        for x in 0..N {
+            let mut c = [0.0f32; 3];
+            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                let p = big[((2 * y + dy) * 2 * N + 2 * x + dx) as usize];
+                for k in 0..3 {
+                    c[k] += p[k] / 4.0;
+                }
+            }
+            reference.push(c);
+        }
+    }
+    let to8 = |img: &[[f32; 3]]| -> Vec<u8> {
+        img.iter()
+            .flat_map(|c| c.map(|v| (linear_to_srgb(v) * 255.0).round() as u8))
+            .collect()
+    };
+    let reference8 = to8(&reference);
+    let plain = common::mean_flip(&to8(&edge_frame(&ctx, &Pc, 1, N)), &reference8, N);
+    let msaa = common::mean_flip(&to8(&edge_frame(&ctx, &Pc, 4, N)), &reference8, N);
+    println!("FLIP against 4x supersampling: no MSAA {plain:.4}, MSAA 4x {msaa:.4}");
+    assert!(msaa < 0.5 * plain, "{msaa} vs {plain}");
+    assert!(msaa < 0.02, "{msaa}");
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}
+
+#[test]
+fn msaa_beyond_what_the_profile_or_device_allows_is_a_clear_error() {
+    let ctx = common::context();
+    let asset = edge_scene();
+    let scene = asset.main_scene().unwrap();
+    let make = |profile: &dyn Profile, msaa: u32| {
+        Renderer::new(
+            &ctx,
+            profile,
+            &asset,
+            scene,
+            RendererOptions {
+                msaa,
+                ..Default::default()
+            },
+        )
+        .err()
+        .map(|e| e.to_string())
+    };
+    let e = make(&Switch, 4).expect("switch allows 2x at most");
+    assert!(e.contains("switch profile allows 1x or 2x"), "{e}");
+    let e = make(&Pc, 3).expect("3x is no sample count");
+    assert!(e.contains("3x MSAA"), "{e}");
+    assert!(make(&Pc, 0).is_none() && make(&Pc, 1).is_none());
+    // 2x on a device without it (lavapipe has 1x and 4x) says so rather than failing later.
+    if !ctx.supports_samples(2) {
+        let e = make(&Pc, 2).unwrap();
+        assert!(e.contains("2x MSAA on"), "{e}");
+    }
+}

@@ -107,6 +107,10 @@ enum Command {
         /// No post effects: exposure 1, clamp and encode only.
         #[arg(long)]
         no_post_fx: bool,
+        /// MSAA samples of the scene passes: 1 (none, the default), 2 or 4 (what the profile
+        /// and the device allow).
+        #[arg(long, default_value_t = 1)]
+        msaa: u32,
     },
     /// Open a window on a scene with a fly camera (WASD, Q/E, Shift, mouse button + drag to
     /// look, Escape).
@@ -265,6 +269,7 @@ fn main() -> ExitCode {
             vignette,
             post_fx,
             no_post_fx,
+            msaa,
         } => render::run(render::RenderArgs {
             scene: &scene,
             out: &out,
@@ -280,6 +285,7 @@ fn main() -> ExitCode {
             vignette,
             post_fx: post_fx.as_deref(),
             no_post_fx,
+            msaa,
         }),
         Command::View {
             scene,

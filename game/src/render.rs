@@ -51,6 +51,8 @@ pub struct RenderArgs<'a> {
     pub post_fx: Option<&'a Path>,
     /// No post effects at all: exposure 1, clamp, encode (the engine's bare final pass).
     pub no_post_fx: bool,
+    /// MSAA samples of the scene passes (1: none).
+    pub msaa: u32,
 }
 
 /// The post-FX settings of a frame of `scene` seen from camera `camera` (an index among its
@@ -149,6 +151,7 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
         scene,
         RendererOptions {
             development: !a.release,
+            msaa: a.msaa,
             ..Default::default()
         },
     )
@@ -258,6 +261,7 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
             "culled": frame.stats.culled,
             "unsupported_materials": frame.stats.unsupported,
             "profile": profile.name(),
+            "msaa": a.msaa.max(1),
             "gpu_memory": {
                 "render_targets": frame.stats.memory.render_targets,
                 "buffers": frame.stats.memory.buffers,

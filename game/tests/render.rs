@@ -121,6 +121,38 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
         s["passes"],
         serde_json::json!(["opaque", "lut bake (linear)", "lut bake", "final"])
     );
+    // MSAA 4x: the scene passes resolve before the post effects; 3x is refused by name.
+    let out = Command::new(env!("CARGO_BIN_EXE_game"))
+        .arg("render")
+        .arg(&scene)
+        .args(["--size", "64x48", "--validation", "--msaa", "4", "--out"])
+        .arg(&png)
+        .arg("--stats")
+        .arg(&stats)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["msaa"], 4);
+    assert_eq!(s["validation_messages"], 0);
+    assert!(s["passes"]
+        .as_array()
+        .unwrap()
+        .contains(&serde_json::json!("msaa resolve")));
+    let bad = Command::new(env!("CARGO_BIN_EXE_game"))
+        .arg("render")
+        .arg(&scene)
+        .args(["--msaa", "3", "--out"])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("3x MSAA"));
     std::fs::write(&file, r#"{"bloom": {"treshold": 2}}"#).unwrap();
     let bad = Command::new(env!("CARGO_BIN_EXE_game"))
         .arg("render")

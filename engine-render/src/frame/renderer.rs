@@ -65,6 +65,10 @@ pub struct RendererOptions {
     pub pipeline_cache: Vec<u8>,
     /// The material kinds (Lit, Unlit and whatever the caller registered).
     pub materials: MaterialRegistry,
+    /// MSAA samples per pixel of the scene passes (0 or 1: none; 2 or 4), resolved before
+    /// the post effects. The profile caps it (`RenderConfig::max_msaa`: pc 4, switch 2) and
+    /// the device must support it (lavapipe: 4), else `Renderer::new` says so.
+    pub msaa: u32,
 }
 
 /// Pipelines of the scene passes, made on first use.
@@ -172,6 +176,8 @@ pub struct Renderer<'a> {
     staging_idle: usize,
     sampler: vk::Sampler,
     post_fx: PostStack,
+    /// MSAA samples of the scene passes (1: none).
+    msaa: u32,
     /// The post-FX settings the stack was last configured with (exposure included).
     post_settings: PostFxSettings,
     /// Images post effects keep across frames (the colour LUT).
@@ -256,6 +262,24 @@ impl<'a> Renderer<'a> {
                 .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
                 .max_lod(0.25),
         )?;
+        let msaa = options.msaa.max(1);
+        if !matches!(msaa, 1 | 2 | 4) || msaa > config.max_msaa.max(1) {
+            return Err(GpuError::Unsupported(format!(
+                "{msaa}x MSAA: the {} profile allows 1x{}",
+                profile.name(),
+                match config.max_msaa {
+                    4 => " to 4x (2x, 4x)",
+                    2 => " or 2x",
+                    _ => " only",
+                }
+            )));
+        }
+        if !ctx.supports_samples(msaa) {
+            return Err(GpuError::Unsupported(format!(
+                "{msaa}x MSAA on {} (its attachments do not allow that sample count)",
+                ctx.device_name
+            )));
+        }
         let mut post_fx = profile.post_effects(&config);
         post_fx.configure(&PostFxSettings::none(), &config.post);
         Ok(Renderer {
@@ -291,6 +315,7 @@ impl<'a> Renderer<'a> {
             staging_idle: 0,
             sampler,
             post_fx,
+            msaa,
             post_settings: PostFxSettings::none(),
             post_images: PersistentImages::default(),
             auto_exposure: None,
@@ -816,6 +841,7 @@ impl<'a> Renderer<'a> {
             depth_only: false,
             fragment: true,
             depth_clamp: false,
+            samples: self.msaa,
         };
         Ok((shader, k, spec))
     }
@@ -925,6 +951,7 @@ impl<'a> Renderer<'a> {
                 .push_constant_ranges(&ranges),
         )?;
         let pipeline = self.t.simple_pipeline(&PipelineDesc {
+            samples: self.msaa,
             depth_write: false,
             depth_compare: vk::CompareOp::LESS_OR_EQUAL,
             ..PipelineDesc::new(module, layout, self.hdr_format, Some(DEPTH))
@@ -964,6 +991,8 @@ impl<'a> Renderer<'a> {
         ];
         let layout = self.layouts.by_mask[&0].1;
         let p = self.t.simple_pipeline(&PipelineDesc {
+            // Before FX it draws into the scene's (multisampled) target.
+            samples: if depth { self.msaa } else { 1 },
             bindings: &bindings,
             attributes: &attributes,
             blend: Blend::Alpha,
@@ -1877,6 +1906,17 @@ impl<'a> Renderer<'a> {
         let mut g = FrameGraph::new((width, height));
         let hdr = g.create(ImageDesc::view("hdr colour", self.hdr_format));
         let depth = g.create(ImageDesc::view("depth", DEPTH));
+        // With MSAA the scene passes draw into multisampled targets, resolved into `hdr` and
+        // `depth` (the depth only when a later pass reads it: its resolve pass is culled
+        // otherwise).
+        let (scene_hdr, scene_depth) = if self.msaa > 1 {
+            (
+                g.create(ImageDesc::view("hdr colour (msaa)", self.hdr_format).samples(self.msaa)),
+                g.create(ImageDesc::view("depth (msaa)", DEPTH).samples(self.msaa)),
+            )
+        } else {
+            (hdr, depth)
+        };
         let scene_set = SceneSet {
             layout: frame_layout,
         };
@@ -1922,20 +1962,30 @@ impl<'a> Renderer<'a> {
         }
         passes::opaque::add(
             &mut g,
-            hdr,
-            depth,
+            scene_hdr,
+            scene_depth,
             settings.background.map(|c| c * relative),
             opaque,
             scene_set,
             &atlases,
         );
         if let Some(sky) = sky {
-            passes::sky::add(&mut g, hdr, depth, sky);
+            passes::sky::add(&mut g, scene_hdr, scene_depth, sky);
         }
-        passes::transparent::add(&mut g, hdr, depth, transparent, scene_set, &atlases);
-        passes::unsupported::add(&mut g, hdr, depth, unsupported, scene_set);
+        passes::transparent::add(
+            &mut g,
+            scene_hdr,
+            scene_depth,
+            transparent,
+            scene_set,
+            &atlases,
+        );
+        passes::unsupported::add(&mut g, scene_hdr, scene_depth, unsupported, scene_set);
         if let Some(d) = gizmo_before {
-            passes::gizmos::before_fx(&mut g, hdr, depth, d);
+            passes::gizmos::before_fx(&mut g, scene_hdr, scene_depth, d);
+        }
+        if self.msaa > 1 {
+            passes::resolve::add(&mut g, scene_hdr, scene_depth, hdr, depth);
         }
         let scene_passes = g.passes.len();
         // Auto exposure's histogram of the scene (before bloom), read back in a later frame.

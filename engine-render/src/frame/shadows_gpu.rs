@@ -390,6 +390,7 @@ impl ShadowsGpu {
             }
         };
         PipelineSpec {
+            samples: 1,
             layout,
             colour: vk::Format::UNDEFINED,
             depth: Some(SHADOW_FORMAT),

@@ -59,6 +59,10 @@ pub enum Use {
     Sampled,
     /// Read in a compute shader (the luminance histogram).
     ComputeSampled,
+    /// The resolve target of the pass's multisampled attachment of the same aspect (colour:
+    /// the average of the samples; depth: sample 0), written when the rendering instance
+    /// ends. A pass with a resolve starts an instance of its own.
+    Resolve,
     /// Source of a copy.
     CopySrc,
     /// Presented to a window (outputs only).
@@ -78,16 +82,17 @@ impl Use {
         match self {
             Use::Color(l) | Use::Depth(l, _) => l == Load::Keep,
             Use::Sampled | Use::ComputeSampled | Use::CopySrc | Use::Present => true,
+            Use::Resolve => false,
         }
     }
 
     /// Whether the use writes the image.
     fn writes(self) -> bool {
-        matches!(self, Use::Color(_) | Use::Depth(_, true))
+        matches!(self, Use::Color(_) | Use::Depth(_, true) | Use::Resolve)
     }
 
     fn is_attachment(self) -> bool {
-        matches!(self, Use::Color(_) | Use::Depth(..))
+        matches!(self, Use::Color(_) | Use::Depth(..) | Use::Resolve)
     }
 }
 
@@ -99,14 +104,24 @@ pub struct Access {
     pub layout: vk::ImageLayout,
 }
 
-/// The usage flag a use needs on its image.
+/// The usage flag a use needs on its image (a depth image's resolve target: see
+/// [`usage_of_image`]).
 pub fn usage_of(u: Use) -> vk::ImageUsageFlags {
     match u {
+        Use::Resolve => vk::ImageUsageFlags::COLOR_ATTACHMENT,
         Use::Color(_) => vk::ImageUsageFlags::COLOR_ATTACHMENT,
         Use::Depth(..) => vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
         Use::Sampled | Use::ComputeSampled => vk::ImageUsageFlags::SAMPLED,
         Use::CopySrc => vk::ImageUsageFlags::TRANSFER_SRC,
         Use::Present => vk::ImageUsageFlags::empty(),
+    }
+}
+
+/// The usage flag a use needs on an image of `format`.
+pub fn usage_of_image(u: Use, format: vk::Format) -> vk::ImageUsageFlags {
+    match u {
+        Use::Resolve if is_depth(format) => vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT,
+        _ => usage_of(u),
     }
 }
 
@@ -152,6 +167,17 @@ pub fn access_of(u: Use, depth: bool) -> Access {
                 L::DEPTH_READ_ONLY_OPTIMAL
             } else {
                 L::SHADER_READ_ONLY_OPTIMAL
+            },
+        ),
+        // Resolves run at the end of the instance, in the colour-output stage for either
+        // aspect (depth ones too).
+        Use::Resolve => (
+            S::COLOR_ATTACHMENT_OUTPUT,
+            A::COLOR_ATTACHMENT_WRITE,
+            if depth {
+                L::DEPTH_ATTACHMENT_OPTIMAL
+            } else {
+                L::COLOR_ATTACHMENT_OPTIMAL
             },
         ),
         Use::CopySrc => (S::COPY, A::TRANSFER_READ, L::TRANSFER_SRC_OPTIMAL),
@@ -203,6 +229,8 @@ pub struct ImageDesc {
     pub size: Size,
     pub mips: u32,
     pub category: Category,
+    /// Samples per pixel (1, 2 or 4: MSAA targets).
+    pub samples: u32,
 }
 
 impl ImageDesc {
@@ -214,6 +242,14 @@ impl ImageDesc {
             size: Size::View,
             mips: 1,
             category: Category::RenderTargets,
+            samples: 1,
+        }
+    }
+
+    pub fn samples(self, samples: u32) -> ImageDesc {
+        ImageDesc {
+            samples: samples.max(1),
+            ..self
         }
     }
 
@@ -471,6 +507,7 @@ impl<'f> FrameGraph<'f> {
                 size: Size::Absolute(image.extent.0, image.extent.1),
                 mips: image.mips,
                 category: Category::RenderTargets,
+                samples: 1,
             }),
         }
     }
@@ -510,6 +547,9 @@ pub struct Rendering {
     pub color: Vec<Attachment>,
     pub depth: Option<Attachment>,
     pub extent: (u32, u32),
+    /// Resolve targets of the first colour attachment and of the depth attachment.
+    pub color_resolve: Option<Img>,
+    pub depth_resolve: Option<Img>,
 }
 
 /// One image memory barrier (mips `base .. base + count`).
@@ -680,7 +720,7 @@ fn compile(g: &FrameGraph<'_>) -> Result<Compiled, GraphError> {
                 extent: desc.size.resolve(g.view),
                 usage: vk::ImageUsageFlags::empty(),
             });
-            c.usage |= usage_of(u);
+            c.usage |= usage_of_image(u, desc.format);
         }
     };
     for (pi, p) in g.passes.iter().enumerate() {
@@ -882,7 +922,16 @@ fn compile(g: &FrameGraph<'_>) -> Result<Compiled, GraphError> {
         } else {
             let mut color = Vec::new();
             let mut depth = None;
+            let (mut color_resolve, mut depth_resolve) = (None, None);
             for &(img, mip, u) in &p.uses {
+                if u == Use::Resolve {
+                    if is_depth_img(img) {
+                        depth_resolve = Some(img);
+                    } else {
+                        color_resolve = Some(img);
+                    }
+                    continue;
+                }
                 let Some(load) = u.load() else { continue };
                 let a = Attachment {
                     image: img,
@@ -900,6 +949,8 @@ fn compile(g: &FrameGraph<'_>) -> Result<Compiled, GraphError> {
                 color,
                 depth,
                 extent: g.extent_of(first.0, first.1),
+                color_resolve,
+                depth_resolve,
             })
         };
         last_attachments = if attachments.is_empty() {

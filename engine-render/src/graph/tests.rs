@@ -514,3 +514,68 @@ fn the_pool_reuses_images_across_frames_and_frees_them_on_resize() {
     pool.clear(&mut fake);
     assert!(fake.live.is_empty());
 }
+
+#[test]
+fn an_msaa_resolve_is_its_own_instance_writing_its_targets_at_colour_output() {
+    let mut g = FrameGraph::new((64, 32));
+    let ms = g.create(ImageDesc::view("hdr ms", HDR).samples(4));
+    let ms_depth = g.create(ImageDesc::view("depth ms", D32).samples(4));
+    let hdr = g.create(ImageDesc::view("hdr", HDR));
+    let depth = g.create(ImageDesc::view("depth", D32));
+    let out = g.import("output", output_image(), Prior::discard(S::COPY));
+    g.pass("opaque")
+        .uses(ms, Use::Color(Load::Clear([0.0; 4])))
+        .uses(ms_depth, Use::Depth(Load::ClearDepth(1.0), true))
+        .record(|_, _| Ok(()));
+    g.pass("resolve")
+        .uses(ms, Use::Color(Load::Keep))
+        .uses(hdr, Use::Resolve)
+        .record(|_, _| Ok(()));
+    g.pass("depth resolve")
+        .uses(ms_depth, Use::Depth(Load::Keep, false))
+        .uses(depth, Use::Resolve)
+        .record(|_, _| Ok(()));
+    g.pass("final")
+        .uses(hdr, Use::Sampled)
+        .uses(out, Use::Color(Load::DontCare))
+        .record(|_, _| Ok(()));
+    g.output(out, Use::CopySrc);
+    let c = g.compile().unwrap();
+    // Nobody reads the resolved depth: its resolve is culled, its images never made.
+    assert_eq!(c.pass_names(), ["opaque", "resolve", "final"]);
+    assert!(c.transients[depth.0 as usize].is_none());
+    let r = c.passes[1]
+        .rendering
+        .as_ref()
+        .expect("a rendering instance of its own");
+    assert!(!c.passes[1].continues_rendering);
+    assert_eq!(r.color_resolve, Some(hdr));
+    assert_eq!(r.depth_resolve, None);
+    // The multisampled colour: kept from opaque (stored there), not stored after the resolve.
+    assert!(c.passes[0].rendering.as_ref().unwrap().color[0].store);
+    assert!(!r.color[0].store);
+    // The resolve target: from nothing to COLOR_ATTACHMENT_OPTIMAL in the colour-output stage
+    // (resolves run there), then to shader reads for final.
+    let b = barriers_for(&c, "resolve", hdr);
+    assert_eq!(b.len(), 1, "{b:?}");
+    assert_eq!(b[0].dst.stage, S::COLOR_ATTACHMENT_OUTPUT);
+    assert_eq!(b[0].dst.access, A::COLOR_ATTACHMENT_WRITE);
+    assert_eq!(b[0].dst.layout, L::COLOR_ATTACHMENT_OPTIMAL);
+    let b = barriers_for(&c, "final", hdr);
+    assert_eq!(b[0].src.stage, S::COLOR_ATTACHMENT_OUTPUT);
+    assert_eq!(b[0].dst.layout, L::SHADER_READ_ONLY_OPTIMAL);
+    let t = c.transients[hdr.0 as usize].unwrap();
+    assert!(t
+        .usage
+        .contains(vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED));
+    assert_eq!(c.transients[ms.0 as usize].unwrap().desc.samples, 4);
+    // A depth resolve target is a depth attachment.
+    assert_eq!(
+        usage_of_image(Use::Resolve, D32),
+        vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+    );
+    assert_eq!(
+        access_of(Use::Resolve, true).layout,
+        L::DEPTH_ATTACHMENT_OPTIMAL
+    );
+}

@@ -481,6 +481,7 @@ pub fn intermediate(
         name,
         size: crate::graph::Size::View,
         mips: 1,
+        samples: 1,
         ..desc
     })
 }

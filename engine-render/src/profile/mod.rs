@@ -106,6 +106,8 @@ pub struct RenderConfig {
     pub upload_budget: u64,
     pub shadows: ShadowConfig,
     pub post: PostConfig,
+    /// The most MSAA samples a renderer of this profile may ask for (1: none).
+    pub max_msaa: u32,
 }
 
 impl RenderConfig {
@@ -155,6 +157,7 @@ impl Default for RenderConfig {
             upload_budget: 8 << 20,
             shadows: ShadowConfig::default(),
             post: PostConfig::default(),
+            max_msaa: 4,
         }
     }
 }

@@ -29,6 +29,7 @@ impl Profile for Switch {
                 bloom_levels: 4,
                 bloom_start: 4,
             },
+            max_msaa: 2,
             ..RenderConfig::default()
         }
     }

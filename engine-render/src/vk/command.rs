@@ -381,16 +381,35 @@ impl<'r> Recorder<'r> {
                     .clear_value(clear),
             )
         };
-        let colors: Vec<_> = r
+        let view_of = |img: crate::graph::Img| {
+            images
+                .get(img.0 as usize)
+                .and_then(|i| i.as_ref())
+                .map(|i| i.view)
+                .ok_or_else(|| GpuError::Unsupported("a resolve target without an image".into()))
+        };
+        let mut colors: Vec<_> = r
             .color
             .iter()
             .map(|a| attachment(a, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL))
             .collect::<Result<_, _>>()?;
-        let depth = r
+        if let (Some(c), Some(target)) = (colors.first_mut(), r.color_resolve) {
+            *c = c
+                .resolve_mode(vk::ResolveModeFlags::AVERAGE)
+                .resolve_image_view(view_of(target)?)
+                .resolve_image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+        }
+        let mut depth = r
             .depth
             .as_ref()
             .map(|a| attachment(a, vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL))
             .transpose()?;
+        if let (Some(d), Some(target)) = (depth.as_mut(), r.depth_resolve) {
+            *d = d
+                .resolve_mode(vk::ResolveModeFlags::SAMPLE_ZERO)
+                .resolve_image_view(view_of(target)?)
+                .resolve_image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL);
+        }
         let area = vk::Rect2D {
             offset: vk::Offset2D { x: 0, y: 0 },
             extent: vk::Extent2D {
@@ -414,7 +433,9 @@ impl<'r> Recorder<'r> {
             max_depth: 1.0,
         }];
         // SAFETY: the views are live and in the attachment layouts (the graph's barriers were
-        // recorded before); viewport and scissor are dynamic in every pipeline here.
+        // recorded before; resolve targets are single-sampled images of the attachments'
+        // size and format in the layouts given); viewport and scissor are dynamic in every
+        // pipeline here.
         unsafe {
             self.d().cmd_begin_rendering(self.cb, &info);
             self.d().cmd_set_viewport(self.cb, 0, &viewport);

@@ -118,6 +118,16 @@ pub(crate) fn is_srgb(f: vk::Format) -> bool {
     )
 }
 
+/// The sample-count flag of `n` samples per pixel (1, 2, 4, 8; anything else: 1).
+pub(crate) fn sample_count(n: u32) -> vk::SampleCountFlags {
+    match n {
+        2 => vk::SampleCountFlags::TYPE_2,
+        4 => vk::SampleCountFlags::TYPE_4,
+        8 => vk::SampleCountFlags::TYPE_8,
+        _ => vk::SampleCountFlags::TYPE_1,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -126,6 +126,18 @@ pub struct GpuContext {
 }
 
 impl GpuContext {
+    /// Whether colour (the HDR formats) and depth attachments of `samples` samples per pixel
+    /// can be rendered to (lavapipe: 1 and 4).
+    pub fn supports_samples(&self, samples: u32) -> bool {
+        // SAFETY: a plain query on the live instance's physical device.
+        let props = unsafe { self.instance.get_physical_device_properties(self.physical) };
+        let flag = super::conv::sample_count(samples);
+        samples == 1
+            || (flag != vk::SampleCountFlags::TYPE_1
+                && props.limits.framebuffer_color_sample_counts.contains(flag)
+                && props.limits.framebuffer_depth_sample_counts.contains(flag))
+    }
+
     pub fn new(options: &ContextOptions) -> Result<GpuContext, GpuError> {
         // SAFETY: loading the system Vulkan loader runs its initialisation code; it is the
         // documented way to use libvulkan and has no preconditions on our side.

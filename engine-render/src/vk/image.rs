@@ -187,6 +187,32 @@ impl Tracker<'_> {
         aspect: vk::ImageAspectFlags,
         texture: bool,
     ) -> Result<(vk::Image, vk::ImageView), GpuError> {
+        self.image_samples(
+            name,
+            format,
+            (width, height),
+            levels,
+            1,
+            usage,
+            aspect,
+            texture,
+        )
+    }
+
+    /// [`Self::image_mips`] with `samples` per pixel (1, 2, 4, ...; MSAA targets have one
+    /// level).
+    #[allow(clippy::too_many_arguments)]
+    pub fn image_samples(
+        &mut self,
+        name: &str,
+        format: vk::Format,
+        (width, height): (u32, u32),
+        levels: u32,
+        samples: u32,
+        usage: vk::ImageUsageFlags,
+        aspect: vk::ImageAspectFlags,
+        texture: bool,
+    ) -> Result<(vk::Image, vk::ImageView), GpuError> {
         let d = &self.ctx.device;
         let info = vk::ImageCreateInfo::default()
             .image_type(vk::ImageType::TYPE_2D)
@@ -198,7 +224,7 @@ impl Tracker<'_> {
             })
             .mip_levels(levels)
             .array_layers(1)
-            .samples(vk::SampleCountFlags::TYPE_1)
+            .samples(super::conv::sample_count(samples))
             .tiling(vk::ImageTiling::OPTIMAL)
             .usage(usage)
             .initial_layout(vk::ImageLayout::UNDEFINED);
@@ -370,12 +396,12 @@ impl crate::graph::pool::Allocate for PoolAlloc<'_, '_> {
             vk::ImageAspectFlags::COLOR
         };
         let texture = d.category == crate::graph::Category::Textures;
-        let (img, view) = self.t.image_mips(
+        let (img, view) = self.t.image_samples(
             d.name,
             d.format,
-            image.extent.0,
-            image.extent.1,
+            image.extent,
             d.mips,
+            d.samples,
             usage,
             aspect,
             texture,

@@ -110,7 +110,7 @@ pub(super) fn create_pipeline(
             .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
             .line_width(1.0);
         let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-            .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+            .rasterization_samples(super::conv::sample_count(p.samples));
         let depth_state = vk::PipelineDepthStencilStateCreateInfo::default()
             .depth_test_enable(p.depth.is_some())
             .depth_write_enable(p.depth.is_some() && p.depth_write)
@@ -209,6 +209,8 @@ pub(crate) struct PipelineSpec {
     /// With `depth_only`: a fragment stage all the same (an alpha test).
     pub fragment: bool,
     pub depth_clamp: bool,
+    /// Samples per pixel of the attachments it draws into.
+    pub samples: u32,
 }
 
 impl PipelineSpec {
@@ -222,6 +224,7 @@ impl PipelineSpec {
             depth_only: self.depth_only,
             fragment: self.fragment,
             depth_clamp: self.depth_clamp,
+            samples: self.samples,
             ..PipelineDesc::new(module, self.layout, self.colour, self.depth)
         }
     }
@@ -253,6 +256,8 @@ pub(crate) struct PipelineDesc<'a> {
     /// Depth clamp instead of clipping at the near and far planes (the device must have
     /// the feature enabled: `GpuContext::depth_clamp`).
     pub depth_clamp: bool,
+    /// Samples per pixel of the attachments (1 unless MSAA).
+    pub samples: u32,
 }
 
 impl<'a> PipelineDesc<'a> {
@@ -278,6 +283,7 @@ impl<'a> PipelineDesc<'a> {
             depth_only: false,
             fragment: true,
             depth_clamp: false,
+            samples: 1,
         }
     }
 }

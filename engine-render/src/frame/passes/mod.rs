@@ -4,6 +4,7 @@
 
 pub(crate) mod gizmos;
 pub(crate) mod opaque;
+pub(crate) mod resolve;
 pub(crate) mod shadows;
 pub(crate) mod sky;
 pub(crate) mod transparent;

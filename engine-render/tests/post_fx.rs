@@ -943,3 +943,65 @@ fn msaa_beyond_what_the_profile_or_device_allows_is_a_clear_error() {
         assert!(e.contains("2x MSAA on"), "{e}");
     }
 }
+
+/// The Blender level as Cycles renders it (test-assets/blender/render_reference.py: direct
+/// light only, Standard view transform, exposure 0, no world, the generator hidden) against
+/// the engine at the physical default EV100 9.15 with no tone curve, no ambient, a black
+/// background: the exposure of photometric glTF lights must make the image as bright as
+/// Blender's radiometric render of the same scene.
+#[test]
+fn the_physical_exposure_matches_blenders_own_render_of_the_level() {
+    let ctx = common::context();
+    let messages = ctx.validation_messages();
+    let asset = blender_level();
+    let scene = asset.main_scene().unwrap();
+    let (w, h) = (160u32, 90u32);
+    let camera = CameraSetup::from_scene(&asset, scene, 0, w as f32 / h as f32).unwrap();
+    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, RendererOptions::default()).unwrap();
+    r.lighting.ambient = engine_render::lighting::brdf::AmbientSh::constant(Vec3::ZERO);
+    let mut post = PostFxSettings::none();
+    post.exposure.ev100 = Some(engine_render::post_fx::settings::PHYSICAL_EV100);
+    r.set_post_fx(&post);
+    r.finish_pipelines();
+    let f = r
+        .render(
+            &asset,
+            scene,
+            &camera,
+            &FrameSettings {
+                width: w,
+                height: h,
+                background: [0.0; 3],
+                ..Default::default()
+            },
+        )
+        .unwrap();
+    let blender = image::open(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../test-assets/blender/reference_cycles.png"
+    ))
+    .unwrap()
+    .to_rgb8();
+    assert_eq!(blender.dimensions(), (w, h));
+    let luma = |rgb: [u8; 3]| {
+        let l = rgb.map(|c| srgb_to_linear(c as f32 / 255.0));
+        0.2126 * l[0] + 0.7152 * l[1] + 0.0722 * l[2]
+    };
+    let (mut ours, mut theirs) = (0.0f64, 0.0f64);
+    for (i, px) in f.ldr.pixels.chunks_exact(4).enumerate() {
+        let (x, y) = (i as u32 % w, i as u32 / w);
+        ours += luma([px[0], px[1], px[2]]) as f64;
+        theirs += luma(blender.get_pixel(x, y).0) as f64;
+    }
+    let stops = (ours / theirs).log2();
+    println!(
+        "mean luminance: engine {:.4}, Cycles {:.4}: {stops:+.3} stops",
+        ours / (w * h) as f64,
+        theirs / (w * h) as f64
+    );
+    assert!(stops.abs() < 0.25, "{stops:+.3} stops from Blender's render");
+    // An exposure off by the 683 lm/W Blender converts by would be 9.4 stops away.
+    drop(r);
+    drop(ctx);
+    assert!(messages.take().is_empty());
+}

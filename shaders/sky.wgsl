@@ -3,14 +3,7 @@
 // from the inverse view-projection; colours blend ground -> horizon -> zenith with the
 // direction's elevation (linear in sin(elevation) on each side of the horizon).
 
-struct Sky {
-    inv_view_proj: mat4x4<f32>,
-    zenith: vec4<f32>,
-    horizon: vec4<f32>,
-    ground: vec4<f32>,
-};
-
-var<immediate> sky: Sky;
+#include "common/sky.wgsl"
 
 struct VsOut {
     @builtin(position) clip: vec4<f32>,

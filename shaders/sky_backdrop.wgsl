@@ -3,15 +3,7 @@
 // the far plane behind everything. Composited HDR plates, menu backgrounds, and the exact
 // HDR input the post-effect tests feed the stack.
 
-struct Sky {
-    inv_view_proj: mat4x4<f32>,
-    // xy: the view's size in pixels.
-    zenith: vec4<f32>,
-    horizon: vec4<f32>,
-    ground: vec4<f32>,
-};
-
-var<immediate> sky: Sky;
+#include "common/sky.wgsl"
 
 @group(0) @binding(0) var panorama: texture_2d<f32>;
 @group(0) @binding(1) var panorama_smp: sampler;

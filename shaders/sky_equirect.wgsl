@@ -3,15 +3,7 @@
 // panorama by view direction. Convention: u = 0.5 + atan2(x, -z) / 2pi (u = 0.5 straight
 // ahead along -Z, increasing towards +X), v = acos(y) / pi (v = 0 at the zenith).
 
-struct Sky {
-    inv_view_proj: mat4x4<f32>,
-    // Unused here (the gradient sky's colours share the push-constant block).
-    zenith: vec4<f32>,
-    horizon: vec4<f32>,
-    ground: vec4<f32>,
-};
-
-var<immediate> sky: Sky;
+#include "common/sky.wgsl"
 
 @group(0) @binding(0) var panorama: texture_2d<f32>;
 @group(0) @binding(1) var panorama_smp: sampler;

@@ -275,22 +275,16 @@ fn main() {
     println!("Reference scene, shadowed sun, level-default post FX (scattering bloom, AgX LUT, FXAA medium); two processes per set-up, each the median [min–max] of 9 frames after 2 warm-up frames; GPU ms from timestamps.\n");
     println!("| set-up | frame | bloom | final (LUT) | FXAA | scene passes | LUT bake (first frame) | frame without post FX |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");
-    let exe = std::env::current_exe().expect("this binary");
     for case in CASES {
         for _ in 0..2 {
-            let out = std::process::Command::new(&exe)
-                .env("ALONE_POST_FX_CASE", case)
-                .output()
-                .expect("the case's process");
-            let text = String::from_utf8_lossy(&out.stdout);
-            let Some(line) = text.lines().find(|l| l.starts_with("RESULT ")) else {
-                println!(
-                    "| {case} | failed: {} |",
-                    String::from_utf8_lossy(&out.stderr)
-                );
-                continue;
+            let line = match common::case_in_process("ALONE_POST_FX_CASE", case) {
+                Ok(l) => l,
+                Err(e) => {
+                    println!("| {case} | failed: {e} |");
+                    continue;
+                }
             };
-            let parts: Vec<Vec<f64>> = line["RESULT ".len()..]
+            let parts: Vec<Vec<f64>> = line
                 .split(" | ")
                 .map(|p| p.split(',').filter_map(|v| v.parse().ok()).collect())
                 .collect();

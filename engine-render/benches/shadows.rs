@@ -395,23 +395,17 @@ fn main() {
     println!("Reference scene at 640x360, pc profile unless marked; per set-up two processes (invocations), each: GPU frame ms as median [min–max] of 9 frames after 2 warm-up frames.\n");
     println!("| set-up | cascades | units used / asked | light-object pairs | first frame ms | GPU frame ms, tiles reused | × sun | GPU frame ms, every tile drawn | × sun | peak memory MB | shadow atlases MB |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-    let exe = std::env::current_exe().expect("this binary");
     let mut base = (f64::NAN, f64::NAN);
     for case in CASES {
         for _ in 0..2 {
-            let out = std::process::Command::new(&exe)
-                .env("ALONE_SHADOW_CASE", case)
-                .output()
-                .expect("the case's process");
-            let text = String::from_utf8_lossy(&out.stdout);
-            let Some(line) = text.lines().find(|l| l.starts_with("RESULT ")) else {
-                println!(
-                    "| {case} | failed: {} |",
-                    String::from_utf8_lossy(&out.stderr)
-                );
-                continue;
+            let line = match common::case_in_process("ALONE_SHADOW_CASE", case) {
+                Ok(l) => l,
+                Err(e) => {
+                    println!("| {case} | failed: {e} |");
+                    continue;
+                }
             };
-            let parts: Vec<&str> = line["RESULT ".len()..].split(" | ").collect();
+            let parts: Vec<&str> = line.split(" | ").collect();
             let head: Vec<&str> = parts[0].split(' ').collect();
             let first: f64 = head[0].parse().unwrap_or(f64::NAN);
             let steady: Vec<f64> = head[1].split(',').filter_map(|v| v.parse().ok()).collect();

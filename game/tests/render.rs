@@ -58,117 +58,6 @@ fn renders_the_duck_with_stats_and_no_validation_messages() {
         "colour + depth"
     );
     assert_eq!(s["post_fx"]["tone_mapping"], "none");
-    // The level defaults (the Duck says nothing): AgX through a LUT, a modest scattering
-    // bloom, FXAA; the Duck has no glTF lights, so no physical exposure.
-    let out = Command::new(env!("CARGO_BIN_EXE_game"))
-        .arg("render")
-        .arg(&scene)
-        .args(["--size", "64x48", "--validation", "--out"])
-        .arg(&png)
-        .arg("--stats")
-        .arg(&stats)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    assert_eq!(s["post_fx"]["tone_mapping"], "agx");
-    assert_eq!(s["post_fx"]["bloom"], "scattering");
-    assert_eq!(s["post_fx"]["fxaa"], "medium");
-    assert_eq!(s["post_fx"]["ev100"], serde_json::Value::Null);
-    assert_eq!(s["post_fx"]["persistent_bytes"], 32 * 32 * 32 * 8);
-    let passes: Vec<&str> = s["passes"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| p.as_str().unwrap())
-        .collect();
-    for p in ["bloom prefilter", "bloom", "lut bake", "final", "fxaa"] {
-        assert!(passes.contains(&p), "{p} in {passes:?}");
-    }
-    assert_eq!(s["validation_messages"], 0);
-    // A settings file overrides the level; a mistake in it is named.
-    let file = dir.join("fx.json");
-    std::fs::write(
-        &file,
-        r#"{"tone_mapping": "aces", "fxaa": "off", "bloom": {"mode": "off"}}"#,
-    )
-    .unwrap();
-    let out = Command::new(env!("CARGO_BIN_EXE_game"))
-        .arg("render")
-        .arg(&scene)
-        .args(["--size", "64x48", "--out"])
-        .arg(&png)
-        .arg("--stats")
-        .arg(&stats)
-        .arg("--post-fx")
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    assert_eq!(s["post_fx"]["tone_mapping"], "aces");
-    assert_eq!(
-        s["passes"],
-        serde_json::json!(["opaque", "lut bake (linear)", "lut bake", "final"])
-    );
-    // MSAA 4x: the scene passes resolve before the post effects; 3x is refused by name.
-    let out = Command::new(env!("CARGO_BIN_EXE_game"))
-        .arg("render")
-        .arg(&scene)
-        .args(["--size", "64x48", "--validation", "--msaa", "4", "--out"])
-        .arg(&png)
-        .arg("--stats")
-        .arg(&stats)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    assert_eq!(s["msaa"], 4);
-    assert_eq!(s["validation_messages"], 0);
-    assert!(s["passes"]
-        .as_array()
-        .unwrap()
-        .contains(&serde_json::json!("msaa resolve")));
-    let bad = Command::new(env!("CARGO_BIN_EXE_game"))
-        .arg("render")
-        .arg(&scene)
-        .args(["--msaa", "3", "--out"])
-        .arg(&png)
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("3x MSAA"));
-    std::fs::write(&file, r#"{"bloom": {"treshold": 2}}"#).unwrap();
-    let bad = Command::new(env!("CARGO_BIN_EXE_game"))
-        .arg("render")
-        .arg(&scene)
-        .args(["--size", "64x48", "--out"])
-        .arg(&png)
-        .arg("--post-fx")
-        .arg(&file)
-        .output()
-        .unwrap();
-    assert!(!bad.status.success());
-    let err = String::from_utf8_lossy(&bad.stderr);
-    assert!(
-        err.contains("post_fx.bloom.treshold") && err.contains("unknown setting"),
-        "{err}"
-    );
     let bad = Command::new(env!("CARGO_BIN_EXE_game"))
         .arg("render")
         .arg(&scene)
@@ -320,5 +209,92 @@ fn cameras_skies_and_their_errors() {
         err.contains("cannot frame") && err.contains("nearer the origin"),
         "{err}"
     );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn post_fx_and_msaa_come_from_the_level_and_the_command_line() {
+    let dir = std::env::temp_dir().join(format!("alone-render-fx-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join("../test-assets/gltf/Duck/Duck.gltf");
+    let (png, stats, file) = (dir.join("f.png"), dir.join("s.json"), dir.join("fx.json"));
+    let render = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_game"))
+            .arg("render")
+            .arg(&scene)
+            .args(["--size", "64x48", "--validation"])
+            .args(extra)
+            .arg("--out")
+            .arg(&png)
+            .arg("--stats")
+            .arg(&stats)
+            .output()
+            .expect("game runs")
+    };
+    let ok = |extra: &[&str]| -> serde_json::Value {
+        let out = render(extra);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+        assert_eq!(s["validation_messages"], 0, "{extra:?}");
+        s
+    };
+    let passes = |s: &serde_json::Value| -> Vec<String> {
+        s["passes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p.as_str().unwrap().to_string())
+            .collect()
+    };
+    // The level defaults (the Duck says nothing): AgX through a LUT, a modest scattering
+    // bloom, FXAA; the Duck has no glTF lights, so no physical exposure.
+    let s = ok(&[]);
+    assert_eq!(s["post_fx"]["tone_mapping"], "agx");
+    assert_eq!(s["post_fx"]["bloom"], "scattering");
+    assert_eq!(s["post_fx"]["fxaa"], "medium");
+    assert_eq!(s["post_fx"]["ev100"], serde_json::Value::Null);
+    assert_eq!(s["post_fx"]["persistent_bytes"], 32 * 32 * 32 * 8);
+    let p = passes(&s);
+    for want in ["bloom prefilter", "bloom", "lut bake", "final", "fxaa"] {
+        assert!(p.iter().any(|x| x == want), "{want} in {p:?}");
+    }
+    // A settings file overrides the level; a mistake in it is named.
+    std::fs::write(
+        &file,
+        r#"{"tone_mapping": "aces", "fxaa": "off", "bloom": {"mode": "off"}}"#,
+    )
+    .unwrap();
+    let s = ok(&["--post-fx", file.to_str().unwrap()]);
+    assert_eq!(s["post_fx"]["tone_mapping"], "aces");
+    assert_eq!(
+        passes(&s),
+        ["opaque", "lut bake (linear)", "lut bake", "final"]
+    );
+    std::fs::write(&file, r#"{"bloom": {"treshold": 2}}"#).unwrap();
+    let bad = render(&["--post-fx", file.to_str().unwrap()]);
+    assert!(!bad.status.success());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        err.contains("post_fx.bloom.treshold") && err.contains("unknown setting"),
+        "{err}"
+    );
+    // Auto exposure settles before the still frame and says where.
+    std::fs::write(&file, r#"{"exposure": {"auto": true}}"#).unwrap();
+    let s = ok(&["--post-fx", file.to_str().unwrap()]);
+    assert_eq!(s["post_fx"]["auto_exposure"], true);
+    assert!(s["post_fx"]["exposed_at_ev100"].as_f64().is_some());
+    assert!(passes(&s).iter().any(|p| p == "luminance histogram"));
+    // MSAA 4x: the scene passes resolve before the post effects; 3x is refused by name.
+    let s = ok(&["--msaa", "4"]);
+    assert_eq!(s["msaa"], 4);
+    assert!(passes(&s).iter().any(|p| p == "msaa resolve"));
+    let bad = render(&["--msaa", "3"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("3x MSAA"));
     std::fs::remove_dir_all(&dir).ok();
 }

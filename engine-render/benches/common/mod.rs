@@ -76,3 +76,19 @@ pub fn reference_camera() -> CameraSetup {
         position: Vec3::new(0.0, 14.0, 26.0),
     }
 }
+
+/// Runs this bench binary again with `var=case` (the set-up in a process of its own, so its
+/// memory and caches are its own) and returns what follows `RESULT ` on its output, or the
+/// failure's stderr.
+pub fn case_in_process(var: &str, case: &str) -> Result<String, String> {
+    let exe = std::env::current_exe().map_err(|e| e.to_string())?;
+    let out = std::process::Command::new(exe)
+        .env(var, case)
+        .output()
+        .map_err(|e| e.to_string())?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    text.lines()
+        .find_map(|l| l.strip_prefix("RESULT "))
+        .map(str::to_string)
+        .ok_or_else(|| String::from_utf8_lossy(&out.stderr).into_owned())
+}

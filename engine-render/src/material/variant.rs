@@ -222,6 +222,10 @@ pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
             "shaders/common/fullscreen.wgsl",
             include_str!("../../../shaders/common/fullscreen.wgsl"),
         )),
+        "common/sky.wgsl" => Some((
+            "shaders/common/sky.wgsl",
+            include_str!("../../../shaders/common/sky.wgsl"),
+        )),
         "post_fx/color.wgsl" => Some((
             "shaders/post_fx/color.wgsl",
             include_str!("../../../shaders/post_fx/color.wgsl"),

@@ -8,7 +8,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::settings::{GradingSettings, ToneMapping};
 use super::{fullscreen, GpuCache, PostEffect, PostInput, PostStage, ViewInfo};
-use crate::graph::{FrameGraph, ImageDesc, Img};
+use crate::graph::{FrameGraph, Img};
 use crate::material::library::builtin;
 use crate::vk::GpuError;
 
@@ -73,10 +73,7 @@ impl PostEffect for FinalPass {
         view: &ViewInfo,
         input: PostInput,
     ) -> Result<Img, GpuError> {
-        let dst = input
-            .target
-            .unwrap_or_else(|| g.create(ImageDesc::view("ldr", view.output_format)));
-        let format = g.desc(dst).map_or(view.output_format, |d| d.format);
+        let (dst, format) = super::ldr_target(g, "ldr", view, input.target);
         let encode = if crate::vk::conv::is_srgb(format) {
             0.0
         } else {

@@ -6,7 +6,7 @@ use bytemuck::{Pod, Zeroable};
 
 use super::settings::FxaaQuality;
 use super::{fullscreen, GpuCache, PostEffect, PostInput, PostStage, ViewInfo};
-use crate::graph::{FrameGraph, ImageDesc, Img};
+use crate::graph::{FrameGraph, Img};
 use crate::material::library::builtin;
 use crate::vk::GpuError;
 
@@ -46,10 +46,7 @@ impl PostEffect for Fxaa {
         input: PostInput,
     ) -> Result<Img, GpuError> {
         let steps = self.quality.unwrap_or(FxaaQuality::Medium).steps();
-        let dst = input
-            .target
-            .unwrap_or_else(|| g.create(ImageDesc::view("fxaa out", view.output_format)));
-        let format = g.desc(dst).map_or(view.output_format, |d| d.format);
+        let (dst, format) = super::ldr_target(g, "fxaa out", view, input.target);
         let src_format = g.desc(input.color).map_or(format, |d| d.format);
         let pipeline = gpu.fullscreen_pipeline(
             &builtin::FXAA,

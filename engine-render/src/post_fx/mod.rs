@@ -486,6 +486,19 @@ pub fn intermediate(
     })
 }
 
+/// The image an LDR effect writes: `target` if it is the last effect, else a new image of
+/// the output's format named `name`; with the format actually written.
+pub fn ldr_target(
+    g: &mut FrameGraph<'_>,
+    name: &'static str,
+    view: &ViewInfo,
+    target: Option<Img>,
+) -> (Img, vk::Format) {
+    let dst = target.unwrap_or_else(|| g.create(ImageDesc::view(name, view.output_format)));
+    let format = g.desc(dst).map_or(view.output_format, |d| d.format);
+    (dst, format)
+}
+
 /// A single-triangle pass named `name`: samples `inputs`, writes every pixel of `dst`.
 pub fn fullscreen(
     g: &mut FrameGraph<'_>,

@@ -363,22 +363,14 @@ pub fn tonemap(c: Rgb, t: ToneMapping) -> Rgb {
     map(o, |v| v.clamp(0.0, 1.0))
 }
 
-/// The sRGB transfer function (display-linear [0, 1] to encoded [0, 1]).
+/// The sRGB transfer function (display-linear [0, 1] to encoded [0, 1]): engine-core's, in
+/// f32 (ample for 8-bit comparisons).
 pub fn srgb_encode(v: f64) -> f64 {
-    let v = v.clamp(0.0, 1.0);
-    if v <= 0.0031308 {
-        v * 12.92
-    } else {
-        1.055 * v.powf(1.0 / 2.4) - 0.055
-    }
+    engine_core::image::linear_to_srgb(v as f32) as f64
 }
 
 pub fn srgb_decode(v: f64) -> f64 {
-    if v <= 0.04045 {
-        v / 12.92
-    } else {
-        ((v + 0.055) / 1.055).powf(2.4)
-    }
+    engine_core::image::srgb_to_linear(v as f32) as f64
 }
 
 /// CIE L*a*b* (D65 white) of a display-linear sRGB colour.

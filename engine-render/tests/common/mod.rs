@@ -15,6 +15,17 @@ pub fn context() -> GpuContext {
     .unwrap()
 }
 
+/// Runs `f` on a validating context and asserts, once the context is gone (its objects
+/// destroyed), that the validation layer said nothing.
+pub fn validated(f: impl FnOnce(&GpuContext)) {
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    f(&ctx);
+    drop(ctx);
+    let said = messages.take();
+    assert!(said.is_empty(), "validation messages: {said:#?}");
+}
+
 /// The eye ray through the centre of pixel (x, y) of a `w` × `h` frame: its origin on the
 /// near plane and its unit direction.
 pub fn pixel_ray(camera: &CameraSetup, x: u32, y: u32, w: u32, h: u32) -> (Vec3, Vec3) {

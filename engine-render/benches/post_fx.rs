@@ -265,6 +265,58 @@ fn svg(rows: &[(String, u32, f64, f64, Vec<f64>)]) -> String {
     s + "</svg>\n"
 }
 
+/// Auto exposure's cost: the histogram pass over the reference frame (sun unshadowed, no
+/// other effect) at two sizes.
+fn histogram_table(ctx: &GpuContext) {
+    println!("Auto exposure: the luminance histogram pass (compute, 16x16 groups) on the reference scene, pc, median [min–max] of 9 frames after 2 warm-up frames.\n");
+    println!("| size | histogram GPU ms | frame GPU ms | frame without auto exposure |");
+    println!("|---|---:|---:|---:|");
+    let asset = reference_scene();
+    let scene = asset.main_scene().expect("a scene");
+    for (w, h) in [(640u32, 360u32), (1280, 720)] {
+        let mut camera = reference_camera();
+        camera.proj = CameraSetup::vulkan_perspective(0.8, w as f32 / h as f32, 0.1, 200.0);
+        let settings = FrameSettings {
+            width: w,
+            height: h,
+            read_hdr: false,
+            ..Default::default()
+        };
+        let mut r =
+            Renderer::new(ctx, &Pc, &asset, scene, RendererOptions::default()).expect("renderer");
+        r.exposure_dt = Some(1.0 / 30.0);
+        let measure = |r: &mut Renderer<'_>| {
+            let (mut hist, mut frame) = (Vec::new(), Vec::new());
+            for k in 0..11 {
+                let f = r.render(&asset, scene, &camera, &settings).expect("frame");
+                if k >= 2 {
+                    hist.push(
+                        f.stats
+                            .pass_gpu_ms
+                            .iter()
+                            .filter(|(p, _)| *p == "luminance histogram")
+                            .map(|(_, ms)| ms)
+                            .sum::<f64>(),
+                    );
+                    frame.push(f.stats.gpu_frame_ms.unwrap_or(f64::NAN));
+                }
+            }
+            (hist, frame)
+        };
+        let (_, bare) = measure(&mut r);
+        let mut post = PostFxSettings::none();
+        post.exposure.auto = Some(Default::default());
+        r.set_post_fx(&post);
+        let (hist, frame) = measure(&mut r);
+        println!(
+            "| {w}x{h} | {} | {} | {} |",
+            spread(&hist, 2),
+            spread(&frame, 1),
+            spread(&bare, 1)
+        );
+    }
+}
+
 fn main() {
     if let Ok(case) = std::env::var("ALONE_POST_FX_CASE") {
         run_case(&case);
@@ -272,6 +324,11 @@ fn main() {
     }
     let ctx = GpuContext::new(&ContextOptions::default()).expect("a Vulkan device");
     println!("Device: {}\n", ctx.device_name);
+    let only = std::env::var("ALONE_POST_FX_ONLY").ok();
+    if only.as_deref() == Some("histogram") {
+        histogram_table(&ctx);
+        return;
+    }
     println!("Reference scene, shadowed sun, level-default post FX (scattering bloom, AgX LUT, FXAA medium); two processes per set-up, each the median [min–max] of 9 frames after 2 warm-up frames; GPU ms from timestamps.\n");
     println!("| set-up | frame | bloom | final (LUT) | FXAA | scene passes | LUT bake (first frame) | frame without post FX |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");

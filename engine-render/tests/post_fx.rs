@@ -780,6 +780,29 @@ fn auto_exposure_converges_to_the_expected_ev_and_stays_there() {
             (converged[1] - converged[0] - 10f32.log2()).abs() < 0.2,
             "{converged:?}"
         );
+        // Every pixel counted once, at a size that is no multiple of the 64 x 64 pixels a
+        // workgroup bins: half the pixels at 0.02, half at 0.6. Between the 40th and 95th
+        // percentiles lie 10 % of the dark ones and 45 % of the bright ones, so the mean log
+        // luminance is (0.10 log2 a + 0.45 log2 b) / 0.55.
+        let (a, b) = (f16(0.02), f16(0.6));
+        let input = image(70, 30, |x, _| if x < 35 { [a; 3] } else { [b; 3] });
+        let scene = |v: f32| (v * 1.2 * 32.0).log2();
+        let want = (0.10 * scene(a) + 0.45 * scene(b)) / 0.55 + 3.0;
+        let mut r = renderer(ctx, &Pc, &input);
+        let mut post = PostFxSettings::none();
+        post.exposure.ev100 = Some(5.0);
+        post.exposure.auto = Some(auto);
+        r.set_post_fx(&post);
+        r.exposure_dt = Some(1.0 / 30.0);
+        let mut ev = 0.0;
+        for _ in 0..90 {
+            ev = frame(&mut r, &input).stats.exposure_ev100.unwrap();
+        }
+        println!("split frame: EV100 {ev:.3}, from the percentiles {want:.3}");
+        assert!((ev - want).abs() < 0.15, "{ev} vs {want}");
+        // Without the percentiles the dark half would pull it down by a stop and more.
+        let mean_all = (scene(a) + scene(b)) / 2.0 + 3.0;
+        assert!(want - mean_all > 1.0);
     });
 }
 

@@ -1,7 +1,8 @@
 // Auto exposure's luminance histogram (post_fx/auto_exposure.rs): every pixel of the HDR
 // target into one of 256 bins of log2 luminance — bin 0 for luminance below the range
 // (black included), bins 1..255 evenly over [min_log2, min_log2 + 255 / bins_per_stop).
-// Each workgroup counts into shared memory, then adds its counts to the buffer.
+// Each workgroup (16 x 16 invocations, 64 x 64 pixels) counts into shared memory, then adds its
+// counts to the buffer.
 
 @group(0) @binding(0) var src: texture_2d<f32>;
 @group(0) @binding(1) var<storage, read_write> bins: array<atomic<u32>, 256>;
@@ -17,6 +18,21 @@ var<immediate> hist: Histogram;
 
 var<workgroup> local: array<atomic<u32>, 256>;
 
+fn bin_of(c: vec3<f32>) -> u32 {
+    let l = dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+    // NaN and non-positive luminance count as black.
+    if l > 0.0 {
+        let t = (log2(l) - hist.min_log2) * hist.bins_per_stop;
+        if t >= 0.0 {
+            return min(u32(t) + 1u, 255u);
+        }
+    }
+    return 0u;
+}
+
+// Each invocation bins a 4 x 4 block and adds runs of equal bins at once: neighbouring pixels
+// mostly share a bin, so a flat region costs one shared atomic per block, not sixteen
+// contending ones (which llvmpipe serialises: 44 ms a 640 x 360 frame one pixel an atomic).
 @compute @workgroup_size(16, 16, 1)
 fn cs_main(
     @builtin(global_invocation_id) gid: vec3<u32>,
@@ -24,18 +40,25 @@ fn cs_main(
 ) {
     atomicStore(&local[li], 0u);
     workgroupBarrier();
-    if gid.x < hist.width && gid.y < hist.height {
-        let c = textureLoad(src, vec2<i32>(gid.xy), 0).rgb;
-        let l = dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
-        var bin = 0u;
-        // NaN and non-positive luminance count as black.
-        if l > 0.0 {
-            let t = (log2(l) - hist.min_log2) * hist.bins_per_stop;
-            if t >= 0.0 {
-                bin = min(u32(t) + 1u, 255u);
+    let base = gid.xy * 4u;
+    var run_bin = 0u;
+    var run = 0u;
+    for (var y = 0u; y < 4u; y++) {
+        for (var x = 0u; x < 4u; x++) {
+            let p = base + vec2<u32>(x, y);
+            if p.x < hist.width && p.y < hist.height {
+                let b = bin_of(textureLoad(src, vec2<i32>(p), 0).rgb);
+                if run > 0u && b != run_bin {
+                    atomicAdd(&local[run_bin], run);
+                    run = 0u;
+                }
+                run_bin = b;
+                run += 1u;
             }
         }
-        atomicAdd(&local[bin], 1u);
+    }
+    if run > 0u {
+        atomicAdd(&local[run_bin], run);
     }
     workgroupBarrier();
     let n = atomicLoad(&local[li]);

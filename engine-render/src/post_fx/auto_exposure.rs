@@ -204,7 +204,8 @@ impl AutoExposureGpu {
                     img,
                     buffer,
                     (BINS * 4) as u64,
-                    (w.div_ceil(16), h.div_ceil(16)),
+                    // 16 x 16 invocations of 4 x 4 pixels each.
+                    (w.div_ceil(64), h.div_ceil(64)),
                     bytemuck::bytes_of(&push),
                 )
             });

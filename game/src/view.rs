@@ -121,9 +121,32 @@ struct FlyCamera {
     yaw: f32,
     pitch: f32,
     speed: f32,
+    /// Vertical field of view (radians).
+    fov: f32,
 }
 
 impl FlyCamera {
+    /// The fly camera where `setup` looks from: its position, yaw and pitch of its view
+    /// direction (the fly camera keeps +Y up, so a roll is dropped), and its vertical field of
+    /// view when it is a perspective one (else 45°).
+    fn from_setup(setup: &CameraSetup, speed: f32) -> FlyCamera {
+        let world = setup.view.inverse();
+        let f = (-world.z_axis.truncate()).normalize_or_zero();
+        let f = if f == Vec3::ZERO { -Vec3::Z } else { f };
+        let perspective = setup.proj.w_axis.w == 0.0 && setup.proj.y_axis.y != 0.0;
+        FlyCamera {
+            position: setup.position,
+            yaw: (-f.x).atan2(-f.z),
+            pitch: f.y.clamp(-1.0, 1.0).asin().clamp(-1.5, 1.5),
+            speed,
+            fov: if perspective {
+                2.0 * (1.0 / setup.proj.y_axis.y.abs()).atan()
+            } else {
+                45f32.to_radians()
+            },
+        }
+    }
+
     fn forward(&self) -> Vec3 {
         Vec3::new(
             -self.yaw.sin() * self.pitch.cos(),
@@ -144,7 +167,7 @@ impl FlyCamera {
         );
         CameraSetup {
             view,
-            proj: CameraSetup::vulkan_perspective(45f32.to_radians(), aspect, near, far),
+            proj: CameraSetup::vulkan_perspective(self.fov, aspect, near, far),
             position: self.position,
         }
     }
@@ -524,10 +547,14 @@ pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
     })
     .map_err(|e| e.to_string())?;
     let messages = ctx.validation_messages();
-    // Start where `game render --camera auto` looks from, moving at a tenth of the scene a second.
+    // Start where `game render` looks from — the file's first camera when it has one, else
+    // the automatic framing — moving at half the scene's radius a second.
     let bounds = scene.world_aabb(&asset);
-    let auto = CameraSetup::auto_checked(&bounds, a.size.0 as f32 / a.size.1.max(1) as f32)
-        .map_err(|e| e.to_string())?;
+    let aspect = a.size.0 as f32 / a.size.1.max(1) as f32;
+    let start = match CameraSetup::from_scene(&asset, scene, 0, aspect) {
+        Ok(c) if scene.nodes.iter().any(|n| n.camera.is_some()) => c,
+        _ => CameraSetup::auto_checked(&bounds, aspect).map_err(|e| e.to_string())?,
+    };
     let radius = if bounds.is_empty() {
         1.0
     } else {
@@ -550,12 +577,7 @@ pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
         asset: &asset,
         args: &a,
         live: None,
-        camera: FlyCamera {
-            position: auto.position,
-            yaw: 0.0,
-            pitch: 0.0,
-            speed: radius * 0.5,
-        },
+        camera: FlyCamera::from_setup(&start, radius * 0.5),
         near_far: (radius * 1e-3, radius * 100.0),
         keys: Keys::default(),
         last: Instant::now(),
@@ -615,6 +637,40 @@ mod tests {
     use super::*;
 
     #[test]
+    fn the_fly_camera_starts_where_a_files_camera_looks_from() {
+        // A camera 16 m back and 9 m up, pitched down 27°, turned 30° about +Y (no roll).
+        let eye = Vec3::new(3.0, 9.0, 16.0);
+        let dir = Vec3::new(
+            -(30f32.to_radians()).sin() * (27f32.to_radians()).cos(),
+            -(27f32.to_radians()).sin(),
+            -(30f32.to_radians()).cos() * (27f32.to_radians()).cos(),
+        );
+        let setup = CameraSetup {
+            view: engine_core::math::camera::rh::view::look_at_mat4(eye, eye + dir, Vec3::Y),
+            proj: CameraSetup::vulkan_perspective(0.4, 16.0 / 9.0, 0.1, 100.0),
+            position: eye,
+        };
+        let fly = FlyCamera::from_setup(&setup, 1.0);
+        assert!((fly.yaw - 30f32.to_radians()).abs() < 1e-5, "{}", fly.yaw);
+        assert!(
+            (fly.pitch + 27f32.to_radians()).abs() < 1e-5,
+            "{}",
+            fly.pitch
+        );
+        assert!((fly.fov - 0.4).abs() < 1e-5, "{}", fly.fov);
+        // Its own view is the file camera's.
+        let again = fly.setup(16.0 / 9.0, 0.1, 100.0);
+        let (a, b) = (again.view.to_cols_array(), setup.view.to_cols_array());
+        assert!(
+            a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-4),
+            "{a:?} vs {b:?}"
+        );
+        let pa = again.proj.to_cols_array();
+        let pb = setup.proj.to_cols_array();
+        assert!(pa.iter().zip(pb).all(|(x, y)| (x - y).abs() < 1e-4));
+    }
+
+    #[test]
     fn resize_arguments_parse() {
         assert_eq!(parse_resize("10:320x200"), Ok((10, (320, 200))));
         assert!(parse_resize("x:320x200").is_err());
@@ -629,6 +685,7 @@ mod tests {
             yaw: 0.0,
             pitch: 0.0,
             speed: 1.0,
+            fov: 45f32.to_radians(),
         };
         assert!((c.forward() - -Vec3::Z).length() < 1e-6);
         assert!((c.right() - Vec3::X).length() < 1e-6);

@@ -5,6 +5,8 @@ mod ik_demo;
 mod inspect;
 mod player_demo;
 mod render;
+mod replay;
+mod sim;
 mod stream_demo;
 mod surfaces;
 mod view;
@@ -155,6 +157,33 @@ enum Command {
         /// Post-FX settings (JSON, a `post_fx` object) overriding the level's.
         #[arg(long)]
         post_fx: Option<std::path::PathBuf>,
+    },
+    /// Play a level (docs/game.md). Today it runs replays without a window:
+    /// `game play --replay inputs.json --headless --out dir/` writes a frame every --every
+    /// steps and prints the final state's hash; playing in a window comes with the robot model
+    /// and level 1 (issue 18).
+    Play {
+        /// The replay to run (it names its level, spawn and every step's input).
+        #[arg(long)]
+        replay: Option<std::path::PathBuf>,
+        /// Without a window.
+        #[arg(long)]
+        headless: bool,
+        /// Folder for the frames and state.json (created if missing).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// Steps between frames written (60 a second).
+        #[arg(long, default_value_t = 30)]
+        every: u64,
+        /// Frame size WxH.
+        #[arg(long, value_parser = render::parse_size, default_value = "320x180")]
+        size: (u32, u32),
+        /// Platform profile: pc or switch.
+        #[arg(long, default_value = "pc")]
+        profile: String,
+        /// Run with VK_LAYER_KHRONOS_validation (fails on any warning or error).
+        #[arg(long)]
+        validation: bool,
     },
     /// Check a multi-scene level: every scene loads, volumes name real scenes, references find
     /// their targets, no GUID is in two scenes (docs/level-format.md). Exit 1 on a problem.
@@ -316,6 +345,31 @@ fn main() -> ExitCode {
             sky,
             post_fx: post_fx.as_deref(),
         }),
+        Command::Play {
+            replay,
+            headless,
+            out,
+            every,
+            size,
+            profile,
+            validation,
+        } => match (replay, headless, out) {
+            (Some(replay), true, Some(out)) => replay::headless(replay::HeadlessArgs {
+                replay: &replay,
+                out: &out,
+                every,
+                size,
+                profile: &profile,
+                validation,
+            })
+            .map(|_| ()),
+            _ => Err(
+                "game play runs replays without a window today: game play --replay FILE \
+                      --headless --out DIR (playing in a window comes with the robot model and \
+                      level 1, issue 18)"
+                    .into(),
+            ),
+        },
         Command::CheckLevel { manifest } => stream_demo::check(&manifest),
         Command::StreamBench { profile, runs } => stream_demo::bench(&profile, runs),
         Command::StreamDemo {

@@ -1,0 +1,358 @@
+//! The game's fixed-step simulation (design §2): each 60 Hz step runs input → player (gravity
+//! field and environment queries) → robot locomotion (engine-ik through `LevelSurfaces`) →
+//! camera rig, in that order and nothing else, so that the same level and the same inputs give
+//! bit-identical states ([`Sim::hash`]). Rendering reads the state between steps; it never
+//! writes it.
+//!
+//! What is here today (issue 18, in progress): the loop, input in the camera's frame on the
+//! robot's tangent plane, the camera aligned to the robot's up at a bounded rate, the state
+//! hash, and replay files (`replay.rs`). Generators, props, triggers and the level come next.
+
+use engine_core::math::{Quat, Vec3};
+use engine_ik::{GaitMatrix, Input, Locomotion, MoveState, Rig};
+use engine_physics::env::EnvironmentQueries;
+use engine_physics::gravity::GravityField;
+use engine_physics::player::{CameraRig, Player, PlayerConfig, PlayerInput};
+
+use crate::surfaces::LevelSurfaces;
+
+/// Seconds a step simulates.
+pub const STEP: f32 = 1.0 / 60.0;
+
+/// How fast the camera may turn to follow the robot's up (radians a second): a 90° change of
+/// gravity takes the camera about half a second.
+pub const CAMERA_RATE: f32 = 3.0;
+
+/// One step's input, in the camera's frame (what a keyboard, mouse or pad gives).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StepInput {
+    /// Along the camera's forward on the robot's tangent plane, −1 ..= 1.
+    #[serde(default)]
+    pub forward: f32,
+    /// Along the camera's right on that plane, −1 ..= 1.
+    #[serde(default)]
+    pub right: f32,
+    /// The camera's turn about the robot's up this step (radians; mouse or right stick).
+    #[serde(default)]
+    pub turn: f32,
+    #[serde(default)]
+    pub jump: bool,
+    #[serde(default)]
+    pub interact: bool,
+}
+
+impl StepInput {
+    /// Clamped to its ranges; NaN and infinities read as 0 (a bad pad reading or a hand-edited
+    /// replay cannot put a NaN into the state).
+    pub fn sanitized(&self) -> StepInput {
+        let c = |v: f32, r: f32| if v.is_finite() { v.clamp(-r, r) } else { 0.0 };
+        StepInput {
+            forward: c(self.forward, 1.0),
+            right: c(self.right, 1.0),
+            turn: c(self.turn, std::f32::consts::PI),
+            ..*self
+        }
+    }
+}
+
+/// The simulated world of one level: its gravity and geometry, the player sphere, the robot's
+/// legs, the camera rig.
+pub struct Sim {
+    pub field: GravityField,
+    pub env: EnvironmentQueries,
+    pub player: Player,
+    pub robot: Locomotion,
+    pub camera: CameraRig,
+    /// Where the robot faces (the last direction it was told to move).
+    pub heading: Vec3,
+    pub steps: u64,
+}
+
+impl Sim {
+    /// The robot standing at `spawn` (its sphere's centre), facing along `forward` as seen
+    /// from the camera behind it.
+    pub fn new(field: GravityField, env: EnvironmentQueries, spawn: Vec3, forward: Vec3) -> Sim {
+        let player = Player::new(PlayerConfig::default(), spawn);
+        let up = field.sample(spawn, Vec3::Y).up;
+        let camera = CameraRig::new(up, forward, CAMERA_RATE);
+        let heading = camera.forward;
+        let ground = spawn - up * player.config.radius;
+        let robot = Locomotion::new(
+            Rig::robot(),
+            GaitMatrix::walk(4),
+            ground,
+            up,
+            heading,
+            &LevelSurfaces(&env),
+        );
+        let mut sim = Sim {
+            field,
+            env,
+            player,
+            robot,
+            camera,
+            heading,
+            steps: 0,
+        };
+        sim.player.up = up;
+        sim
+    }
+
+    /// Where a move of `input` points: the camera's forward and right on the robot's tangent
+    /// plane, at most unit length.
+    pub fn move_direction(&self, input: &StepInput) -> Vec3 {
+        let up = self.player.up;
+        let f = (self.camera.forward - up * self.camera.forward.dot(up))
+            .try_normalize()
+            .unwrap_or_else(|| up.any_orthonormal_vector());
+        let r = f.cross(up);
+        let d = f * input.forward + r * input.right;
+        if d.length_squared() > 1.0 {
+            d.normalize()
+        } else {
+            d
+        }
+    }
+
+    /// One step.
+    pub fn step(&mut self, input: &StepInput) {
+        let i = input.sanitized();
+        if i.turn != 0.0 {
+            let q = Quat::from_axis_angle(self.camera.up, -i.turn);
+            self.camera.forward = (q * self.camera.forward).normalize_or_zero();
+        }
+        let move_dir = self.move_direction(&i);
+        self.player.step(
+            STEP,
+            PlayerInput {
+                move_dir,
+                jump: i.jump,
+            },
+            &self.field,
+            &self.env,
+        );
+        self.camera.update(self.player.up, STEP);
+        let up = self.player.up;
+        if move_dir.length_squared() > 0.01 {
+            self.heading = move_dir.normalize();
+        }
+        // Keep the heading on the (possibly turned) tangent plane.
+        self.heading = (self.heading - up * self.heading.dot(up))
+            .try_normalize()
+            .unwrap_or(self.camera.forward);
+        let surfaces = LevelSurfaces(&self.env);
+        self.robot.update(
+            STEP,
+            Input {
+                position: self.player.position - up * self.player.config.radius,
+                forward: self.heading,
+                up,
+                state: if self.player.grounded {
+                    MoveState::Walk
+                } else {
+                    MoveState::Jump
+                },
+                airborne: !self.player.grounded,
+            },
+            &surfaces,
+        );
+        self.steps += 1;
+    }
+
+    /// A hash of the whole state, from the bit patterns of its numbers (FNV-1a): equal for
+    /// equal runs, different when any of them differs.
+    pub fn hash(&self) -> u64 {
+        let mut h = Fnv::default();
+        h.u64(self.steps);
+        for v in [
+            self.player.position,
+            self.player.velocity,
+            self.player.up,
+            self.player.ground_normal,
+            self.camera.up,
+            self.camera.forward,
+            self.heading,
+        ] {
+            h.vec3(v);
+        }
+        h.u64(self.player.grounded as u64);
+        for i in 0..self.robot.legs.len() {
+            h.vec3(self.robot.legs[i].foot);
+            h.vec3(self.robot.hip(i));
+        }
+        h.vec3(self.robot.body_up());
+        h.0
+    }
+
+    /// Whether every number of the state is finite.
+    pub fn is_finite(&self) -> bool {
+        let p = &self.player;
+        [
+            p.position,
+            p.velocity,
+            p.up,
+            self.camera.up,
+            self.camera.forward,
+            self.heading,
+        ]
+        .iter()
+        .all(|v| v.is_finite())
+            && self.robot.legs.iter().all(|l| l.foot.is_finite())
+            && self.robot.body_up().is_finite()
+    }
+}
+
+/// FNV-1a, 64 bits.
+struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Fnv(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv {
+    fn bytes(&mut self, b: &[u8]) {
+        for &x in b {
+            self.0 ^= x as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+    fn u64(&mut self, v: u64) {
+        self.bytes(&v.to_le_bytes());
+    }
+    fn vec3(&mut self, v: Vec3) {
+        for c in v.to_array() {
+            self.bytes(&c.to_bits().to_le_bytes());
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use engine_physics::env::shapes::cube;
+    use engine_physics::env::{BuildPreset, SceneGeometry};
+    use engine_physics::gravity::{Faces, GravitySource, Shape};
+
+    /// A 4 m box planet with box gravity on every face.
+    fn box_world() -> (GravityField, EnvironmentQueries) {
+        let mut field = GravityField::new();
+        field.add(GravitySource::new(
+            Shape::Box {
+                half: Vec3::splat(2.0),
+                inner: 0.0,
+                inner_falloff: 0.0,
+                outer: 1.0,
+                outer_falloff: 8.0,
+                faces: Faces::ALL,
+            },
+            9.81,
+        ));
+        let mut env = EnvironmentQueries::new();
+        env.add(SceneGeometry::from_triangles(
+            cube(Vec3::ZERO, Vec3::splat(2.0)),
+            vec![],
+            BuildPreset::Fast,
+        ));
+        (field, env)
+    }
+
+    fn sim() -> Sim {
+        let (field, env) = box_world();
+        Sim::new(field, env, Vec3::new(-1.0, 2.26, 0.0), Vec3::X)
+    }
+
+    /// A scripted run: forward with a turn now and then and a jump.
+    fn inputs(n: usize, twist: usize) -> Vec<StepInput> {
+        (0..n)
+            .map(|k| StepInput {
+                forward: 1.0,
+                right: if k % 97 < 20 { 0.5 } else { 0.0 },
+                turn: if k == twist { 0.01 } else { 0.0 },
+                jump: k == 150,
+                interact: false,
+            })
+            .collect()
+    }
+
+    fn run(inputs: &[StepInput]) -> (u64, Sim) {
+        let mut s = sim();
+        for i in inputs {
+            s.step(i);
+        }
+        (s.hash(), s)
+    }
+
+    #[test]
+    fn the_same_inputs_give_the_same_state_and_one_changed_input_another() {
+        let a = run(&inputs(400, usize::MAX)).0;
+        let b = run(&inputs(400, usize::MAX)).0;
+        assert_eq!(a, b, "bit-identical");
+        let c = run(&inputs(400, 200)).0;
+        assert_ne!(a, c, "a 0.01 rad turn at step 200");
+    }
+
+    #[test]
+    fn walking_forward_goes_round_two_edges_with_the_camera_following_at_its_rate() {
+        let mut s = sim();
+        let mut max_rate: f32 = 0.0;
+        let mut prev_up = s.camera.up;
+        let mut on_side = false;
+        for _ in 0..240 {
+            s.step(&StepInput {
+                forward: 1.0,
+                ..Default::default()
+            });
+            let a = prev_up.angle_between(s.camera.up);
+            max_rate = max_rate.max(a / STEP);
+            prev_up = s.camera.up;
+            // The sphere never sinks into the box.
+            let h = s.env.closest_point(s.player.position, 10.0).unwrap();
+            assert!(h.distance > s.player.config.radius - 0.01, "{}", h.distance);
+            on_side |= s.player.up.dot(Vec3::X) > 0.95 && s.camera.up.dot(Vec3::X) > 0.9;
+        }
+        // 12 m in 4 s from 1 m before the +X edge: down the +X face (up +X, the camera's
+        // following) and over the next edge onto the bottom (up -Y).
+        assert!(on_side, "never stood on the +X face");
+        assert!(s.player.up.dot(-Vec3::Y) > 0.95, "up {}", s.player.up);
+        assert!(s.camera.up.dot(-Vec3::Y) > 0.9, "camera up {}", s.camera.up);
+        assert!(max_rate <= CAMERA_RATE + 1e-3, "{max_rate}");
+        assert!(s.is_finite());
+    }
+
+    #[test]
+    fn wild_inputs_never_put_a_nan_in_the_state() {
+        // A seeded xorshift: the same "random" inputs every run.
+        let mut x: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let mut s = sim();
+        for k in 0..1500 {
+            let r = next();
+            let v = |shift: u32| ((r >> shift) & 0xff) as f32 / 127.5 - 1.0;
+            let bad = [f32::NAN, f32::INFINITY, -1e30, 1e-40];
+            let input = StepInput {
+                forward: if k % 301 == 7 {
+                    bad[(r % 4) as usize]
+                } else {
+                    v(0) * 1.5
+                },
+                right: v(8) * 1.5,
+                turn: if k % 211 == 3 { f32::NAN } else { v(16) * 0.2 },
+                jump: (r >> 24) & 0x1f == 0,
+                interact: (r >> 30) & 1 == 1,
+            };
+            s.step(&input);
+            assert!(s.is_finite(), "step {k}: {input:?}");
+        }
+        // Still on (or near) the box: no escape through a face.
+        let h = s.env.closest_point(s.player.position, 100.0).unwrap();
+        assert!(h.distance < 5.0, "{}", h.distance);
+    }
+}

@@ -139,11 +139,12 @@ pub fn sim_of(replay: &Replay, replay_path: &Path) -> Result<(Sim, PathBuf), Str
     ))
 }
 
-/// The third-person camera: behind and above the robot in its own frame, looking at it.
+/// The third-person camera: behind and above the robot in its own frame, looking at it, and
+/// pulled in where a wall would come between (`Sim::camera_eye`).
 pub fn follow_camera(sim: &Sim, aspect: f32) -> CameraSetup {
     let up = sim.camera.up;
-    let target = sim.player.position + up * 0.3;
-    let eye = target - sim.camera.forward * 3.0 + up * 1.2;
+    let target = sim.camera_target();
+    let eye = sim.camera_eye(3.0, 1.2);
     CameraSetup {
         view: engine_core::math::camera::rh::view::look_at_mat4(eye, target, up),
         proj: CameraSetup::vulkan_perspective(50f32.to_radians(), aspect, 0.05, 200.0),

@@ -23,6 +23,10 @@ pub const STEP: f32 = 1.0 / 60.0;
 /// gravity takes the camera about half a second.
 pub const CAMERA_RATE: f32 = 3.0;
 
+/// The camera's collision sphere (metres) and how far short of a hit it stops.
+pub const CAMERA_RADIUS: f32 = 0.15;
+pub const CAMERA_MARGIN: f32 = 0.02;
+
 /// One step's input, in the camera's frame (what a keyboard, mouse or pad gives).
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -158,6 +162,30 @@ impl Sim {
             &surfaces,
         );
         self.steps += 1;
+    }
+
+    /// Where the third-person camera looks at: a little above the robot along its up.
+    pub fn camera_target(&self) -> Vec3 {
+        self.player.position + self.camera.up * 0.3
+    }
+
+    /// Where the camera sits: `back` metres behind the target along the rig's forward and
+    /// `above` metres up its up — or nearer, where a sphere of `CAMERA_RADIUS` swept from the
+    /// target towards that point meets the level first (a wall is never between the camera
+    /// and the robot, and the camera never inside one).
+    pub fn camera_eye(&self, back: f32, above: f32) -> Vec3 {
+        let target = self.camera_target();
+        let wanted = target - self.camera.forward * back + self.camera.up * above;
+        let offset = wanted - target;
+        let length = offset.length();
+        if !(length > 1e-6 && length.is_finite()) {
+            return wanted;
+        }
+        let dir = offset / length;
+        match self.env.sphere_sweep(target, CAMERA_RADIUS, dir, length) {
+            Some(hit) => target + dir * (hit.t - CAMERA_MARGIN).max(0.0),
+            None => wanted,
+        }
     }
 
     /// A hash of the whole state, from the bit patterns of its numbers (FNV-1a): equal for
@@ -320,6 +348,34 @@ mod tests {
         assert!(s.camera.up.dot(-Vec3::Y) > 0.9, "camera up {}", s.camera.up);
         assert!(max_rate <= CAMERA_RATE + 1e-3, "{max_rate}");
         assert!(s.is_finite());
+    }
+
+    #[test]
+    fn the_camera_stops_in_front_of_a_wall_between_it_and_the_robot() {
+        let (field, mut env) = box_world();
+        // A wall 1.5 m behind the robot (which faces +X from x = -1 on the top face).
+        env.add(SceneGeometry::from_triangles(
+            cube(Vec3::new(-2.5, 3.0, 0.0), Vec3::new(0.05, 1.0, 1.0)),
+            vec![],
+            BuildPreset::Fast,
+        ));
+        let s = Sim::new(field, env, Vec3::new(-1.0, 2.26, 0.0), Vec3::X);
+        let target = s.camera_target();
+        let eye = s.camera_eye(3.0, 1.2);
+        // Measured with the queries: the eye keeps its radius from every surface, and nothing
+        // lies between it and the robot.
+        let h = s.env.closest_point(eye, 10.0).unwrap();
+        assert!(h.distance >= CAMERA_RADIUS - 1e-3, "{}", h.distance);
+        let to = eye - target;
+        assert!(!s.env.ray_any(target, to.normalize(), to.length()));
+        // It stopped at the wall (its face at x = -2.45), not 3 m back.
+        assert!(eye.x > -2.45 && eye.x < -2.2, "{eye}");
+        // Without the wall: the full distance.
+        let (field, env) = box_world();
+        let open = Sim::new(field, env, Vec3::new(-1.0, 2.26, 0.0), Vec3::X);
+        let e = open.camera_eye(3.0, 1.2);
+        let want = open.camera_target() - open.camera.forward * 3.0 + open.camera.up * 1.2;
+        assert!((e - want).length() < 1e-5, "{e} vs {want}");
     }
 
     #[test]

@@ -4,6 +4,7 @@ mod gravity;
 mod ik_demo;
 mod inspect;
 mod player_demo;
+mod puzzle;
 mod render;
 mod replay;
 mod sim;

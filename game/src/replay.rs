@@ -128,13 +128,16 @@ pub fn sim_of(replay: &Replay, replay_path: &Path) -> Result<(Sim, PathBuf), Str
         scene,
         BuildPreset::default(),
     ));
+    let generators = crate::puzzle::generators_of(scene, &gravity)
+        .map_err(|e| format!("{}: {e}", level.display()))?;
     Ok((
         Sim::new(
             gravity.field,
             env,
             Vec3::from(replay.spawn),
             Vec3::from(replay.forward),
-        ),
+        )
+        .with_generators(generators),
         level,
     ))
 }

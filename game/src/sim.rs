@@ -71,6 +71,10 @@ pub struct Sim {
     /// Where the robot faces (the last direction it was told to move).
     pub heading: Vec3,
     pub steps: u64,
+    /// The level's generators (`puzzle.rs`); an interaction reaches the nearest in range.
+    pub generators: Vec<crate::puzzle::Generator>,
+    /// Whether interact was held last step (an interaction is a press, not a hold).
+    pub interact_held: bool,
 }
 
 impl Sim {
@@ -98,6 +102,8 @@ impl Sim {
             camera,
             heading,
             steps: 0,
+            generators: Vec::new(),
+            interact_held: false,
         };
         sim.player.up = up;
         sim
@@ -119,9 +125,21 @@ impl Sim {
         }
     }
 
+    /// With the level's generators.
+    pub fn with_generators(mut self, generators: Vec<crate::puzzle::Generator>) -> Sim {
+        self.generators = generators;
+        self
+    }
+
     /// One step.
     pub fn step(&mut self, input: &StepInput) {
         let i = input.sanitized();
+        if i.interact && !self.interact_held {
+            if let Some(k) = crate::puzzle::reached(&self.generators, self.player.position) {
+                self.generators[k].flip(&mut self.field);
+            }
+        }
+        self.interact_held = i.interact;
         if i.turn != 0.0 {
             let q = Quat::from_axis_angle(self.camera.up, -i.turn);
             self.camera.forward = (q * self.camera.forward).normalize_or_zero();
@@ -205,6 +223,10 @@ impl Sim {
             h.vec3(v);
         }
         h.u64(self.player.grounded as u64);
+        h.u64(self.interact_held as u64);
+        for g in &self.generators {
+            h.u64(g.on as u64);
+        }
         for i in 0..self.robot.legs.len() {
             h.vec3(self.robot.legs[i].foot);
             h.vec3(self.robot.hip(i));
@@ -376,6 +398,89 @@ mod tests {
         let e = open.camera_eye(3.0, 1.2);
         let want = open.camera_target() - open.camera.forward * 3.0 + open.camera.up * 1.2;
         assert!((e - want).length() < 1e-5, "{e} vs {want}");
+    }
+
+    #[test]
+    fn a_generator_swaps_floor_for_ceiling_and_the_robot_falls_up_onto_it() {
+        use crate::puzzle::Generator;
+        use engine_core::math::Quat;
+        // A 6 m square room: floor at y = 0, ceiling at y = 3, a plane source on each pulling
+        // towards it (the ceiling's off at first); a generator by the spawn flips both.
+        let mut field = GravityField::new();
+        let floor = field.add(GravitySource::new(Shape::Plane { range: 3.0 }, 9.81));
+        let mut ceiling_source = GravitySource::new(Shape::Plane { range: 3.0 }, 9.81).at(
+            Vec3::new(0.0, 3.0, 0.0),
+            Quat::from_rotation_x(std::f32::consts::PI),
+        );
+        ceiling_source.enabled = false;
+        let ceiling = field.add(ceiling_source);
+        let mut env = EnvironmentQueries::new();
+        for y in [-0.05, 3.05] {
+            env.add(SceneGeometry::from_triangles(
+                cube(Vec3::new(0.0, y, 0.0), Vec3::new(3.0, 0.05, 3.0)),
+                vec![],
+                BuildPreset::Fast,
+            ));
+        }
+        let generator = Generator {
+            name: "gen".into(),
+            position: Vec3::new(0.5, 0.5, 0.0),
+            radius: 1.5,
+            sources: vec![floor, ceiling],
+            on: true,
+        };
+        let mut s = Sim::new(field, env, Vec3::new(0.0, 0.26, 0.0), Vec3::X)
+            .with_generators(vec![generator]);
+        let idle = StepInput::default();
+        for _ in 0..30 {
+            s.step(&idle);
+        }
+        assert!(s.player.grounded && s.player.up.dot(Vec3::Y) > 0.99);
+        // Interact (held for 10 steps: one press, one flip).
+        let press = StepInput {
+            interact: true,
+            ..Default::default()
+        };
+        for _ in 0..10 {
+            s.step(&press);
+        }
+        assert!(!s.generators[0].on, "flipped once");
+        let mut max_rate: f32 = 0.0;
+        let mut prev = s.camera.up;
+        for _ in 0..150 {
+            s.step(&idle);
+            max_rate = max_rate.max(prev.angle_between(s.camera.up) / STEP);
+            prev = s.camera.up;
+        }
+        // On the ceiling, up -Y, resting: its clearance from the ceiling is its radius,
+        // measured with the queries.
+        assert!(s.player.up.dot(-Vec3::Y) > 0.99, "up {}", s.player.up);
+        assert!(s.player.grounded);
+        let h = s.env.closest_point(s.player.position, 5.0).unwrap();
+        assert!(
+            (h.point.y - 3.0).abs() < 1e-3,
+            "on the ceiling: {}",
+            h.point
+        );
+        assert!(
+            (h.distance - s.player.config.radius).abs() < 0.01,
+            "{}",
+            h.distance
+        );
+        assert!(
+            s.camera.up.dot(-Vec3::Y) > 0.99,
+            "the camera turned over too"
+        );
+        assert!(max_rate <= CAMERA_RATE + 1e-3, "{max_rate}");
+        // Out of range, interacting does nothing.
+        let before = s.generators[0].on;
+        for k in 0..4 {
+            s.step(&StepInput {
+                interact: k % 2 == 0,
+                ..Default::default()
+            });
+        }
+        assert_eq!(s.generators[0].on, before, "3 m away: out of reach");
     }
 
     #[test]

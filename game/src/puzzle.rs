@@ -158,6 +158,37 @@ mod tests {
     }
 
     #[test]
+    fn exits_checkpoints_and_crates_are_read_and_their_mistakes_named() {
+        let a = scene_with(json!({"exit": {"radius": 2.0}, "checkpoint": {}}));
+        let s = a.main_scene().unwrap();
+        let (exits, checkpoints) = markers_of(s).unwrap();
+        assert_eq!(exits[0].radius, 2.0);
+        assert_eq!(checkpoints[0].radius, 1.0, "the default");
+        assert_eq!(exits[0].position, Vec3::new(1.0, 0.5, 0.0));
+        let e = markers_of(
+            scene_with(json!({"exit": {"radius": 0}}))
+                .main_scene()
+                .unwrap(),
+        );
+        assert_eq!(e.unwrap_err().field, "exit");
+        let e = markers_of(
+            scene_with(json!({"checkpoint": {"size": 1}}))
+                .main_scene()
+                .unwrap(),
+        );
+        assert_eq!(e.unwrap_err().field, "checkpoint");
+        // A crate needs a mesh (the test node has none) and takes no settings.
+        let e = crate_nodes(scene_with(json!({"crate": {}})).main_scene().unwrap()).unwrap_err();
+        assert!(e.problem.contains("mesh"), "{e}");
+        let e = crate_nodes(
+            scene_with(json!({"crate": {"mass": 3}}))
+                .main_scene()
+                .unwrap(),
+        );
+        assert!(e.unwrap_err().problem.contains("no settings"));
+    }
+
+    #[test]
     fn generators_read_their_sources_and_name_their_mistakes() {
         let a =
             scene_with(json!({"generator": {"toggles": ["floor"], "radius": 2.0, "on": false}}));
@@ -194,4 +225,134 @@ mod tests {
             assert_eq!(e.node, "gen");
         }
     }
+}
+
+/// A dynamic prop (a crate): a body that falls along the current field and rests on surfaces,
+/// and whose triangles the robot walks on and bumps into. Its body is the sphere inscribed in
+/// its box (radius: the smallest half extent), so it rests a face's distance from a floor; it
+/// does not turn.
+pub struct Prop {
+    pub name: String,
+    /// Its node in the scene (the renderer moves that node).
+    pub node: usize,
+    pub body: engine_physics::player::Player,
+    /// Its triangles relative to the body's centre.
+    pub triangles: Vec<[Vec3; 3]>,
+    /// Its slot in the environment queries (its triangles where the body is).
+    pub slot: engine_physics::env::SceneSlot,
+    /// The node's world matrix at load, and the body's centre then.
+    pub start_world: engine_core::math::Mat4,
+    pub start_centre: Vec3,
+}
+
+impl Prop {
+    /// The node's world matrix for the body's position now.
+    pub fn world(&self) -> engine_core::math::Mat4 {
+        engine_core::math::Mat4::from_translation(self.body.position - self.start_centre)
+            * self.start_world
+    }
+}
+
+/// A node the robot completes the level at or saves its progress at: within `radius`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Marker {
+    pub position: Vec3,
+    pub radius: f32,
+}
+
+/// Reads `{"radius": r}` (default 1, in (0, 100]) of a marker key, naming the node.
+fn marker(
+    name: &str,
+    key: &'static str,
+    v: &serde_json::Value,
+    position: Vec3,
+) -> Result<Marker, PuzzleError> {
+    let err = |problem: String| PuzzleError {
+        node: name.to_string(),
+        field: key,
+        problem,
+    };
+    let obj = v
+        .as_object()
+        .ok_or_else(|| err(format!("{v} is not an object")))?;
+    if let Some(k) = obj.keys().find(|k| k.as_str() != "radius") {
+        return Err(err(format!("unknown setting {k:?} (radius)")));
+    }
+    let radius = match obj.get("radius") {
+        None => 1.0,
+        Some(r) => match r.as_f64() {
+            Some(x) if x > 0.0 && x <= 100.0 => x as f32,
+            _ => return Err(err(format!("radius {r} must be a number in (0, 100]"))),
+        },
+    };
+    Ok(Marker { position, radius })
+}
+
+/// The exits and checkpoints of a scene (`"exit": {"radius": 1}`, `"checkpoint": {...}`).
+pub fn markers_of(scene: &Scene) -> Result<(Vec<Marker>, Vec<Marker>), PuzzleError> {
+    let (mut exits, mut checkpoints) = (Vec::new(), Vec::new());
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let Some(extras) = node.extras.as_ref() else {
+            continue;
+        };
+        let name = node.name.clone().unwrap_or_else(|| format!("node{i}"));
+        let p = node.world.w_axis.truncate();
+        if let Some(v) = extras.get("exit") {
+            exits.push(marker(&name, "exit", v, p)?);
+        }
+        if let Some(v) = extras.get("checkpoint") {
+            checkpoints.push(marker(&name, "checkpoint", v, p)?);
+        }
+    }
+    Ok((exits, checkpoints))
+}
+
+/// The nodes of `scene` marked `"crate": {}` (their meshes become props), checked.
+pub fn crate_nodes(scene: &Scene) -> Result<Vec<usize>, PuzzleError> {
+    let mut out = Vec::new();
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let Some(v) = node.extras.as_ref().and_then(|e| e.get("crate")) else {
+            continue;
+        };
+        let name = node.name.clone().unwrap_or_else(|| format!("node{i}"));
+        if !v.as_object().is_some_and(|o| o.is_empty()) {
+            return Err(PuzzleError {
+                node: name,
+                field: "(crate)",
+                problem: format!("{v}: a crate takes no settings yet ({{}})"),
+            });
+        }
+        if node.mesh.is_none() {
+            return Err(PuzzleError {
+                node: name,
+                field: "(crate)",
+                problem: "a crate needs a mesh".into(),
+            });
+        }
+        out.push(i);
+    }
+    Ok(out)
+}
+
+/// The world-space triangles of a node's mesh.
+pub fn node_triangles(
+    asset: &engine_core::scene::SceneAsset,
+    node: &engine_core::scene::Node,
+) -> Vec<[Vec3; 3]> {
+    let mut out = Vec::new();
+    let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m)) else {
+        return out;
+    };
+    for prim in &mesh.primitives {
+        for idx in prim.indices.chunks_exact(3) {
+            let get = |i: u32| {
+                prim.positions
+                    .get(i as usize)
+                    .map(|p| node.world.transform_point3(*p))
+                    .unwrap_or(Vec3::NAN)
+            };
+            out.push([get(idx[0]), get(idx[1]), get(idx[2])]);
+        }
+    }
+    out
 }

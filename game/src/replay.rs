@@ -104,6 +104,11 @@ pub struct Outcome {
     pub position: [f32; 3],
     pub up: [f32; 3],
     pub frames: Vec<PathBuf>,
+    /// Whether the robot reached an exit, and how often it respawned.
+    pub completed: bool,
+    pub respawns: u32,
+    /// Where each crate ended.
+    pub props: Vec<(String, [f32; 3])>,
     /// CPU ms of a simulation step (player, locomotion and IK, camera): median and max over
     /// the run (rendering not included).
     pub step_ms_median: f64,
@@ -122,24 +127,40 @@ pub fn sim_of(replay: &Replay, replay_path: &Path) -> Result<(Sim, PathBuf), Str
     let asset = crate::render::load_drawable(&level)?;
     let scene = asset.main_scene().expect("checked by load_drawable");
     let gravity = level_from_scene(scene).map_err(|e| format!("{}: {e}", level.display()))?;
+    let named = |e: crate::puzzle::PuzzleError| format!("{}: {e}", level.display());
+    // Crates move: their meshes are props, not part of the static geometry.
+    let crates = crate::puzzle::crate_nodes(scene).map_err(named)?;
+    let mut fixed = scene.clone();
+    for &i in &crates {
+        fixed.nodes[i].mesh = None;
+    }
     let mut env = EnvironmentQueries::new();
     env.add(SceneGeometry::from_scene(
         &asset,
-        scene,
+        &fixed,
         BuildPreset::default(),
     ));
-    let generators = crate::puzzle::generators_of(scene, &gravity)
-        .map_err(|e| format!("{}: {e}", level.display()))?;
-    Ok((
-        Sim::new(
-            gravity.field,
-            env,
-            Vec3::from(replay.spawn),
-            Vec3::from(replay.forward),
-        )
-        .with_generators(generators),
-        level,
-    ))
+    let generators = crate::puzzle::generators_of(scene, &gravity).map_err(named)?;
+    let (exits, checkpoints) = crate::puzzle::markers_of(scene).map_err(named)?;
+    let mut sim = Sim::new(
+        gravity.field,
+        env,
+        Vec3::from(replay.spawn),
+        Vec3::from(replay.forward),
+    )
+    .with_generators(generators)
+    .with_markers(exits, checkpoints);
+    for &i in &crates {
+        let node = &scene.nodes[i];
+        let name = node.name.clone().unwrap_or_else(|| format!("node{i}"));
+        sim.add_prop(
+            name,
+            i,
+            crate::puzzle::node_triangles(&asset, node),
+            node.world,
+        );
+    }
+    Ok((sim, level))
 }
 
 /// The third-person camera: behind and above the robot in its own frame, looking at it, and
@@ -231,11 +252,16 @@ pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
     let total = replay.steps();
     let every = a.every.max(1);
     let mut frames = Vec::new();
+    // The scene as drawn: crates' nodes where their bodies are.
+    let mut drawn = scene.clone();
     let mut draw = |sim: &Sim, renderer: &mut Renderer<'_>| -> Result<(), String> {
+        for p in &sim.props {
+            drawn.nodes[p.node].world = p.world();
+        }
         renderer.gizmos.before_fx = robot_lines(sim);
         let camera = follow_camera(sim, w as f32 / h as f32);
         let f = renderer
-            .render(&asset, scene, &camera, &settings)
+            .render(&asset, &drawn, &camera, &settings)
             .map_err(|e| e.to_string())?;
         let mut canvas = engine_core::canvas::Canvas::new(w, h, [0, 0, 0]);
         for (i, px) in f.ldr.pixels.chunks_exact(4).enumerate() {
@@ -287,6 +313,13 @@ pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
             .enumerate()
             .max_by(|a, b| a.1.total_cmp(b.1))
             .map_or(0, |(i, _)| i as u64 + 1),
+        completed: sim.completed,
+        respawns: sim.respawns,
+        props: sim
+            .props
+            .iter()
+            .map(|p| (p.name.clone(), p.body.position.to_array()))
+            .collect(),
         steps: sim.steps,
         hash: format!("{:016x}", sim.hash()),
         position: sim.player.position.to_array(),

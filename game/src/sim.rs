@@ -75,7 +75,22 @@ pub struct Sim {
     pub generators: Vec<crate::puzzle::Generator>,
     /// Whether interact was held last step (an interaction is a press, not a hold).
     pub interact_held: bool,
+    /// Crates: bodies that fall along the field; their triangles are in `env`.
+    pub props: Vec<crate::puzzle::Prop>,
+    /// Reaching an exit completes the level; a checkpoint moves where the robot respawns.
+    pub exits: Vec<crate::puzzle::Marker>,
+    pub checkpoints: Vec<crate::puzzle::Marker>,
+    pub completed: bool,
+    pub respawn_at: Vec3,
+    pub respawns: u32,
+    /// Seconds in the air with no gravity source reaching the robot.
+    pub lost: f32,
 }
+
+/// Seconds adrift (airborne, no source applying) before the robot respawns.
+pub const LOST_AFTER: f32 = 1.5;
+/// Beyond this distance from every surface the robot respawns at once.
+pub const LOST_DISTANCE: f32 = 100.0;
 
 impl Sim {
     /// The robot standing at `spawn` (its sphere's centre), facing along `forward` as seen
@@ -104,6 +119,13 @@ impl Sim {
             steps: 0,
             generators: Vec::new(),
             interact_held: false,
+            props: Vec::new(),
+            exits: Vec::new(),
+            checkpoints: Vec::new(),
+            completed: false,
+            respawn_at: spawn,
+            respawns: 0,
+            lost: 0.0,
         };
         sim.player.up = up;
         sim
@@ -123,6 +145,56 @@ impl Sim {
         } else {
             d
         }
+    }
+
+    /// With exits and checkpoints.
+    pub fn with_markers(
+        mut self,
+        exits: Vec<crate::puzzle::Marker>,
+        checkpoints: Vec<crate::puzzle::Marker>,
+    ) -> Sim {
+        self.exits = exits;
+        self.checkpoints = checkpoints;
+        self
+    }
+
+    /// Adds a crate of these world-space triangles (its node `node`, world matrix `world`).
+    pub fn add_prop(
+        &mut self,
+        name: String,
+        node: usize,
+        triangles: Vec<[Vec3; 3]>,
+        world: engine_core::math::Mat4,
+    ) {
+        let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for t in &triangles {
+            for p in t {
+                lo = lo.min(*p);
+                hi = hi.max(*p);
+            }
+        }
+        let centre = (lo + hi) * 0.5;
+        let half = ((hi - lo) * 0.5).min_element().max(0.01);
+        let config = PlayerConfig {
+            radius: half,
+            ..PlayerConfig::default()
+        };
+        let mut body = Player::new(config, centre);
+        body.up = self.field.sample(centre, Vec3::Y).up;
+        let local: Vec<[Vec3; 3]> = triangles
+            .iter()
+            .map(|t| [t[0] - centre, t[1] - centre, t[2] - centre])
+            .collect();
+        let slot = self.env.add(prop_geometry(&local, centre));
+        self.props.push(crate::puzzle::Prop {
+            name,
+            node,
+            body,
+            triangles: local,
+            slot,
+            start_world: world,
+            start_centre: centre,
+        });
     }
 
     /// With the level's generators.
@@ -154,6 +226,23 @@ impl Sim {
             &self.field,
             &self.env,
         );
+        // Crates, each against the level without its own triangles, then put back where it is.
+        for prop in &mut self.props {
+            self.env.remove(prop.slot);
+            prop.body.step(
+                STEP,
+                PlayerInput {
+                    move_dir: Vec3::ZERO,
+                    jump: false,
+                },
+                &self.field,
+                &self.env,
+            );
+            prop.slot = self
+                .env
+                .add(prop_geometry(&prop.triangles, prop.body.position));
+        }
+        self.markers_and_respawn();
         self.camera.update(self.player.up, STEP);
         let up = self.player.up;
         if move_dir.length_squared() > 0.01 {
@@ -180,6 +269,53 @@ impl Sim {
             &surfaces,
         );
         self.steps += 1;
+    }
+
+    /// Exits, checkpoints, and the respawn when the robot is adrift (airborne with no source
+    /// reaching it for `LOST_AFTER`) or far from everything (`LOST_DISTANCE`).
+    fn markers_and_respawn(&mut self) {
+        let p = self.player.position;
+        if self
+            .exits
+            .iter()
+            .any(|m| m.position.distance(p) <= m.radius)
+        {
+            self.completed = true;
+        }
+        if let Some(c) = self
+            .checkpoints
+            .iter()
+            .find(|m| m.position.distance(p) <= m.radius)
+        {
+            self.respawn_at = c.position;
+        }
+        let sample = self.field.sample(p, self.player.up);
+        let adrift = !self.player.grounded && sample.applying == 0 && self.field.global.is_none();
+        self.lost = if adrift { self.lost + STEP } else { 0.0 };
+        let far = self.env.closest_point(p, LOST_DISTANCE).is_none();
+        if self.lost >= LOST_AFTER || far || !p.is_finite() {
+            self.respawn();
+        }
+    }
+
+    /// Back to the last checkpoint (or the spawn), at rest, legs re-planted.
+    pub fn respawn(&mut self) {
+        let at = self.respawn_at;
+        let up = self.field.sample(at, self.camera.up).up;
+        self.player = Player::new(self.player.config, at);
+        self.player.up = up;
+        self.camera = CameraRig::new(up, self.camera.forward, CAMERA_RATE);
+        self.heading = self.camera.forward;
+        self.robot = Locomotion::new(
+            Rig::robot(),
+            GaitMatrix::walk(4),
+            at - up * self.player.config.radius,
+            up,
+            self.heading,
+            &LevelSurfaces(&self.env),
+        );
+        self.lost = 0.0;
+        self.respawns += 1;
     }
 
     /// Where the third-person camera looks at: a little above the robot along its up.
@@ -227,6 +363,13 @@ impl Sim {
         for g in &self.generators {
             h.u64(g.on as u64);
         }
+        for p in &self.props {
+            h.vec3(p.body.position);
+            h.vec3(p.body.velocity);
+        }
+        h.u64(self.completed as u64);
+        h.u64(self.respawns as u64);
+        h.bytes(&self.lost.to_bits().to_le_bytes());
         for i in 0..self.robot.legs.len() {
             h.vec3(self.robot.legs[i].foot);
             h.vec3(self.robot.hip(i));
@@ -250,7 +393,23 @@ impl Sim {
         .all(|v| v.is_finite())
             && self.robot.legs.iter().all(|l| l.foot.is_finite())
             && self.robot.body_up().is_finite()
+            && self
+                .props
+                .iter()
+                .all(|c| c.body.position.is_finite() && c.body.velocity.is_finite())
     }
+}
+
+/// A crate's triangles placed at `centre`.
+fn prop_geometry(local: &[[Vec3; 3]], centre: Vec3) -> engine_physics::env::SceneGeometry {
+    engine_physics::env::SceneGeometry::from_triangles(
+        local
+            .iter()
+            .map(|t| [t[0] + centre, t[1] + centre, t[2] + centre])
+            .collect(),
+        Vec::new(),
+        engine_physics::env::BuildPreset::Fastest,
+    )
 }
 
 /// FNV-1a, 64 bits.
@@ -350,6 +509,7 @@ mod tests {
         let mut max_rate: f32 = 0.0;
         let mut prev_up = s.camera.up;
         let mut on_side = false;
+        let (mut body_min, mut leg_min) = (f32::INFINITY, f32::INFINITY);
         for _ in 0..240 {
             s.step(&StepInput {
                 forward: 1.0,
@@ -362,7 +522,17 @@ mod tests {
             let h = s.env.closest_point(s.player.position, 10.0).unwrap();
             assert!(h.distance > s.player.config.radius - 0.01, "{}", h.distance);
             on_side |= s.player.up.dot(Vec3::X) > 0.95 && s.camera.up.dot(Vec3::X) > 0.9;
+            // The robot's body spheres and leg joints and bones stay out of the box, measured
+            // with the level's queries every step.
+            let surfaces = LevelSurfaces(&s.env);
+            body_min = body_min.min(s.robot.body_clearance(&surfaces));
+            for i in 0..s.robot.legs.len() {
+                leg_min = leg_min.min(s.robot.leg_clearance(i, &surfaces));
+            }
         }
+        println!("least clearance: body {body_min} m, legs {leg_min} m");
+        assert!(body_min >= 0.0, "the body entered the box: {body_min}");
+        assert!(leg_min >= 0.0, "a leg entered the box: {leg_min}");
         // 12 m in 4 s from 1 m before the +X edge: down the +X face (up +X, the camera's
         // following) and over the next edge onto the bottom (up -Y).
         assert!(on_side, "never stood on the +X face");
@@ -400,12 +570,11 @@ mod tests {
         assert!((e - want).length() < 1e-5, "{e} vs {want}");
     }
 
-    #[test]
-    fn a_generator_swaps_floor_for_ceiling_and_the_robot_falls_up_onto_it() {
+    /// A 6 m square room: floor at y = 0, ceiling at y = 3, a plane source on each pulling
+    /// towards it (the ceiling's off at first), and a generator by the spawn that flips both.
+    fn room() -> Sim {
         use crate::puzzle::Generator;
         use engine_core::math::Quat;
-        // A 6 m square room: floor at y = 0, ceiling at y = 3, a plane source on each pulling
-        // towards it (the ceiling's off at first); a generator by the spawn flips both.
         let mut field = GravityField::new();
         let floor = field.add(GravitySource::new(Shape::Plane { range: 3.0 }, 9.81));
         let mut ceiling_source = GravitySource::new(Shape::Plane { range: 3.0 }, 9.81).at(
@@ -429,8 +598,12 @@ mod tests {
             sources: vec![floor, ceiling],
             on: true,
         };
-        let mut s = Sim::new(field, env, Vec3::new(0.0, 0.26, 0.0), Vec3::X)
-            .with_generators(vec![generator]);
+        Sim::new(field, env, Vec3::new(0.0, 0.26, 0.0), Vec3::X).with_generators(vec![generator])
+    }
+
+    #[test]
+    fn a_generator_swaps_floor_for_ceiling_and_the_robot_falls_up_onto_it() {
+        let mut s = room();
         let idle = StepInput::default();
         for _ in 0..30 {
             s.step(&idle);
@@ -481,6 +654,94 @@ mod tests {
             });
         }
         assert_eq!(s.generators[0].on, before, "3 m away: out of reach");
+    }
+
+    #[test]
+    fn a_crate_falls_after_a_toggle_and_comes_to_rest_on_the_ceiling() {
+        let mut s = room();
+        // A 0.4 m crate standing on the floor 1.5 m from the robot.
+        let c = Vec3::new(1.5, 0.2, 1.0);
+        let tris = cube(c, Vec3::splat(0.2));
+        s.add_prop("crate".into(), 0, tris, engine_core::math::Mat4::IDENTITY);
+        let idle = StepInput::default();
+        for _ in 0..30 {
+            s.step(&idle);
+        }
+        let rest = s.props[0].body.position;
+        assert!((rest - c).length() < 0.01, "it stays on the floor: {rest}");
+        s.step(&StepInput {
+            interact: true,
+            ..Default::default()
+        });
+        for _ in 0..180 {
+            s.step(&idle);
+        }
+        let body = s.props[0].body;
+        assert!(body.velocity.length() < 0.01, "at rest: {}", body.velocity);
+        // Its clearance from the level (its own triangles out of the queries): its half size,
+        // from the ceiling.
+        let slot = s.props[0].slot;
+        let own = s.env.remove(slot).unwrap();
+        let h = s.env.closest_point(body.position, 5.0).unwrap();
+        assert!(
+            (h.point.y - 3.0).abs() < 1e-3,
+            "against the ceiling: {}",
+            h.point
+        );
+        assert!((h.distance - 0.2).abs() < 0.01, "{}", h.distance);
+        s.props[0].slot = s.env.add(own);
+        // The robot can stand on it: its triangles are in the queries where the body is.
+        let top = s
+            .env
+            .ray_cast(body.position + Vec3::Y * -1.0, Vec3::Y, 2.0)
+            .unwrap();
+        assert!((top.t - (1.0 - 0.2)).abs() < 1e-3, "{}", top.t);
+    }
+
+    #[test]
+    fn the_robot_respawns_after_falling_out_of_every_source_and_an_exit_completes() {
+        // A 4 m platform with a 1 m-range plane source; an exit 1.5 m ahead on it.
+        let mut field = GravityField::new();
+        field.add(GravitySource::new(Shape::Plane { range: 1.0 }, 9.81));
+        let mut env = EnvironmentQueries::new();
+        env.add(SceneGeometry::from_triangles(
+            cube(Vec3::new(0.0, -0.05, 0.0), Vec3::new(2.0, 0.05, 2.0)),
+            vec![],
+            BuildPreset::Fast,
+        ));
+        let spawn = Vec3::new(0.0, 0.26, 0.0);
+        let exit = crate::puzzle::Marker {
+            position: Vec3::new(1.5, 0.26, 0.0),
+            radius: 0.5,
+        };
+        let mut s = Sim::new(field, env, spawn, Vec3::X).with_markers(vec![exit], vec![]);
+        let ahead = StepInput {
+            forward: 1.0,
+            ..Default::default()
+        };
+        for _ in 0..30 {
+            s.step(&ahead);
+        }
+        assert!(s.completed, "reached the exit");
+        // On off the edge and beyond the source's reach: adrift, then back at the spawn.
+        let mut furthest: f32 = 0.0;
+        let mut respawned_at = None;
+        for k in 0..400 {
+            s.step(&ahead);
+            furthest = furthest.max(s.player.position.x);
+            if s.respawns > 0 && respawned_at.is_none() {
+                respawned_at = Some(k);
+                assert!(
+                    (s.player.position - spawn).length() < 0.1,
+                    "{}",
+                    s.player.position
+                );
+            }
+            assert!(s.is_finite());
+        }
+        assert!(furthest > 2.5, "it left the platform: {furthest}");
+        assert!(respawned_at.is_some(), "it came back");
+        assert!(s.completed, "completion is kept");
     }
 
     #[test]

@@ -12,12 +12,9 @@ use engine_physics::player::{Player, PlayerConfig, PlayerInput};
 
 const DT: f32 = 1.0 / 60.0;
 
-pub fn run(out: &Path, seconds: f32) -> Result<std::path::PathBuf, String> {
-    let valid = seconds > 0.0 && seconds <= 120.0;
-    if !valid {
-        return Err("seconds must be in (0, 120]".into());
-    }
-    crate::out_folder(out)?;
+/// A 4 m cube centred on the origin with box gravity on every face (9.81 m/s², full to 1 m
+/// out, none beyond 8 m): the demo's planet, and the simulation tests'.
+pub fn box_planet() -> (GravityField, EnvironmentQueries) {
     let mut field = GravityField::new();
     field.add(GravitySource::new(
         Shape::Box {
@@ -36,6 +33,16 @@ pub fn run(out: &Path, seconds: f32) -> Result<std::path::PathBuf, String> {
         vec![],
         BuildPreset::Fast,
     ));
+    (field, env)
+}
+
+pub fn run(out: &Path, seconds: f32) -> Result<std::path::PathBuf, String> {
+    let valid = seconds > 0.0 && seconds <= 120.0;
+    if !valid {
+        return Err("seconds must be in (0, 120]".into());
+    }
+    crate::out_folder(out)?;
+    let (field, env) = box_planet();
     let mut player = Player::new(PlayerConfig::default(), Vec3::new(-1.0, 3.5, 0.0));
     let frames = (seconds / DT).round() as u32;
     let mut trace = Vec::with_capacity(frames as usize);

@@ -443,29 +443,10 @@ mod tests {
     use super::*;
     use engine_physics::env::shapes::cube;
     use engine_physics::env::{BuildPreset, SceneGeometry};
-    use engine_physics::gravity::{Faces, GravitySource, Shape};
+    use engine_physics::gravity::{GravitySource, Shape};
 
-    /// A 4 m box planet with box gravity on every face.
     fn box_world() -> (GravityField, EnvironmentQueries) {
-        let mut field = GravityField::new();
-        field.add(GravitySource::new(
-            Shape::Box {
-                half: Vec3::splat(2.0),
-                inner: 0.0,
-                inner_falloff: 0.0,
-                outer: 1.0,
-                outer_falloff: 8.0,
-                faces: Faces::ALL,
-            },
-            9.81,
-        ));
-        let mut env = EnvironmentQueries::new();
-        env.add(SceneGeometry::from_triangles(
-            cube(Vec3::ZERO, Vec3::splat(2.0)),
-            vec![],
-            BuildPreset::Fast,
-        ));
-        (field, env)
+        crate::player_demo::box_planet()
     }
 
     fn sim() -> Sim {

@@ -1,8 +1,11 @@
 //! The post-effect stack: effects are plug-ins ([`PostEffect`]), each adding its passes to the
 //! frame graph from an input image to an output, ordered by name with insertion points. The
-//! engine's own final pass (exposure, clamp, sRGB) is the stack's last built-in effect,
-//! registered exactly as a user's effect is; tests/extend.rs adds a vignette from outside the
-//! crate in one file and one registration line.
+//! engine's own effects — bloom (`bloom.rs`), the final pass with grading and tone mapping
+//! (`final_pass.rs`, `color_grading.rs`) and FXAA (`fxaa.rs`) — are registered exactly as a
+//! user's effect is; tests/extend.rs adds effects from outside the crate, and
+//! game/src/vignette.rs is one file and one registration line. Settings: `settings.rs`; the
+//! CPU reference of every colour operation: `reference.rs`; auto exposure (a renderer feature,
+//! not an effect: it pre-exposes the lights): `auto_exposure.rs`.
 //!
 //! Order: every [`PostStage::Hdr`] effect (linear HDR in, HDR out) comes before every
 //! [`PostStage::Ldr`] one; the first LDR effect is the one that turns HDR into display values
@@ -136,8 +139,10 @@ impl PostStack {
         }
     }
 
-    /// The engine's stack: today the final pass (tone mapping, grading and bloom come with the
-    /// post-FX work, as effects before it).
+    /// The engine's stack, in the design's order: bloom (HDR) → final (exposure, grading and
+    /// the tone curve through the LUT, sRGB) → FXAA (LDR); user HDR effects go before
+    /// `final`, user LDR effects after. Each is inactive until `Renderer::set_post_fx` asks
+    /// for it (the LUT when grading or a tone curve does).
     pub fn standard() -> PostStack {
         PostStack {
             effects: vec![

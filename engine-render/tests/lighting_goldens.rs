@@ -164,12 +164,7 @@ fn render(ctx: &GpuContext, camera: &CameraSetup, setup: Setup, shadows: bool) -
             "the scene must cast shadows"
         );
     }
-    frame
-        .ldr
-        .pixels
-        .chunks_exact(4)
-        .flat_map(|p| [p[0], p[1], p[2]])
-        .collect()
+    frame.ldr.rgb()
 }
 
 fn mean_flip(a: &[u8], b: &[u8]) -> f32 {

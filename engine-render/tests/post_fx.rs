@@ -609,14 +609,7 @@ fn a_blender_level_in_physical_units_is_exposed_like_its_raw_export() {
             .map(|(a, b)| a.abs_diff(*b))
             .max()
             .unwrap();
-        let rgb = |f: &Frame| -> Vec<u8> {
-            f.ldr
-                .pixels
-                .chunks_exact(4)
-                .flat_map(|p| [p[0], p[1], p[2]])
-                .collect()
-        };
-        let flip = common::mean_flip(&rgb(&same), &rgb(&exposed), 96);
+        let flip = common::mean_flip(&same.ldr.rgb(), &exposed.ldr.rgb(), 96);
         println!("raw export vs physical: {worst} steps at worst, mean FLIP {flip}");
         // f32 rounding of 1/683 against 1.2 x 2^9.1527, amplified where FXAA's edge test flips.
         assert!(worst <= 3 && flip < 0.002, "{worst} steps, FLIP {flip}");
@@ -642,12 +635,7 @@ fn goldens_of_bloom_and_grading_under_each_tone_curve() {
         for t in ToneMapping::ALL {
             post.tone_mapping = t;
             let f = render_level(ctx, &asset, &post, SIZE);
-            let rgb: Vec<u8> = f
-                .ldr
-                .pixels
-                .chunks_exact(4)
-                .flat_map(|p| [p[0], p[1], p[2]])
-                .collect();
+            let rgb = f.ldr.rgb();
             let name = format!("post_fx_{}", t.name());
             let golden = root.join(format!("tests/goldens/{name}.png"));
             failures.extend(common::check_golden(

@@ -189,128 +189,128 @@ fn sun_dir() -> Vec3 {
 fn a_box_on_a_plane_casts_the_ray_cast_shadow_within_a_texel_of_its_edge() {
     let (asset, lo, hi) = box_on_plane();
     let scene = asset.main_scene().unwrap();
-    let ctx = context();
-    let messages = ctx.validation_messages();
-    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    sun(&mut r, sun_dir());
-    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-    let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
-    let (w, h) = (128, 128);
-    let ground = ground_points(&camera, w, h, lo, hi);
-    let to_light = -sun_dir();
-    let tile = engine_render::profile::Profile::config(&Pc)
-        .shadows
-        .directional_tile;
-    for mode in [ShadowMode::Hard, ShadowMode::Soft] {
-        r.lighting.shadows[0] = ShadowSettings {
-            mode,
-            ..Default::default()
-        };
-        let (terms, _, stats) = shadow_terms(&mut r, &asset, &camera, w, h);
-        if let Some(dir) = std::env::var_os("ALONE_DEBUG_SHADOWS") {
-            let img: Vec<u8> = terms
-                .iter()
-                .map(|t| (t.clamp(0.0, 1.0) * 255.0) as u8)
-                .collect();
-            let truth: Vec<u8> = ground
-                .points
-                .iter()
-                .map(|p| match p {
-                    Some(p) => {
-                        if shadowed(*p, to_light, lo, hi) {
-                            0
-                        } else {
-                            255
+    common::validated(|ctx| {
+        let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
+        sun(&mut r, sun_dir());
+        r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+        let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
+        let (w, h) = (128, 128);
+        let ground = ground_points(&camera, w, h, lo, hi);
+        let to_light = -sun_dir();
+        let tile = engine_render::profile::Profile::config(&Pc)
+            .shadows
+            .directional_tile;
+        for mode in [ShadowMode::Hard, ShadowMode::Soft] {
+            r.lighting.shadows[0] = ShadowSettings {
+                mode,
+                ..Default::default()
+            };
+            let (terms, _, stats) = shadow_terms(&mut r, &asset, &camera, w, h);
+            if let Some(dir) = std::env::var_os("ALONE_DEBUG_SHADOWS") {
+                let img: Vec<u8> = terms
+                    .iter()
+                    .map(|t| (t.clamp(0.0, 1.0) * 255.0) as u8)
+                    .collect();
+                let truth: Vec<u8> = ground
+                    .points
+                    .iter()
+                    .map(|p| match p {
+                        Some(p) => {
+                            if shadowed(*p, to_light, lo, hi) {
+                                0
+                            } else {
+                                255
+                            }
                         }
+                        None => 128,
+                    })
+                    .collect();
+                let dir = std::path::PathBuf::from(dir);
+                image::save_buffer(
+                    dir.join(format!("{mode:?}.png")),
+                    &img,
+                    w,
+                    h,
+                    image::ColorType::L8,
+                )
+                .unwrap();
+                image::save_buffer(dir.join("truth.png"), &truth, w, h, image::ColorType::L8)
+                    .unwrap();
+            }
+            println!(
+                "{:?} casters {} draws {} tiles {} reused {} variants {:?}",
+                stats.passes,
+                stats.shadow_casters,
+                stats.shadow_draws,
+                stats.shadow_tiles_rendered,
+                stats.shadow_tiles_reused,
+                r.variants()
+            );
+            assert_eq!((stats.shadowed_lights, stats.cascades), (1, 4));
+            let cs = cascades(
+                camera.view,
+                camera.proj,
+                to_light,
+                &r.shadow_cascades,
+                tile,
+                0.1,
+            );
+            let (mut compared, mut in_shadow, mut worst, mut gap) = (0, 0, 0.0f32, 0.0f32);
+            for (i, p) in ground.points.iter().enumerate() {
+                let Some(p) = *p else { continue };
+                let truth = shadowed(p, to_light, lo, hi);
+                let seen = terms[i] < 0.5;
+                compared += 1;
+                in_shadow += truth as u32;
+                if truth != seen {
+                    let texel = texel_at(&cs, r.shadow_cascades.cascade_fade, p);
+                    let d =
+                        edge_distance(p, to_light, lo, hi, 8.0 * texel).unwrap_or(f32::INFINITY);
+                    worst = worst.max(d / texel);
+                    // Peter-panning: ground the truth shadows right beside the box's base on its
+                    // shadowed sides (+x, +z: the light travels that way), drawn lit, and not
+                    // explained by the outline (more than two texels from a true edge).
+                    let beside_x = p.x > hi.x && (lo.z..=hi.z).contains(&p.z);
+                    let beside_z = p.z > hi.z && (lo.x..=hi.x).contains(&p.x);
+                    if truth && (beside_x || beside_z) && d > 2.0 * texel {
+                        gap = gap.max((p.x - hi.x).max(p.z - hi.z));
                     }
-                    None => 128,
-                })
-                .collect();
-            let dir = std::path::PathBuf::from(dir);
-            image::save_buffer(
-                dir.join(format!("{mode:?}.png")),
-                &img,
-                w,
-                h,
-                image::ColorType::L8,
-            )
-            .unwrap();
-            image::save_buffer(dir.join("truth.png"), &truth, w, h, image::ColorType::L8).unwrap();
-        }
-        println!(
-            "{:?} casters {} draws {} tiles {} reused {} variants {:?}",
-            stats.passes,
-            stats.shadow_casters,
-            stats.shadow_draws,
-            stats.shadow_tiles_rendered,
-            stats.shadow_tiles_reused,
-            r.variants()
-        );
-        assert_eq!((stats.shadowed_lights, stats.cascades), (1, 4));
-        let cs = cascades(
-            camera.view,
-            camera.proj,
-            to_light,
-            &r.shadow_cascades,
-            tile,
-            0.1,
-        );
-        let (mut compared, mut in_shadow, mut worst, mut gap) = (0, 0, 0.0f32, 0.0f32);
-        for (i, p) in ground.points.iter().enumerate() {
-            let Some(p) = *p else { continue };
-            let truth = shadowed(p, to_light, lo, hi);
-            let seen = terms[i] < 0.5;
-            compared += 1;
-            in_shadow += truth as u32;
-            if truth != seen {
-                let texel = texel_at(&cs, r.shadow_cascades.cascade_fade, p);
-                let d = edge_distance(p, to_light, lo, hi, 8.0 * texel).unwrap_or(f32::INFINITY);
-                worst = worst.max(d / texel);
-                // Peter-panning: ground the truth shadows right beside the box's base on its
-                // shadowed sides (+x, +z: the light travels that way), drawn lit, and not
-                // explained by the outline (more than two texels from a true edge).
-                let beside_x = p.x > hi.x && (lo.z..=hi.z).contains(&p.z);
-                let beside_z = p.z > hi.z && (lo.x..=hi.x).contains(&p.x);
-                if truth && (beside_x || beside_z) && d > 2.0 * texel {
-                    gap = gap.max((p.x - hi.x).max(p.z - hi.z));
                 }
             }
-        }
-        // The bound: a texel (rasterisation and the filter's half-way point), plus how far the
-        // normal bias shrinks the caster across the light: normal_bias texels × the filter's
-        // scale (1 hard; 2.5 for the 5 × 5 tent) × (1 − N·L) of the box's lit faces.
-        let settings = r.lighting.shadows[0];
-        let filter = if mode == ShadowMode::Hard { 1.0 } else { 2.5 };
-        let lit_faces = [Vec3::Y, Vec3::NEG_X, Vec3::NEG_Z];
-        let shrink = lit_faces
-            .iter()
-            .map(|n| 1.0 - n.dot(to_light))
-            .fold(0.0f32, f32::max);
-        let bound = 1.0 + settings.normal_bias * filter * shrink;
-        let texel0 = cs[0].texel;
-        println!(
+            // The bound: a texel (rasterisation and the filter's half-way point), plus how far the
+            // normal bias shrinks the caster across the light: normal_bias texels × the filter's
+            // scale (1 hard; 2.5 for the 5 × 5 tent) × (1 − N·L) of the box's lit faces.
+            let settings = r.lighting.shadows[0];
+            let filter = if mode == ShadowMode::Hard { 1.0 } else { 2.5 };
+            let lit_faces = [Vec3::Y, Vec3::NEG_X, Vec3::NEG_Z];
+            let shrink = lit_faces
+                .iter()
+                .map(|n| 1.0 - n.dot(to_light))
+                .fold(0.0f32, f32::max);
+            let bound = 1.0 + settings.normal_bias * filter * shrink;
+            let texel0 = cs[0].texel;
+            println!(
             "{mode:?}: {compared} ground pixels, {in_shadow} in shadow, worst mismatch {worst:.2} \
              texels from the edge (bound {bound:.2}), contact gap {gap:.4} m ({:.2} texels)",
             gap / texel0
         );
-        assert!(
-            compared > 10000 && in_shadow > 500,
-            "{compared} {in_shadow}"
-        );
-        assert!(
-            worst <= bound,
-            "{mode:?}: a mismatch {worst} texels from the true edge (bound {bound})"
-        );
-        // No gap between the box and its shadow beyond the biases' reach (in world units).
-        let bias_reach = (settings.depth_bias + settings.normal_bias) * filter * texel0;
-        assert!(
-            gap <= bias_reach,
-            "{mode:?}: a {gap} m gap under the box (bias reach {bias_reach})"
-        );
-    }
-    drop(r);
-    drop(ctx);
-    assert_eq!(messages.take(), Vec::<String>::new());
+            assert!(
+                compared > 10000 && in_shadow > 500,
+                "{compared} {in_shadow}"
+            );
+            assert!(
+                worst <= bound,
+                "{mode:?}: a mismatch {worst} texels from the true edge (bound {bound})"
+            );
+            // No gap between the box and its shadow beyond the biases' reach (in world units).
+            let bias_reach = (settings.depth_bias + settings.normal_bias) * filter * texel0;
+            assert!(
+                gap <= bias_reach,
+                "{mode:?}: a {gap} m gap under the box (bias reach {bias_reach})"
+            );
+        }
+        drop(r);
+    });
 }
 
 #[test]
@@ -324,60 +324,58 @@ fn a_plane_lit_at_80_degrees_has_no_acne() {
     b.node(Some(g), Mat4::IDENTITY);
     let asset = b.build();
     let scene = asset.main_scene().unwrap();
-    let ctx = context();
-    let messages = ctx.validation_messages();
-    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-    let camera = look(Vec3::new(0.0, 3.0, 5.0), Vec3::new(0.0, 0.0, -2.0), 0.9);
-    let (w, h) = (128, 128);
-    let mut worst = 0.0f32;
-    // The defaults at 80° and 60°, hard and soft; then no bias at all, which must show acne
-    // (the check can fail).
-    for (incidence, mode, db, nb) in [
-        (80f32, ShadowMode::Soft, 1.0, 1.0),
-        (80.0, ShadowMode::Hard, 1.0, 1.0),
-        (60.0, ShadowMode::Soft, 1.0, 1.0),
-        (80.0, ShadowMode::Soft, 0.0, 0.0),
-    ] {
-        let e = (90.0 - incidence).to_radians();
-        // Towards the light: elevation 10°, from the side (across the view).
-        let to_light = Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6);
-        sun(&mut r, -to_light);
-        r.lighting.shadows[0] = ShadowSettings {
-            mode,
-            depth_bias: db,
-            normal_bias: nb,
-            ..Default::default()
-        };
-        let (terms, lit, _) = shadow_terms(&mut r, &asset, &camera, w, h);
-        let on_plane: Vec<f32> = terms
-            .iter()
-            .zip(&lit)
-            .filter(|(_, l)| **l > 1e-3)
-            .map(|(t, _)| *t)
-            .collect();
-        let acne = on_plane.iter().filter(|t| **t < 0.9).count() as f32 / on_plane.len() as f32;
-        let darkest = on_plane.iter().copied().fold(1.0, f32::min);
-        println!(
+    common::validated(|ctx| {
+        let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
+        r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+        let camera = look(Vec3::new(0.0, 3.0, 5.0), Vec3::new(0.0, 0.0, -2.0), 0.9);
+        let (w, h) = (128, 128);
+        let mut worst = 0.0f32;
+        // The defaults at 80° and 60°, hard and soft; then no bias at all, which must show acne
+        // (the check can fail).
+        for (incidence, mode, db, nb) in [
+            (80f32, ShadowMode::Soft, 1.0, 1.0),
+            (80.0, ShadowMode::Hard, 1.0, 1.0),
+            (60.0, ShadowMode::Soft, 1.0, 1.0),
+            (80.0, ShadowMode::Soft, 0.0, 0.0),
+        ] {
+            let e = (90.0 - incidence).to_radians();
+            // Towards the light: elevation 10°, from the side (across the view).
+            let to_light = Vec3::new(e.cos() * 0.8, e.sin(), e.cos() * 0.6);
+            sun(&mut r, -to_light);
+            r.lighting.shadows[0] = ShadowSettings {
+                mode,
+                depth_bias: db,
+                normal_bias: nb,
+                ..Default::default()
+            };
+            let (terms, lit, _) = shadow_terms(&mut r, &asset, &camera, w, h);
+            let on_plane: Vec<f32> = terms
+                .iter()
+                .zip(&lit)
+                .filter(|(_, l)| **l > 1e-3)
+                .map(|(t, _)| *t)
+                .collect();
+            let acne = on_plane.iter().filter(|t| **t < 0.9).count() as f32 / on_plane.len() as f32;
+            let darkest = on_plane.iter().copied().fold(1.0, f32::min);
+            println!(
             "{incidence}° {mode:?} {db} {nb}: {} plane pixels, {:.4}% below 0.9, darkest {darkest:.3}",
             on_plane.len(),
             acne * 100.0
         );
-        assert!(on_plane.len() > 8000);
-        if db == 0.0 && nb == 0.0 {
-            assert!(
-                acne > 0.5,
-                "without bias the plane should shadow itself: {acne}"
-            );
-        } else {
-            worst = worst.max(acne);
+            assert!(on_plane.len() > 8000);
+            if db == 0.0 && nb == 0.0 {
+                assert!(
+                    acne > 0.5,
+                    "without bias the plane should shadow itself: {acne}"
+                );
+            } else {
+                worst = worst.max(acne);
+            }
         }
-    }
-    // Measured: 0 pixels below 0.9 (darkest 0.98) with the default biases.
-    assert!(worst < 0.001, "self-shadowed fraction {worst}");
-    drop(r);
-    drop(ctx);
-    assert_eq!(messages.take(), Vec::<String>::new());
+        // Measured: 0 pixels below 0.9 (darkest 0.98) with the default biases.
+        assert!(worst < 0.001, "self-shadowed fraction {worst}");
+        drop(r);
+    });
 }
 
 /// Per pixel of `camera`'s frame: the cascade a fit to `fit` gives the pixel's ground point
@@ -412,80 +410,78 @@ fn cascade_map(
 fn stable_cascades_do_not_shimmer_when_the_camera_moves_or_turns() {
     let (asset, lo, hi) = box_on_plane();
     let scene = asset.main_scene().unwrap();
-    let ctx = context();
-    let messages = ctx.validation_messages();
-    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    sun(&mut r, sun_dir());
-    r.lighting.shadows[0] = ShadowSettings {
-        mode: ShadowMode::Hard,
-        ..Default::default()
-    };
-    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-    let to_light = -sun_dir();
-    let eye = Vec3::new(2.6, 2.4, 2.8);
-    let at = Vec3::new(0.6, 0.0, 0.2);
-    let observer = look(eye, at, 0.8);
-    let (w, h) = (128, 128);
-    let ground = ground_points(&observer, w, h, lo, hi);
-    let tile = engine_render::profile::Profile::config(&Pc)
-        .shadows
-        .directional_tile;
-    let texel = cascades(
-        observer.view,
-        observer.proj,
-        to_light,
-        &r.shadow_cascades,
-        tile,
-        0.1,
-    )[0]
-    .texel;
-    // The fits: the observer's own; moved by 0.3 texel across the view; turned by 2°.
-    let side = (at - eye).cross(Vec3::Y).normalize();
-    let moved = look(eye + side * 0.3 * texel, at + side * 0.3 * texel, 0.8);
-    let turned = {
-        let rot = Mat4::from_rotation_y(2f32.to_radians());
-        look(eye, eye + rot.transform_vector3(at - eye), 0.8)
-    };
-    let mut results = Vec::new();
-    for stable in [true, false] {
-        r.shadow_cascades.stable = stable;
-        r.shadow_camera = Some(observer);
-        let (base, _, _) = shadow_terms(&mut r, &asset, &observer, w, h);
-        let base_map = cascade_map(&r, &ground, &observer, to_light);
-        let mut worst = 0.0f32;
-        let mut compared = 0;
-        for fit in [moved, turned] {
-            r.shadow_camera = Some(fit);
-            let (terms, _, _) = shadow_terms(&mut r, &asset, &observer, w, h);
-            let map = cascade_map(&r, &ground, &fit, to_light);
-            for i in 0..terms.len() {
-                // Static pixels: the same cascade under both fits, outside blend bands.
-                match (base_map[i], map[i]) {
-                    (Some((a, false)), Some((b, false))) if a == b => {}
-                    _ => continue,
+    common::validated(|ctx| {
+        let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
+        sun(&mut r, sun_dir());
+        r.lighting.shadows[0] = ShadowSettings {
+            mode: ShadowMode::Hard,
+            ..Default::default()
+        };
+        r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+        let to_light = -sun_dir();
+        let eye = Vec3::new(2.6, 2.4, 2.8);
+        let at = Vec3::new(0.6, 0.0, 0.2);
+        let observer = look(eye, at, 0.8);
+        let (w, h) = (128, 128);
+        let ground = ground_points(&observer, w, h, lo, hi);
+        let tile = engine_render::profile::Profile::config(&Pc)
+            .shadows
+            .directional_tile;
+        let texel = cascades(
+            observer.view,
+            observer.proj,
+            to_light,
+            &r.shadow_cascades,
+            tile,
+            0.1,
+        )[0]
+        .texel;
+        // The fits: the observer's own; moved by 0.3 texel across the view; turned by 2°.
+        let side = (at - eye).cross(Vec3::Y).normalize();
+        let moved = look(eye + side * 0.3 * texel, at + side * 0.3 * texel, 0.8);
+        let turned = {
+            let rot = Mat4::from_rotation_y(2f32.to_radians());
+            look(eye, eye + rot.transform_vector3(at - eye), 0.8)
+        };
+        let mut results = Vec::new();
+        for stable in [true, false] {
+            r.shadow_cascades.stable = stable;
+            r.shadow_camera = Some(observer);
+            let (base, _, _) = shadow_terms(&mut r, &asset, &observer, w, h);
+            let base_map = cascade_map(&r, &ground, &observer, to_light);
+            let mut worst = 0.0f32;
+            let mut compared = 0;
+            for fit in [moved, turned] {
+                r.shadow_camera = Some(fit);
+                let (terms, _, _) = shadow_terms(&mut r, &asset, &observer, w, h);
+                let map = cascade_map(&r, &ground, &fit, to_light);
+                for i in 0..terms.len() {
+                    // Static pixels: the same cascade under both fits, outside blend bands.
+                    match (base_map[i], map[i]) {
+                        (Some((a, false)), Some((b, false))) if a == b => {}
+                        _ => continue,
+                    }
+                    compared += 1;
+                    worst = worst.max((terms[i] - base[i]).abs());
                 }
-                compared += 1;
-                worst = worst.max((terms[i] - base[i]).abs());
             }
+            println!("stable {stable}: {compared} static pixels, largest change of the shadow term {worst:.5}");
+            assert!(compared > 10000, "{compared}");
+            results.push(worst);
         }
-        println!("stable {stable}: {compared} static pixels, largest change of the shadow term {worst:.5}");
-        assert!(compared > 10000, "{compared}");
-        results.push(worst);
-    }
-    // Snapped: unchanged to float noise; without snapping edges shimmer by tenths.
-    assert!(
-        results[0] <= 1e-3,
-        "stable cascades changed by {}",
-        results[0]
-    );
-    assert!(
-        results[1] > 0.05,
-        "unstable cascades changed by only {}",
-        results[1]
-    );
-    drop(r);
-    drop(ctx);
-    assert_eq!(messages.take(), Vec::<String>::new());
+        // Snapped: unchanged to float noise; without snapping edges shimmer by tenths.
+        assert!(
+            results[0] <= 1e-3,
+            "stable cascades changed by {}",
+            results[0]
+        );
+        assert!(
+            results[1] > 0.05,
+            "unstable cascades changed by only {}",
+            results[1]
+        );
+        drop(r);
+    });
 }
 
 #[test]
@@ -611,86 +607,84 @@ fn soft_cascade_blend_leaves_no_seam_and_dither_is_deterministic() {
 fn shadows_cost_nothing_unless_used_and_unchanged_tiles_are_not_drawn_again() {
     let (asset, _, _) = box_on_plane();
     let scene = asset.main_scene().unwrap();
-    let ctx = context();
-    let messages = ctx.validation_messages();
-    let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
-    let settings = FrameSettings {
-        width: 64,
-        height: 64,
-        ..Default::default()
-    };
-    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    // The scene has no light: the default sun, which casts no shadow.
-    assert_eq!(r.lighting.shadows[0].mode, ShadowMode::None);
-    let f = r.render(&asset, scene, &camera, &settings).unwrap();
-    let shadow_variants = |r: &Renderer<'_>| {
-        r.variants()
+    common::validated(|ctx| {
+        let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
+        let settings = FrameSettings {
+            width: 64,
+            height: 64,
+            ..Default::default()
+        };
+        let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
+        // The scene has no light: the default sun, which casts no shadow.
+        assert_eq!(r.lighting.shadows[0].mode, ShadowMode::None);
+        let f = r.render(&asset, scene, &camera, &settings).unwrap();
+        let shadow_variants = |r: &Renderer<'_>| {
+            r.variants()
+                .iter()
+                .filter(|(file, k)| {
+                    *file == "shaders/shadow_caster.wgsl"
+                        || k.has(engine_render::material::variant::Keyword::Shadows)
+                })
+                .count()
+        };
+        assert!(!f.stats.passes.contains(&"shadows"));
+        assert_eq!((f.stats.cascades, f.stats.shadow_atlas_bytes), (0, 0));
+        assert_eq!(shadow_variants(&r), 0);
+        let before = f.stats.memory.render_targets;
+        // Shadows on: one atlas of 4 × 1024² D32 tiles, the caster and one shadowed Lit variant.
+        r.lighting.shadows[0] = ShadowSettings::default();
+        let first = r.render(&asset, scene, &camera, &settings).unwrap();
+        assert!(first.stats.passes.contains(&"shadows"));
+        assert_eq!(first.stats.shadow_atlas_bytes, 4 * 1024 * 1024 * 4);
+        assert!(first.stats.memory.render_targets >= before + first.stats.shadow_atlas_bytes);
+        assert_eq!(shadow_variants(&r), 2);
+        assert_eq!(
+            (
+                first.stats.shadow_tiles_rendered,
+                first.stats.shadow_tiles_reused
+            ),
+            (4, 0)
+        );
+        // Nothing moved: no tile is drawn and the pass is not even added; the image is the same.
+        let second = r.render(&asset, scene, &camera, &settings).unwrap();
+        assert_eq!(
+            (
+                second.stats.shadow_tiles_rendered,
+                second.stats.shadow_tiles_reused
+            ),
+            (0, 4)
+        );
+        assert!(!second.stats.passes.contains(&"shadows"));
+        assert_eq!(second.ldr, first.ldr);
+        // The box moves: the tiles it casts into are drawn again and the shadow follows.
+        let mut moved = scene.clone();
+        let node = moved
+            .nodes
             .iter()
-            .filter(|(file, k)| {
-                *file == "shaders/shadow_caster.wgsl"
-                    || k.has(engine_render::material::variant::Keyword::Shadows)
-            })
-            .count()
-    };
-    assert!(!f.stats.passes.contains(&"shadows"));
-    assert_eq!((f.stats.cascades, f.stats.shadow_atlas_bytes), (0, 0));
-    assert_eq!(shadow_variants(&r), 0);
-    let before = f.stats.memory.render_targets;
-    // Shadows on: one atlas of 4 × 1024² D32 tiles, the caster and one shadowed Lit variant.
-    r.lighting.shadows[0] = ShadowSettings::default();
-    let first = r.render(&asset, scene, &camera, &settings).unwrap();
-    assert!(first.stats.passes.contains(&"shadows"));
-    assert_eq!(first.stats.shadow_atlas_bytes, 4 * 1024 * 1024 * 4);
-    assert!(first.stats.memory.render_targets >= before + first.stats.shadow_atlas_bytes);
-    assert_eq!(shadow_variants(&r), 2);
-    assert_eq!(
-        (
-            first.stats.shadow_tiles_rendered,
-            first.stats.shadow_tiles_reused
-        ),
-        (4, 0)
-    );
-    // Nothing moved: no tile is drawn and the pass is not even added; the image is the same.
-    let second = r.render(&asset, scene, &camera, &settings).unwrap();
-    assert_eq!(
-        (
-            second.stats.shadow_tiles_rendered,
-            second.stats.shadow_tiles_reused
-        ),
-        (0, 4)
-    );
-    assert!(!second.stats.passes.contains(&"shadows"));
-    assert_eq!(second.ldr, first.ldr);
-    // The box moves: the tiles it casts into are drawn again and the shadow follows.
-    let mut moved = scene.clone();
-    let node = moved
-        .nodes
-        .iter()
-        .position(|n| n.world.w_axis.y > 0.4)
-        .unwrap();
-    moved.nodes[node].world = Mat4::from_translation(Vec3::new(0.3, 0.5, 0.0));
-    let third = r.render(&asset, &moved, &camera, &settings).unwrap();
-    assert!(third.stats.shadow_tiles_rendered >= 1);
-    assert_eq!(
-        third.stats.shadow_tiles_rendered + third.stats.shadow_tiles_reused,
-        4
-    );
-    assert_ne!(third.ldr, first.ldr);
-    // The light turns off its shadows again: nothing of them is drawn or read.
-    r.lighting.shadows[0] = ShadowSettings::none();
-    let off = r.render(&asset, &moved, &camera, &settings).unwrap();
-    assert!(!off.stats.passes.contains(&"shadows"));
-    assert_eq!(off.stats.cascades, 0);
-    // Once no frame in flight can read it, the atlas is freed.
-    let mut last = off;
-    for _ in 0..3 {
-        last = r.render(&asset, &moved, &camera, &settings).unwrap();
-    }
-    assert_eq!(last.stats.shadow_atlas_bytes, 0);
-    assert_eq!(last.stats.memory.render_targets, before);
-    drop(r);
-    drop(ctx);
-    assert_eq!(messages.take(), Vec::<String>::new());
+            .position(|n| n.world.w_axis.y > 0.4)
+            .unwrap();
+        moved.nodes[node].world = Mat4::from_translation(Vec3::new(0.3, 0.5, 0.0));
+        let third = r.render(&asset, &moved, &camera, &settings).unwrap();
+        assert!(third.stats.shadow_tiles_rendered >= 1);
+        assert_eq!(
+            third.stats.shadow_tiles_rendered + third.stats.shadow_tiles_reused,
+            4
+        );
+        assert_ne!(third.ldr, first.ldr);
+        // The light turns off its shadows again: nothing of them is drawn or read.
+        r.lighting.shadows[0] = ShadowSettings::none();
+        let off = r.render(&asset, &moved, &camera, &settings).unwrap();
+        assert!(!off.stats.passes.contains(&"shadows"));
+        assert_eq!(off.stats.cascades, 0);
+        // Once no frame in flight can read it, the atlas is freed.
+        let mut last = off;
+        for _ in 0..3 {
+            last = r.render(&asset, &moved, &camera, &settings).unwrap();
+        }
+        assert_eq!(last.stats.shadow_atlas_bytes, 0);
+        assert_eq!(last.stats.memory.render_targets, before);
+        drop(r);
+    });
 }
 
 /// Spot and point light shadows of the box against the ray cast towards the light's
@@ -701,151 +695,149 @@ fn spot_and_point_shadows_match_the_ray_cast_and_cube_faces_do_not_seam() {
     use engine_render::lighting::punctual::{Cone, PunctualLight};
     let (asset, lo, hi) = box_on_plane();
     let scene = asset.main_scene().unwrap();
-    let ctx = context();
-    let messages = ctx.validation_messages();
-    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    r.lighting.sun = None;
-    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-    let camera = look(Vec3::new(0.5, 4.5, 4.5), Vec3::new(0.5, 0.0, 0.3), 1.0);
-    let (w, h) = (128, 128);
-    let ground = ground_points(&camera, w, h, lo, hi);
-    let unit_tile = engine_render::profile::Profile::config(&Pc)
-        .shadows
-        .unit_tile;
-    let position = Vec3::new(-0.8, 1.6, -0.6);
-    let spot = PunctualLight {
-        node: 0,
-        position,
-        direction: (Vec3::new(0.6, 0.0, 0.5) - position).normalize(),
-        color: Vec3::ONE,
-        intensity: 30.0,
-        range: Some(12.0),
-        cone: Some(Cone {
-            inner: 0.5,
-            outer: 0.8,
-        }),
-        shadows: ShadowSettings::default(),
-    };
-    let point = PunctualLight {
-        cone: None,
-        direction: Vec3::ZERO,
-        ..spot.clone()
-    };
-    for light in [spot, point.clone()] {
-        let kind = if light.cone.is_some() {
-            "spot"
-        } else {
-            "point"
+    common::validated(|ctx| {
+        let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
+        r.lighting.sun = None;
+        r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+        let camera = look(Vec3::new(0.5, 4.5, 4.5), Vec3::new(0.5, 0.0, 0.3), 1.0);
+        let (w, h) = (128, 128);
+        let ground = ground_points(&camera, w, h, lo, hi);
+        let unit_tile = engine_render::profile::Profile::config(&Pc)
+            .shadows
+            .unit_tile;
+        let position = Vec3::new(-0.8, 1.6, -0.6);
+        let spot = PunctualLight {
+            node: 0,
+            position,
+            direction: (Vec3::new(0.6, 0.0, 0.5) - position).normalize(),
+            color: Vec3::ONE,
+            intensity: 30.0,
+            range: Some(12.0),
+            cone: Some(Cone {
+                inner: 0.5,
+                outer: 0.8,
+            }),
+            shadows: ShadowSettings::default(),
         };
-        let units = light.units();
-        r.lights = vec![light.clone()];
-        let scene = asset.main_scene().unwrap();
-        let settings = FrameSettings {
-            width: w,
-            height: h,
-            background: [0.0; 3],
-            ..Default::default()
+        let point = PunctualLight {
+            cone: None,
+            direction: Vec3::ZERO,
+            ..spot.clone()
         };
-        let with = r.render(&asset, scene, &camera, &settings).unwrap();
-        assert_eq!(
-            (with.stats.shadow_units_used, with.stats.shadow_units_asked),
-            (units, units)
-        );
-        assert!(with.stats.passes.contains(&"shadow units"));
-        assert_eq!(with.stats.cascades, 0, "no sun: no cascade");
-        r.lights[0].shadows = ShadowSettings::none();
-        let without = r.render(&asset, scene, &camera, &settings).unwrap();
-        // The tangent of the unit's half field of view: the cone's (widened a little) or 45°.
-        let tan = light.cone.map_or(1.0, |c| c.outer.tan()) * 1.02;
-        let (mut compared, mut in_shadow, mut worst, mut darkest_open) = (0, 0, 0.0f32, 1.0f32);
-        for (i, p) in ground.points.iter().enumerate() {
-            let Some(p) = *p else { continue };
-            let (a, b) = (luma(with.hdr.pixels[i]), luma(without.hdr.pixels[i]));
-            if b < 1e-3 {
-                continue;
-            }
-            let term = a / b;
-            let to = position - p;
-            let dist = to.length();
-            let truth =
-                ray_box(p + to / dist * 1e-4, to / dist, lo, hi).is_some_and(|t| (t as f32) < dist);
-            compared += 1;
-            in_shadow += truth as u32;
-            let texel = 2.0 * dist * tan / unit_tile as f32;
-            // Across the ray, in texels of the unit at this distance, to where the truth
-            // changes (searched up to 8 texels).
-            let edge = || {
-                let dir = to / dist;
-                let u = dir.cross(Vec3::Y).normalize();
-                let v = dir.cross(u);
-                for step in 1..=64 {
-                    let rr = 8.0 * texel * step as f32 / 64.0;
-                    for k in 0..48 {
-                        let an = k as f32 / 48.0 * std::f32::consts::TAU;
-                        let q = p + (u * an.cos() + v * an.sin()) * rr;
-                        let tq = position - q;
-                        let hit = ray_box(q + tq.normalize() * 1e-4, tq.normalize(), lo, hi)
-                            .is_some_and(|t| (t as f32) < tq.length());
-                        if hit != truth {
-                            return rr / texel;
+        for light in [spot, point.clone()] {
+            let kind = if light.cone.is_some() {
+                "spot"
+            } else {
+                "point"
+            };
+            let units = light.units();
+            r.lights = vec![light.clone()];
+            let scene = asset.main_scene().unwrap();
+            let settings = FrameSettings {
+                width: w,
+                height: h,
+                background: [0.0; 3],
+                ..Default::default()
+            };
+            let with = r.render(&asset, scene, &camera, &settings).unwrap();
+            assert_eq!(
+                (with.stats.shadow_units_used, with.stats.shadow_units_asked),
+                (units, units)
+            );
+            assert!(with.stats.passes.contains(&"shadow units"));
+            assert_eq!(with.stats.cascades, 0, "no sun: no cascade");
+            r.lights[0].shadows = ShadowSettings::none();
+            let without = r.render(&asset, scene, &camera, &settings).unwrap();
+            // The tangent of the unit's half field of view: the cone's (widened a little) or 45°.
+            let tan = light.cone.map_or(1.0, |c| c.outer.tan()) * 1.02;
+            let (mut compared, mut in_shadow, mut worst, mut darkest_open) = (0, 0, 0.0f32, 1.0f32);
+            for (i, p) in ground.points.iter().enumerate() {
+                let Some(p) = *p else { continue };
+                let (a, b) = (luma(with.hdr.pixels[i]), luma(without.hdr.pixels[i]));
+                if b < 1e-3 {
+                    continue;
+                }
+                let term = a / b;
+                let to = position - p;
+                let dist = to.length();
+                let truth = ray_box(p + to / dist * 1e-4, to / dist, lo, hi)
+                    .is_some_and(|t| (t as f32) < dist);
+                compared += 1;
+                in_shadow += truth as u32;
+                let texel = 2.0 * dist * tan / unit_tile as f32;
+                // Across the ray, in texels of the unit at this distance, to where the truth
+                // changes (searched up to 8 texels).
+                let edge = || {
+                    let dir = to / dist;
+                    let u = dir.cross(Vec3::Y).normalize();
+                    let v = dir.cross(u);
+                    for step in 1..=64 {
+                        let rr = 8.0 * texel * step as f32 / 64.0;
+                        for k in 0..48 {
+                            let an = k as f32 / 48.0 * std::f32::consts::TAU;
+                            let q = p + (u * an.cos() + v * an.sin()) * rr;
+                            let tq = position - q;
+                            let hit = ray_box(q + tq.normalize() * 1e-4, tq.normalize(), lo, hi)
+                                .is_some_and(|t| (t as f32) < tq.length());
+                            if hit != truth {
+                                return rr / texel;
+                            }
                         }
                     }
+                    f32::INFINITY
+                };
+                if truth != (term < 0.5) {
+                    worst = worst.max(edge());
                 }
-                f32::INFINITY
-            };
-            if truth != (term < 0.5) {
-                worst = worst.max(edge());
+                // Unoccluded and more than 4 texels from every shadow edge: fully lit (a seam
+                // between cube faces, or acne, would darken it).
+                if !truth && term < 0.98 && edge() > 4.0 {
+                    darkest_open = darkest_open.min(term);
+                }
             }
-            // Unoccluded and more than 4 texels from every shadow edge: fully lit (a seam
-            // between cube faces, or acne, would darken it).
-            if !truth && term < 0.98 && edge() > 4.0 {
-                darkest_open = darkest_open.min(term);
-            }
-        }
-        println!(
+            println!(
             "{kind}: {compared} lit ground pixels, {in_shadow} in shadow, worst mismatch {worst:.2} texels, darkest open ground {darkest_open:.4}"
         );
-        assert!(compared > 4000 && in_shadow > 300, "{compared} {in_shadow}");
-        // A texel plus the soft filter's normal-bias shrink (2.5 texels at most).
-        assert!(
-            worst <= 3.5,
-            "{kind}: a mismatch {worst} texels from the true edge"
+            assert!(compared > 4000 && in_shadow > 300, "{compared} {in_shadow}");
+            // A texel plus the soft filter's normal-bias shrink (2.5 texels at most).
+            assert!(
+                worst <= 3.5,
+                "{kind}: a mismatch {worst} texels from the true edge"
+            );
+            assert!(
+                darkest_open > 0.98,
+                "{kind}: open ground darkened to {darkest_open}"
+            );
+            r.lights[0].shadows = ShadowSettings::default();
+        }
+        // Three shadowed point lights ask for 18 units: the two most important get 12, the third
+        // is drawn unshadowed; the next frame keeps the assignment and redraws no unit.
+        r.lights = (0..3)
+            .map(|k| PunctualLight {
+                position: Vec3::new(-1.0 + k as f32, 1.6, -0.6),
+                intensity: 10.0 + 10.0 * k as f32,
+                ..point.clone()
+            })
+            .collect();
+        let settings = FrameSettings {
+            width: 64,
+            height: 64,
+            ..Default::default()
+        };
+        let a = r.render(&asset, scene, &camera, &settings).unwrap();
+        assert_eq!(
+            (a.stats.shadow_units_used, a.stats.shadow_units_asked),
+            (12, 18)
         );
-        assert!(
-            darkest_open > 0.98,
-            "{kind}: open ground darkened to {darkest_open}"
+        assert_eq!(a.stats.shadowed_lights, 2);
+        let b = r.render(&asset, scene, &camera, &settings).unwrap();
+        assert_eq!(
+            (b.stats.unit_tiles_rendered, b.stats.unit_tiles_reused),
+            (0, 12)
         );
-        r.lights[0].shadows = ShadowSettings::default();
-    }
-    // Three shadowed point lights ask for 18 units: the two most important get 12, the third
-    // is drawn unshadowed; the next frame keeps the assignment and redraws no unit.
-    r.lights = (0..3)
-        .map(|k| PunctualLight {
-            position: Vec3::new(-1.0 + k as f32, 1.6, -0.6),
-            intensity: 10.0 + 10.0 * k as f32,
-            ..point.clone()
-        })
-        .collect();
-    let settings = FrameSettings {
-        width: 64,
-        height: 64,
-        ..Default::default()
-    };
-    let a = r.render(&asset, scene, &camera, &settings).unwrap();
-    assert_eq!(
-        (a.stats.shadow_units_used, a.stats.shadow_units_asked),
-        (12, 18)
-    );
-    assert_eq!(a.stats.shadowed_lights, 2);
-    let b = r.render(&asset, scene, &camera, &settings).unwrap();
-    assert_eq!(
-        (b.stats.unit_tiles_rendered, b.stats.unit_tiles_reused),
-        (0, 12)
-    );
-    assert_eq!(b.ldr, a.ldr);
-    drop(r);
-    drop(ctx);
-    assert_eq!(messages.take(), Vec::<String>::new());
+        assert_eq!(b.ldr, a.ldr);
+        drop(r);
+    });
 }
 
 #[test]
@@ -854,53 +846,51 @@ fn the_switch_profile_draws_fewer_smaller_cascades_and_units_with_the_same_16() 
     use engine_render::profile::{Profile, Switch};
     let (asset, _, _) = box_on_plane();
     let scene = asset.main_scene().unwrap();
-    let ctx = context();
-    let messages = ctx.validation_messages();
-    let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
-    let settings = FrameSettings {
-        width: 64,
-        height: 64,
-        ..Default::default()
-    };
-    let mut bytes = Vec::new();
-    for profile in [&Pc as &dyn Profile, &Switch] {
-        let cfg = profile.config().shadows;
-        let mut r = Renderer::new(&ctx, profile, &asset, scene, Default::default()).unwrap();
-        sun(&mut r, sun_dir());
-        r.lighting.shadows[0] = ShadowSettings::default();
-        r.lights = vec![PunctualLight {
-            node: 0,
-            position: Vec3::new(-0.8, 1.6, -0.6),
-            direction: Vec3::ZERO,
-            color: Vec3::ONE,
-            intensity: 20.0,
-            range: Some(10.0),
-            cone: None,
-            shadows: ShadowSettings::default(),
-        }];
-        let f = r.render(&asset, scene, &camera, &settings).unwrap();
-        assert_eq!(f.stats.cascades, cfg.cascades, "{}", profile.name());
-        assert_eq!(f.stats.shadow_units_used, 6);
-        // Cascade tiles in a grid as square as it gets, plus the 4 × 4 units, D32.
-        let (cols, rows) = match cfg.cascades {
-            1 => (1, 1),
-            2 => (2, 1),
-            _ => (2, 2),
+    common::validated(|ctx| {
+        let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
+        let settings = FrameSettings {
+            width: 64,
+            height: 64,
+            ..Default::default()
         };
-        let sun = (cols * rows * cfg.directional_tile * cfg.directional_tile * 4) as u64;
-        let units = (16 * cfg.unit_tile * cfg.unit_tile * 4) as u64;
-        assert_eq!(
-            f.stats.shadow_atlas_bytes,
-            sun + units,
-            "{}",
-            profile.name()
-        );
-        bytes.push(f.stats.shadow_atlas_bytes);
-    }
-    // pc: 16 MiB + 16 MiB; switch: 2 MiB + 4 MiB.
-    assert_eq!(bytes, [32 << 20, 6 << 20]);
-    drop(ctx);
-    assert_eq!(messages.take(), Vec::<String>::new());
+        let mut bytes = Vec::new();
+        for profile in [&Pc as &dyn Profile, &Switch] {
+            let cfg = profile.config().shadows;
+            let mut r = Renderer::new(ctx, profile, &asset, scene, Default::default()).unwrap();
+            sun(&mut r, sun_dir());
+            r.lighting.shadows[0] = ShadowSettings::default();
+            r.lights = vec![PunctualLight {
+                node: 0,
+                position: Vec3::new(-0.8, 1.6, -0.6),
+                direction: Vec3::ZERO,
+                color: Vec3::ONE,
+                intensity: 20.0,
+                range: Some(10.0),
+                cone: None,
+                shadows: ShadowSettings::default(),
+            }];
+            let f = r.render(&asset, scene, &camera, &settings).unwrap();
+            assert_eq!(f.stats.cascades, cfg.cascades, "{}", profile.name());
+            assert_eq!(f.stats.shadow_units_used, 6);
+            // Cascade tiles in a grid as square as it gets, plus the 4 × 4 units, D32.
+            let (cols, rows) = match cfg.cascades {
+                1 => (1, 1),
+                2 => (2, 1),
+                _ => (2, 2),
+            };
+            let sun = (cols * rows * cfg.directional_tile * cfg.directional_tile * 4) as u64;
+            let units = (16 * cfg.unit_tile * cfg.unit_tile * 4) as u64;
+            assert_eq!(
+                f.stats.shadow_atlas_bytes,
+                sun + units,
+                "{}",
+                profile.name()
+            );
+            bytes.push(f.stats.shadow_atlas_bytes);
+        }
+        // pc: 16 MiB + 16 MiB; switch: 2 MiB + 4 MiB.
+        assert_eq!(bytes, [32 << 20, 6 << 20]);
+    });
 }
 
 #[test]
@@ -943,78 +933,77 @@ fn alpha_clipped_casters_cast_the_shadow_of_what_they_draw() {
     b.node(Some(q), Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)));
     let asset = b.build();
     let scene = asset.main_scene().unwrap();
-    let ctx = context();
-    let messages = ctx.validation_messages();
-    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, Default::default()).unwrap();
-    sun(&mut r, Vec3::NEG_Y);
-    r.lighting.shadows[0] = ShadowSettings {
-        mode: ShadowMode::Hard,
-        ..Default::default()
-    };
-    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-    let camera = look(Vec3::new(0.0, 4.0, 3.0), Vec3::ZERO, 0.9);
-    let (w, h) = (128, 128);
-    let (terms, _, stats) = shadow_terms(&mut r, &asset, &camera, w, h);
-    assert_eq!(stats.shadow_casters, 2);
-    let tile = engine_render::profile::Profile::config(&Pc)
-        .shadows
-        .directional_tile;
-    let cs = cascades(
-        camera.view,
-        camera.proj,
-        Vec3::Y,
-        &r.shadow_cascades,
-        tile,
-        0.1,
-    );
-    // The truth: straight up from a ground point, the square's texel there is opaque.
-    let opaque_above = |p: Vec3| p.x.abs() < 1.0 && p.z.abs() < 1.0 && (p.x < 0.0) == (p.z < 0.0);
-    let (mut lit_holes, mut shadowed_quarters, mut worst) = (0, 0, 0.0f32);
-    for y in 0..h {
-        for x in 0..w {
-            let (o, d) = pixel_ray(&camera, x, y, w, h);
-            // Seen through the square's plane at y = 1 inside it: not a ground pixel.
-            let t1 = (1.0 - o.y) / d.y;
-            let q = o + d * t1;
-            if q.x.abs() < 1.0 && q.z.abs() < 1.0 {
-                continue;
-            }
-            let p = o + d * (-o.y / d.y);
-            let i = (y * w + x) as usize;
-            let truth = opaque_above(p);
-            let seen = terms[i] < 0.5;
-            if p.x.abs() < 1.0 && p.z.abs() < 1.0 {
-                if truth && seen {
-                    shadowed_quarters += 1;
+    common::validated(|ctx| {
+        let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
+        sun(&mut r, Vec3::NEG_Y);
+        r.lighting.shadows[0] = ShadowSettings {
+            mode: ShadowMode::Hard,
+            ..Default::default()
+        };
+        r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+        let camera = look(Vec3::new(0.0, 4.0, 3.0), Vec3::ZERO, 0.9);
+        let (w, h) = (128, 128);
+        let (terms, _, stats) = shadow_terms(&mut r, &asset, &camera, w, h);
+        assert_eq!(stats.shadow_casters, 2);
+        let tile = engine_render::profile::Profile::config(&Pc)
+            .shadows
+            .directional_tile;
+        let cs = cascades(
+            camera.view,
+            camera.proj,
+            Vec3::Y,
+            &r.shadow_cascades,
+            tile,
+            0.1,
+        );
+        // The truth: straight up from a ground point, the square's texel there is opaque.
+        let opaque_above =
+            |p: Vec3| p.x.abs() < 1.0 && p.z.abs() < 1.0 && (p.x < 0.0) == (p.z < 0.0);
+        let (mut lit_holes, mut shadowed_quarters, mut worst) = (0, 0, 0.0f32);
+        for y in 0..h {
+            for x in 0..w {
+                let (o, d) = pixel_ray(&camera, x, y, w, h);
+                // Seen through the square's plane at y = 1 inside it: not a ground pixel.
+                let t1 = (1.0 - o.y) / d.y;
+                let q = o + d * t1;
+                if q.x.abs() < 1.0 && q.z.abs() < 1.0 {
+                    continue;
                 }
-                if !truth && !seen {
-                    lit_holes += 1;
+                let p = o + d * (-o.y / d.y);
+                let i = (y * w + x) as usize;
+                let truth = opaque_above(p);
+                let seen = terms[i] < 0.5;
+                if p.x.abs() < 1.0 && p.z.abs() < 1.0 {
+                    if truth && seen {
+                        shadowed_quarters += 1;
+                    }
+                    if !truth && !seen {
+                        lit_holes += 1;
+                    }
                 }
-            }
-            if truth != seen {
-                // Distance to the nearest checker edge (x = 0, z = 0, |x| = 1, |z| = 1).
-                let edge = [
-                    p.x.abs(),
-                    p.z.abs(),
-                    (p.x.abs() - 1.0).abs(),
-                    (p.z.abs() - 1.0).abs(),
-                ]
-                .into_iter()
-                .fold(f32::INFINITY, f32::min);
-                worst = worst.max(edge / texel_at(&cs, r.shadow_cascades.cascade_fade, p));
+                if truth != seen {
+                    // Distance to the nearest checker edge (x = 0, z = 0, |x| = 1, |z| = 1).
+                    let edge = [
+                        p.x.abs(),
+                        p.z.abs(),
+                        (p.x.abs() - 1.0).abs(),
+                        (p.z.abs() - 1.0).abs(),
+                    ]
+                    .into_iter()
+                    .fold(f32::INFINITY, f32::min);
+                    worst = worst.max(edge / texel_at(&cs, r.shadow_cascades.cascade_fade, p));
+                }
             }
         }
-    }
-    println!("alpha-clipped caster: {shadowed_quarters} pixels under opaque quarters shadowed, {lit_holes} under clear ones lit, worst mismatch {worst:.2} texels from an edge");
-    assert!(
-        shadowed_quarters > 300 && lit_holes > 300,
-        "{shadowed_quarters} {lit_holes}"
-    );
-    assert!(
-        worst <= 2.0,
-        "a mismatch {worst} texels from the checker's edges"
-    );
-    drop(r);
-    drop(ctx);
-    assert_eq!(messages.take(), Vec::<String>::new());
+        println!("alpha-clipped caster: {shadowed_quarters} pixels under opaque quarters shadowed, {lit_holes} under clear ones lit, worst mismatch {worst:.2} texels from an edge");
+        assert!(
+            shadowed_quarters > 300 && lit_holes > 300,
+            "{shadowed_quarters} {lit_holes}"
+        );
+        assert!(
+            worst <= 2.0,
+            "a mismatch {worst} texels from the checker's edges"
+        );
+        drop(r);
+    });
 }

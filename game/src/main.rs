@@ -158,6 +158,10 @@ enum Command {
         /// Post-FX settings (JSON, a `post_fx` object) overriding the level's.
         #[arg(long)]
         post_fx: Option<std::path::PathBuf>,
+        /// MSAA samples of the scene passes: 1 (none), 2 or 4 (what the profile and device
+        /// allow).
+        #[arg(long, default_value_t = 1)]
+        msaa: u32,
     },
     /// Play a level (docs/game.md). Today it runs replays without a window:
     /// `game play --replay inputs.json --headless --out dir/` writes a frame every --every
@@ -261,6 +265,20 @@ enum Command {
 
 /// Makes `--out`'s folder (and its parents), or says plainly why not: a path naming an existing
 /// file is not taken as a folder.
+/// A text file of at most `limit` bytes (its size checked before anything is read).
+pub(crate) fn read_text(path: &std::path::Path, limit: u64) -> Result<String, String> {
+    let len = std::fs::metadata(path)
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .len();
+    if len > limit {
+        return Err(format!(
+            "{}: {len} bytes, more than the {limit} this file may have",
+            path.display()
+        ));
+    }
+    std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
 pub(crate) fn out_folder(path: &std::path::Path) -> Result<(), String> {
     if path.exists() && !path.is_dir() {
         return Err(format!(
@@ -331,6 +349,7 @@ fn main() -> ExitCode {
             stats,
             sky,
             post_fx,
+            msaa,
         } => view::run(view::ViewArgs {
             scene: &scene,
             size,
@@ -345,6 +364,7 @@ fn main() -> ExitCode {
             stats: stats.as_deref(),
             sky,
             post_fx: post_fx.as_deref(),
+            msaa,
         }),
         Command::Play {
             replay,

@@ -66,7 +66,8 @@ pub fn post_fx_settings(
     let mut s = engine_render::post_fx::PostFxSettings::from_scene(scene, camera)
         .map_err(|e| e.to_string())?;
     if let Some(path) = overrides {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        // A settings file is a few hundred bytes; a megabyte is a mistake.
+        let text = crate::read_text(path, 1 << 20)?;
         let value: serde_json::Value =
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         // The file is a `post_fx` object, or a document holding one under "post_fx".
@@ -81,6 +82,19 @@ pub fn post_fx_settings(
 pub fn profile_named(name: &str) -> Result<&'static dyn engine_render::profile::Profile, String> {
     profile::by_name(name)
         .ok_or_else(|| format!("unknown profile {name:?}: the profiles are pc and switch"))
+}
+
+/// Writes a frame's output as an RGB PNG (alpha dropped).
+pub fn save_png(ldr: &engine_render::vk::RgbaImage, path: &Path) -> Result<(), String> {
+    let mut canvas = Canvas::new(ldr.width, ldr.height, [0, 0, 0]);
+    for (i, px) in ldr.pixels.chunks_exact(4).enumerate() {
+        canvas.put(
+            (i as u32 % ldr.width.max(1)) as i64,
+            (i as u32 / ldr.width.max(1)) as i64,
+            [px[0], px[1], px[2]],
+        );
+    }
+    canvas.save_png(path)
 }
 
 /// A scene file that must have a scene to draw.
@@ -196,15 +210,7 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
     let first_frame_ms = start.elapsed().as_secs_f64() * 1e3;
     drop(renderer);
     // The final pass's output (exposure, clamp, sRGB encode on the GPU); alpha dropped.
-    let mut canvas = Canvas::new(w, h, [0, 0, 0]);
-    for (i, px) in frame.ldr.pixels.chunks_exact(4).enumerate() {
-        canvas.put(
-            (i as u32 % w) as i64,
-            (i as u32 / w) as i64,
-            [px[0], px[1], px[2]],
-        );
-    }
-    canvas.save_png(a.out)?;
+    save_png(&frame.ldr, a.out)?;
     if let Some(exr) = a.exr {
         frame
             .hdr

@@ -13,10 +13,15 @@ use engine_render::{FrameSettings, GizmoLine, Renderer, RendererOptions};
 
 use crate::sim::{Sim, StepInput};
 
+/// The largest replay file read (its size checked before it is read).
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
 /// The most steps a replay may hold (an hour at 60 Hz): checked before anything is run.
 pub const MAX_STEPS: u64 = 60 * 60 * 60;
 
-/// One entry of a replay's inputs: a step input held for `repeat` steps.
+/// One entry of a replay's inputs: a step input held for `repeat` steps. Its fields are
+/// `StepInput`'s written out again: `#[serde(flatten)]` would not refuse an unknown key (a
+/// typo such as `fwd` must be an error, not an input of nothing; tested).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Held {
@@ -64,7 +69,7 @@ pub struct Replay {
 
 impl Replay {
     pub fn load(path: &Path) -> Result<Replay, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let text = crate::read_text(path, MAX_FILE_BYTES)?;
         let r: Replay =
             serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
         let steps: u64 = r.inputs.iter().map(|h| h.repeat as u64).sum();
@@ -263,16 +268,8 @@ pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
         let f = renderer
             .render(&asset, &drawn, &camera, &settings)
             .map_err(|e| e.to_string())?;
-        let mut canvas = engine_core::canvas::Canvas::new(w, h, [0, 0, 0]);
-        for (i, px) in f.ldr.pixels.chunks_exact(4).enumerate() {
-            canvas.put(
-                (i as u32 % w) as i64,
-                (i as u32 / w) as i64,
-                [px[0], px[1], px[2]],
-            );
-        }
         let file = a.out.join(format!("frame_{:06}.png", sim.steps));
-        canvas.save_png(&file)?;
+        crate::render::save_png(&f.ldr, &file)?;
         frames.push(file);
         Ok(())
     };
@@ -355,6 +352,12 @@ mod tests {
         let all: Vec<StepInput> = r.each().collect();
         assert_eq!(all[2].forward, 1.0);
         assert!(all[3].jump && all[3].forward == 0.0);
+        // Larger than a replay may be: refused from its size, before it is read.
+        let big = dir.join("big.json");
+        let f = std::fs::File::create(&big).unwrap();
+        f.set_len(MAX_FILE_BYTES + 1).unwrap();
+        let e = Replay::load(&big).unwrap_err();
+        assert!(e.contains("more than the"), "{e}");
         for bad in [
             r#"{"level": "l", "spawn": [0, 1, 0], "forward": [0, 0, 0], "inputs": []}"#,
             r#"{"level": "l", "spawn": [0, 1, 0], "forward": [0, 0, 1], "inputs": [{"fwd": 1}]}"#,

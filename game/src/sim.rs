@@ -503,12 +503,28 @@ mod tests {
             let h = s.env.closest_point(s.player.position, 10.0).unwrap();
             assert!(h.distance > s.player.config.radius - 0.01, "{}", h.distance);
             on_side |= s.player.up.dot(Vec3::X) > 0.95 && s.camera.up.dot(Vec3::X) > 0.9;
-            // The robot's body spheres and leg joints and bones stay out of the box, measured
-            // with the level's queries every step.
-            let surfaces = LevelSurfaces(&s.env);
-            body_min = body_min.min(s.robot.body_clearance(&surfaces));
-            for i in 0..s.robot.legs.len() {
-                leg_min = leg_min.min(s.robot.leg_clearance(i, &surfaces));
+            // The robot's body spheres, leg joints (but the feet) and bones stay out of the
+            // box, measured against the box itself (its exact signed distance), not the IK's
+            // own clearance estimate.
+            let sdf = |p: Vec3| {
+                let q = p.abs() - Vec3::splat(2.0);
+                q.max(Vec3::ZERO).length() + q.max_element().min(0.0)
+            };
+            let rig = &s.robot.rig;
+            for (c, r) in &rig.body {
+                let p = s.robot.body_position + s.robot.body_rotation * *c;
+                body_min = body_min.min(sdf(p) - r);
+            }
+            for leg in &s.robot.legs {
+                let j = &leg.pose.joints;
+                for p in &j[..j.len() - 1] {
+                    leg_min = leg_min.min(sdf(*p) - rig.joint_radius);
+                }
+                for w in j.windows(2) {
+                    for k in 1..4 {
+                        leg_min = leg_min.min(sdf(w[0].lerp(w[1], k as f32 / 4.0)));
+                    }
+                }
             }
         }
         println!("least clearance: body {body_min} m, legs {leg_min} m");

@@ -38,6 +38,8 @@ pub struct ViewArgs<'a> {
     pub sky: bool,
     /// Post-FX settings (JSON) overriding the level's.
     pub post_fx: Option<&'a Path>,
+    /// MSAA samples of the scene passes (1: none).
+    pub msaa: u32,
 }
 
 /// The post-FX keys of `game view` (docs/rendering.md): B bloom, T the next tone curve,
@@ -424,6 +426,7 @@ impl ApplicationHandler for App<'_> {
         };
         let options = RendererOptions {
             development: true,
+            msaa: self.args.msaa,
             ..Default::default()
         };
         let made = if self.world.is_some() {

@@ -228,14 +228,23 @@ fn view_draws_every_light_s_shadows_on_pc_and_switch() {
         env!("CARGO_MANIFEST_DIR"),
         "/../test-assets/blender/blender_level.gltf"
     );
-    for (profile, cascades) in [("pc", 4), ("switch", 2)] {
+    // pc with MSAA 4x (switch allows 2x, which lavapipe does not have): the whole post stack
+    // of the level's defaults in a window on both profiles.
+    for (profile, cascades, msaa) in [("pc", 4, "4"), ("switch", 2, "1")] {
         let stats = std::env::temp_dir().join(format!(
             "alone-view-shadows-{profile}-{}.json",
             std::process::id()
         ));
         let out = Command::new(env!("CARGO_BIN_EXE_game"))
             .args(["view", level, "--size", "160x90", "--frames", "6"])
-            .args(["--profile", profile, "--validation", "--stats"])
+            .args([
+                "--profile",
+                profile,
+                "--msaa",
+                msaa,
+                "--validation",
+                "--stats",
+            ])
             .arg(&stats)
             .env("DISPLAY", &x.display)
             .output()
@@ -258,5 +267,14 @@ fn view_draws_every_light_s_shadows_on_pc_and_switch() {
             "{profile}: a still view redraws nothing"
         );
         assert_eq!(s["shadow_tiles_reused"], cascades + 7, "{profile}");
+        let post = s["post_fx"].as_str().unwrap();
+        for pass in ["bloom prefilter", "final", "fxaa"] {
+            assert!(post.contains(pass), "{profile}: {pass} in {post}");
+        }
+        assert_eq!(
+            post.contains("msaa resolve"),
+            msaa == "4",
+            "{profile}: {post}"
+        );
     }
 }

@@ -53,7 +53,7 @@ impl Default for FinalPass {
 
 impl FinalPass {
     pub fn needs_lut(&self) -> bool {
-        self.tone_mapping != ToneMapping::None || !self.grading.is_identity()
+        super::settings::uses_lut(&self.grading, self.tone_mapping)
     }
 }
 

@@ -155,21 +155,24 @@ impl GradingSettings {
         saturation: 0.0,
     };
 
+    /// Whether grading changes nothing: every operation at its neutral value (the split-toning
+    /// balance does nothing while both tints are grey, the luminance ranges nothing while every
+    /// tint is white).
     pub fn is_identity(&self) -> bool {
-        let mut a = *self;
-        // The ranges do nothing when every tint is white.
-        a.smh.shadows_start = 0.0;
-        a.smh.shadows_end = 0.3;
-        a.smh.highlights_start = 0.55;
-        a.smh.highlights_end = 1.0;
-        a.split_toning.balance = 0.0;
-        let neutral_split =
-            self.split_toning.shadows == [0.5; 3] && self.split_toning.highlights == [0.5; 3];
-        let mut b = GradingSettings::IDENTITY;
-        if !neutral_split {
-            b.split_toning = a.split_toning;
-        }
-        a == b
+        let n = GradingSettings::IDENTITY;
+        let st = &self.split_toning;
+        let smh = &self.smh;
+        self.post_exposure == 0.0
+            && self.temperature == 0.0
+            && self.tint == 0.0
+            && self.contrast == 0.0
+            && self.color_filter == n.color_filter
+            && st.shadows == n.split_toning.shadows
+            && st.highlights == n.split_toning.highlights
+            && self.channel_mixer == n.channel_mixer
+            && [smh.shadows, smh.midtones, smh.highlights] == [[1.0; 3]; 3]
+            && self.hue_shift == 0.0
+            && self.saturation == 0.0
     }
 }
 
@@ -236,6 +239,12 @@ impl FxaaQuality {
     }
 }
 
+/// Whether grading `g` under tone curve `t` needs the LUT (else the final pass is the bare
+/// exposure × clamp × encode).
+pub fn uses_lut(g: &GradingSettings, t: ToneMapping) -> bool {
+    t != ToneMapping::None || !g.is_identity()
+}
+
 /// Every post-FX setting of a view.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PostFxSettings {
@@ -294,7 +303,7 @@ impl PostFxSettings {
 
     /// Whether the final pass needs the grading LUT.
     pub fn needs_lut(&self) -> bool {
-        self.tone_mapping != ToneMapping::None || !self.grading.is_identity()
+        uses_lut(&self.grading, self.tone_mapping)
     }
 
     /// A level's settings: [`Self::level_default`] (physical exposure when the scene has glTF
@@ -726,6 +735,14 @@ mod tests {
         let mut g = GradingSettings::IDENTITY;
         g.split_toning.balance = -30.0;
         assert!(g.is_identity());
+        // Ranges alone do nothing either; a tint does.
+        g.smh.shadows_end = 0.6;
+        assert!(g.is_identity());
+        g.smh.midtones = [1.0, 0.9, 1.0];
+        assert!(!g.is_identity());
+        let mut h = GradingSettings::IDENTITY;
+        h.split_toning.highlights = [0.6, 0.5, 0.5];
+        assert!(!h.is_identity());
         let cases = [
             (
                 json!({"bloom": {"threshold": -1}}),

@@ -18,6 +18,14 @@ pub struct RgbaImage {
 }
 
 impl RgbaImage {
+    /// The pixels as tightly packed RGB8 (alpha dropped): what PNG writers and FLIP take.
+    pub fn rgb(&self) -> Vec<u8> {
+        self.pixels
+            .chunks_exact(4)
+            .flat_map(|p| [p[0], p[1], p[2]])
+            .collect()
+    }
+
     pub fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
         let o = ((y * self.width + x) * 4) as usize;
         [

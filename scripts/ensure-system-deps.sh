@@ -19,13 +19,16 @@ command -v spirv-val >/dev/null 2>&1 || need+=(spirv-tools)
 command -v Xvfb >/dev/null 2>&1 || need+=(xvfb)
 command -v xwd >/dev/null 2>&1 || need+=(x11-apps)
 command -v xdpyinfo >/dev/null 2>&1 || need+=(x11-utils)
+# Gamepads (gilrs) read evdev through libudev: its headers and pkg-config at build time.
+command -v pkg-config >/dev/null 2>&1 || need+=(pkg-config)
+pkg-config --exists libudev 2>/dev/null || need+=(libudev-dev)
 
 if [ ${#need[@]} -eq 0 ]; then
     exit 0
 fi
 
 if [ -r /etc/os-release ] && grep -qiE '^(ID|ID_LIKE)=.*(debian|ubuntu)' /etc/os-release && command -v apt-get >/dev/null 2>&1; then
-    echo "Installing missing system packages: ${need[*]} (Vulkan loader, lavapipe, validation layer, spirv-tools, Xvfb and X utilities)"
+    echo "Installing missing system packages: ${need[*]} (Vulkan loader, lavapipe, validation layer, spirv-tools, Xvfb and X utilities, libudev for gamepads)"
     sudo_cmd=()
     if [ "$(id -u)" -ne 0 ]; then
         command -v sudo >/dev/null 2>&1 || { echo "error: need root or sudo to install ${need[*]}" >&2; exit 1; }

@@ -226,8 +226,11 @@ impl CameraRig {
     }
 
     /// Turns toward `target_up` by at most `max_rate * dt`. The axis is the one of the
-    /// smallest rotation; for a flip of (nearly) 180° it is the camera's right, so the camera
-    /// pitches over forward: defined, never NaN, no snap.
+    /// smallest rotation; for a flip of (nearly, within 0.06°) 180° — gravity reversed, as when
+    /// the robot falls onto a ceiling — it is the camera's forward: the camera rolls over and
+    /// keeps looking where it looked, so "forward" still leads the same way (pitching over
+    /// the right instead would turn the view round and send a held stick back). Defined, never
+    /// NaN, no snap.
     pub fn update(&mut self, target_up: Vec3, dt: f32) {
         let Some(target) = target_up.try_normalize() else {
             return;
@@ -242,7 +245,7 @@ impl CameraRig {
         let axis = match self.up.cross(target).try_normalize() {
             Some(a) if angle < std::f32::consts::PI - 1e-3 => a,
             _ => self
-                .right()
+                .forward
                 .try_normalize()
                 .unwrap_or_else(|| self.up.any_orthonormal_vector()),
         };

@@ -260,8 +260,10 @@ fn camera_flips_180_degrees_at_the_bounded_rate() {
     }
     // pi at pi/2 per second: 2 s = 120 frames.
     assert!((120..=122).contains(&steps), "{steps} frames");
-    // The flip pitched over the camera's right: forward ended reversed... and stays defined.
+    // The flip rolled over the camera's forward: up reversed, forward kept, right reversed.
     assert!((cam.up - Vec3::NEG_Y).length() < 1e-3);
+    assert!((cam.forward - Vec3::Z).length() < 1e-3, "{}", cam.forward);
+    assert!((cam.right() - Vec3::X).length() < 1e-3, "{}", cam.right());
     // Small changes go straight there; a zero or NaN target changes nothing.
     cam.update(Vec3::new(0.01, -1.0, 0.0), DT);
     assert!(cam.up.angle_between(Vec3::new(0.01, -1.0, 0.0)) < 1e-4);

@@ -3,10 +3,14 @@
 mod gravity;
 mod ik_demo;
 mod inspect;
+mod level;
+mod play;
 mod player_demo;
+mod present;
 mod puzzle;
 mod render;
 mod replay;
+mod robot;
 mod sim;
 mod stream_demo;
 mod surfaces;
@@ -163,11 +167,19 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         msaa: u32,
     },
-    /// Play a level (docs/game.md). Today it runs replays without a window:
-    /// `game play --replay inputs.json --headless --out dir/` writes a frame every --every
-    /// steps and prints the final state's hash; playing in a window comes with the robot model
-    /// and level 1 (issue 18).
+    /// Play a level in a window (docs/game.md: controls), e.g. `game play
+    /// levels/level1/level.json`; `--record inputs.json` saves every step's input. With
+    /// `--replay inputs.json --headless --out dir/` a replay runs without a window, writing a
+    /// frame every --every steps, a contact sheet, state.json and the final state's hash.
     Play {
+        /// The level: a level.json manifest or one glTF file (not needed with --replay).
+        level: Option<std::path::PathBuf>,
+        /// Save every step's input to this replay file on exit.
+        #[arg(long)]
+        record: Option<std::path::PathBuf>,
+        /// Close the window after this many frames.
+        #[arg(long)]
+        frames: Option<u64>,
         /// The replay to run (it names its level, spawn and every step's input).
         #[arg(long)]
         replay: Option<std::path::PathBuf>,
@@ -180,15 +192,18 @@ enum Command {
         /// Steps between frames written (60 a second).
         #[arg(long, default_value_t = 30)]
         every: u64,
-        /// Frame size WxH.
-        #[arg(long, value_parser = render::parse_size, default_value = "320x180")]
-        size: (u32, u32),
+        /// Frame size WxH (default 320x180 headless, 1280x720 in a window).
+        #[arg(long, value_parser = render::parse_size)]
+        size: Option<(u32, u32)>,
         /// Platform profile: pc or switch.
         #[arg(long, default_value = "pc")]
         profile: String,
         /// Run with VK_LAYER_KHRONOS_validation (fails on any warning or error).
         #[arg(long)]
         validation: bool,
+        /// Draw the robot's bones and axes as lines over its model.
+        #[arg(long)]
+        lines: bool,
     },
     /// Check a multi-scene level: every scene loads, volumes name real scenes, references find
     /// their targets, no GUID is in two scenes (docs/level-format.md). Exit 1 on a problem.
@@ -374,22 +389,33 @@ fn main() -> ExitCode {
             size,
             profile,
             validation,
+            lines,
+            level,
+            record,
+            frames,
         } => match (replay, headless, out) {
             (Some(replay), true, Some(out)) => replay::headless(replay::HeadlessArgs {
                 replay: &replay,
                 out: &out,
                 every,
-                size,
+                size: size.unwrap_or((320, 180)),
                 profile: &profile,
                 validation,
+                lines,
             })
             .map(|_| ()),
-            _ => Err(
-                "game play runs replays without a window today: game play --replay FILE \
-                      --headless --out DIR (playing in a window comes with the robot model and \
-                      level 1, issue 18)"
-                    .into(),
-            ),
+            (replay, false, None) => play::run(play::PlayArgs {
+                level: level.as_deref(),
+                size: size.unwrap_or((1280, 720)),
+                profile: &profile,
+                validation,
+                record: record.as_deref(),
+                replay: replay.as_deref(),
+                frames,
+            }),
+            (None, true, _) => Err("--headless runs a replay: give --replay FILE".into()),
+            (_, true, None) => Err("--headless needs --out DIR for its frames".into()),
+            (_, false, Some(_)) => Err("--out is for --headless runs".into()),
         },
         Command::CheckLevel { manifest } => stream_demo::check(&manifest),
         Command::StreamBench { profile, runs } => stream_demo::bench(&profile, runs),

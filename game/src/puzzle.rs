@@ -1,10 +1,12 @@
-//! Puzzle pieces authored in node `extras` (docs/level-format.md): **generators** switch named
-//! gravity sources when the robot interacts within their radius (each source flips; the
-//! generator's own on/off state, what it shows, flips with them). (Crates, exit
-//! triggers and checkpoints come next, issue 18.)
+//! Puzzle pieces authored in node `extras` (docs/level-format.md): **generators** switch
+//! gravity sources (by name in their scene, or by GUID in any scene of the level) when the
+//! robot interacts within their radius (each source flips; the generator's own on/off state,
+//! what it shows, flips with them); **crates**, bodies that fall along the field; **exits**,
+//! **checkpoints** and the **spawn**.
 
-use engine_core::math::Vec3;
-use engine_core::scene::Scene;
+use engine_core::guid::Guid;
+use engine_core::math::{Mat4, Vec3};
+use engine_core::scene::{Scene, SceneAsset};
 use engine_physics::gravity::{GravityField, GravityLevel, SourceId};
 
 /// A generator: where it is, how near the robot must be, the sources it drives and whether it
@@ -12,10 +14,18 @@ use engine_physics::gravity::{GravityField, GravityLevel, SourceId};
 #[derive(Debug, Clone, PartialEq)]
 pub struct Generator {
     pub name: String,
+    /// Its node's GUID (its state is kept by it while its scene is unloaded).
+    pub guid: Guid,
     pub position: Vec3,
     pub radius: f32,
+    /// The sources it drives that are in the field now (re-resolved from `targets` whenever
+    /// the level's active scenes change).
     pub sources: Vec<SourceId>,
+    /// The GUIDs of the source nodes it drives, in whichever scene they are.
+    pub targets: Vec<Guid>,
     pub on: bool,
+    /// What it showed when the level loaded.
+    pub authored_on: bool,
 }
 
 impl Generator {
@@ -51,9 +61,10 @@ impl std::fmt::Display for PuzzleError {
 impl std::error::Error for PuzzleError {}
 
 /// The generators of `scene`: nodes whose extras hold
-/// `"generator": {"toggles": ["source name", ...], "radius": 1.5, "on": true}` (radius in
-/// metres, default 1.5, in (0, 100]; `on` default true), the sources named as the gravity
-/// level names them (`gravity.name`, else the node's name).
+/// `"generator": {"toggles": ["source name", {"ref": "<guid>"}, ...], "radius": 1.5, "on": true}`
+/// (radius in metres, default 1.5, in (0, 100]; `on` default true), the sources named as the
+/// gravity level names them (`gravity.name`, else the node's name) or referred to by their
+/// node's GUID (possibly in another scene; `toggles` may be one such reference alone).
 pub fn generators_of(scene: &Scene, gravity: &GravityLevel) -> Result<Vec<Generator>, PuzzleError> {
     let mut out = Vec::new();
     for (i, node) in scene.nodes.iter().enumerate() {
@@ -78,22 +89,41 @@ pub fn generators_of(scene: &Scene, gravity: &GravityLevel) -> Result<Vec<Genera
                 });
             }
         }
-        let toggles = obj
-            .get("toggles")
-            .and_then(|t| t.as_array())
-            .ok_or_else(|| err("toggles", "must be a list of gravity source names".into()))?;
+        let toggles: Vec<&serde_json::Value> = match obj.get("toggles") {
+            Some(serde_json::Value::Array(a)) => a.iter().collect(),
+            Some(r @ serde_json::Value::Object(_)) => vec![r],
+            _ => {
+                return Err(err(
+                    "toggles",
+                    "must be a list of gravity source names or {\"ref\": guid}".into(),
+                ))
+            }
+        };
         let mut sources = Vec::new();
+        let mut targets = Vec::new();
         for t in toggles {
+            if let Some(r) = t.as_object().and_then(|o| o.get("ref")) {
+                let g = r
+                    .as_str()
+                    .and_then(|s| s.parse::<Guid>().ok())
+                    .ok_or_else(|| err("toggles", format!("{t} is not a GUID reference")))?;
+                if let Some(s) = gravity.sources.iter().find(|s| s.guid == g) {
+                    sources.push(s.id);
+                }
+                targets.push(g);
+                continue;
+            }
             let n = t
                 .as_str()
                 .ok_or_else(|| err("toggles", format!("{t} is not a source name")))?;
-            let id = gravity.find(n).ok_or_else(|| {
+            let s = gravity.sources.iter().find(|s| s.name == n).ok_or_else(|| {
                 err(
                     "toggles",
                     format!("no gravity source is named {n:?} in this scene"),
                 )
             })?;
-            sources.push(id);
+            sources.push(s.id);
+            targets.push(s.guid);
         }
         let radius = match obj.get("radius") {
             None => 1.5,
@@ -113,10 +143,13 @@ pub fn generators_of(scene: &Scene, gravity: &GravityLevel) -> Result<Vec<Genera
         }
         out.push(Generator {
             name,
+            guid: node.guid,
             position,
             radius,
             sources,
+            targets,
             on,
+            authored_on: on,
         });
     }
     Ok(out)
@@ -198,6 +231,7 @@ mod tests {
         assert_eq!(g.len(), 1);
         assert_eq!((g[0].radius, g[0].on), (2.0, false));
         assert_eq!(g[0].sources, vec![level.find("floor").unwrap()]);
+        assert_eq!(g[0].targets, vec![level.sources[0].guid]);
         assert_eq!(g[0].position, Vec3::new(1.0, 0.5, 0.0));
         assert_eq!(reached(&g, Vec3::new(2.5, 0.5, 0.0)), Some(0));
         assert_eq!(reached(&g, Vec3::new(3.5, 0.5, 0.0)), None);
@@ -233,6 +267,9 @@ mod tests {
 /// does not turn.
 pub struct Prop {
     pub name: String,
+    /// Its node's GUID, and the scene it came with (None: added in code).
+    pub guid: Guid,
+    pub scene: Option<String>,
     /// Its node in the scene (the renderer moves that node).
     pub node: usize,
     pub body: engine_physics::player::Player,
@@ -355,4 +392,93 @@ pub fn node_triangles(
         }
     }
     out
+}
+
+/// A crate as authored: its node, and its mesh's world-space triangles.
+#[derive(Debug, Clone)]
+pub struct CrateSpec {
+    pub name: String,
+    pub node: usize,
+    pub guid: Guid,
+    pub triangles: Vec<[Vec3; 3]>,
+    pub world: Mat4,
+}
+
+/// Where the robot starts in a level: its sphere's centre and the way it faces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spawn {
+    pub position: Vec3,
+    pub forward: Vec3,
+}
+
+/// Every puzzle piece of one scene, read (and checked) where the scene is prepared.
+#[derive(Debug, Clone, Default)]
+pub struct Pieces {
+    pub generators: Vec<Generator>,
+    pub crates: Vec<CrateSpec>,
+    pub exits: Vec<Marker>,
+    pub checkpoints: Vec<Marker>,
+    pub spawn: Option<Spawn>,
+}
+
+/// The pieces of `scene`, its gravity `level` read: a mistake names the node and the key.
+pub fn pieces_of(
+    asset: &SceneAsset,
+    scene: &Scene,
+    gravity: &GravityLevel,
+) -> Result<Pieces, PuzzleError> {
+    let generators = generators_of(scene, gravity)?;
+    let (exits, checkpoints) = markers_of(scene)?;
+    let crates = crate_nodes(scene)?
+        .into_iter()
+        .map(|i| {
+            let node = &scene.nodes[i];
+            CrateSpec {
+                name: node.name.clone().unwrap_or_else(|| format!("node{i}")),
+                node: i,
+                guid: node.guid,
+                triangles: node_triangles(asset, node),
+                world: node.world,
+            }
+        })
+        .collect();
+    Ok(Pieces {
+        generators,
+        crates,
+        exits,
+        checkpoints,
+        spawn: spawn_of(scene)?,
+    })
+}
+
+/// The node marked `"spawn": {}`: the robot's sphere starts at its position, facing its −Z
+/// (a glTF camera's view direction) projected on the plane normal to its +Y; at most one.
+pub fn spawn_of(scene: &Scene) -> Result<Option<Spawn>, PuzzleError> {
+    let mut found: Option<(String, Spawn)> = None;
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let Some(v) = node.extras.as_ref().and_then(|e| e.get("spawn")) else {
+            continue;
+        };
+        let name = node.name.clone().unwrap_or_else(|| format!("node{i}"));
+        let err = |problem: String| PuzzleError {
+            node: name.clone(),
+            field: "(spawn)",
+            problem,
+        };
+        if !v.as_object().is_some_and(|o| o.is_empty()) {
+            return Err(err(format!("{v}: a spawn takes no settings ({{}})")));
+        }
+        if let Some((first, _)) = &found {
+            return Err(err(format!("a second spawn ({first:?} is the first)")));
+        }
+        let position = node.world.w_axis.truncate();
+        let up = node.world.y_axis.truncate();
+        let back = node.world.z_axis.truncate();
+        let forward = (-back + up * back.dot(up) / up.length_squared().max(1e-30)).normalize_or_zero();
+        if !position.is_finite() || forward == Vec3::ZERO || !forward.is_finite() {
+            return Err(err("its node's transform gives no position and facing".into()));
+        }
+        found = Some((name.clone(), Spawn { position, forward }));
+    }
+    Ok(found.map(|(_, s)| s))
 }

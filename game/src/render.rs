@@ -302,3 +302,53 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
         Err(format!("{} validation messages", validation_messages.len()))
     }
 }
+
+/// An LDR frame as a canvas (to draw on or tile).
+pub fn canvas_of(img: &engine_render::vk::RgbaImage) -> engine_core::canvas::Canvas {
+    let mut c = engine_core::canvas::Canvas::new(img.width, img.height, [0, 0, 0]);
+    for y in 0..img.height {
+        for x in 0..img.width {
+            let p = img.pixel(x, y);
+            c.put(x as i64, y as i64, [p[0], p[1], p[2]]);
+        }
+    }
+    c
+}
+
+/// A contact sheet: `frames` (each with its caption) tiled `columns` wide at half their size,
+/// captions below each.
+pub fn contact_sheet(
+    frames: &[(String, engine_core::canvas::Canvas)],
+    columns: u32,
+) -> engine_core::canvas::Canvas {
+    use engine_core::canvas::Canvas;
+    let columns = columns.max(1);
+    let (w, h) = frames
+        .first()
+        .map_or((1, 1), |(_, c)| ((c.width / 2).max(1), (c.height / 2).max(1)));
+    let label = 12;
+    let rows = (frames.len() as u32).div_ceil(columns).max(1);
+    let mut sheet = Canvas::new(columns * w, rows * (h + label), [20, 20, 24]);
+    for (i, (caption, c)) in frames.iter().enumerate() {
+        let (cx, cy) = ((i as u32 % columns) * w, (i as u32 / columns) * (h + label));
+        for y in 0..h {
+            for x in 0..w {
+                // A 2x2 box filter.
+                let mut sum = [0u32; 3];
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let p = c.pixel((2 * x + dx).min(c.width - 1), (2 * y + dy).min(c.height - 1));
+                    for k in 0..3 {
+                        sum[k] += p[k] as u32;
+                    }
+                }
+                sheet.put(
+                    (cx + x) as i64,
+                    (cy + y) as i64,
+                    sum.map(|v| (v / 4) as u8),
+                );
+            }
+        }
+        sheet.text(cx as i64 + 2, (cy + h + 2) as i64, caption, 1, [230, 230, 230]);
+    }
+    sheet
+}

@@ -6,15 +6,15 @@
 use std::path::{Path, PathBuf};
 
 use engine_core::math::Vec3;
-use engine_physics::env::{BuildPreset, EnvironmentQueries, SceneGeometry};
-use engine_physics::gravity::level_from_scene;
-use engine_render::camera::CameraSetup;
 use engine_render::{FrameSettings, GizmoLine, Renderer, RendererOptions};
 
 use crate::sim::{Sim, StepInput};
 
 /// The largest replay file read (its size checked before it is read).
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// The most frames the contact sheet shows (the first ones).
+pub const MAX_SHEET_FRAMES: usize = 64;
 
 /// The most steps a replay may hold (an hour at 60 Hz): checked before anything is run.
 pub const MAX_STEPS: u64 = 60 * 60 * 60;
@@ -61,9 +61,12 @@ impl Held {
 pub struct Replay {
     /// The level's glTF, relative to the replay file.
     pub level: String,
-    /// The robot sphere's centre at the start, and the camera's forward.
-    pub spawn: [f32; 3],
-    pub forward: [f32; 3],
+    /// The robot sphere's centre at the start, and the camera's forward (default: the level's
+    /// `spawn` node; `forward` default −Z).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spawn: Option<[f32; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub forward: Option<[f32; 3]>,
     pub inputs: Vec<Held>,
 }
 
@@ -79,8 +82,9 @@ impl Replay {
                 path.display()
             ));
         }
-        let finite = r.spawn.iter().chain(&r.forward).all(|v| v.is_finite());
-        if !finite || Vec3::from(r.forward).length_squared() < 1e-12 {
+        let finite = r.spawn.iter().chain(&r.forward).flatten().all(|v| v.is_finite());
+        let zero = r.forward.is_some_and(|f| Vec3::from(f).length_squared() < 1e-12);
+        if !finite || zero {
             return Err(format!(
                 "{}: spawn and forward must be finite, forward not zero",
                 path.display()
@@ -123,65 +127,26 @@ pub struct Outcome {
     pub slowest_step: u64,
 }
 
-/// The simulation of the replay's level at its spawn.
-pub fn sim_of(replay: &Replay, replay_path: &Path) -> Result<(Sim, PathBuf), String> {
+/// The simulation of the replay's level (a `level.json` or one glTF file, relative to the
+/// replay) at the replay's spawn, else the level's. `render`: the renderer's configuration
+/// and kinds, for the workers to prepare its upload data.
+pub fn sim_of(
+    replay: &Replay,
+    replay_path: &Path,
+    render: Option<(engine_render::profile::RenderConfig, engine_render::MaterialRegistry)>,
+) -> Result<Sim, String> {
     let level = replay_path
         .parent()
         .unwrap_or(Path::new("."))
         .join(&replay.level);
-    let asset = crate::render::load_drawable(&level)?;
-    let scene = asset.main_scene().expect("checked by load_drawable");
-    let gravity = level_from_scene(scene).map_err(|e| format!("{}: {e}", level.display()))?;
-    let named = |e: crate::puzzle::PuzzleError| format!("{}: {e}", level.display());
-    // Crates move: their meshes are props, not part of the static geometry.
-    let crates = crate::puzzle::crate_nodes(scene).map_err(named)?;
-    let mut fixed = scene.clone();
-    for &i in &crates {
-        fixed.nodes[i].mesh = None;
-    }
-    let mut env = EnvironmentQueries::new();
-    env.add(SceneGeometry::from_scene(
-        &asset,
-        &fixed,
-        BuildPreset::default(),
-    ));
-    let generators = crate::puzzle::generators_of(scene, &gravity).map_err(named)?;
-    let (exits, checkpoints) = crate::puzzle::markers_of(scene).map_err(named)?;
-    let mut sim = Sim::new(
-        gravity.field,
-        env,
-        Vec3::from(replay.spawn),
-        Vec3::from(replay.forward),
-    )
-    .with_generators(generators)
-    .with_markers(exits, checkpoints);
-    for &i in &crates {
-        let node = &scene.nodes[i];
-        let name = node.name.clone().unwrap_or_else(|| format!("node{i}"));
-        sim.add_prop(
-            name,
-            i,
-            crate::puzzle::node_triangles(&asset, node),
-            node.world,
-        );
-    }
-    Ok((sim, level))
+    let spawn = replay.spawn.map(|p| crate::puzzle::Spawn {
+        position: Vec3::from(p),
+        forward: Vec3::from(replay.forward.unwrap_or([0.0, 0.0, -1.0])),
+    });
+    Sim::from_level(&level, spawn, render, 1)
 }
 
-/// The third-person camera: behind and above the robot in its own frame, looking at it, and
-/// pulled in where a wall would come between (`Sim::camera_eye`).
-pub fn follow_camera(sim: &Sim, aspect: f32) -> CameraSetup {
-    let up = sim.camera.up;
-    let target = sim.camera_target();
-    let eye = sim.camera_eye(3.0, 1.2);
-    CameraSetup {
-        view: engine_core::math::camera::rh::view::look_at_mat4(eye, target, up),
-        proj: CameraSetup::vulkan_perspective(50f32.to_radians(), aspect, 0.05, 200.0),
-        position: eye,
-    }
-}
-
-/// The robot as lines (until its model exists): each leg's joints, the body's frame.
+/// The robot as lines (legs, the body's up and heading): what `--lines` draws over its model.
 pub fn robot_lines(sim: &Sim) -> Vec<GizmoLine> {
     let mut lines = Vec::new();
     let leg = [1.0, 0.55, 0.1, 1.0];
@@ -206,13 +171,6 @@ pub fn robot_lines(sim: &Sim) -> Vec<GizmoLine> {
         b: body + sim.heading * 0.25,
         color: [0.2, 0.5, 1.0, 1.0],
     });
-    for i in 0..sim.robot.legs.len() {
-        lines.push(GizmoLine {
-            a: body,
-            b: sim.robot.hip(i),
-            color: [0.9, 0.9, 0.9, 1.0],
-        });
-    }
     lines
 }
 
@@ -223,6 +181,8 @@ pub struct HeadlessArgs<'a> {
     pub size: (u32, u32),
     pub profile: &'a str,
     pub validation: bool,
+    /// Draw the legs' bones and the body's axes as lines over the model.
+    pub lines: bool,
 }
 
 /// Runs a replay without a window: a frame every `every` steps (and the last), the state
@@ -230,10 +190,7 @@ pub struct HeadlessArgs<'a> {
 pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
     let replay = Replay::load(a.replay)?;
     crate::out_folder(a.out)?;
-    let (mut sim, level) = sim_of(&replay, a.replay)?;
     let profile = crate::render::profile_named(a.profile)?;
-    let asset = crate::render::load_drawable(&level)?;
-    let scene = asset.main_scene().expect("checked by load_drawable");
     let ctx = engine_render::vk::GpuContext::new(&engine_render::vk::ContextOptions {
         validation: a.validation,
         device_name: std::env::var("ALONE_GPU").ok(),
@@ -241,10 +198,12 @@ pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
     })
     .map_err(|e| e.to_string())?;
     let messages = ctx.validation_messages();
-    let mut renderer = Renderer::new(&ctx, profile, &asset, scene, RendererOptions::default())
-        .map_err(|e| e.to_string())?;
-    let post = crate::render::post_fx_settings(scene, None, None)?;
-    renderer.set_post_fx(&post);
+    let mut renderer =
+        Renderer::empty(&ctx, profile, RendererOptions::default()).map_err(|e| e.to_string())?;
+    let render = Some((renderer.config().clone(), renderer.kinds().clone()));
+    let mut sim = sim_of(&replay, a.replay, render)?;
+    let mut presenter = crate::present::Presenter::new(&mut renderer)?;
+    presenter.sync(&mut sim, &mut renderer, true)?;
     let (w, h) = a.size;
     let settings = FrameSettings {
         width: w,
@@ -254,26 +213,32 @@ pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
         read_hdr: false,
         ..Default::default()
     };
-    let total = replay.steps();
-    let every = a.every.max(1);
+    let aspect = w as f32 / h as f32;
+    let lines = a.lines;
     let mut frames = Vec::new();
-    // The scene as drawn: crates' nodes where their bodies are.
-    let mut drawn = scene.clone();
-    let mut draw = |sim: &Sim, renderer: &mut Renderer<'_>| -> Result<(), String> {
-        for p in &sim.props {
-            drawn.nodes[p.node].world = p.world();
-        }
-        renderer.gizmos.before_fx = robot_lines(sim);
-        let camera = follow_camera(sim, w as f32 / h as f32);
+    let mut thumbs = Vec::new();
+    let mut draw = |sim: &mut Sim, renderer: &mut Renderer<'_>| -> Result<(), String> {
+        presenter.sync(sim, renderer, false)?;
+        let camera = crate::present::follow_camera(sim, aspect);
+        renderer.gizmos.before_fx = if lines { robot_lines(sim) } else { Vec::new() };
+        renderer.gizmos.after_fx =
+            crate::present::hud_lines(&crate::present::hud_text(sim), &camera, aspect);
+        let world = presenter.world(sim, renderer, 1.0)?;
         let f = renderer
-            .render(&asset, &drawn, &camera, &settings)
+            .render_world(&world, &camera, &settings)
             .map_err(|e| e.to_string())?;
         let file = a.out.join(format!("frame_{:06}.png", sim.steps));
-        crate::render::save_png(&f.ldr, &file)?;
+        let canvas = crate::render::canvas_of(&f.ldr);
+        canvas.save_png(&file)?;
         frames.push(file);
+        if thumbs.len() < MAX_SHEET_FRAMES {
+            thumbs.push((format!("step {}", sim.steps), canvas));
+        }
         Ok(())
     };
-    draw(&sim, &mut renderer)?;
+    draw(&mut sim, &mut renderer)?;
+    let total = replay.steps();
+    let every = a.every.max(1);
     let mut step_ms = Vec::with_capacity(total as usize);
     for (k, input) in replay.each().enumerate() {
         let t = std::time::Instant::now();
@@ -286,10 +251,13 @@ pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
             ));
         }
         if n % every == 0 || n == total {
-            draw(&sim, &mut renderer)?;
+            draw(&mut sim, &mut renderer)?;
             eprintln!("replay: step {n} of {total}");
         }
     }
+    let sheet = a.out.join("contact_sheet.png");
+    crate::render::contact_sheet(&thumbs, 4).save_png(&sheet)?;
+    drop(presenter);
     drop(renderer);
     drop(ctx);
     let said = messages.take();

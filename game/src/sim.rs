@@ -4,9 +4,8 @@
 //! bit-identical states ([`Sim::hash`]). Rendering reads the state between steps; it never
 //! writes it.
 //!
-//! What is here today (issue 18, in progress): the loop, input in the camera's frame on the
-//! robot's tangent plane, the camera aligned to the robot's up at a bounded rate, the state
-//! hash, and replay files (`replay.rs`). Generators, props, triggers and the level come next.
+//! A level's scenes stream in and out of it (`level.rs`) at the start of a step, at steps
+//! that depend only on where the robot went.
 
 use engine_core::math::{Quat, Vec3};
 use engine_ik::{GaitMatrix, Input, Locomotion, MoveState, Rig};
@@ -85,6 +84,8 @@ pub struct Sim {
     pub respawns: u32,
     /// Seconds in the air with no gravity source reaching the robot.
     pub lost: f32,
+    /// The streamed level, when the simulation was made from one (`Sim::from_level`).
+    pub level: Option<crate::level::LevelStream>,
 }
 
 /// Seconds adrift (airborne, no source applying) before the robot respawns.
@@ -126,9 +127,180 @@ impl Sim {
             respawn_at: spawn,
             respawns: 0,
             lost: 0.0,
+            level: None,
         };
         sim.player.up = up;
         sim
+    }
+
+    /// The level at `path` (a `level.json` manifest, or one glTF file) with its start scenes
+    /// loaded, the robot at `spawn` (else the level's `spawn` node). `render`: the renderer's
+    /// configuration and kinds, so that the workers prepare its upload data too (taken from
+    /// `level.came`).
+    pub fn from_level(
+        path: &std::path::Path,
+        spawn: Option<crate::puzzle::Spawn>,
+        render: Option<(engine_render::profile::RenderConfig, engine_render::MaterialRegistry)>,
+        workers: usize,
+    ) -> Result<Sim, String> {
+        let manifest = crate::level::manifest_of(path)?;
+        let (stream, came) = crate::level::LevelStream::start(manifest, render, workers)?;
+        let found = came.iter().find_map(|c| c.payload.pieces.spawn);
+        let spawn = spawn.or(found).ok_or_else(|| {
+            format!(
+                "{}: no spawn (a node with \"spawn\": {{}} in a start scene) and none given",
+                path.display()
+            )
+        })?;
+        let mut sim = Sim::new(
+            GravityField::new(),
+            EnvironmentQueries::new(),
+            spawn.position,
+            spawn.forward,
+        );
+        sim.level = Some(stream);
+        for c in came {
+            sim.activate(c);
+        }
+        sim.rebuild_field();
+        sim.place(spawn.position, spawn.forward);
+        Ok(sim)
+    }
+
+    /// Streaming, at the start of a step: what the robot's volumes asked for and is due.
+    fn stream(&mut self) {
+        let Some(level) = self.level.as_mut() else {
+            return;
+        };
+        let changes = level.update(self.player.position);
+        if changes.came.is_empty() && changes.went.is_empty() {
+            return;
+        }
+        for name in changes.went {
+            self.deactivate(&name);
+        }
+        for c in changes.came {
+            self.activate(c);
+        }
+        self.rebuild_field();
+    }
+
+    /// A scene comes: its geometry into the queries, its pieces into the puzzle (crates where
+    /// they were left, when they were here before). The field is rebuilt after.
+    fn activate(&mut self, loaded: engine_core::streaming::Loaded<crate::world::Payload>) {
+        let Some(level) = self.level.as_mut() else {
+            return;
+        };
+        let p = loaded.payload;
+        let slot = self.env.add(p.geometry);
+        level.came.push((loaded.name.clone(), p.render));
+        let pieces = p.pieces;
+        self.generators.extend(pieces.generators.iter().cloned());
+        self.exits.extend(pieces.exits.iter().copied());
+        self.checkpoints.extend(pieces.checkpoints.iter().copied());
+        for c in &pieces.crates {
+            self.add_prop(c.name.clone(), c.node, c.triangles.clone(), c.world);
+            let level = self.level.as_mut().expect("checked above");
+            let prop = self.props.last_mut().expect("just added");
+            prop.guid = c.guid;
+            prop.scene = Some(loaded.name.clone());
+            if let Some(body) = level.parked.remove(&c.guid) {
+                prop.body = body;
+                self.env.remove(prop.slot);
+                prop.slot = self
+                    .env
+                    .add(prop_geometry(&prop.triangles, prop.body.position));
+            }
+        }
+        let level = self.level.as_mut().expect("checked above");
+        level.scenes.push(crate::level::LiveScene {
+            name: loaded.name,
+            asset: loaded.asset,
+            slot,
+            gravity: p.gravity,
+            volumes: p.volumes,
+            lights: p.lights,
+            pieces,
+        });
+    }
+
+    /// A scene goes: its geometry, pieces and sources leave (its crates parked by GUID).
+    fn deactivate(&mut self, name: &str) {
+        let Some(level) = self.level.as_mut() else {
+            return;
+        };
+        let Some(i) = level.scenes.iter().position(|s| s.name == name) else {
+            return;
+        };
+        let gone = level.scenes.remove(i);
+        level.went.push(name.to_string());
+        self.env.remove(gone.slot);
+        let mut kept = Vec::with_capacity(self.props.len());
+        for p in self.props.drain(..) {
+            if p.scene.as_deref() == Some(name) {
+                self.env.remove(p.slot);
+                level.parked.insert(p.guid, p.body);
+            } else {
+                kept.push(p);
+            }
+        }
+        self.props = kept;
+        let pieces = &gone.pieces;
+        self.generators
+            .retain(|g| !pieces.generators.iter().any(|o| o.guid == g.guid));
+        self.exits.retain(|m| !pieces.exits.contains(m));
+        self.checkpoints.retain(|m| !pieces.checkpoints.contains(m));
+    }
+
+    /// The field of the active scenes' sources (each flipped source flipped), and every
+    /// generator's sources and state resolved against it.
+    fn rebuild_field(&mut self) {
+        let Some(level) = self.level.as_ref() else {
+            return;
+        };
+        let mut sources = Vec::new();
+        let mut global = None;
+        let mut ids = std::collections::BTreeMap::new();
+        for s in &level.scenes {
+            for a in &s.gravity.sources {
+                let Some(src) = s.gravity.field.source(a.id) else {
+                    continue;
+                };
+                let mut src = src.clone();
+                if level.flipped.contains(&a.guid) {
+                    src.enabled = !src.enabled;
+                }
+                ids.insert(
+                    a.guid,
+                    engine_physics::gravity::SourceId(sources.len() as u32),
+                );
+                sources.push(src);
+            }
+            global = global.or(s.gravity.field.global);
+        }
+        self.field = GravityField::from_sources(sources, global);
+        for g in &mut self.generators {
+            g.sources = g.targets.iter().filter_map(|t| ids.get(t).copied()).collect();
+            g.on = g.authored_on ^ level.flipped.contains(&g.guid);
+        }
+    }
+
+    /// The robot at rest at `at` facing `forward`, legs planted (a start or a respawn).
+    pub fn place(&mut self, at: Vec3, forward: Vec3) {
+        let up = self.field.sample(at, self.camera.up).up;
+        self.player = Player::new(self.player.config, at);
+        self.player.up = up;
+        self.camera = CameraRig::new(up, forward, CAMERA_RATE);
+        self.heading = self.camera.forward;
+        self.robot = Locomotion::new(
+            Rig::robot(),
+            GaitMatrix::walk(4),
+            at - up * self.player.config.radius,
+            up,
+            self.heading,
+            &LevelSurfaces(&self.env),
+        );
+        self.lost = 0.0;
     }
 
     /// Where a move of `input` points: the camera's forward and right on the robot's tangent
@@ -148,6 +320,7 @@ impl Sim {
     }
 
     /// With exits and checkpoints.
+    #[cfg(test)]
     pub fn with_markers(
         mut self,
         exits: Vec<crate::puzzle::Marker>,
@@ -188,6 +361,8 @@ impl Sim {
         let slot = self.env.add(prop_geometry(&local, centre));
         self.props.push(crate::puzzle::Prop {
             name,
+            guid: engine_core::guid::Guid::NIL,
+            scene: None,
             node,
             body,
             triangles: local,
@@ -198,6 +373,7 @@ impl Sim {
     }
 
     /// With the level's generators.
+    #[cfg(test)]
     pub fn with_generators(mut self, generators: Vec<crate::puzzle::Generator>) -> Sim {
         self.generators = generators;
         self
@@ -205,10 +381,20 @@ impl Sim {
 
     /// One step.
     pub fn step(&mut self, input: &StepInput) {
+        self.stream();
         let i = input.sanitized();
         if i.interact && !self.interact_held {
             if let Some(k) = crate::puzzle::reached(&self.generators, self.player.position) {
-                self.generators[k].flip(&mut self.field);
+                let g = &mut self.generators[k];
+                g.flip(&mut self.field);
+                if let Some(level) = self.level.as_mut() {
+                    // Kept by GUID: a target whose scene is away is flipped when it comes.
+                    for t in g.targets.iter().chain([&g.guid]) {
+                        if !level.flipped.remove(t) {
+                            level.flipped.insert(*t);
+                        }
+                    }
+                }
             }
         }
         self.interact_held = i.interact;
@@ -300,21 +486,7 @@ impl Sim {
 
     /// Back to the last checkpoint (or the spawn), at rest, legs re-planted.
     pub fn respawn(&mut self) {
-        let at = self.respawn_at;
-        let up = self.field.sample(at, self.camera.up).up;
-        self.player = Player::new(self.player.config, at);
-        self.player.up = up;
-        self.camera = CameraRig::new(up, self.camera.forward, CAMERA_RATE);
-        self.heading = self.camera.forward;
-        self.robot = Locomotion::new(
-            Rig::robot(),
-            GaitMatrix::walk(4),
-            at - up * self.player.config.radius,
-            up,
-            self.heading,
-            &LevelSurfaces(&self.env),
-        );
-        self.lost = 0.0;
+        self.place(self.respawn_at, self.camera.forward);
         self.respawns += 1;
     }
 
@@ -375,6 +547,14 @@ impl Sim {
             h.vec3(self.robot.hip(i));
         }
         h.vec3(self.robot.body_up());
+        if let Some(level) = &self.level {
+            for s in &level.scenes {
+                h.bytes(s.name.as_bytes());
+            }
+            for g in &level.flipped {
+                h.bytes(&g.0.to_le_bytes());
+            }
+        }
         h.0
     }
 
@@ -590,10 +770,13 @@ mod tests {
         }
         let generator = Generator {
             name: "gen".into(),
+            guid: engine_core::guid::Guid::NIL,
             position: Vec3::new(0.5, 0.5, 0.0),
             radius: 1.5,
             sources: vec![floor, ceiling],
+            targets: vec![],
             on: true,
+            authored_on: true,
         };
         Sim::new(field, env, Vec3::new(0.0, 0.26, 0.0), Vec3::X).with_generators(vec![generator])
     }

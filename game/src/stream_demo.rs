@@ -144,7 +144,7 @@ pub fn run(a: DemoArgs<'_>) -> Result<(), String> {
         )
         .map_err(|e| e.to_string())?;
         if k % a.every == 0 {
-            let img = image_of(&frame.ldr);
+            let img = crate::render::canvas_of(&frame.ldr);
             img.save_png(a.out.join(format!("frame_{k:04}.png")))?;
         }
         rows.push((wall, memory, events));
@@ -224,17 +224,6 @@ impl SceneLog {
         }
         std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
     }
-}
-
-fn image_of(img: &engine_render::vk::RgbaImage) -> Canvas {
-    let mut c = Canvas::new(img.width, img.height, BLACK);
-    for y in 0..img.height {
-        for x in 0..img.width {
-            let p = img.pixel(x, y);
-            c.put(x as i64, y as i64, [p[0], p[1], p[2]]);
-        }
-    }
-    c
 }
 
 /// Frame ms (red) and GPU memory (blue) over the frames; green ticks mark scenes becoming

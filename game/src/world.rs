@@ -32,6 +32,54 @@ pub struct Payload {
     pub volumes: Vec<StreamVolume>,
     /// Its point and spot lights (world space), their shadow settings validated.
     pub lights: Vec<PunctualLight>,
+    /// Its puzzle pieces (generators, crates, exits, checkpoints, spawn), checked. Crates move:
+    /// their meshes are not in `geometry`.
+    pub pieces: crate::puzzle::Pieces,
+}
+
+/// What a worker does with a parsed scene (the same for the streaming demo's world and the
+/// game's simulation): volumes, gravity, lights, puzzle pieces, the BVH of its static
+/// geometry, and with `render` the renderer's upload data (`config` and `kinds` must be the
+/// renderer's). A mistake in any of them fails the scene with a message naming its file.
+pub fn prepare(render: Option<(RenderConfig, MaterialRegistry)>) -> Prepare<Payload> {
+    Arc::new(move |asset, scene| {
+        let file = asset.source.clone();
+        let named = |e: String| format!("{file}: {e}");
+        let volumes = stream_volumes(&file, scene).map_err(|e| e.to_string())?;
+        let gravity = level_from_scene(scene).map_err(|e| named(e.to_string()))?;
+        let lights = lights_of(asset, scene).map_err(|e| named(e.to_string()))?;
+        let pieces = crate::puzzle::pieces_of(asset, scene, &gravity)
+            .map_err(|e| named(e.to_string()))?;
+        let t = std::time::Instant::now();
+        let geometry = if pieces.crates.is_empty() {
+            SceneGeometry::from_scene(asset, scene, BuildPreset::default())
+        } else {
+            let mut fixed = scene.clone();
+            for c in &pieces.crates {
+                fixed.nodes[c.node].mesh = None;
+            }
+            SceneGeometry::from_scene(asset, &fixed, BuildPreset::default())
+        };
+        let bvh_ms = t.elapsed().as_secs_f64() * 1e3;
+        let t = std::time::Instant::now();
+        let render = match &render {
+            Some((config, kinds)) => {
+                Some(prepare_scene(asset, scene, config, kinds).map_err(|e| named(e.to_string()))?)
+            }
+            None => None,
+        };
+        let render_prep_ms = t.elapsed().as_secs_f64() * 1e3;
+        Ok(Payload {
+            bvh_ms,
+            render_prep_ms,
+            render,
+            geometry,
+            gravity,
+            volumes,
+            lights,
+            pieces,
+        })
+    })
 }
 
 pub struct ActiveScene {
@@ -70,32 +118,7 @@ impl World {
         workers: usize,
         timing: Timing,
     ) -> World {
-        let prepare: Prepare<Payload> = Arc::new(move |asset, scene| {
-            let file = asset.source.clone();
-            let volumes = stream_volumes(&file, scene).map_err(|e| e.to_string())?;
-            let gravity = level_from_scene(scene).map_err(|e| e.to_string())?;
-            let lights = lights_of(asset, scene).map_err(|e| e.to_string())?;
-            let t = std::time::Instant::now();
-            let geometry = SceneGeometry::from_scene(asset, scene, BuildPreset::default());
-            let bvh_ms = t.elapsed().as_secs_f64() * 1e3;
-            let t = std::time::Instant::now();
-            let render = match &render {
-                Some((config, kinds)) => {
-                    Some(prepare_scene(asset, scene, config, kinds).map_err(|e| e.to_string())?)
-                }
-                None => None,
-            };
-            let render_prep_ms = t.elapsed().as_secs_f64() * 1e3;
-            Ok(Payload {
-                bvh_ms,
-                render_prep_ms,
-                render,
-                geometry,
-                gravity,
-                volumes,
-                lights,
-            })
-        });
+        let prepare = prepare(render);
         let start: Vec<String> = manifest
             .scenes
             .iter()

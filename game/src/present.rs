@@ -1,0 +1,356 @@
+//! What the player sees of a simulation: the level's active scenes as the renderer has them
+//! (crates where their bodies are, generators glowing when on), the robot's model posed from
+//! the locomotion, the third-person camera, and the HUD. It reads the simulation and never
+//! writes its state (only takes the scenes the streaming handed over for drawing).
+
+use std::sync::Arc;
+
+use engine_core::guid::Guid;
+use engine_core::math::Vec3;
+use engine_core::scene::{Material, Scene, SceneAsset};
+use engine_render::camera::CameraSetup;
+use engine_render::{GizmoLine, Renderer, SceneId, WorldScene};
+
+use crate::robot::{RobotModel, RobotPose};
+use crate::sim::Sim;
+
+/// How bright an off generator's materials glow against their authored emission.
+pub const OFF_GLOW: f32 = 0.05;
+
+struct Drawn {
+    name: String,
+    id: SceneId,
+    asset: Arc<SceneAsset>,
+    scene: Scene,
+    /// Per generator of the scene: its GUID, its materials (id, as authored), what it shows.
+    lamps: Vec<(Guid, Vec<(usize, Material)>, bool)>,
+}
+
+pub struct Presenter {
+    drawn: Vec<Drawn>,
+    robot: RobotModel,
+    robot_id: SceneId,
+    robot_scene: Scene,
+    /// Whether the level's lighting has been taken from a scene yet.
+    lit: bool,
+    /// The robot's pose and the camera before the last step, and that step's number.
+    previous: Option<(RobotPose, u64)>,
+    previous_camera: Option<(CameraSetup, u64)>,
+}
+
+impl Presenter {
+    /// Uploads the robot's model.
+    pub fn new(renderer: &mut Renderer<'_>) -> Result<Presenter, String> {
+        let robot = RobotModel::load()?;
+        let robot_id = renderer
+            .add_scene(&robot.asset, robot.scene())
+            .map_err(|e| format!("robot.gltf: {e}"))?;
+        let robot_scene = robot.scene().clone();
+        Ok(Presenter {
+            drawn: Vec::new(),
+            robot,
+            robot_id,
+            robot_scene,
+            lit: false,
+            previous: None,
+            previous_camera: None,
+        })
+    }
+
+    /// Keeps what the robot and camera look like before `sim` steps (for frames in between).
+    pub fn before_step(&mut self, sim: &Sim, aspect: f32) {
+        self.previous = Some((RobotPose::of(&sim.robot), sim.steps));
+        self.previous_camera = Some((follow_camera(sim, aspect), sim.steps));
+    }
+
+    /// The camera between the previous step and the current one (`alpha` as in `world`):
+    /// eye and target lerped, up slerped.
+    pub fn camera(&self, sim: &Sim, aspect: f32, alpha: f32) -> CameraSetup {
+        let now = follow_camera(sim, aspect);
+        match &self.previous_camera {
+            Some((prev, at)) if *at + 1 == sim.steps && alpha < 1.0 => {
+                let t = alpha.clamp(0.0, 1.0);
+                let (a, b) = (prev.view.inverse(), now.view.inverse());
+                let eye = prev.position.lerp(now.position, t);
+                let fwd = (-a.z_axis.truncate()).lerp(-b.z_axis.truncate(), t);
+                let up = a.y_axis.truncate().lerp(b.y_axis.truncate(), t);
+                let (fwd, up) = match (fwd.try_normalize(), up.try_normalize()) {
+                    (Some(f), Some(u)) => (f, u),
+                    _ => return now,
+                };
+                CameraSetup {
+                    view: engine_core::math::camera::rh::view::look_at_mat4(eye, eye + fwd, up),
+                    proj: now.proj,
+                    position: eye,
+                }
+            }
+            _ => now,
+        }
+    }
+
+    /// Takes the scenes the level streamed in and out since last time into the renderer:
+    /// uploaded at once (`at_once`, the start) or under the profile's budget per frame. The
+    /// renderer draws the point and spot lights of every active scene; the sun, ambient and
+    /// post effects are the first scene's that has them.
+    pub fn sync(&mut self, sim: &mut Sim, renderer: &mut Renderer<'_>, at_once: bool) -> Result<(), String> {
+        let Some(level) = sim.level.as_mut() else {
+            return Ok(());
+        };
+        let came = std::mem::take(&mut level.came);
+        let went = std::mem::take(&mut level.went);
+        if came.is_empty() && went.is_empty() {
+            return Ok(());
+        }
+        for name in went {
+            if let Some(i) = self.drawn.iter().position(|d| d.name == name) {
+                let d = self.drawn.remove(i);
+                renderer.remove_scene(d.id);
+            }
+        }
+        for (name, prepared) in came {
+            let Some(live) = level.scenes.iter().find(|s| s.name == name) else {
+                continue;
+            };
+            let asset = live.asset.clone();
+            let scene = asset.main_scene().ok_or("a streamed scene has no scene")?.clone();
+            let id = match prepared {
+                Some(p) => renderer.add_prepared(p, !at_once),
+                None => renderer.add_scene(&asset, &scene),
+            }
+            .map_err(|e| format!("{name}: {e}"))?;
+            if !self.lit {
+                let lighting = engine_render::lighting::Lighting::from_scene(&asset, &scene)
+                    .map_err(|e| format!("{name}: {e}"))?;
+                renderer.lighting = lighting;
+                let post = crate::render::post_fx_settings(&scene, None, None)?;
+                renderer.set_post_fx(&post);
+                self.lit = true;
+            }
+            let lamps = live
+                .pieces
+                .generators
+                .iter()
+                .map(|g| {
+                    let node = scene.nodes.iter().find(|n| n.guid == g.guid);
+                    let mats = node
+                        .and_then(|n| n.mesh)
+                        .and_then(|m| asset.meshes.get(m))
+                        .map(|m| {
+                            m.primitives
+                                .iter()
+                                .filter_map(|p| p.material)
+                                .map(|k| (k, asset.materials[k].clone()))
+                                .collect()
+                        })
+                        .unwrap_or_default();
+                    (g.guid, mats, true)
+                })
+                .collect();
+            self.drawn.push(Drawn {
+                name,
+                id,
+                asset,
+                scene,
+                lamps,
+            });
+        }
+        renderer.lights = level.scenes.iter().flat_map(|s| s.lights.clone()).collect();
+        Ok(())
+    }
+
+    /// The world to draw now: each scene with its crates moved and its generators' glow set
+    /// (materials rewritten only when a generator's state changed), and the posed robot.
+    ///
+    /// `alpha` in 0..=1: how far the frame is from the previous step (kept with
+    /// [`Presenter::before_step`]) to the simulation's current one; the robot and the camera
+    /// are drawn in between (1: at the current step).
+    pub fn world(
+        &mut self,
+        sim: &Sim,
+        renderer: &mut Renderer<'_>,
+        alpha: f32,
+    ) -> Result<Vec<WorldScene<'_>>, String> {
+        for d in &mut self.drawn {
+            for p in &sim.props {
+                if p.scene.as_deref() == Some(d.name.as_str()) {
+                    d.scene.nodes[p.node].world = p.world();
+                }
+            }
+            for (guid, mats, shown) in &mut d.lamps {
+                let on = sim.generators.iter().find(|g| g.guid == *guid).map(|g| g.on);
+                let Some(on) = on else { continue };
+                if on == *shown {
+                    continue;
+                }
+                for (k, authored) in mats.iter() {
+                    let mut m = authored.clone();
+                    if !on {
+                        m.emissive *= OFF_GLOW;
+                    }
+                    renderer
+                        .update_material_in(d.id, *k, &m)
+                        .map_err(|e| format!("{}: generator material {k}: {e}", d.name))?;
+                }
+                *shown = on;
+            }
+        }
+        let pose = match &self.previous {
+            Some((prev, at)) if *at + 1 == sim.steps => prev.lerp(&RobotPose::of(&sim.robot), alpha),
+            _ => RobotPose::of(&sim.robot),
+        };
+        self.robot.pose(&mut self.robot_scene, &pose);
+        let mut out: Vec<WorldScene<'_>> = self
+            .drawn
+            .iter()
+            .map(|d| WorldScene {
+                id: d.id,
+                asset: &d.asset,
+                scene: &d.scene,
+            })
+            .collect();
+        out.push(WorldScene {
+            id: self.robot_id,
+            asset: &self.robot.asset,
+            scene: &self.robot_scene,
+        });
+        Ok(out)
+    }
+}
+
+/// The third-person camera: behind and above the robot in its own frame, looking at it, and
+/// pulled in where a wall would come between (`Sim::camera_eye`).
+pub fn follow_camera(sim: &Sim, aspect: f32) -> CameraSetup {
+    let up = sim.camera.up;
+    let target = sim.camera_target();
+    let eye = sim.camera_eye(3.0, 1.2);
+    CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, target, up),
+        proj: CameraSetup::vulkan_perspective(50f32.to_radians(), aspect, 0.05, 200.0),
+        position: eye,
+    }
+}
+
+/// What the HUD says now: a prompt while a generator is in reach, "level complete" once an
+/// exit was reached.
+pub fn hud_text(sim: &Sim) -> Vec<&'static str> {
+    let mut out = Vec::new();
+    if crate::puzzle::reached(&sim.generators, sim.player.position).is_some() {
+        out.push("E  SWITCH GRAVITY");
+    }
+    if sim.completed {
+        out.push("LEVEL COMPLETE");
+    }
+    out
+}
+
+/// The HUD as lines drawn after post effects (undepth-tested, exposure-free): each line of
+/// `text` in a stroke font, centred, a little below the middle of the view of `camera`
+/// (`aspect` its width over height), in white with a dark drop shadow.
+pub fn hud_lines(text: &[&str], camera: &CameraSetup, aspect: f32) -> Vec<GizmoLine> {
+    let inv = camera.view.inverse();
+    let (right, up, back) = (
+        inv.x_axis.truncate(),
+        inv.y_axis.truncate(),
+        inv.z_axis.truncate(),
+    );
+    // A plane 1 m in front of the eye; the projection's vertical half-size there.
+    let half_h = 1.0 / camera.proj.y_axis.y.abs().max(1e-6);
+    let centre = camera.position - back;
+    let size = half_h * 0.06; // letter height: 3 % of the view's height
+    let _ = aspect;
+    let mut lines = Vec::new();
+    for (row, t) in text.iter().enumerate() {
+        let width = t.chars().count() as f32 * size * 0.8;
+        let origin = centre - right * (width * 0.5) - up * (half_h * 0.35 + row as f32 * size * 1.6);
+        for (shadow, colour) in [(true, [0.0, 0.0, 0.0, 0.8]), (false, [1.0, 0.95, 0.8, 1.0])] {
+            let offset = if shadow {
+                (right - up) * size * 0.06
+            } else {
+                Vec3::ZERO
+            };
+            for (k, c) in t.chars().enumerate() {
+                let at = origin + right * (k as f32 * size * 0.8) + offset;
+                for (a, b) in glyph(c) {
+                    let p = |(x, y): (f32, f32)| at + right * (x * size * 0.5) + up * (y * size);
+                    lines.push(GizmoLine {
+                        a: p(*a),
+                        b: p(*b),
+                        color: colour,
+                    });
+                }
+            }
+        }
+    }
+    lines
+}
+
+type Stroke = ((f32, f32), (f32, f32));
+
+/// Strokes of a capital letter in a 1 × 1 box (x right, y up); a space is empty, an unknown
+/// character a box.
+fn glyph(c: char) -> &'static [Stroke] {
+    const B: (f32, f32) = (0.0, 0.0);
+    const BR: (f32, f32) = (1.0, 0.0);
+    const T: (f32, f32) = (0.0, 1.0);
+    const TR: (f32, f32) = (1.0, 1.0);
+    const ML: (f32, f32) = (0.0, 0.5);
+    const MR: (f32, f32) = (1.0, 0.5);
+    const BM: (f32, f32) = (0.5, 0.0);
+    const TM: (f32, f32) = (0.5, 1.0);
+    match c {
+        ' ' => &[],
+        'A' => &[(B, TM), (TM, BR), ((0.25, 0.5), (0.75, 0.5))],
+        'C' => &[(TR, T), (T, B), (B, BR)],
+        'E' => &[(TR, T), (T, B), (B, BR), (ML, (0.7, 0.5))],
+        'G' => &[(TR, T), (T, B), (B, BR), (BR, MR), (MR, (0.5, 0.5))],
+        'H' => &[(T, B), (TR, BR), (ML, MR)],
+        'I' => &[(TM, BM), ((0.2, 1.0), (0.8, 1.0)), ((0.2, 0.0), (0.8, 0.0))],
+        'L' => &[(T, B), (B, BR)],
+        'M' => &[(B, T), (T, (0.5, 0.4)), ((0.5, 0.4), TR), (TR, BR)],
+        'O' => &[(T, TR), (TR, BR), (BR, B), (B, T)],
+        'P' => &[(B, T), (T, TR), (TR, MR), (MR, ML)],
+        'R' => &[(B, T), (T, TR), (TR, MR), (MR, ML), (ML, BR)],
+        'S' => &[(TR, T), (T, ML), (ML, MR), (MR, BR), (BR, B)],
+        'T' => &[(T, TR), (TM, BM)],
+        'V' => &[(T, BM), (BM, TR)],
+        'W' => &[(T, (0.25, 0.0)), ((0.25, 0.0), (0.5, 0.6)), ((0.5, 0.6), (0.75, 0.0)), ((0.75, 0.0), TR)],
+        'Y' => &[(T, (0.5, 0.5)), (TR, (0.5, 0.5)), ((0.5, 0.5), BM)],
+        _ => &[(T, TR), (TR, BR), (BR, B), (B, T)],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hud_text_lies_in_the_view_below_its_middle_and_is_centred() {
+        let eye = Vec3::new(1.0, 2.0, 3.0);
+        let camera = CameraSetup {
+            view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
+            proj: CameraSetup::vulkan_perspective(50f32.to_radians(), 16.0 / 9.0, 0.05, 200.0),
+            position: eye,
+        };
+        let lines = hud_lines(&["LEVEL COMPLETE"], &camera, 16.0 / 9.0);
+        // 13 letters' strokes (L E V E L C O M P L E T E), twice (shadow and text).
+        let strokes: usize = "LEVELCOMPLETE".chars().map(|c| glyph(c).len()).sum();
+        assert_eq!(lines.len(), 2 * strokes);
+        // Projected independently with the camera's matrices: every end on screen, below the
+        // middle, and the text's extent centred on the middle column.
+        let vp = camera.proj * camera.view;
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for l in &lines {
+            for p in [l.a, l.b] {
+                let c = vp * p.extend(1.0);
+                assert!(c.w > 0.0, "in front of the eye");
+                let (x, y) = (c.x / c.w, c.y / c.w);
+                assert!(x.abs() < 1.0 && y.abs() < 1.0, "on screen: {x} {y}");
+                // Vulkan's clip y points down: below the middle is y > 0.
+                assert!(y > 0.2, "below the middle: {y}");
+                lo = lo.min(x);
+                hi = hi.max(x);
+            }
+        }
+        assert!((lo + hi).abs() < 0.05, "centred: {lo} .. {hi}");
+    }
+}

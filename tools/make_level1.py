@@ -15,7 +15,7 @@ The robot walks along -Z. What it teaches, in order, each next step in view of t
    drifts into S's underside field and falls up onto it, the camera turning over;
 5. the final puzzle: hanging from S, G2 swaps S's underside for the hall floor's gravity; the
    robot falls to the floor, and so does a crate hanging from S above a trench that no robot
-   can cross; the crate fills it, and the robot walks over it to the exit.
+   can cross or jump; the crate fills it, and the robot walks over it to the exit.
 
 Scene `hall` streams in when the robot walks through the volume on the entry floor. Geometry is
 boxes in embedded buffers; every generator has a material of its own (it glows when on).
@@ -198,23 +198,28 @@ def hall():
     crate = d.material('crate', [0.7, 0.42, 0.16], roughness=0.7)
     exit_m = d.material('exit', [0.1, 0.1, 0.1], emissive=[0.3, 1.0, 0.35])
     # S: the slab hanging ahead of T1, its underside at y = 4.4.
-    d.solid('S', (0, 4.6, -25), (3, 0.2, 6), slab)
-    d.node('hall-underside', [0, 4.4, -25], ROT_X_180, extras={'guid': UNDERSIDE, 'gravity': {
-        'shape': 'finite_plane', 'strength': 9.81, 'half': [3.4, 6.0], 'range': 1.6,
+    d.solid('S', (0, 4.6, -26), (3, 0.2, 7), slab)
+    # Its pull reaches 2 m down and starts right at T1's end (a metre before the slab), so a
+    # robot walking off T1 is caught at once, whatever its drift.
+    d.node('hall-underside', [0, 4.4, -25.5], ROT_X_180, extras={'guid': UNDERSIDE, 'gravity': {
+        'shape': 'finite_plane', 'strength': 9.81, 'half': [3.4, 7.5], 'range': 2.0,
         'enabled': False}})
-    # The hall floor, in two parts either side of a trench 1.1 m wide and 1 m deep at z = -30.
-    d.solid('H1', (0, -0.625, -23.725), (3, 0.625, 5.725), floor)
-    d.solid('H2', (0, -0.625, -35.275), (3, 0.625, 4.725), floor)
-    d.solid('trench-bottom', (0, -1.125, -30), (3, 0.125, 0.55), wall)
-    d.solid('hall-left', (-3.2, 0.5, -29), (0.2, 1.5, 11), wall)
-    d.solid('hall-right', (3.2, 0.5, -29), (0.2, 1.5, 11), wall)
-    d.solid('hall-end', (0, 1.5, -40.2), (3.4, 2.5, 0.2), wall)
-    d.node('hall-floor', [0, -1.0, -29], extras={'guid': HALL_FLOOR, 'gravity': {
-        'shape': 'finite_plane', 'strength': 9.81, 'half': [3.4, 11.0], 'range': 7.0,
+    # The hall floor, in two parts either side of a trench 4.2 m wide and 1.6 m deep: wider
+    # than the robot's jump carries it (about 3.3 m at walking speed) and deeper than it
+    # jumps (about 1.3 m), so only the crate gets it across.
+    d.solid('H1', (0, -0.925, -22.95), (3, 0.925, 4.95), floor)
+    d.solid('H2', (0, -0.925, -36.05), (3, 0.925, 3.95), floor)
+    d.solid('trench-bottom', (0, -1.725, -30), (3, 0.125, 2.1), wall)
+    d.solid('hall-left', (-3.2, 0.1, -29), (0.2, 1.95, 11), wall)
+    d.solid('hall-right', (3.2, 0.1, -29), (0.2, 1.95, 11), wall)
+    d.solid('hall-end', (0, 1.5, -40.2), (3.4, 3.35, 0.2), wall)
+    d.node('hall-floor', [0, -1.6, -29], extras={'guid': HALL_FLOOR, 'gravity': {
+        'shape': 'finite_plane', 'strength': 9.81, 'half': [3.4, 11.0], 'range': 8.0,
         'enabled': False}})
-    # The crate, hanging from S above the trench (the underside's pull holds it there).
-    d.solid('crate', (0, 3.9, -30), (0.5, 0.5, 0.5), crate, extras={'guid': CRATE, 'crate': {}})
-    generator(d, 'G2', G2, (2.3, 3.99, -26.5), ['hall-underside', 'hall-floor'], [1.0, 0.6, 0.15])
+    # The crate (a bin as big as the trench), hanging from S above it: the underside's pull
+    # holds it there; it falls when the floor's gravity takes over, and fills the trench.
+    d.solid('crate', (0, 3.6, -30), (2.9, 0.8, 2.0), crate, extras={'guid': CRATE, 'crate': {}})
+    generator(d, 'G2', G2, (2.3, 3.99, -23.5), ['hall-underside', 'hall-floor'], [1.0, 0.6, 0.15])
     d.solid('exit-pad', (0, 0.01, -37.5), (0.8, 0.01, 0.8), exit_m)
     d.node('exit', [0, 0.3, -37.5], extras={'exit': {'radius': 1.0}})
     d.write(os.path.join(OUT, 'hall.gltf'))

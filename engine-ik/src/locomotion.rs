@@ -469,6 +469,19 @@ impl Locomotion {
         }
     }
 
+    /// `p` moved out of the geometry to a joint's radius and 1 cm from every surface (a few
+    /// pushes along the way out of the nearest one).
+    fn out_of_geometry(&self, mut p: Vec3, surface: &dyn SurfaceQuery) -> Vec3 {
+        let need = self.rig.joint_radius + 0.01;
+        for _ in 0..4 {
+            match signed(surface, p, need + self.search) {
+                Some((d, out)) if d < need => p += out * (need - d),
+                _ => break,
+            }
+        }
+        p
+    }
+
     /// Normal of the polygon of grounded feet, ordered around the body (Newell's method);
     /// None with fewer than three grounded feet or a degenerate polygon.
     fn feet_normal(&self) -> Option<Vec3> {
@@ -765,7 +778,10 @@ impl Locomotion {
         if input.airborne {
             for i in 0..self.legs.len() {
                 self.legs[i].phase = LegPhase::Tucked;
-                self.legs[i].foot = self.body_position + self.body_rotation * self.rig.legs[i].tuck;
+                let tuck = self.body_position + self.body_rotation * self.rig.legs[i].tuck;
+                // A tuck point in the geometry (the body beside a wall, turning through a
+                // corner) moves out of it: a foot is never aimed inside a surface.
+                self.legs[i].foot = self.out_of_geometry(tuck, surface);
                 self.legs[i].waiting = None;
             }
         } else if self.was_airborne {

@@ -10,6 +10,9 @@ use engine_core::math::{Quat, Vec3};
 use crate::env::EnvironmentQueries;
 use crate::gravity::GravityField;
 
+/// Ground whose normal is this close to up (cosine) holds the player down onto it.
+pub const SNAP_FLATNESS: f32 = 0.999;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PlayerConfig {
     pub radius: f32,
@@ -187,6 +190,20 @@ impl Player {
                 let into = self.velocity.dot(h.normal);
                 if into < 0.0 {
                     self.velocity -= h.normal * into;
+                }
+                // On ground facing up (not an edge being rounded), stay on it: back down to a
+                // skin above it, no speed away from it. Otherwise a player that stepped off a
+                // ledge lower than the probe, or slid up a steep wall it pushed into, hovers,
+                // rising a little every step until the probe loses the floor (found by level
+                // 1's test: the legs then tucked into the wall). Along the ground's normal:
+                // straight down would creep down a slope.
+                let gap = h.t * up.dot(h.normal) - c.skin;
+                if h.normal.dot(up) > SNAP_FLATNESS && gap > c.skin {
+                    self.position -= h.normal * gap;
+                }
+                let away = self.velocity.dot(h.normal);
+                if away > 0.0 {
+                    self.velocity -= h.normal * away;
                 }
             }
         }

@@ -272,3 +272,51 @@ fn camera_flips_180_degrees_at_the_bounded_rate() {
     cam.update(Vec3::NAN, DT);
     assert_eq!(cam, before);
 }
+
+#[test]
+fn pressing_into_a_wall_keeps_the_player_on_the_floor() {
+    // A floor (top y = 0) and a wall at x = 1 (its face towards -X): walking +X into it for
+    // two seconds. The ground probe must not take the wall it rests against for the floor's
+    // absence (the bug was one ungrounded step at contact).
+    // The wall leans back 1° (too steep to walk): sliding along it lifts a player that is
+    // not held on the floor.
+    let mut tris = cube(Vec3::new(0.0, -0.5, 0.0), Vec3::new(5.0, 0.5, 5.0));
+    let lean = Quat::from_rotation_z(1f32.to_radians());
+    tris.extend(
+        cube(Vec3::ZERO, Vec3::new(0.5, 1.5, 5.0))
+            .into_iter()
+            .map(|t| t.map(|p| lean * p + Vec3::new(1.5, 0.5, 0.0))),
+    );
+    let e = env(tris);
+    let field = GravityField::from_sources(vec![], Some(Vec3::new(0.0, -9.81, 0.0)));
+    let mut p = Player::new(PlayerConfig::default(), Vec3::new(0.0, 0.26, 0.0));
+    for _ in 0..30 {
+        p.step(DT, PlayerInput::default(), &field, &e);
+    }
+    assert!(p.grounded);
+    let mut touched = 0;
+    for k in 0..120 {
+        p.step(
+            DT,
+            PlayerInput {
+                move_dir: Vec3::X,
+                jump: false,
+            },
+            &field,
+            &e,
+        );
+        assert!(p.grounded, "step {k}: lifted off at {}", p.position);
+        assert!(
+            p.position.y < 0.25 + 2e-3,
+            "step {k}: climbing: {}",
+            p.position
+        );
+        // Against the wall, not in it: its clearance from the geometry is its radius.
+        let c = clearance(&e, &p);
+        assert!(c > -1e-3, "{c}");
+        if p.position.x > 1.0 - 0.25 - 0.01 {
+            touched += 1;
+        }
+    }
+    assert!(touched > 60, "it reached the wall and stayed: {touched}");
+}

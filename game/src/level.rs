@@ -186,7 +186,10 @@ pub fn manifest_of(path: &Path) -> Result<LevelManifest, String> {
         path: path.to_path_buf(),
         folder: path.parent().map(Path::to_path_buf).unwrap_or_default(),
         scenes: vec![SceneEntry {
-            name: file.trim_end_matches(".gltf").trim_end_matches(".glb").into(),
+            name: file
+                .trim_end_matches(".gltf")
+                .trim_end_matches(".glb")
+                .into(),
             file: file.into(),
             start: true,
         }],
@@ -196,33 +199,257 @@ pub fn manifest_of(path: &Path) -> Result<LevelManifest, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sim::{Sim, StepInput};
+    use crate::replay::Replay;
+    use crate::sim::{Sim, StepInput, CAMERA_RATE, STEP};
+    use engine_core::math::Vec3;
 
-    fn level1() -> std::path::PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../levels/level1/level.json")
+    fn levels() -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../levels")
+    }
+
+    /// The committed replay's inputs, step by step.
+    fn complete_inputs() -> Vec<StepInput> {
+        Replay::load(&levels().join("level1/complete.replay.json"))
+            .unwrap()
+            .each()
+            .collect()
+    }
+
+    /// What a run of level 1 measured, every step, against the level's geometry (the
+    /// queries, the robot's own triangles... it has none: crates' are there, they are level).
+    #[derive(Default, Debug)]
+    struct Watch {
+        /// Least clearance of the body's spheres (distance to a surface minus radius) and of
+        /// the legs' joints but the feet (minus the joint radius).
+        body: f32,
+        legs: f32,
+        /// Bones crossed by a surface (a ray along the bone, stopping 1 cm short of a foot).
+        crossed: u32,
+        /// The camera's largest turn in a step, and the largest angle from the robot's up
+        /// once that up had been still long enough for the camera to reach it.
+        camera_rate: f32,
+        settled_error: f32,
+        upside_down_steps: u32,
+    }
+
+    fn run(sim: &mut Sim, inputs: &[StepInput]) -> Watch {
+        let mut w = Watch {
+            body: f32::INFINITY,
+            legs: f32::INFINITY,
+            ..Default::default()
+        };
+        let catch_up = (std::f32::consts::PI / (CAMERA_RATE * STEP)).ceil() as u32 + 1;
+        let (mut still, mut last_up, mut cam_up) = (0u32, sim.player.up, sim.camera.up);
+        for i in inputs {
+            sim.step(i);
+            assert!(sim.is_finite(), "step {}", sim.steps);
+            let rig = &sim.robot.rig;
+            for (c, r) in &rig.body {
+                let p = sim.robot.body_position + sim.robot.body_rotation * *c;
+                let d = sim.env.closest_point(p, 5.0).map_or(5.0, |h| h.distance);
+                w.body = w.body.min(d - r);
+            }
+            for leg in &sim.robot.legs {
+                let j = &leg.pose.joints;
+                for p in &j[..j.len() - 1] {
+                    let d = sim.env.closest_point(*p, 5.0).map_or(5.0, |h| h.distance);
+                    w.legs = w.legs.min(d - rig.joint_radius);
+                }
+                for (k, b) in j.windows(2).enumerate() {
+                    let v = b[1] - b[0];
+                    let len = v.length() - if k == j.len() - 2 { 0.01 } else { 0.0 };
+                    if len > 0.0 && sim.env.ray_any(b[0], v.normalize(), len) {
+                        w.crossed += 1;
+                    }
+                }
+            }
+            w.camera_rate = w
+                .camera_rate
+                .max(cam_up.angle_between(sim.camera.up) / STEP);
+            cam_up = sim.camera.up;
+            still = if sim.player.up.angle_between(last_up) < 1e-6 {
+                still + 1
+            } else {
+                0
+            };
+            last_up = sim.player.up;
+            if still > catch_up {
+                w.settled_error = w
+                    .settled_error
+                    .max(sim.camera.up.angle_between(sim.player.up));
+            }
+            if sim.player.up.y < -0.99 {
+                w.upside_down_steps += 1;
+            }
+        }
+        w
     }
 
     #[test]
-    fn explore() {
-        let mut s = Sim::from_level(&level1(), None, None, 0).unwrap();
-        let script: Vec<(u32, StepInput)> = vec![
-            (20, StepInput::default()),
-            (440, StepInput { forward: 1.0, ..Default::default() }),
-            (1, StepInput { forward: 1.0, interact: true, ..Default::default() }),
-            (184, StepInput { forward: 1.0, ..Default::default() }),
-            (1, StepInput { interact: true, ..Default::default() }),
-            (90, StepInput::default()),
-            (250, StepInput { forward: 1.0, ..Default::default() }),
-        ];
-        for (n, i) in script {
-            for _ in 0..n {
-                s.step(&i);
-                if s.steps % 15 == 0 {
-                    println!("{} p {:.2} up {:.2} g {} c {:.2?} done {} gens {:?} scenes {:?} resp {}", s.steps, s.player.position, s.player.up, s.player.grounded, s.props.first().map(|p| p.body.position), s.completed,
-                        s.generators.iter().map(|g| (g.name.clone(), g.on, g.position.distance(s.player.position))).collect::<Vec<_>>(),
-                        s.level.as_ref().unwrap().scenes.iter().map(|x| x.name.clone()).collect::<Vec<_>>(), s.respawns);
-                }
-            }
+    fn the_committed_replay_completes_level_1_and_the_robot_keeps_clear_all_the_way() {
+        let mut sim = Sim::from_level(&levels().join("level1/level.json"), None, None, 0).unwrap();
+        let w = run(&mut sim, &complete_inputs());
+        println!("{w:?}");
+        assert!(sim.completed, "the exit was reached");
+        assert_eq!(sim.respawns, 0);
+        // Both scenes took part: the hall streamed in on the way.
+        let names: Vec<&str> = sim
+            .level
+            .as_ref()
+            .unwrap()
+            .scenes
+            .iter()
+            .map(|s| s.name.as_str())
+            .collect();
+        assert_eq!(names, ["entry", "hall"]);
+        assert!(w.upside_down_steps > 60, "it walked under the slab");
+        // The crate fell into the trench and rests on its bottom (y = -1.6): its clearance,
+        // measured with its own triangles out of the queries, is its half height 0.8 m (its
+        // top flush with the floor).
+        let c = sim.props[0].body;
+        assert!(c.velocity.length() < 1e-3, "{}", c.velocity);
+        let own = sim.env.remove(sim.props[0].slot).unwrap();
+        let h = sim.env.closest_point(c.position, 5.0).unwrap();
+        assert!((h.point.y + 1.6).abs() < 1e-3, "{}", h.point);
+        assert!((h.distance - 0.8).abs() < 0.01, "{}", h.distance);
+        sim.props[0].slot = sim.env.add(own);
+        // Measured every step with the queries: the body spheres and the legs' joints keep
+        // the stated 5 mm from the level, no bone crosses a surface.
+        assert!(w.body >= 0.005, "body clearance {}", w.body);
+        assert!(w.legs >= 0.005, "leg clearance {}", w.legs);
+        assert_eq!(w.crossed, 0, "bones through a surface");
+        // The camera turned at its rate at most and sat on the robot's up once it could.
+        assert!(w.camera_rate <= CAMERA_RATE + 1e-3, "{}", w.camera_rate);
+        assert!(w.settled_error < 1e-3, "{}", w.settled_error);
+    }
+
+    #[test]
+    fn without_the_crate_the_trench_stops_the_robot() {
+        // The hall as written, its crate taken out of the scene: the same inputs never reach
+        // the exit (the crate is what the robot needs).
+        let dir = std::env::temp_dir().join(format!("alone-level1-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in ["level.json", "entry.gltf"] {
+            std::fs::copy(levels().join("level1").join(f), dir.join(f)).unwrap();
         }
+        let text = std::fs::read_to_string(levels().join("level1/hall.gltf")).unwrap();
+        let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let crate_node = doc["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .position(|n| n["name"] == "crate")
+            .unwrap() as u64;
+        let roots = doc["scenes"][0]["nodes"].as_array_mut().unwrap();
+        roots.retain(|n| n.as_u64() != Some(crate_node));
+        std::fs::write(dir.join("hall.gltf"), doc.to_string()).unwrap();
+        let mut sim = Sim::from_level(&dir.join("level.json"), None, None, 0).unwrap();
+        assert!(sim.props.is_empty());
+        run(&mut sim, &complete_inputs());
+        assert!(!sim.completed);
+        assert!(
+            sim.player.position.y < -0.2 && (sim.player.position.z + 30.0).abs() < 2.1,
+            "in the trench: {}",
+            sim.player.position
+        );
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn the_same_level_and_inputs_give_the_same_state_with_or_without_worker_threads() {
+        let inputs = complete_inputs();
+        let path = levels().join("level1/level.json");
+        let hashes: Vec<u64> = [0, 2]
+            .iter()
+            .map(|&workers| {
+                let mut s = Sim::from_level(&path, None, None, workers).unwrap();
+                for i in &inputs[..700] {
+                    s.step(i);
+                }
+                s.hash()
+            })
+            .collect();
+        assert_eq!(hashes[0], hashes[1]);
+    }
+
+    #[test]
+    fn a_flip_is_kept_while_its_scene_is_away_and_comes_back_with_it() {
+        // levels/stream: the hub's generator drives a source in `east` by GUID. The robot is
+        // put where it needs to be (a teleport, the test's hand), the scenes stream.
+        let path = levels().join("stream/level.json");
+        let at_generator = Vec3::new(0.0, 0.5, -3.2);
+        let spawn = crate::puzzle::Spawn {
+            position: at_generator,
+            forward: Vec3::NEG_Z,
+        };
+        let go = |s: &mut Sim, p: Vec3, steps: u64| {
+            for _ in 0..steps {
+                s.player.position = p;
+                s.player.velocity = Vec3::ZERO;
+                s.step(&StepInput::default());
+            }
+        };
+        let east_pull = |s: &Sim| {
+            s.field
+                .sample(Vec3::new(25.0, 1.0, 0.0), Vec3::Y)
+                .acceleration
+                .length()
+        };
+        let active =
+            |s: &Sim, n: &str| s.level.as_ref().unwrap().scenes.iter().any(|x| x.name == n);
+        let due = STREAM_STEPS + 2;
+        let mut s = Sim::from_level(&path, Some(spawn), None, 0).unwrap();
+        go(&mut s, Vec3::new(9.0, 1.0, 0.0), due);
+        assert!(active(&s, "east"));
+        assert!(
+            (east_pull(&s) - 9.81 * 7.0 / 8.0).abs() < 1e-3,
+            "east's plane pulls"
+        );
+        // Interact by the generator: east's source turns off.
+        go(&mut s, at_generator, 2);
+        s.step(&StepInput {
+            interact: true,
+            ..Default::default()
+        });
+        assert!(!s.generators[0].on);
+        assert!(east_pull(&s) < 1e-6);
+        // West, then on to where east is unloaded.
+        go(&mut s, Vec3::new(-9.0, 1.0, 0.0), due);
+        go(&mut s, Vec3::new(-14.0, 1.0, 0.0), due);
+        assert!(!active(&s, "east") && active(&s, "west"));
+        // Back east: it loads again with its source still off, the generator still off.
+        go(&mut s, Vec3::new(9.0, 1.0, 0.0), due);
+        assert!(active(&s, "east"));
+        assert!(east_pull(&s) < 1e-6, "the flip was kept");
+        assert!(!s.generators[0].on);
+        // A second press turns it back on.
+        go(&mut s, at_generator, 2);
+        s.step(&StepInput {
+            interact: true,
+            ..Default::default()
+        });
+        assert!((east_pull(&s) - 9.81 * 7.0 / 8.0).abs() < 1e-3);
+    }
+
+    #[test]
+    fn a_level_without_a_start_scene_or_a_spawn_is_a_clear_error() {
+        let dir = std::env::temp_dir().join(format!("alone-level-err-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(levels().join("stream/hub.gltf"), dir.join("hub.gltf")).unwrap();
+        std::fs::write(
+            dir.join("level.json"),
+            r#"{"scenes": [{"name": "hub", "file": "hub.gltf"}]}"#,
+        )
+        .unwrap();
+        let e = Sim::from_level(&dir.join("level.json"), None, None, 0)
+            .err()
+            .unwrap();
+        assert!(e.contains("start"), "{e}");
+        // The hub has no spawn node and none is given.
+        let e = Sim::from_level(&dir.join("hub.gltf"), None, None, 0)
+            .err()
+            .unwrap();
+        assert!(e.contains("spawn"), "{e}");
+        std::fs::remove_dir_all(&dir).ok();
     }
 }

@@ -247,7 +247,9 @@ impl ApplicationHandler for App<'_> {
             let mut sim = match self.args.replay {
                 Some(r) => crate::replay::sim_of(&Replay::load(r)?, r, render)?,
                 None => Sim::from_level(
-                    self.args.level.ok_or("game play needs a level or --replay")?,
+                    self.args
+                        .level
+                        .ok_or("game play needs a level or --replay")?,
                     None,
                     render,
                     1,
@@ -391,7 +393,11 @@ pub fn run(a: PlayArgs<'_>) -> Result<(), String> {
             serde_json::to_string_pretty(&replay).map_err(|e| e.to_string())?,
         )
         .map_err(|e| format!("{}: {e}", path.display()))?;
-        eprintln!("recorded {} steps to {}", app.recorded.len(), path.display());
+        eprintln!(
+            "recorded {} steps to {}",
+            app.recorded.len(),
+            path.display()
+        );
     }
     drop(app);
     drop(ctx);
@@ -406,7 +412,11 @@ pub fn run(a: PlayArgs<'_>) -> Result<(), String> {
     if let Some((hash, steps, completed)) = summary {
         println!(
             "{steps} steps, {}; final state hash {hash:016x}",
-            if completed { "level complete" } else { "not complete" }
+            if completed {
+                "level complete"
+            } else {
+                "not complete"
+            }
         );
     }
     if said.is_empty() {

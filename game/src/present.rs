@@ -92,7 +92,12 @@ impl Presenter {
     /// uploaded at once (`at_once`, the start) or under the profile's budget per frame. The
     /// renderer draws the point and spot lights of every active scene; the sun, ambient and
     /// post effects are the first scene's that has them.
-    pub fn sync(&mut self, sim: &mut Sim, renderer: &mut Renderer<'_>, at_once: bool) -> Result<(), String> {
+    pub fn sync(
+        &mut self,
+        sim: &mut Sim,
+        renderer: &mut Renderer<'_>,
+        at_once: bool,
+    ) -> Result<(), String> {
         let Some(level) = sim.level.as_mut() else {
             return Ok(());
         };
@@ -112,7 +117,10 @@ impl Presenter {
                 continue;
             };
             let asset = live.asset.clone();
-            let scene = asset.main_scene().ok_or("a streamed scene has no scene")?.clone();
+            let scene = asset
+                .main_scene()
+                .ok_or("a streamed scene has no scene")?
+                .clone();
             let id = match prepared {
                 Some(p) => renderer.add_prepared(p, !at_once),
                 None => renderer.add_scene(&asset, &scene),
@@ -177,7 +185,11 @@ impl Presenter {
                 }
             }
             for (guid, mats, shown) in &mut d.lamps {
-                let on = sim.generators.iter().find(|g| g.guid == *guid).map(|g| g.on);
+                let on = sim
+                    .generators
+                    .iter()
+                    .find(|g| g.guid == *guid)
+                    .map(|g| g.on);
                 let Some(on) = on else { continue };
                 if on == *shown {
                     continue;
@@ -195,7 +207,9 @@ impl Presenter {
             }
         }
         let pose = match &self.previous {
-            Some((prev, at)) if *at + 1 == sim.steps => prev.lerp(&RobotPose::of(&sim.robot), alpha),
+            Some((prev, at)) if *at + 1 == sim.steps => {
+                prev.lerp(&RobotPose::of(&sim.robot), alpha)
+            }
             _ => RobotPose::of(&sim.robot),
         };
         self.robot.pose(&mut self.robot_scene, &pose);
@@ -261,7 +275,8 @@ pub fn hud_lines(text: &[&str], camera: &CameraSetup, aspect: f32) -> Vec<GizmoL
     let mut lines = Vec::new();
     for (row, t) in text.iter().enumerate() {
         let width = t.chars().count() as f32 * size * 0.8;
-        let origin = centre - right * (width * 0.5) - up * (half_h * 0.35 + row as f32 * size * 1.6);
+        let origin =
+            centre - right * (width * 0.5) - up * (half_h * 0.35 + row as f32 * size * 1.6);
         for (shadow, colour) in [(true, [0.0, 0.0, 0.0, 0.8]), (false, [1.0, 0.95, 0.8, 1.0])] {
             let offset = if shadow {
                 (right - up) * size * 0.06
@@ -313,7 +328,12 @@ fn glyph(c: char) -> &'static [Stroke] {
         'S' => &[(TR, T), (T, ML), (ML, MR), (MR, BR), (BR, B)],
         'T' => &[(T, TR), (TM, BM)],
         'V' => &[(T, BM), (BM, TR)],
-        'W' => &[(T, (0.25, 0.0)), ((0.25, 0.0), (0.5, 0.6)), ((0.5, 0.6), (0.75, 0.0)), ((0.75, 0.0), TR)],
+        'W' => &[
+            (T, (0.25, 0.0)),
+            ((0.25, 0.0), (0.5, 0.6)),
+            ((0.5, 0.6), (0.75, 0.0)),
+            ((0.75, 0.0), TR),
+        ],
         'Y' => &[(T, (0.5, 0.5)), (TR, (0.5, 0.5)), ((0.5, 0.5), BM)],
         _ => &[(T, TR), (TR, BR), (BR, B), (B, T)],
     }

@@ -116,12 +116,16 @@ pub fn generators_of(scene: &Scene, gravity: &GravityLevel) -> Result<Vec<Genera
             let n = t
                 .as_str()
                 .ok_or_else(|| err("toggles", format!("{t} is not a source name")))?;
-            let s = gravity.sources.iter().find(|s| s.name == n).ok_or_else(|| {
-                err(
-                    "toggles",
-                    format!("no gravity source is named {n:?} in this scene"),
-                )
-            })?;
+            let s = gravity
+                .sources
+                .iter()
+                .find(|s| s.name == n)
+                .ok_or_else(|| {
+                    err(
+                        "toggles",
+                        format!("no gravity source is named {n:?} in this scene"),
+                    )
+                })?;
             sources.push(s.id);
             targets.push(s.guid);
         }
@@ -474,9 +478,12 @@ pub fn spawn_of(scene: &Scene) -> Result<Option<Spawn>, PuzzleError> {
         let position = node.world.w_axis.truncate();
         let up = node.world.y_axis.truncate();
         let back = node.world.z_axis.truncate();
-        let forward = (-back + up * back.dot(up) / up.length_squared().max(1e-30)).normalize_or_zero();
+        let forward =
+            (-back + up * back.dot(up) / up.length_squared().max(1e-30)).normalize_or_zero();
         if !position.is_finite() || forward == Vec3::ZERO || !forward.is_finite() {
-            return Err(err("its node's transform gives no position and facing".into()));
+            return Err(err(
+                "its node's transform gives no position and facing".into()
+            ));
         }
         found = Some((name.clone(), Spawn { position, forward }));
     }

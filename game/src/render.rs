@@ -323,9 +323,9 @@ pub fn contact_sheet(
 ) -> engine_core::canvas::Canvas {
     use engine_core::canvas::Canvas;
     let columns = columns.max(1);
-    let (w, h) = frames
-        .first()
-        .map_or((1, 1), |(_, c)| ((c.width / 2).max(1), (c.height / 2).max(1)));
+    let (w, h) = frames.first().map_or((1, 1), |(_, c)| {
+        ((c.width / 2).max(1), (c.height / 2).max(1))
+    });
     let label = 12;
     let rows = (frames.len() as u32).div_ceil(columns).max(1);
     let mut sheet = Canvas::new(columns * w, rows * (h + label), [20, 20, 24]);
@@ -336,19 +336,24 @@ pub fn contact_sheet(
                 // A 2x2 box filter.
                 let mut sum = [0u32; 3];
                 for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
-                    let p = c.pixel((2 * x + dx).min(c.width - 1), (2 * y + dy).min(c.height - 1));
+                    let p = c.pixel(
+                        (2 * x + dx).min(c.width - 1),
+                        (2 * y + dy).min(c.height - 1),
+                    );
                     for k in 0..3 {
                         sum[k] += p[k] as u32;
                     }
                 }
-                sheet.put(
-                    (cx + x) as i64,
-                    (cy + y) as i64,
-                    sum.map(|v| (v / 4) as u8),
-                );
+                sheet.put((cx + x) as i64, (cy + y) as i64, sum.map(|v| (v / 4) as u8));
             }
         }
-        sheet.text(cx as i64 + 2, (cy + h + 2) as i64, caption, 1, [230, 230, 230]);
+        sheet.text(
+            cx as i64 + 2,
+            (cy + h + 2) as i64,
+            caption,
+            1,
+            [230, 230, 230],
+        );
     }
     sheet
 }

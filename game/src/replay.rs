@@ -82,8 +82,15 @@ impl Replay {
                 path.display()
             ));
         }
-        let finite = r.spawn.iter().chain(&r.forward).flatten().all(|v| v.is_finite());
-        let zero = r.forward.is_some_and(|f| Vec3::from(f).length_squared() < 1e-12);
+        let finite = r
+            .spawn
+            .iter()
+            .chain(&r.forward)
+            .flatten()
+            .all(|v| v.is_finite());
+        let zero = r
+            .forward
+            .is_some_and(|f| Vec3::from(f).length_squared() < 1e-12);
         if !finite || zero {
             return Err(format!(
                 "{}: spawn and forward must be finite, forward not zero",
@@ -133,7 +140,10 @@ pub struct Outcome {
 pub fn sim_of(
     replay: &Replay,
     replay_path: &Path,
-    render: Option<(engine_render::profile::RenderConfig, engine_render::MaterialRegistry)>,
+    render: Option<(
+        engine_render::profile::RenderConfig,
+        engine_render::MaterialRegistry,
+    )>,
 ) -> Result<Sim, String> {
     let level = replay_path
         .parent()

@@ -116,7 +116,11 @@ impl RobotPose {
     /// Between `self` (t = 0) and `next` (t = 1): positions lerped, the body's turn slerped
     /// (what a frame between two simulation steps shows).
     pub fn lerp(&self, next: &RobotPose, t: f32) -> RobotPose {
-        let t = if t.is_finite() { t.clamp(0.0, 1.0) } else { 1.0 };
+        let t = if t.is_finite() {
+            t.clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
         RobotPose {
             body_position: self.body_position.lerp(next.body_position, t),
             body_rotation: self.body_rotation.slerp(next.body_rotation, t).normalize(),

@@ -140,7 +140,10 @@ impl Sim {
     pub fn from_level(
         path: &std::path::Path,
         spawn: Option<crate::puzzle::Spawn>,
-        render: Option<(engine_render::profile::RenderConfig, engine_render::MaterialRegistry)>,
+        render: Option<(
+            engine_render::profile::RenderConfig,
+            engine_render::MaterialRegistry,
+        )>,
         workers: usize,
     ) -> Result<Sim, String> {
         let manifest = crate::level::manifest_of(path)?;
@@ -280,7 +283,11 @@ impl Sim {
         }
         self.field = GravityField::from_sources(sources, global);
         for g in &mut self.generators {
-            g.sources = g.targets.iter().filter_map(|t| ids.get(t).copied()).collect();
+            g.sources = g
+                .targets
+                .iter()
+                .filter_map(|t| ids.get(t).copied())
+                .collect();
             g.on = g.authored_on ^ level.flipped.contains(&g.guid);
         }
     }

@@ -48,8 +48,8 @@ pub fn prepare(render: Option<(RenderConfig, MaterialRegistry)>) -> Prepare<Payl
         let volumes = stream_volumes(&file, scene).map_err(|e| e.to_string())?;
         let gravity = level_from_scene(scene).map_err(|e| named(e.to_string()))?;
         let lights = lights_of(asset, scene).map_err(|e| named(e.to_string()))?;
-        let pieces = crate::puzzle::pieces_of(asset, scene, &gravity)
-            .map_err(|e| named(e.to_string()))?;
+        let pieces =
+            crate::puzzle::pieces_of(asset, scene, &gravity).map_err(|e| named(e.to_string()))?;
         let t = std::time::Instant::now();
         let geometry = if pieces.crates.is_empty() {
             SceneGeometry::from_scene(asset, scene, BuildPreset::default())

@@ -431,6 +431,43 @@ mod tests {
         assert!((east_pull(&s) - 9.81 * 7.0 / 8.0).abs() < 1e-3);
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig { cases: 4, ..Default::default() })]
+        /// Long random sessions of level 1 (any stick, turns, jumps and presses, NaN and
+        /// infinities among them): the state stays finite, the robot never leaves the level
+        /// for good (it respawns), and the camera never outruns its rate.
+        #[test]
+        fn random_sessions_of_level_1_stay_finite(
+            segments in proptest::collection::vec(
+                (0u32..40, -1.5f32..1.5, -1.5f32..1.5, -0.3f32..0.3, 0u8..8, 0u8..6),
+                15..30,
+            )
+        ) {
+            let mut inputs = Vec::new();
+            for (k, (repeat, f, r, t, jump, interact)) in segments.iter().enumerate() {
+                let bad = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, 1e30];
+                let input = StepInput {
+                    forward: if k % 7 == 3 { bad[k % 4] } else { *f },
+                    right: *r,
+                    turn: if k % 11 == 5 { f32::NAN } else { *t },
+                    jump: *jump == 0,
+                    interact: *interact == 0,
+                };
+                inputs.extend(std::iter::repeat_n(input, *repeat as usize + 1));
+            }
+            let mut sim = Sim::from_level(&levels().join("level1/level.json"), None, None, 0).unwrap();
+            let mut cam = sim.camera.up;
+            for i in &inputs {
+                sim.step(i);
+                proptest::prop_assert!(sim.is_finite(), "step {}", sim.steps);
+                proptest::prop_assert!(cam.angle_between(sim.camera.up) <= CAMERA_RATE * STEP + 1e-4);
+                cam = sim.camera.up;
+                let near = sim.env.closest_point(sim.player.position, 100.0);
+                proptest::prop_assert!(near.is_some(), "{} is 100 m from everything", sim.player.position);
+            }
+        }
+    }
+
     #[test]
     fn a_level_without_a_start_scene_or_a_spawn_is_a_clear_error() {
         let dir = std::env::temp_dir().join(format!("alone-level-err-{}", std::process::id()));

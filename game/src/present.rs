@@ -13,9 +13,14 @@ use engine_render::{GizmoLine, Renderer, SceneId, WorldScene};
 
 use crate::robot::{RobotModel, RobotPose};
 use crate::sim::Sim;
+#[cfg(test)]
+use crate::sim::StepInput;
 
 /// How bright an off generator's materials glow against their authored emission.
 pub const OFF_GLOW: f32 = 0.05;
+
+/// A generator's GUID, its mesh's materials (id, as authored) and the state they show.
+type Lamp = (Guid, Vec<(usize, Material)>, bool);
 
 struct Drawn {
     name: String,
@@ -23,7 +28,7 @@ struct Drawn {
     asset: Arc<SceneAsset>,
     scene: Scene,
     /// Per generator of the scene: its GUID, its materials (id, as authored), what it shows.
-    lamps: Vec<(Guid, Vec<(usize, Material)>, bool)>,
+    lamps: Vec<Lamp>,
 }
 
 pub struct Presenter {
@@ -342,6 +347,74 @@ fn glyph(c: char) -> &'static [Stroke] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_generator_glows_when_on_and_dims_when_off() {
+        use engine_render::vk::{ContextOptions, GpuContext};
+        let ctx = GpuContext::new(&ContextOptions {
+            validation: true,
+            ..Default::default()
+        })
+        .unwrap();
+        let messages = ctx.validation_messages();
+        let profile = crate::render::profile_named("pc").unwrap();
+        let mut r =
+            Renderer::empty(&ctx, profile, engine_render::RendererOptions::default()).unwrap();
+        let render = Some((r.config().clone(), r.kinds().clone()));
+        // The robot on T1 by G1 (off when the level loads).
+        let spawn = crate::puzzle::Spawn {
+            position: Vec3::new(0.0, 3.29, -16.8),
+            forward: Vec3::NEG_Z,
+        };
+        let level =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../levels/level1/level.json");
+        let mut sim = Sim::from_level(&level, Some(spawn), render, 0).unwrap();
+        let mut p = Presenter::new(&mut r).unwrap();
+        p.sync(&mut sim, &mut r, true).unwrap();
+        let lamp = sim
+            .generators
+            .iter()
+            .find(|g| g.name == "G1")
+            .unwrap()
+            .position;
+        // Looking at the lamp from 0.7 m: the centre pixel is its face.
+        let eye = lamp + Vec3::new(-0.7, 0.05, 0.0);
+        let camera = CameraSetup {
+            view: engine_core::math::camera::rh::view::look_at_mat4(eye, lamp, Vec3::Y),
+            proj: CameraSetup::vulkan_perspective(30f32.to_radians(), 1.0, 0.05, 50.0),
+            position: eye,
+        };
+        let settings = engine_render::FrameSettings {
+            width: 32,
+            height: 32,
+            read_hdr: false,
+            ..Default::default()
+        };
+        let mut centre = |sim: &Sim, r: &mut Renderer<'_>| {
+            let world = p.world(sim, r, 1.0).unwrap();
+            let f = r.render_world(&world, &camera, &settings).unwrap();
+            let c = f.ldr.pixel(16, 16);
+            [c[0] as f32, c[1] as f32, c[2] as f32]
+        };
+        let luma = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        let off = centre(&sim, &mut r);
+        assert!(!sim.generators.iter().find(|g| g.name == "G1").unwrap().on);
+        sim.step(&StepInput {
+            interact: true,
+            ..Default::default()
+        });
+        assert!(sim.generators.iter().find(|g| g.name == "G1").unwrap().on);
+        let on = centre(&sim, &mut r);
+        println!("lamp off {off:?}, on {on:?}");
+        // On, the lamp glows (its emission at full strength takes the pixel near white
+        // through the tone curve); off, it keeps 5 % of it, a dim cyan.
+        assert!(luma(on) > luma(off) + 60.0, "off {off:?}, on {on:?}");
+        assert!(luma(on) > 200.0, "{on:?}");
+        assert!(off[0] < off[1] && off[0] < off[2], "a dim cyan: {off:?}");
+        drop(p);
+        drop(r);
+        assert!(messages.take().is_empty());
+    }
 
     #[test]
     fn hud_text_lies_in_the_view_below_its_middle_and_is_centred() {

@@ -844,6 +844,84 @@ mod tests {
     }
 
     #[test]
+    fn a_generator_toggled_in_mid_air_sends_the_robot_to_the_ceiling() {
+        let mut s = room();
+        for _ in 0..30 {
+            s.step(&StepInput::default());
+        }
+        s.step(&StepInput {
+            jump: true,
+            ..Default::default()
+        });
+        for _ in 0..6 {
+            s.step(&StepInput::default());
+        }
+        assert!(!s.player.grounded, "in the air");
+        // Still within the generator's 1.5 m: the press flips it there.
+        s.step(&StepInput {
+            interact: true,
+            ..Default::default()
+        });
+        assert!(!s.generators[0].on && !s.player.grounded);
+        for _ in 0..150 {
+            s.step(&StepInput::default());
+        }
+        assert!(s.player.grounded && s.player.up.dot(-Vec3::Y) > 0.99);
+        let h = s.env.closest_point(s.player.position, 5.0).unwrap();
+        assert!(
+            (h.point.y - 3.0).abs() < 1e-3,
+            "on the ceiling: {}",
+            h.point
+        );
+    }
+
+    #[test]
+    fn walking_over_a_convex_edge_onto_a_wall_and_back() {
+        let mut s = sim();
+        let ahead = StepInput {
+            forward: 1.0,
+            ..Default::default()
+        };
+        let mut steps = 0;
+        while s.player.up.dot(Vec3::X) < 0.99 {
+            s.step(&ahead);
+            steps += 1;
+            assert!(steps < 200, "never reached the +X face");
+        }
+        // On the wall (the box's +X face), a little way down it.
+        for _ in 0..20 {
+            s.step(&ahead);
+        }
+        let h = s.env.closest_point(s.player.position, 5.0).unwrap();
+        assert!(
+            (h.point.x - 2.0).abs() < 1e-3,
+            "on the +X face: {}",
+            h.point
+        );
+        // Back: the stick pulled the other way walks up the wall and over the edge again.
+        let back = StepInput {
+            forward: -1.0,
+            ..Default::default()
+        };
+        let mut steps = 0;
+        while s.player.up.dot(Vec3::Y) < 0.99 {
+            s.step(&back);
+            steps += 1;
+            assert!(steps < 200, "never came back over the edge");
+        }
+        for _ in 0..20 {
+            s.step(&back);
+        }
+        let h = s.env.closest_point(s.player.position, 5.0).unwrap();
+        assert!((h.point.y - 2.0).abs() < 1e-3, "back on top: {}", h.point);
+        for _ in 0..10 {
+            s.step(&StepInput::default());
+        }
+        assert!(s.player.grounded && s.is_finite());
+        assert!(s.camera.up.dot(Vec3::Y) > 0.95, "the camera came back too");
+    }
+
+    #[test]
     fn a_crate_falls_after_a_toggle_and_comes_to_rest_on_the_ceiling() {
         let mut s = room();
         // A 0.4 m crate standing on the floor 1.5 m from the robot.

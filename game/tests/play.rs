@@ -88,3 +88,43 @@ fn a_replay_is_deterministic_headless_and_one_changed_input_changes_the_end() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("nowhere.gltf"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn the_committed_level_1_replay_completes_it_headless_the_same_twice() {
+    let dir = std::env::temp_dir().join(format!("alone-play-l1-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let replay =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../levels/level1/complete.replay.json");
+    let (_, a) = play(&replay, &dir.join("a"));
+    let (_, b) = play(&replay, &dir.join("b"));
+    assert_eq!(a["completed"], true, "the exit was reached");
+    assert_eq!(a["respawns"], 0);
+    assert_eq!(a["hash"], b["hash"]);
+    // The contact sheet: the frames (steps 0, 100, ..., 900 and the last) tiled 4 wide at
+    // half size, a caption row under each.
+    let frames = a["frames"].as_array().unwrap().len() as u32;
+    let sheet = image::open(dir.join("a/contact_sheet.png"))
+        .unwrap()
+        .to_rgb8();
+    assert_eq!(sheet.width(), 4 * 48);
+    assert_eq!(sheet.height(), frames.div_ceil(4) * (27 + 12));
+    // One input changed (the last generator press a step later): another end.
+    let text = std::fs::read_to_string(&replay).unwrap();
+    let changed = text.replacen(
+        r#"{ "repeat": 112, "forward": 1.0 }"#,
+        r#"{ "repeat": 113, "forward": 1.0 }"#,
+        1,
+    );
+    assert_ne!(changed, text, "the replay holds the line changed here");
+    let level = replay.parent().unwrap().join("level.json");
+    let changed = changed.replacen(
+        r#""level": "level.json""#,
+        &format!("\"level\": {:?}", level.to_str().unwrap()),
+        1,
+    );
+    let other = dir.join("changed.replay.json");
+    std::fs::write(&other, changed).unwrap();
+    let (_, c) = play(&other, &dir.join("c"));
+    assert_ne!(a["hash"], c["hash"]);
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -278,3 +278,66 @@ fn view_draws_every_light_s_shadows_on_pc_and_switch() {
         );
     }
 }
+
+#[test]
+fn play_records_a_window_session_that_replays_headless_to_the_same_state() {
+    if std::env::var_os("ALONE_SKIP_WINDOW_TESTS").is_some() {
+        eprintln!("skipped: ALONE_SKIP_WINDOW_TESTS is set");
+        return;
+    }
+    let x = start_xvfb();
+    let dir = std::env::temp_dir().join(format!("alone-play-window-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let level = concat!(env!("CARGO_MANIFEST_DIR"), "/../levels/level1/level.json");
+    let record = dir.join("session.replay.json");
+    // 40 frames of level 1 in a window (nobody at the keys: the robot stands), recorded.
+    let o = Command::new(env!("CARGO_BIN_EXE_game"))
+        .args([
+            "play",
+            level,
+            "--size",
+            "160x90",
+            "--frames",
+            "40",
+            "--validation",
+        ])
+        .arg("--record")
+        .arg(&record)
+        .env("DISPLAY", &x.display)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    let line = stdout
+        .lines()
+        .find(|l| l.contains("final state hash"))
+        .unwrap_or_else(|| panic!("no summary in {stdout}"));
+    let window_hash = line.rsplit(' ').next().unwrap().to_string();
+    let steps: u64 = line.split(' ').next().unwrap().parse().unwrap();
+    assert!(steps > 0, "{line}");
+    // The recording replays headless to the same state, step for step.
+    let r: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&record).unwrap()).unwrap();
+    let recorded: u64 = r["inputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h["repeat"].as_u64().unwrap())
+        .sum();
+    assert_eq!(recorded, steps);
+    let o = Command::new(env!("CARGO_BIN_EXE_game"))
+        .args(["play", "--headless", "--every", "1000", "--size", "64x36"])
+        .arg("--replay")
+        .arg(&record)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains(&format!("final state hash {window_hash}")),
+        "window {window_hash}, headless {}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -85,6 +85,25 @@ fn signed(surface: &dyn SurfaceQuery, p: Vec3, max_distance: f32) -> Option<(f32
     Some((if outside { len } else { -len }, out))
 }
 
+/// The clearance counted for a bone that crosses a surface between its samples (metres).
+pub const CROSSING_DEPTH: f32 = 0.005;
+
+/// Whether a bone from `a` to `b` crosses a surface (the last bone, ending at the foot, up to
+/// [`TIP_TOLERANCE`] short of the tip: a foot touches what it stands on).
+fn bone_crosses(surface: &dyn SurfaceQuery, a: Vec3, b: Vec3, last: bool) -> bool {
+    let b = if last {
+        let d = b - a;
+        let len = d.length();
+        if len <= TIP_TOLERANCE * 2.0 {
+            return false;
+        }
+        a + d * ((len - TIP_TOLERANCE * 2.0) / len)
+    } else {
+        b
+    };
+    surface.crosses(a, b) == Some(true)
+}
+
 /// A point on a surface and the surface's normal there.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SurfaceHit {
@@ -96,6 +115,14 @@ pub struct SurfaceHit {
 pub trait SurfaceQuery {
     /// The closest surface point to `p` within `max_distance`, if any.
     fn closest(&self, p: Vec3, max_distance: f32) -> Option<SurfaceHit>;
+
+    /// Whether the segment from `a` to `b` crosses a surface, where the query can tell
+    /// exactly (a ray over a BVH); None where it cannot (the default), and the locomotion
+    /// relies on sampled closest points alone. A bone that clips a convex edge between two
+    /// samples is found this way.
+    fn crosses(&self, _a: Vec3, _b: Vec3) -> Option<bool> {
+        None
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -426,11 +453,14 @@ impl Locomotion {
                 least = least.min(d - r);
             }
         }
-        for w in j.windows(2) {
+        for (b, w) in j.windows(2).enumerate() {
             for k in 1..4 {
                 if let Some((d, _)) = signed(surface, w[0].lerp(w[1], k as f32 / 4.0), 0.05) {
                     least = least.min(d);
                 }
+            }
+            if bone_crosses(surface, w[0], w[1], b + 2 == j.len()) {
+                least = least.min(-CROSSING_DEPTH);
             }
         }
         least
@@ -626,6 +656,17 @@ impl Locomotion {
         for w in j.windows(2) {
             for k in 1..4 {
                 consider(w[0].lerp(w[1], k as f32 / 4.0), 0.0);
+            }
+        }
+        // A bone that crosses a surface between its samples: out is away from the surface
+        // nearest its middle.
+        for (b, w) in j.windows(2).enumerate() {
+            if deepest.is_none() && bone_crosses(surface, w[0], w[1], b + 2 == j.len()) {
+                let mid = (w[0] + w[1]) * 0.5;
+                if let Some(h) = surface.closest(mid, w[0].distance(w[1])) {
+                    let out = (mid - h.point).try_normalize().unwrap_or(h.normal);
+                    deepest = Some((-CROSSING_DEPTH, out));
+                }
             }
         }
         let Some((_, out)) = deepest else {

@@ -5,6 +5,7 @@ mod ik_demo;
 mod inspect;
 mod level;
 mod play;
+mod play_bench;
 mod player_demo;
 mod present;
 mod puzzle;
@@ -244,6 +245,25 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         runs: u32,
     },
+    /// CPU ms per frame of level 1 by part (streaming, world, locomotion; presenter, render
+    /// submission, whole frame) over the committed replay (docs/benchmarks.md).
+    PlayBench {
+        /// The replay to time.
+        #[arg(long, default_value = "levels/level1/complete.replay.json")]
+        replay: std::path::PathBuf,
+        /// Runs after a warm-up run (the table gives medians and ranges).
+        #[arg(long, default_value_t = 5)]
+        runs: u32,
+        /// Frame size WxH of the rendered phase.
+        #[arg(long, value_parser = render::parse_size, default_value = "640x360")]
+        size: (u32, u32),
+        /// A frame every this many steps in the rendered phase.
+        #[arg(long, default_value_t = 10)]
+        every: u64,
+        /// Platform profile: pc or switch.
+        #[arg(long, default_value = "pc")]
+        profile: String,
+    },
     /// Plot the sphere player walking round a box planet (trajectory.png).
     PlayerDemo {
         /// Folder for trajectory.png (created if missing).
@@ -419,6 +439,13 @@ fn main() -> ExitCode {
         },
         Command::CheckLevel { manifest } => stream_demo::check(&manifest),
         Command::StreamBench { profile, runs } => stream_demo::bench(&profile, runs),
+        Command::PlayBench {
+            replay,
+            runs,
+            size,
+            every,
+            profile,
+        } => play_bench::run(&replay, runs, size, every, &profile),
         Command::StreamDemo {
             manifest,
             out,

@@ -15,6 +15,15 @@ use engine_physics::player::{CameraRig, Player, PlayerConfig, PlayerInput};
 
 use crate::surfaces::LevelSurfaces;
 
+/// The robot's top speed (m/s). What its legs carry: at this speed, with the quicker steps of
+/// engine-ik's run style, the body keeps within 7 cm of the sphere's ground point; at the
+/// player's default 3 m/s it fell up to 40 cm behind and caught up in jumps (measured over
+/// the box planet's edges, docs/game.md).
+pub const ROBOT_SPEED: f32 = 1.2;
+
+/// Above this speed (m/s) the legs take the run style's quicker steps.
+pub const RUN_ABOVE: f32 = 0.6;
+
 /// Seconds a step simulates.
 pub const STEP: f32 = 1.0 / 60.0;
 
@@ -86,6 +95,19 @@ pub struct Sim {
     pub lost: f32,
     /// The streamed level, when the simulation was made from one (`Sim::from_level`).
     pub level: Option<crate::level::LevelStream>,
+    /// What the last step cost (measured, not part of the state).
+    pub times: StepTimes,
+}
+
+/// CPU milliseconds of one step, by part.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct StepTimes {
+    /// Streaming: volumes, the streamer's update, scenes coming and going.
+    pub stream_ms: f64,
+    /// Generators, the player, crates, exits and respawn.
+    pub world_ms: f64,
+    /// The camera rig and the robot's locomotion (IK).
+    pub locomotion_ms: f64,
 }
 
 /// Seconds adrift (airborne, no source applying) before the robot respawns.
@@ -97,7 +119,13 @@ impl Sim {
     /// The robot standing at `spawn` (its sphere's centre), facing along `forward` as seen
     /// from the camera behind it.
     pub fn new(field: GravityField, env: EnvironmentQueries, spawn: Vec3, forward: Vec3) -> Sim {
-        let player = Player::new(PlayerConfig::default(), spawn);
+        let player = Player::new(
+            PlayerConfig {
+                speed: ROBOT_SPEED,
+                ..PlayerConfig::default()
+            },
+            spawn,
+        );
         let up = field.sample(spawn, Vec3::Y).up;
         let camera = CameraRig::new(up, forward, CAMERA_RATE);
         let heading = camera.forward;
@@ -128,6 +156,7 @@ impl Sim {
             respawns: 0,
             lost: 0.0,
             level: None,
+            times: StepTimes::default(),
         };
         sim.player.up = up;
         sim
@@ -388,7 +417,9 @@ impl Sim {
 
     /// One step.
     pub fn step(&mut self, input: &StepInput) {
+        let t0 = std::time::Instant::now();
         self.stream();
+        let t_stream = t0.elapsed();
         let i = input.sanitized();
         if i.interact && !self.interact_held {
             if let Some(k) = crate::puzzle::reached(&self.generators, self.player.position) {
@@ -436,6 +467,7 @@ impl Sim {
                 .add(prop_geometry(&prop.triangles, prop.body.position));
         }
         self.markers_and_respawn();
+        let t_world = t0.elapsed();
         self.camera.update(self.player.up, STEP);
         let up = self.player.up;
         if move_dir.length_squared() > 0.01 {
@@ -452,16 +484,25 @@ impl Sim {
                 position: self.player.position - up * self.player.config.radius,
                 forward: self.heading,
                 up,
-                state: if self.player.grounded {
-                    MoveState::Walk
-                } else {
+                state: if !self.player.grounded {
                     MoveState::Jump
+                } else if self.player.velocity.length() > RUN_ABOVE {
+                    MoveState::Run
+                } else {
+                    MoveState::Walk
                 },
                 airborne: !self.player.grounded,
             },
             &surfaces,
         );
         self.steps += 1;
+        let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+        let total = t0.elapsed();
+        self.times = StepTimes {
+            stream_ms: ms(t_stream),
+            world_ms: ms(t_world - t_stream),
+            locomotion_ms: ms(total - t_world),
+        };
     }
 
     /// Exits, checkpoints, and the respawn when the robot is adrift (airborne with no source
@@ -678,7 +719,7 @@ mod tests {
         let mut prev_up = s.camera.up;
         let mut on_side = false;
         let (mut body_min, mut leg_min) = (f32::INFINITY, f32::INFINITY);
-        for _ in 0..240 {
+        for _ in 0..480 {
             s.step(&StepInput {
                 forward: 1.0,
                 ..Default::default()
@@ -717,7 +758,7 @@ mod tests {
         println!("least clearance: body {body_min} m, legs {leg_min} m");
         assert!(body_min >= 0.0, "the body entered the box: {body_min}");
         assert!(leg_min >= 0.0, "a leg entered the box: {leg_min}");
-        // 12 m in 4 s from 1 m before the +X edge: down the +X face (up +X, the camera's
+        // 9.6 m in 8 s (at the robot's 1.2 m/s) from 1 m before the +X edge: down the +X face (up +X, the camera's
         // following) and over the next edge onto the bottom (up -Y).
         assert!(on_side, "never stood on the +X face");
         assert!(s.player.up.dot(-Vec3::Y) > 0.95, "up {}", s.player.up);
@@ -984,7 +1025,7 @@ mod tests {
             forward: 1.0,
             ..Default::default()
         };
-        for _ in 0..30 {
+        for _ in 0..75 {
             s.step(&ahead);
         }
         assert!(s.completed, "reached the exit");

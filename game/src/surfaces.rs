@@ -16,6 +16,15 @@ impl SurfaceQuery for LevelSurfaces<'_> {
             normal: h.normal,
         })
     }
+
+    fn crosses(&self, a: Vec3, b: Vec3) -> Option<bool> {
+        let d = b - a;
+        let len = d.length();
+        if !(len > 1e-6 && len.is_finite()) {
+            return Some(false);
+        }
+        Some(self.0.ray_any(a, d / len, len))
+    }
 }
 
 #[cfg(test)]

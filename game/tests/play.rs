@@ -47,10 +47,10 @@ fn a_replay_is_deterministic_headless_and_one_changed_input_changes_the_end() {
         let img = image::open(f.as_str().unwrap()).unwrap().to_rgb8();
         assert_eq!(img.dimensions(), (96, 54));
     }
-    // It walked: 1.5 s forward at 3 m/s along -Z first.
+    // It walked: 1.5 s forward at the robot's 1.2 m/s along -Z first (then turned).
     let start_z = 4.0;
     let z = a["position"][2].as_f64().unwrap();
-    assert!(start_z - z > 3.0, "z {z}");
+    assert!(start_z - z > 1.5, "z {z}");
     // One input changed (a held forward of 1.0 made 0.9): another end.
     let text = std::fs::read_to_string(&replay).unwrap();
     let changed = text.replacen(
@@ -111,8 +111,8 @@ fn the_committed_level_1_replay_completes_it_headless_the_same_twice() {
     // One input changed (the last generator press a step later): another end.
     let text = std::fs::read_to_string(&replay).unwrap();
     let changed = text.replacen(
-        r#"{ "repeat": 112, "forward": 1.0 }"#,
-        r#"{ "repeat": 113, "forward": 1.0 }"#,
+        r#"{ "repeat": 309, "forward": 1.0 }"#,
+        r#"{ "repeat": 310, "forward": 1.0 }"#,
         1,
     );
     assert_ne!(changed, text, "the replay holds the line changed here");

@@ -471,6 +471,59 @@ mod tests {
     }
 
     #[test]
+    fn a_crate_is_where_it_was_left_when_its_scene_comes_back() {
+        // Level 1 with one more volume in `entry`, behind the spawn, that unloads the hall.
+        let dir = std::env::temp_dir().join(format!("alone-level1-park-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for f in ["level.json", "hall.gltf"] {
+            std::fs::copy(levels().join("level1").join(f), dir.join(f)).unwrap();
+        }
+        let text = std::fs::read_to_string(levels().join("level1/entry.gltf")).unwrap();
+        let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let nodes = doc["nodes"].as_array_mut().unwrap();
+        nodes.push(
+            serde_json::json!({"name": "leave-hall", "translation": [0.0, 1.0, 2.5],
+            "extras": {"stream": {"size": [6.0, 3.0, 1.0], "unload": ["hall"]}}}),
+        );
+        let n = nodes.len() - 1;
+        doc["scenes"][0]["nodes"]
+            .as_array_mut()
+            .unwrap()
+            .push(n.into());
+        std::fs::write(dir.join("entry.gltf"), doc.to_string()).unwrap();
+        let mut s = Sim::from_level(&dir.join("level.json"), None, None, 0).unwrap();
+        let go = |s: &mut Sim, p: Vec3| {
+            for _ in 0..STREAM_STEPS + 2 {
+                s.player.position = p;
+                s.player.velocity = Vec3::ZERO;
+                s.step(&StepInput::default());
+            }
+        };
+        let (to_hall, leave) = (Vec3::new(0.0, 0.26, -6.0), Vec3::new(0.0, 0.26, 2.5));
+        go(&mut s, to_hall);
+        assert_eq!(s.props.len(), 1, "the hall came with its crate");
+        // The test's hand moves the crate (no gravity reaches it: it stays there).
+        let moved = Vec3::new(1.0, 1.5, -25.0);
+        s.props[0].body.position = moved;
+        go(&mut s, leave);
+        assert!(s.props.is_empty(), "the hall went, its crate parked");
+        go(&mut s, to_hall);
+        assert_eq!(s.props.len(), 1);
+        assert!(
+            s.props[0].body.position.distance(moved) < 1e-4,
+            "{}",
+            s.props[0].body.position
+        );
+        // Its triangles are in the queries where it is: a ray down from above finds its top.
+        let hit = s
+            .env
+            .ray_cast(moved + Vec3::Y * 1.5, Vec3::NEG_Y, 3.0)
+            .unwrap();
+        assert!((hit.t - (1.5 - 0.8)).abs() < 1e-3, "{}", hit.t);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
     fn a_level_without_a_start_scene_or_a_spawn_is_a_clear_error() {
         let dir = std::env::temp_dir().join(format!("alone-level-err-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

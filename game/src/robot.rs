@@ -204,6 +204,33 @@ mod tests {
     }
 
     #[test]
+    fn a_pose_between_two_steps_lies_between_them() {
+        let a = RobotPose {
+            body_position: Vec3::ZERO,
+            body_rotation: Quat::IDENTITY,
+            legs: vec![vec![Vec3::ZERO, Vec3::X]],
+        };
+        let b = RobotPose {
+            body_position: Vec3::new(0.0, 0.0, -0.02),
+            body_rotation: Quat::from_rotation_y(0.2),
+            legs: vec![vec![Vec3::Y, Vec3::X + Vec3::Y]],
+        };
+        assert_eq!(a.lerp(&b, 0.0), a);
+        let end = a.lerp(&b, 1.0);
+        assert!(end.body_position.distance(b.body_position) < 1e-7);
+        assert!(end.body_rotation.angle_between(b.body_rotation) < 1e-5);
+        let mid = a.lerp(&b, 0.5);
+        assert!(mid.body_position.distance(Vec3::new(0.0, 0.0, -0.01)) < 1e-7);
+        // Half the turn, about the same axis.
+        let half = Quat::from_rotation_y(0.1);
+        assert!(mid.body_rotation.angle_between(half) < 1e-5);
+        assert!(mid.legs[0][0].distance(Vec3::Y * 0.5) < 1e-7);
+        // Out of range or NaN: clamped to the ends, never extrapolated.
+        assert_eq!(a.lerp(&b, -3.0), a);
+        assert!(a.lerp(&b, f32::NAN).body_position.distance(b.body_position) < 1e-7);
+    }
+
+    #[test]
     fn a_segment_has_a_frame_even_along_the_up() {
         for (a, b) in [
             (Vec3::ZERO, Vec3::Y),

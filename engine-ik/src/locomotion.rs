@@ -388,17 +388,27 @@ impl Locomotion {
         let mut fallback = None;
         let mut best: Option<(f32, Vec3)> = None;
         let mut reachable: Option<(f32, Vec3)> = None;
+        // Probes often land on the same surface point (the three around a point on flat
+        // ground): each point's checks (a path test and a solve) run once.
+        let mut seen: Vec<(Vec3, bool)> = Vec::with_capacity(probes.len());
         for probe in probes {
             let Some(h) = surface.closest(probe, self.search) else {
                 continue;
             };
             fallback.get_or_insert(h.point);
             let d = h.point.distance(hip);
-            if d > reach
-                || d < near_hip
-                || !self.path_clear(hip, h.point, surface)
-                || !self.reachable(i, h.point)
-            {
+            let usable = match seen.iter().find(|(p, _)| *p == h.point) {
+                Some(&(_, ok)) => ok,
+                None => {
+                    let ok = d <= reach
+                        && d >= near_hip
+                        && self.path_clear(hip, h.point, surface)
+                        && self.reachable(i, h.point);
+                    seen.push((h.point, ok));
+                    ok
+                }
+            };
+            if !usable {
                 continue;
             }
             let near = -h.point.distance(want);
@@ -1018,9 +1028,11 @@ impl Locomotion {
                 }
                 break;
             }
-            // Halve four times, then stay where the body was (where every planted foot was
-            // reached last frame).
-            k = if k > 0.1 { k * 0.5 } else { 0.0 };
+            // Halve twice, then stay where the body was (where every planted foot was reached
+            // last frame). Four halvings (down to 1/16 of the move) cost six solves of every
+            // leg in a frame where the body stays stuck (level 1's edge wraps: 2.8 ms); two
+            // keep the worst frame under 2 ms and the 99th percentile under 1 ms.
+            k = if k > 0.3 { k * 0.5 } else { 0.0 };
         }
         report.body_lag = 1.0 - k;
 

@@ -49,6 +49,8 @@ pub fn run(
     let runs = runs.max(1);
     // Phase 1: the simulation alone.
     let mut rows: Vec<[Vec<f64>; 4]> = Vec::new();
+    // Steps over the 1 ms budget, per run.
+    let mut over: Vec<f64> = Vec::new();
     for run in 0..=runs {
         let mut sim = sim_of(&replay, replay_path, None)?;
         let (mut st, mut wo, mut lo, mut to) = (vec![], vec![], vec![], vec![]);
@@ -64,6 +66,7 @@ pub fn run(
             return Err("the replay did not complete its level".into());
         }
         if run > 0 {
+            over.push(to.iter().filter(|&&t| t > 1.0).count() as f64);
             let s = [&mut st, &mut wo, &mut lo, &mut to].map(|v| stats(v));
             rows.push(s.map(|(m, p, x)| vec![m, p, x]));
         }
@@ -83,6 +86,11 @@ pub fn run(
         let col = |c: usize| summary(&rows.iter().map(|r| r[k][c]).collect::<Vec<_>>());
         println!("| {name} | {} | {} | {} |", col(0), col(1), col(2));
     }
+    println!(
+        "steps over 1 ms: {} of {} a run (median of runs, range)",
+        summary(&over),
+        inputs.len()
+    );
 
     // Phase 2: with rendering.
     let p = crate::render::profile_named(profile)?;

@@ -22,6 +22,8 @@ boxes in embedded buffers; every generator has a material of its own (it glows w
 """
 import base64, json, math, os, struct
 
+from make_stream_level import box  # the same axis-aligned box (24 vertices, outward normals)
+
 OUT = os.path.join(os.path.dirname(__file__), '..', 'levels', 'level1')
 
 G1 = '1e7e1000-0000-4000-8000-0000000000a1'
@@ -35,25 +37,6 @@ CRATE = '1e7e1000-0000-4000-8000-0000000000c1'
 ROT_Y_M90 = [0.0, -math.sin(math.pi / 4), 0.0, math.cos(math.pi / 4)]
 # Half a turn about X: a plane source pulling up (towards the underside of a slab).
 ROT_X_180 = [1.0, 0.0, 0.0, 0.0]
-
-
-def box(center, half):
-    """24 vertices (4 per face, outward normals) and 36 indices of an axis-aligned box."""
-    cx, cy, cz = center
-    hx, hy, hz = half
-    pos, nor, idx = [], [], []
-    faces = [((1, 0, 0), (0, 0, -1), (0, 1, 0)), ((-1, 0, 0), (0, 0, 1), (0, 1, 0)),
-             ((0, 1, 0), (1, 0, 0), (0, 0, -1)), ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
-             ((0, 0, 1), (1, 0, 0), (0, 1, 0)), ((0, 0, -1), (-1, 0, 0), (0, 1, 0))]
-    for n, u, v in faces:
-        base = len(pos)
-        for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-            p = [n[k] * (hx, hy, hz)[k] + su * u[k] * (hx, hy, hz)[k] + sv * v[k] * (hx, hy, hz)[k]
-                 for k in range(3)]
-            pos.append((p[0] + cx, p[1] + cy, p[2] + cz))
-            nor.append(n)
-        idx += [base, base + 1, base + 2, base, base + 2, base + 3]
-    return pos, nor, idx
 
 
 class Doc:

@@ -126,28 +126,11 @@ impl LevelStream {
     /// One step's streaming at the robot's position `at`: volumes it entered ask for their
     /// loads and unloads (in scene and volume order); loads that are due come; unloads go.
     pub fn update(&mut self, at: engine_core::math::Vec3) -> Changes {
-        let mut now = BTreeSet::new();
-        let mut requests: Vec<(bool, String)> = Vec::new();
-        for s in &self.scenes {
-            for v in &s.volumes {
-                if v.contains(at) {
-                    let key = (s.name.clone(), v.node.clone());
-                    if !self.inside.contains(&key) {
-                        requests.extend(v.load.iter().map(|n| (true, n.clone())));
-                        requests.extend(v.unload.iter().map(|n| (false, n.clone())));
-                    }
-                    now.insert(key);
-                }
-            }
-        }
-        self.inside = now;
-        for (load, name) in requests {
-            if load {
-                self.streamer.request_load(&name);
-            } else {
-                self.streamer.request_unload(&name);
-            }
-        }
+        let volumes = self
+            .scenes
+            .iter()
+            .flat_map(|s| s.volumes.iter().map(move |v| (s.name.as_str(), v)));
+        request_entered(&mut self.streamer, volumes, at, &mut self.inside);
         for e in self.streamer.update() {
             if let engine_core::streaming::Event::Failed(name) = e {
                 let why = match self.streamer.state(&name) {
@@ -163,6 +146,37 @@ impl LevelStream {
             self.streamer.finished_unload(n);
         }
         Changes { came, went }
+    }
+}
+
+/// Asks `streamer` for the loads and unloads of the volumes (scene, volume) that `at` entered
+/// since the last call (`inside`: the volumes it was in then, updated), in the order given;
+/// staying inside a volume asks nothing more.
+pub fn request_entered<'a, P: Send + 'static>(
+    streamer: &mut Streamer<P>,
+    volumes: impl Iterator<Item = (&'a str, &'a StreamVolume)>,
+    at: engine_core::math::Vec3,
+    inside: &mut BTreeSet<(String, String)>,
+) {
+    let mut now = BTreeSet::new();
+    let mut requests: Vec<(bool, String)> = Vec::new();
+    for (scene, v) in volumes {
+        if v.contains(at) {
+            let key = (scene.to_string(), v.node.clone());
+            if !inside.contains(&key) {
+                requests.extend(v.load.iter().map(|n| (true, n.clone())));
+                requests.extend(v.unload.iter().map(|n| (false, n.clone())));
+            }
+            now.insert(key);
+        }
+    }
+    *inside = now;
+    for (load, name) in requests {
+        if load {
+            streamer.request_load(&name);
+        } else {
+            streamer.request_unload(&name);
+        }
     }
 }
 

@@ -9,14 +9,12 @@ use std::path::Path;
 use std::time::Instant;
 
 use engine_render::profile::Profile;
-use engine_render::vk::{ContextOptions, GpuContext, WindowTarget};
+use engine_render::vk::{GpuContext, WindowTarget};
 use engine_render::{FrameSettings, Renderer, RendererOptions};
 use winit::application::ApplicationHandler;
-use winit::dpi::PhysicalSize;
 use winit::event::{DeviceEvent, DeviceId, ElementState, MouseButton, WindowEvent};
-use winit::event_loop::{ActiveEventLoop, ControlFlow, EventLoop};
+use winit::event_loop::ActiveEventLoop;
 use winit::keyboard::{KeyCode, PhysicalKey};
-use winit::raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use winit::window::{Window, WindowId};
 
 use crate::present::Presenter;
@@ -224,21 +222,10 @@ impl ApplicationHandler for App<'_> {
         if self.live.is_some() {
             return;
         }
-        let attrs = Window::default_attributes()
-            .with_title("Alone")
-            .with_inner_size(PhysicalSize::new(self.args.size.0, self.args.size.1));
-        let window = match el.create_window(attrs) {
+        let (window, target) = match crate::view::open_window(el, self.ctx, "Alone", self.args.size)
+        {
             Ok(w) => w,
-            Err(e) => return self.fail(el, format!("creating the window: {e}")),
-        };
-        let (display, handle) = match (window.display_handle(), window.window_handle()) {
-            (Ok(d), Ok(w)) => (d.as_raw(), w.as_raw()),
-            _ => return self.fail(el, "the window has no native handles".into()),
-        };
-        let size = window.inner_size();
-        let target = match WindowTarget::new(self.ctx, display, handle, (size.width, size.height)) {
-            Ok(t) => t,
-            Err(e) => return self.fail(el, e.to_string()),
+            Err(e) => return self.fail(el, e),
         };
         let made = (|| -> Result<(Renderer<'_>, Presenter, Sim), String> {
             let mut renderer = Renderer::empty(self.ctx, self.profile, RendererOptions::default())
@@ -340,19 +327,7 @@ pub fn run(a: PlayArgs<'_>) -> Result<(), String> {
         Some(r) => Some(Replay::load(r)?.each().collect::<Vec<_>>()),
         None => None,
     };
-    let event_loop =
-        EventLoop::new().map_err(|e| format!("no display to open a window on: {e}"))?;
-    event_loop.set_control_flow(ControlFlow::Poll);
-    let display = event_loop
-        .display_handle()
-        .map_err(|e| e.to_string())?
-        .as_raw();
-    let ctx = GpuContext::new(&ContextOptions {
-        validation: a.validation,
-        device_name: std::env::var("ALONE_GPU").ok(),
-        display: Some(display),
-    })
-    .map_err(|e| e.to_string())?;
+    let (event_loop, ctx) = crate::view::window_context(a.validation)?;
     let messages = ctx.validation_messages();
     // No pads (no evdev access, a container): the keyboard and mouse still work.
     let pads = match gilrs::Gilrs::new() {

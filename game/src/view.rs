@@ -405,21 +405,14 @@ impl ApplicationHandler for App<'_> {
         if self.live.is_some() {
             return;
         }
-        let attrs = Window::default_attributes()
-            .with_title(format!("Alone — {}", self.args.scene.display()))
-            .with_inner_size(PhysicalSize::new(self.args.size.0, self.args.size.1));
-        let window = match el.create_window(attrs) {
+        let (window, target) = match crate::view::open_window(
+            el,
+            self.ctx,
+            &format!("Alone — {}", self.args.scene.display()),
+            self.args.size,
+        ) {
             Ok(w) => w,
-            Err(e) => return self.fail(el, format!("creating the window: {e}")),
-        };
-        let (display, handle) = match (window.display_handle(), window.window_handle()) {
-            (Ok(d), Ok(w)) => (d.as_raw(), w.as_raw()),
-            _ => return self.fail(el, "the window has no native handles".into()),
-        };
-        let size = window.inner_size();
-        let target = match WindowTarget::new(self.ctx, display, handle, (size.width, size.height)) {
-            Ok(t) => t,
-            Err(e) => return self.fail(el, e.to_string()),
+            Err(e) => return self.fail(el, e),
         };
         let Some(scene) = self.asset.main_scene() else {
             return self.fail(el, "the file has no scene".into());
@@ -513,6 +506,48 @@ impl ApplicationHandler for App<'_> {
     }
 }
 
+/// A window of `size` titled `title` and the swapchain target presenting to it.
+pub fn open_window<'c>(
+    el: &ActiveEventLoop,
+    ctx: &'c GpuContext,
+    title: &str,
+    size: (u32, u32),
+) -> Result<(Window, WindowTarget<'c>), String> {
+    let attrs = Window::default_attributes()
+        .with_title(title)
+        .with_inner_size(PhysicalSize::new(size.0, size.1));
+    let window = el
+        .create_window(attrs)
+        .map_err(|e| format!("creating the window: {e}"))?;
+    let (display, handle) = match (window.display_handle(), window.window_handle()) {
+        (Ok(d), Ok(w)) => (d.as_raw(), w.as_raw()),
+        _ => return Err("the window has no native handles".into()),
+    };
+    let inner = window.inner_size();
+    let target = WindowTarget::new(ctx, display, handle, (inner.width, inner.height))
+        .map_err(|e| e.to_string())?;
+    Ok((window, target))
+}
+
+/// An event loop on the display (polling) and a GPU context that can present to it: what a
+/// window of `game view` or `game play` starts from.
+pub fn window_context(validation: bool) -> Result<(EventLoop<()>, GpuContext), String> {
+    let event_loop =
+        EventLoop::new().map_err(|e| format!("no display to open a window on: {e}"))?;
+    event_loop.set_control_flow(ControlFlow::Poll);
+    let display = event_loop
+        .display_handle()
+        .map_err(|e| e.to_string())?
+        .as_raw();
+    let ctx = GpuContext::new(&ContextOptions {
+        validation,
+        device_name: std::env::var("ALONE_GPU").ok(),
+        display: Some(display),
+    })
+    .map_err(|e| e.to_string())?;
+    Ok((event_loop, ctx))
+}
+
 pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
     let profile = crate::render::profile_named(a.profile)?;
     // A level manifest: stream its scenes around the camera; frame the first start scene.
@@ -536,19 +571,7 @@ pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
     let has_camera = scene.nodes.iter().any(|n| n.camera.is_some());
     let level_post = crate::render::post_fx_settings(scene, has_camera.then_some(0), a.post_fx)
         .map_err(|e| format!("{}: {e}", first.display()))?;
-    let event_loop =
-        EventLoop::new().map_err(|e| format!("no display to open a window on: {e}"))?;
-    event_loop.set_control_flow(ControlFlow::Poll);
-    let display = event_loop
-        .display_handle()
-        .map_err(|e| e.to_string())?
-        .as_raw();
-    let ctx = GpuContext::new(&ContextOptions {
-        validation: a.validation,
-        device_name: std::env::var("ALONE_GPU").ok(),
-        display: Some(display),
-    })
-    .map_err(|e| e.to_string())?;
+    let (event_loop, ctx) = window_context(a.validation)?;
     let messages = ctx.validation_messages();
     // Start where `game render` looks from — the file's first camera when it has one, else
     // the automatic framing — moving at half the scene's radius a second.

@@ -4,7 +4,7 @@
 //! sources of every active scene). Streaming volumes load and unload scenes as the viewer
 //! enters them; GUID references are re-resolved whenever the set of active scenes changes.
 
-use std::collections::HashSet;
+use std::collections::BTreeSet;
 use std::sync::Arc;
 
 use engine_core::level::{
@@ -106,7 +106,7 @@ pub struct World {
     /// The references of the active scenes, resolved against them.
     pub references: Vec<Resolution>,
     /// Volumes the viewer is inside: (scene, volume node).
-    inside: HashSet<(String, String)>,
+    inside: BTreeSet<(String, String)>,
 }
 
 impl World {
@@ -135,7 +135,7 @@ impl World {
             env: EnvironmentQueries::new(),
             field: GravityField::new(),
             references: Vec::new(),
-            inside: HashSet::new(),
+            inside: BTreeSet::new(),
         }
     }
 
@@ -147,28 +147,11 @@ impl World {
         viewer: Vec3,
         mut renderer: Option<&mut Renderer<'_>>,
     ) -> Result<Vec<Event>, String> {
-        let mut now = HashSet::new();
-        let mut requests: Vec<(bool, String)> = Vec::new();
-        for a in &self.active {
-            for v in &a.volumes {
-                if v.contains(viewer) {
-                    let key = (a.name.clone(), v.node.clone());
-                    if !self.inside.contains(&key) {
-                        requests.extend(v.load.iter().map(|n| (true, n.clone())));
-                        requests.extend(v.unload.iter().map(|n| (false, n.clone())));
-                    }
-                    now.insert(key);
-                }
-            }
-        }
-        self.inside = now;
-        for (load, name) in requests {
-            if load {
-                self.streamer.request_load(&name);
-            } else {
-                self.streamer.request_unload(&name);
-            }
-        }
+        let volumes = self
+            .active
+            .iter()
+            .flat_map(|a| a.volumes.iter().map(move |v| (a.name.as_str(), v)));
+        crate::level::request_entered(&mut self.streamer, volumes, viewer, &mut self.inside);
         let events = self.streamer.update();
         let mut changed = false;
         for loaded in self.streamer.take_ready() {

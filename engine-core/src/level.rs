@@ -93,6 +93,9 @@ struct ManifestFile {
     scenes: Vec<SceneEntry>,
 }
 
+/// The largest `level.json` read (1 MiB: some ten thousand scenes).
+pub const MAX_MANIFEST_BYTES: u64 = 1 << 20;
+
 /// A level manifest (`level.json`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LevelManifest {
@@ -108,10 +111,20 @@ impl LevelManifest {
     /// files inside the manifest's folder.
     pub fn load(path: &Path) -> Result<LevelManifest, LevelError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| LevelError::Manifest {
+        let err = |message: String| LevelError::Manifest {
             file: file.clone(),
-            message: e.to_string(),
-        })?;
+            message,
+        };
+        // Its size is checked before anything is read: a manifest lists scenes, it is small.
+        let len = std::fs::metadata(path)
+            .map_err(|e| err(e.to_string()))?
+            .len();
+        if len > MAX_MANIFEST_BYTES {
+            return Err(err(format!(
+                "{len} bytes, more than the {MAX_MANIFEST_BYTES} a level manifest may hold"
+            )));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| err(e.to_string()))?;
         Self::parse(&text, path)
     }
 

@@ -70,6 +70,16 @@ fn manifests_are_checked() {
             scene: "a".into()
         }
     );
+    // Larger than a manifest may be: refused from its size, before it is read.
+    let dir = std::env::temp_dir().join(format!("alone-manifest-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let big = dir.join("level.json");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(engine_core::level::MAX_MANIFEST_BYTES + 1)
+        .unwrap();
+    let e = LevelManifest::load(&big).unwrap_err().to_string();
+    assert!(e.contains("more than the 1048576"), "{e}");
+    std::fs::remove_dir_all(&dir).ok();
     for outside in ["../secret.gltf", "/etc/level.gltf", "a/../../b.gltf", ""] {
         let text = format!(r#"{{"scenes": [{{"name": "a", "file": "{outside}"}}]}}"#);
         assert!(

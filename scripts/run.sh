@@ -17,6 +17,5 @@ if [ $# -eq 0 ]; then
     fi
 fi
 # The build (minutes the first time) prints cargo's progress; the game starts when it is done.
-echo "Building the game (release)..." >&2
-cargo build --release --locked -p game
-exec target/release/game "$@"
+echo "Building the game (release; cargo shows its progress)..." >&2
+exec cargo run --release --locked -p game -- "$@"

@@ -309,6 +309,44 @@ fn a_box_on_a_plane_casts_the_ray_cast_shadow_within_a_texel_of_its_edge() {
                 "{mode:?}: a {gap} m gap under the box (bias reach {bias_reach})"
             );
         }
+        // The gap measurement's counter-case: a depth bias 20 times the default detaches the
+        // shadow from the box (peter-panning); the same measurement must see a gap wider than
+        // the default settings' reach. (Its sensitivity, measured: 20x gives a 7 cm gap, 12x
+        // none it can see at this resolution — a bias below ~20x the default would pass.)
+        let defaults = ShadowSettings::default();
+        r.lighting.shadows[0] = ShadowSettings {
+            mode: ShadowMode::Hard,
+            depth_bias: defaults.depth_bias * 20.0,
+            ..defaults
+        };
+        let (terms, _, _) = shadow_terms(&mut r, &asset, &camera, w, h);
+        let cs = cascades(
+            camera.view,
+            camera.proj,
+            to_light,
+            &r.shadow_cascades,
+            tile,
+            0.1,
+        );
+        let mut gap = 0.0f32;
+        for (i, p) in ground.points.iter().enumerate() {
+            let Some(p) = *p else { continue };
+            if shadowed(p, to_light, lo, hi) && terms[i] >= 0.5 {
+                let texel = texel_at(&cs, r.shadow_cascades.cascade_fade, p);
+                let d = edge_distance(p, to_light, lo, hi, 8.0 * texel).unwrap_or(f32::INFINITY);
+                let beside_x = p.x > hi.x && (lo.z..=hi.z).contains(&p.z);
+                let beside_z = p.z > hi.z && (lo.x..=hi.x).contains(&p.x);
+                if (beside_x || beside_z) && d > 2.0 * texel {
+                    gap = gap.max((p.x - hi.x).max(p.z - hi.z));
+                }
+            }
+        }
+        let default_reach = (defaults.depth_bias + defaults.normal_bias) * cs[0].texel;
+        println!("20x depth bias: contact gap {gap:.4} m (default reach {default_reach:.4} m)");
+        assert!(
+            gap > default_reach,
+            "a 20x depth bias must show a gap: {gap} m vs {default_reach} m"
+        );
         drop(r);
     });
 }

@@ -172,6 +172,36 @@ fn texel_at(cs: &[engine_render::lighting::cascades::Cascade], fade: f32, p: Vec
     }
 }
 
+/// Peter-panning, in metres: the widest gap between the box's base and its shadow — ground the
+/// ray-cast truth shadows right beside the base on its shadowed sides (+x, +z: the light travels
+/// that way), drawn lit (`terms` ≥ 0.5), and not explained by the outline (more than two texels
+/// from a true edge).
+fn contact_gap(
+    ground: &Ground,
+    terms: &[f32],
+    to_light: Vec3,
+    lo: Vec3,
+    hi: Vec3,
+    cs: &[engine_render::lighting::cascades::Cascade],
+    fade: f32,
+) -> f32 {
+    let mut gap = 0.0f32;
+    for (i, p) in ground.points.iter().enumerate() {
+        let Some(p) = *p else { continue };
+        if !shadowed(p, to_light, lo, hi) || terms[i] < 0.5 {
+            continue;
+        }
+        let texel = texel_at(cs, fade, p);
+        let d = edge_distance(p, to_light, lo, hi, 8.0 * texel).unwrap_or(f32::INFINITY);
+        let beside_x = p.x > hi.x && (lo.z..=hi.z).contains(&p.z);
+        let beside_z = p.z > hi.z && (lo.x..=hi.x).contains(&p.x);
+        if (beside_x || beside_z) && d > 2.0 * texel {
+            gap = gap.max((p.x - hi.x).max(p.z - hi.z));
+        }
+    }
+    gap
+}
+
 /// A white 3 lux sun shining along `direction` (the shadow settings are the test's).
 fn sun(r: &mut Renderer<'_>, direction: Vec3) {
     r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
@@ -255,7 +285,7 @@ fn a_box_on_a_plane_casts_the_ray_cast_shadow_within_a_texel_of_its_edge() {
                 tile,
                 0.1,
             );
-            let (mut compared, mut in_shadow, mut worst, mut gap) = (0, 0, 0.0f32, 0.0f32);
+            let (mut compared, mut in_shadow, mut worst) = (0, 0, 0.0f32);
             for (i, p) in ground.points.iter().enumerate() {
                 let Some(p) = *p else { continue };
                 let truth = shadowed(p, to_light, lo, hi);
@@ -267,16 +297,17 @@ fn a_box_on_a_plane_casts_the_ray_cast_shadow_within_a_texel_of_its_edge() {
                     let d =
                         edge_distance(p, to_light, lo, hi, 8.0 * texel).unwrap_or(f32::INFINITY);
                     worst = worst.max(d / texel);
-                    // Peter-panning: ground the truth shadows right beside the box's base on its
-                    // shadowed sides (+x, +z: the light travels that way), drawn lit, and not
-                    // explained by the outline (more than two texels from a true edge).
-                    let beside_x = p.x > hi.x && (lo.z..=hi.z).contains(&p.z);
-                    let beside_z = p.z > hi.z && (lo.x..=hi.x).contains(&p.x);
-                    if truth && (beside_x || beside_z) && d > 2.0 * texel {
-                        gap = gap.max((p.x - hi.x).max(p.z - hi.z));
-                    }
                 }
             }
+            let gap = contact_gap(
+                &ground,
+                &terms,
+                to_light,
+                lo,
+                hi,
+                &cs,
+                r.shadow_cascades.cascade_fade,
+            );
             // The bound: a texel (rasterisation and the filter's half-way point), plus how far the
             // normal bias shrinks the caster across the light: normal_bias texels × the filter's
             // scale (1 hard; 2.5 for the 5 × 5 tent) × (1 − N·L) of the box's lit faces.
@@ -328,19 +359,15 @@ fn a_box_on_a_plane_casts_the_ray_cast_shadow_within_a_texel_of_its_edge() {
             tile,
             0.1,
         );
-        let mut gap = 0.0f32;
-        for (i, p) in ground.points.iter().enumerate() {
-            let Some(p) = *p else { continue };
-            if shadowed(p, to_light, lo, hi) && terms[i] >= 0.5 {
-                let texel = texel_at(&cs, r.shadow_cascades.cascade_fade, p);
-                let d = edge_distance(p, to_light, lo, hi, 8.0 * texel).unwrap_or(f32::INFINITY);
-                let beside_x = p.x > hi.x && (lo.z..=hi.z).contains(&p.z);
-                let beside_z = p.z > hi.z && (lo.x..=hi.x).contains(&p.x);
-                if (beside_x || beside_z) && d > 2.0 * texel {
-                    gap = gap.max((p.x - hi.x).max(p.z - hi.z));
-                }
-            }
-        }
+        let gap = contact_gap(
+            &ground,
+            &terms,
+            to_light,
+            lo,
+            hi,
+            &cs,
+            r.shadow_cascades.cascade_fade,
+        );
         let default_reach = (defaults.depth_bias + defaults.normal_bias) * cs[0].texel;
         println!("20x depth bias: contact gap {gap:.4} m (default reach {default_reach:.4} m)");
         assert!(

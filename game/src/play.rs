@@ -197,7 +197,7 @@ impl App<'_> {
         live.presenter.sync(sim, &mut live.renderer, false)?;
         let camera = live.presenter.camera(sim, aspect, alpha);
         live.renderer.gizmos.after_fx =
-            crate::present::hud_lines(&crate::present::hud_text(sim), &camera, aspect);
+            crate::present::hud_lines(&crate::present::hud_text(sim), &camera);
         let settings = FrameSettings {
             width: size.width,
             height: size.height,

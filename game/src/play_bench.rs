@@ -130,7 +130,7 @@ pub fn run(
             presenter.sync(&mut sim, &mut renderer, false)?;
             let camera = crate::present::follow_camera(&sim, aspect);
             renderer.gizmos.after_fx =
-                crate::present::hud_lines(&crate::present::hud_text(&sim), &camera, aspect);
+                crate::present::hud_lines(&crate::present::hud_text(&sim), &camera);
             let world = presenter.world(&sim, &mut renderer, 1.0)?;
             let presented = t.elapsed().as_secs_f64() * 1e3;
             let t = Instant::now();

@@ -263,9 +263,9 @@ pub fn hud_text(sim: &Sim) -> Vec<&'static str> {
 }
 
 /// The HUD as lines drawn after post effects (undepth-tested, exposure-free): each line of
-/// `text` in a stroke font, centred, a little below the middle of the view of `camera`
-/// (`aspect` its width over height), in white with a dark drop shadow.
-pub fn hud_lines(text: &[&str], camera: &CameraSetup, aspect: f32) -> Vec<GizmoLine> {
+/// `text` in a stroke font, centred, a little below the middle of the view of `camera`, in
+/// white with a dark drop shadow.
+pub fn hud_lines(text: &[&str], camera: &CameraSetup) -> Vec<GizmoLine> {
     let inv = camera.view.inverse();
     let (right, up, back) = (
         inv.x_axis.truncate(),
@@ -276,7 +276,6 @@ pub fn hud_lines(text: &[&str], camera: &CameraSetup, aspect: f32) -> Vec<GizmoL
     let half_h = 1.0 / camera.proj.y_axis.y.abs().max(1e-6);
     let centre = camera.position - back;
     let size = half_h * 0.06; // letter height: 3 % of the view's height
-    let _ = aspect;
     let mut lines = Vec::new();
     for (row, t) in text.iter().enumerate() {
         let width = t.chars().count() as f32 * size * 0.8;
@@ -424,7 +423,7 @@ mod tests {
             proj: CameraSetup::vulkan_perspective(50f32.to_radians(), 16.0 / 9.0, 0.05, 200.0),
             position: eye,
         };
-        let lines = hud_lines(&["LEVEL COMPLETE"], &camera, 16.0 / 9.0);
+        let lines = hud_lines(&["LEVEL COMPLETE"], &camera);
         // 13 letters' strokes (L E V E L C O M P L E T E), twice (shadow and text).
         let strokes: usize = "LEVELCOMPLETE".chars().map(|c| glyph(c).len()).sum();
         assert_eq!(lines.len(), 2 * strokes);

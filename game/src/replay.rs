@@ -232,7 +232,7 @@ pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
         let camera = crate::present::follow_camera(sim, aspect);
         renderer.gizmos.before_fx = if lines { robot_lines(sim) } else { Vec::new() };
         renderer.gizmos.after_fx =
-            crate::present::hud_lines(&crate::present::hud_text(sim), &camera, aspect);
+            crate::present::hud_lines(&crate::present::hud_text(sim), &camera);
         let world = presenter.world(sim, renderer, 1.0)?;
         let f = renderer
             .render_world(&world, &camera, &settings)

@@ -450,9 +450,11 @@ impl Sim {
             &self.field,
             &self.env,
         );
-        // Crates, each against the level without its own triangles, then put back where it is.
+        // Crates, each against the level without its own triangles, then put back where it is
+        // (its BVH rebuilt only when it moved: a crate at rest costs no build).
         for prop in &mut self.props {
-            self.env.remove(prop.slot);
+            let own = self.env.remove(prop.slot);
+            let before = prop.body.position;
             prop.body.step(
                 STEP,
                 PlayerInput {
@@ -462,9 +464,11 @@ impl Sim {
                 &self.field,
                 &self.env,
             );
-            prop.slot = self
-                .env
-                .add(prop_geometry(&prop.triangles, prop.body.position));
+            let geometry = match own {
+                Some(g) if prop.body.position == before => g,
+                _ => prop_geometry(&prop.triangles, prop.body.position),
+            };
+            prop.slot = self.env.add(geometry);
         }
         self.markers_and_respawn();
         let t_world = t0.elapsed();

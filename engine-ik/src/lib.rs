@@ -22,7 +22,8 @@ pub use chain::{Chain, ChainError, Frame, Joint, Pose, Swing};
 pub use curve::{Curve, CurveError, Key};
 pub use gait::GaitMatrix;
 pub use locomotion::{
-    FrameReport, Input, Leg, LegPhase, Locomotion, MoveState, StepStyle, SurfaceHit, SurfaceQuery,
+    swing_path, FrameReport, Input, Leg, LegPhase, Locomotion, MoveState, StepStyle, SurfaceHit,
+    SurfaceQuery,
 };
 pub use rig::{LegRig, Rig, RigError};
 pub use solve::{ccd, fabrik, IkError, Outcome, SolveOptions, SolveReport};

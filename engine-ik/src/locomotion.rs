@@ -85,6 +85,10 @@ fn signed(surface: &dyn SurfaceQuery, p: Vec3, max_distance: f32) -> Option<(f32
     Some((if outside { len } else { -len }, out))
 }
 
+/// How much deeper (metres) than in the state last kept a swinging leg may be measured (the
+/// jitter of a re-solve from the same pose) before it counts as going deeper.
+pub const DEEPER: f32 = 1e-4;
+
 /// The clearance counted for a bone that crosses a surface between its samples (metres).
 pub const CROSSING_DEPTH: f32 = 0.005;
 
@@ -102,6 +106,45 @@ fn bone_crosses(surface: &dyn SurfaceQuery, a: Vec3, b: Vec3, last: bool) -> boo
         b
     };
     surface.crosses(a, b) == Some(true)
+}
+
+/// Below this cosine between the surfaces under a step's start and end (about 18°), a step
+/// whose end lies behind the start's surface and whose start lies below the end's (a convex
+/// edge between them) goes round the edge.
+pub const EDGE_COS: f32 = 0.95;
+
+/// Where a step from `start` to `end` is at `s` (0 to 1 along the way): the straight line,
+/// or, round a convex edge between them, a quadratic Bézier that stays out of the solid.
+///
+/// With `u` the height over the start's plane and `v` over the end's (near the edge the solid
+/// is where both are negative), `a` the start's depth below the end's plane and `b` the end's
+/// behind the start's, a Bézier whose control point is at height `h` over both planes has
+/// `u(s) = 2s(1−s)h − s²b` and `v(s) = 2s(1−s)h − (1−s)²a`. Where it passes the edge (equally
+/// high over both faces, at `s* = √a / (√a + √b)`) it is `(2√(ab)·h − ab) / (√a + √b)²` high:
+/// with `h > √(ab)/2` that is positive and the path is above one face or the other for every
+/// `s` in (0, 1). `h = √(ab)/2 + 2·margin` passes the edge `4√(ab)·margin / (√a + √b)²` above
+/// both faces: `margin` when `a = b`, less toward a start or end at the edge itself (which
+/// needs no lift). Faces that turn by less than about 18° (`EDGE_COS`) or more than about
+/// 154° (a thin plate's rim) keep the straight line: the push-out and the lag handle those.
+pub fn swing_path(surface: &dyn SurfaceQuery, start: Vec3, end: Vec3, s: f32, margin: f32) -> Vec3 {
+    let line = start.lerp(end, s);
+    let (Some(hs), Some(he)) = (surface.closest(start, 0.02), surface.closest(end, 0.02)) else {
+        return line;
+    };
+    let (ns, ne) = (hs.normal, he.normal);
+    let c = ns.dot(ne);
+    let a = ne.dot(end - start);
+    let b = ns.dot(start - end);
+    if !(c < EDGE_COS && c > -0.9 && a > 0.0 && b > 0.0) {
+        return line;
+    }
+    let h = (a * b).sqrt() * 0.5 + 2.0 * margin;
+    let det = 1.0 - c * c;
+    let x = ((h + b * 0.5) - c * (h + a * 0.5)) / det;
+    let y = ((h + a * 0.5) - c * (h + b * 0.5)) / det;
+    let control = (start + end) * 0.5 + ns * x + ne * y;
+    let r = 1.0 - s;
+    start * (r * r) + control * (2.0 * r * s) + end * (s * s)
 }
 
 /// A point on a surface and the surface's normal there.
@@ -257,6 +300,9 @@ pub struct Locomotion {
     frame: u64,
     /// Per leg, its clearance as the last leg solve left it (`leg_clearance`).
     clearance: Vec<f32>,
+    /// Per leg, its clearance in the state the last update kept: a swing may start from a
+    /// pose that touches an edge (a foot that landed round one) and leave it, never go deeper.
+    kept_clearance: Vec<f32>,
     last_input: Option<Vec3>,
     was_airborne: bool,
     ik: SolveOptions,
@@ -291,6 +337,10 @@ impl Locomotion {
             stall: 1e-9,
             bend_hint: Some(up),
             pole: Some(up),
+            // A foot its leg cannot reach (a foothold checked, a swing the body outran) is
+            // known within a few passes; most of the passes of a stuck frame were such solves
+            // running to the cap (docs/ik.md).
+            give_up_early: true,
             ..Default::default()
         };
         let mut legs = Vec::new();
@@ -326,6 +376,7 @@ impl Locomotion {
             search: 0.5,
             frame: 0,
             clearance: vec![f32::INFINITY; rig_legs],
+            kept_clearance: vec![f32::INFINITY; rig_legs],
             last_input: Some(position),
             was_airborne: false,
             ik,
@@ -385,46 +436,52 @@ impl Locomotion {
             hip - up * (0.55 * full),
             hip - up * (0.7 * full),
         ];
-        let mut fallback = None;
-        let mut best: Option<(f32, Vec3)> = None;
-        let mut reachable: Option<(f32, Vec3)> = None;
+        // Every probe's hit is found first (closest points only); the checks that cost (a path
+        // test and a solve) then run in order of preference, and the first hit that passes
+        // them is the answer — the same hit as checking all and taking the best (ties go to
+        // the earlier probe), at one check where the preferred hit is usable (flat ground).
+        let hits: Vec<SurfaceHit> = probes
+            .iter()
+            .filter_map(|&probe| surface.closest(probe, self.search))
+            .collect();
+        let Some(first) = hits.first() else {
+            return rest;
+        };
         // Probes often land on the same surface point (the three around a point on flat
-        // ground): each point's checks (a path test and a solve) run once.
-        let mut seen: Vec<(Vec3, bool)> = Vec::with_capacity(probes.len());
-        for probe in probes {
-            let Some(h) = surface.closest(probe, self.search) else {
-                continue;
-            };
-            fallback.get_or_insert(h.point);
-            let d = h.point.distance(hip);
-            let usable = match seen.iter().find(|(p, _)| *p == h.point) {
-                Some(&(_, ok)) => ok,
-                None => {
-                    let ok = d <= reach
-                        && d >= near_hip
-                        && self.path_clear(hip, h.point, surface)
-                        && self.reachable(i, h.point);
-                    seen.push((h.point, ok));
-                    ok
-                }
-            };
-            if !usable {
-                continue;
+        // ground): each point's checks run once.
+        let mut seen: Vec<(Vec3, bool)> = Vec::with_capacity(hits.len());
+        let mut usable = |p: Vec3| -> bool {
+            if let Some(&(_, ok)) = seen.iter().find(|(q, _)| *q == p) {
+                return ok;
             }
-            let near = -h.point.distance(want);
-            if reachable.is_none_or(|(b, _)| near > b) {
-                reachable = Some((near, h.point));
-            }
-            let facing = h.normal.dot(up);
-            if facing < 0.5 {
-                continue;
-            }
-            let score = facing + 2.0 * near;
-            if best.is_none_or(|(b, _)| score > b) {
-                best = Some((score, h.point));
-            }
+            let d = p.distance(hip);
+            let ok = d <= reach
+                && d >= near_hip
+                && self.path_clear(hip, p, surface)
+                && self.reachable(i, p);
+            seen.push((p, ok));
+            ok
+        };
+        let near = |h: &SurfaceHit| -h.point.distance(want);
+        // Among the footholds facing the body's up within 60°: the most square and nearest.
+        let mut order: Vec<(f32, usize)> = hits
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| h.normal.dot(up) >= 0.5)
+            .map(|(k, h)| (h.normal.dot(up) + 2.0 * near(h), k))
+            .collect();
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        if let Some(&(_, k)) = order.iter().find(|&&(_, k)| usable(hits[k].point)) {
+            return hits[k].point;
         }
-        best.or(reachable).map(|b| b.1).or(fallback).unwrap_or(rest)
+        // Failing that, the nearest reachable whatever it faces.
+        let mut order: Vec<(f32, usize)> =
+            hits.iter().enumerate().map(|(k, h)| (near(h), k)).collect();
+        order.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.cmp(&b.1)));
+        if let Some(&(_, k)) = order.iter().find(|&&(_, k)| usable(hits[k].point)) {
+            return hits[k].point;
+        }
+        first.point
     }
 
     /// Whether leg `i`'s joint limits let its foot reach `p` from the body's pose now (a solve
@@ -721,14 +778,16 @@ impl Locomotion {
         best.0
     }
 
-    /// Whether swinging leg `i` is in the geometry: a hip, knee or bone, or its tip (which may
-    /// touch the surface, not enter it).
+    /// Whether swinging leg `i` is in the geometry: a hip, knee or bone deeper than in the
+    /// state last kept (a swing leaves an edge its leg touches, never goes deeper; from a clear
+    /// state it may not enter at all), or its tip (which may touch the surface, not enter it).
     fn swing_fails(&self, i: usize, surface: &dyn SurfaceQuery) -> bool {
         if !matches!(self.legs[i].phase, LegPhase::Moving { .. }) {
             return false;
         }
         let tip = self.legs[i].pose.tip();
-        self.clearance[i] < 0.0
+        let c = self.clearance[i];
+        (c < 0.0 && c < self.kept_clearance[i].min(0.0) - DEEPER)
             || signed(surface, tip, 0.05).is_some_and(|(d, _)| d < -TIP_TOLERANCE)
     }
 
@@ -907,7 +966,8 @@ impl Locomotion {
                     LegPhase::Moving { start, end, t } => {
                         let t = (t + dt / style.duration).min(1.0);
                         let end = fresh_end.unwrap_or(end);
-                        let along = start.lerp(end, style.advance.eval(t));
+                        let along =
+                            swing_path(surface, start, end, style.advance.eval(t), SWING_CLEARANCE);
                         let height = style.height.eval(t) * style.lift;
                         let mut swing = along + up * height;
                         // Off the geometry (the line from start to end cuts a convex edge).
@@ -917,8 +977,10 @@ impl Locomotion {
                                 swing += out * (need - d);
                             }
                         }
-                        // A swinging foot stays within the leg's reach.
-                        leg.foot = hip + (swing - hip).clamp_length_max(SWING_REACH * reach);
+                        // (Kept within the leg's reach by `solve_legs`, from the hip where the
+                        // body ends up this frame: clamped here toward a hip the body may not
+                        // reach, the foot would be pulled into the edge it is rounding.)
+                        leg.foot = swing;
                         // (Only toward an end that is better: stepping again onto the same bad
                         // end would keep the leg in the air and its neighbours on the ground.)
                         let better = fresh_landing.is_some_and(|f| f.distance(end) > 1e-3);
@@ -995,12 +1057,23 @@ impl Locomotion {
         // 5. Solve the legs. Where a planted foot cannot be kept (unreached, overstretched, or
         // a knee in the geometry) and its leg may not lift, or a swinging leg would enter the
         // geometry, the body lags: it goes only part of the way toward its new pose this frame
-        // (halved up to four times) rather than drag the foot or cut the surface.
+        // (halved twice, then not at all) rather than drag the foot or cut the surface.
         let (target_position, target_rotation) = (self.body_position, self.body_rotation);
+        let aims: Vec<Vec3> = self.legs.iter().map(|l| l.foot).collect();
         let mut k = 1.0f32;
         loop {
             self.body_position = previous_position.lerp(target_position, k);
             self.body_rotation = previous_rotation.slerp(target_rotation, k).normalize();
+            // Every try solves from the poses last kept (not from the last try's): at k = 0
+            // a planted leg finds its kept pose again, and a swing starting from it measures
+            // the clearance it was kept with.
+            // And each aims at the same foot targets: `solve_legs` clamps a swinging foot to
+            // the leg's reach from where the hip is in that try, which must not carry over to
+            // the next (a foot pulled toward a hip the body then does not reach).
+            for ((leg, kept), aim) in self.legs.iter_mut().zip(&previous_legs).zip(&aims) {
+                leg.pose.clone_from(&kept.pose);
+                leg.foot = *aim;
+            }
             let mut blocked =
                 self.solve_legs(input.airborne, velocity, &style, surface, &mut report);
             if !input.airborne {
@@ -1024,6 +1097,8 @@ impl Locomotion {
                         let waiting = self.legs[i].waiting;
                         self.legs[i] = previous.clone();
                         self.legs[i].waiting = waiting;
+                        // Its state, and so its kept clearance, is last frame's.
+                        self.clearance[i] = self.kept_clearance[i];
                     }
                 }
                 break;
@@ -1035,6 +1110,7 @@ impl Locomotion {
             k = if k > 0.3 { k * 0.5 } else { 0.0 };
         }
         report.body_lag = 1.0 - k;
+        self.kept_clearance.clone_from(&self.clearance);
 
         // Tilt error: the body's up against the mean surface normal of its footholds (where
         // the planted feet are and where the swinging ones will land).

@@ -26,6 +26,13 @@ pub struct SolveOptions {
     /// Unconstrained chains reach for an unreachable target in closed form (one straight
     /// line, 1 iteration). Off, the iterations run as in the paper's experiment.
     pub closed_form_unreachable: bool,
+    /// From `GIVE_UP_AFTER` passes on, stop once the error's mean rate of fall over the last
+    /// eight could not bring it to `tolerance` within twice the passes left (outcome Stalled
+    /// or Unreachable): a solve creeping toward a target its limits keep out of reach does
+    /// not run to `max_iterations`. A solve that reaches is the same as without; one that
+    /// creeps and then converges late can be given up (tests/solver.rs measures how often).
+    /// Off (the default), only `stall` and the patience stop a creeping solve.
+    pub give_up_early: bool,
 }
 
 impl Default for SolveOptions {
@@ -38,6 +45,7 @@ impl Default for SolveOptions {
             pole: None,
             tip_up: None,
             closed_form_unreachable: true,
+            give_up_early: false,
         }
     }
 }
@@ -236,6 +244,10 @@ fn finish(chain: &Chain, pose: &mut Pose, base: Quat, dirs: &[Vec3]) {
     pose.ups = chain.frames(pose, base).into_iter().map(|f| f.up).collect();
 }
 
+/// `give_up_early` judges a solve from this many iterations on: the first passes of a solve
+/// from a poor start (the rest pose) are slow and then speed up.
+pub const GIVE_UP_AFTER: u32 = 16;
+
 /// Convergence bookkeeping: the best error so far and how many iterations failed to beat it.
 struct Progress {
     best: f32,
@@ -243,6 +255,9 @@ struct Progress {
     /// Iterations without improvement tolerated before stopping: constrained solves are not
     /// monotonic (a pass may undo part of the previous one), unconstrained ones are.
     patience: u32,
+    /// The last eight errors (for `give_up_early`), oldest at `seen % 8`.
+    recent: [f32; 8],
+    seen: u32,
 }
 
 impl Progress {
@@ -251,6 +266,8 @@ impl Progress {
             best: error,
             flat: 0,
             patience: if constrained { 4 } else { 1 },
+            recent: [error; 8],
+            seen: 0,
         }
     }
 
@@ -264,17 +281,31 @@ impl Progress {
         if error <= opts.tolerance {
             return Some(Outcome::Reached);
         }
+        let outcome = if dist > chain.reach() {
+            Outcome::Unreachable
+        } else {
+            Outcome::Stalled
+        };
+        let slot = (self.seen % 8) as usize;
+        let before = std::mem::replace(&mut self.recent[slot], error);
+        self.seen += 1;
+        if opts.give_up_early && self.seen >= GIVE_UP_AFTER && error > 0.0 {
+            // The error eight iterations ago against now: the mean rate per iteration.
+            let rate = (error / before).powf(0.125);
+            let left = opts.max_iterations.saturating_sub(self.seen) as f32;
+            // (Not falling at all is the patience's to judge: constrained solves may rise
+            // for a pass before they fall.)
+            if rate < 1.0 && (opts.tolerance / error).ln() / rate.ln() > 2.0 * left {
+                return Some(outcome);
+            }
+        }
         if self.best - error >= opts.stall {
             self.best = error;
             self.flat = 0;
             return None;
         }
         self.flat += 1;
-        (self.flat >= self.patience).then_some(if dist > chain.reach() {
-            Outcome::Unreachable
-        } else {
-            Outcome::Stalled
-        })
+        (self.flat >= self.patience).then_some(outcome)
     }
 }
 

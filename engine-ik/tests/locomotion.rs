@@ -10,7 +10,9 @@ use std::f32::consts::FRAC_PI_2;
 
 use engine_core::math::{DVec2, DVec3, Quat, Vec2, Vec3};
 use engine_ik::surfaces::{Plane, Profile};
-use engine_ik::{GaitMatrix, Input, LegPhase, Locomotion, MoveState, Rig, SurfaceQuery};
+use engine_ik::{
+    swing_path, GaitMatrix, Input, LegPhase, Locomotion, MoveState, Rig, SurfaceQuery,
+};
 
 const DT: f32 = 1.0 / 60.0;
 
@@ -974,5 +976,123 @@ impl StepStyleRef {
     fn run() -> (f32, f32) {
         let s = engine_ik::StepStyle::run();
         (s.duration, s.lift)
+    }
+}
+
+#[test]
+fn a_swing_goes_round_a_convex_edge_and_straight_elsewhere() {
+    // A box top (y = 0, x < 0) and a face turning down from it by `turn` at the origin; the
+    // solid is below both planes. Heights over the planes are computed here from the planes,
+    // not from the surfaces' closest points.
+    let m = 0.02;
+    for turn in [30f32, 60.0, 90.0, 120.0, 150.0] {
+        let t = turn.to_radians();
+        let dir = Vec2::new(t.cos(), -t.sin());
+        let profile = Profile {
+            points: vec![Vec2::new(-10.0, 0.0), Vec2::ZERO, dir * 10.0],
+        };
+        let n_top = Vec3::Y;
+        let n_side = Vec3::new(-dir.y, dir.x, 0.0);
+        for (a_len, b_len) in [(0.02, 0.2), (0.1, 0.1), (0.21, 0.214), (0.3, 0.05)] {
+            // From the side (a_len from the edge) onto the top (b_len in), and back.
+            let side = Vec3::new(dir.x, dir.y, 0.0) * a_len + Vec3::Z * 0.3;
+            let top = Vec3::new(-b_len, 0.0, 0.3);
+            for (start, end, ns, ne) in [(side, top, n_side, n_top), (top, side, n_top, n_side)] {
+                let (a, b) = (ne.dot(end - start), ns.dot(start - end));
+                let mut lowest_inside = f32::INFINITY;
+                for k in 1..400 {
+                    let s = k as f32 / 400.0;
+                    let p = swing_path(&profile, start, end, s, m);
+                    let (u, v) = (n_side.dot(p), n_top.dot(p));
+                    lowest_inside = lowest_inside.min(u.max(v));
+                    // The straight line would have been inside in the middle.
+                    let q = start.lerp(end, s);
+                    assert!(
+                        !(0.3..=0.7).contains(&s) || n_side.dot(q).max(n_top.dot(q)) < 0.0,
+                        "{turn}° {s}"
+                    );
+                }
+                assert!(
+                    lowest_inside > 0.0,
+                    "{turn}° {a_len} {b_len}: {lowest_inside}"
+                );
+                // Where it passes the edge it is as high over both faces as stated.
+                let s_star = a.sqrt() / (a.sqrt() + b.sqrt());
+                let p = swing_path(&profile, start, end, s_star, m);
+                let want = 4.0 * (a * b).sqrt() * m / (a.sqrt() + b.sqrt()).powi(2);
+                let (u, v) = (ns.dot(p - start), ne.dot(p - end));
+                assert!(
+                    (u - want).abs() < 1e-5 && (v - want).abs() < 1e-5,
+                    "{turn}° {a_len} {b_len}: {u} {v} want {want}"
+                );
+                // It starts and ends where the step does.
+                assert!(swing_path(&profile, start, end, 0.0, m).distance(start) < 1e-6);
+                assert!(swing_path(&profile, start, end, 1.0, m).distance(end) < 1e-6);
+            }
+        }
+    }
+    // Straight where no convex edge lies between: one face, a shallow turn (10°, under the
+    // 18° threshold), a concave corner, and a thin plate's rim (170°).
+    let shallow = {
+        let t = 10f32.to_radians();
+        Profile {
+            points: vec![
+                Vec2::new(-10.0, 0.0),
+                Vec2::ZERO,
+                Vec2::new(t.cos(), -t.sin()) * 10.0,
+            ],
+        }
+    };
+    let rim = {
+        let t = 170f32.to_radians();
+        Profile {
+            points: vec![
+                Vec2::new(-10.0, 0.0),
+                Vec2::ZERO,
+                Vec2::new(t.cos(), -t.sin()) * 10.0,
+            ],
+        }
+    };
+    let cases: [(&dyn SurfaceQuery, Vec3, Vec3); 4] = [
+        (
+            &Plane {
+                point: Vec3::ZERO,
+                normal: Vec3::Y,
+            },
+            Vec3::new(-0.2, 0.0, 0.0),
+            Vec3::new(0.1, 0.0, 0.0),
+        ),
+        (
+            &shallow,
+            Vec3::new(-0.2, 0.0, 0.0),
+            Vec3::new(
+                0.2 * 10f32.to_radians().cos(),
+                -0.2 * 10f32.to_radians().sin(),
+                0.0,
+            ),
+        ),
+        (
+            &Profile::corner(0.0),
+            Vec3::new(-0.2, 0.0, 0.0),
+            Vec3::new(0.0, 0.2, 0.0),
+        ),
+        (
+            &rim,
+            Vec3::new(-0.2, 0.0, 0.0),
+            Vec3::new(
+                0.2 * 170f32.to_radians().cos(),
+                -0.2 * 170f32.to_radians().sin(),
+                0.0,
+            ),
+        ),
+    ];
+    for (k, (surface, start, end)) in cases.into_iter().enumerate() {
+        for s in [0.0, 0.25, 0.5, 0.9, 1.0] {
+            let p = swing_path(surface, start, end, s, m);
+            assert!(
+                p.distance(start.lerp(end, s)) < 1e-6,
+                "case {k} at {s}: {p}"
+            );
+        }
     }
 }

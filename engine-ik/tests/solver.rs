@@ -553,3 +553,74 @@ fn cases(default: u32) -> u32 {
         .and_then(|v| v.parse().ok())
         .unwrap_or(default)
 }
+
+#[test]
+fn giving_up_early_keeps_what_reaches_and_stops_what_creeps() {
+    // The robot's leg (three bones, hinge limits) with the locomotion's settings, over a grid
+    // of targets round its hip: inside its workspace, beyond its limits, beyond its reach.
+    let rig = engine_ik::Rig::robot();
+    let leg = &rig.legs[0];
+    let root = leg.hip();
+    let base = Quat::IDENTITY;
+    let full = SolveOptions {
+        tolerance: 2e-6,
+        max_iterations: 128,
+        stall: 1e-9,
+        bend_hint: Some(Vec3::Y),
+        pole: Some(Vec3::Y),
+        ..Default::default()
+    };
+    let early = SolveOptions {
+        give_up_early: true,
+        ..full
+    };
+    let reach = leg.chain.reach();
+    let (mut reached, mut lost, mut creeping, mut saved, mut worse) =
+        (0u32, 0u32, 0u32, 0u32, 0f32);
+    for i in 0..9 {
+        for j in 0..9 {
+            for k in 0..9 {
+                let t = root
+                    + Vec3::new(i as f32 - 4.0, j as f32 - 4.0, k as f32 - 4.0) * (reach / 3.5);
+                let mut a = leg.chain.rest_pose(root, base);
+                let mut b = a.clone();
+                let ra = fabrik(&leg.chain, &mut a, root, base, t, &full).unwrap();
+                let rb = fabrik(&leg.chain, &mut b, root, base, t, &early).unwrap();
+                if ra.outcome == Outcome::Reached {
+                    reached += 1;
+                    // Reached without giving up: the same answer, bit for bit, unless the
+                    // early solve stopped (counted, and bounded below).
+                    if rb.outcome == Outcome::Reached {
+                        assert_eq!(ra, rb);
+                        assert_eq!(a, b);
+                    } else {
+                        lost += 1;
+                    }
+                } else if ra.outcome == Outcome::MaxIterations {
+                    creeping += 1;
+                    assert!(rb.iterations <= ra.iterations);
+                    saved += ra.iterations - rb.iterations;
+                    // What stopping early costs: the distance to the target it left.
+                    worse = worse.max(rb.error - ra.error);
+                } else {
+                    // Stalled or unreachable either way: never later than without.
+                    assert!(rb.iterations <= ra.iterations, "{t}");
+                }
+            }
+        }
+    }
+    println!(
+        "reached {reached}, lost by giving up {lost}, creeping {creeping}, iterations saved \
+         {saved}, worst extra error {worse} m"
+    );
+    assert!(reached > 40 && creeping > 0, "{reached} {creeping}");
+    // The rate seen after GIVE_UP_AFTER passes cannot foresee a solve that creeps and then
+    // converges late (measured: 1 of 44 reached targets, which the full solve reached after
+    // 76 passes); the heuristic is kept to a stated tolerance of 5% lost.
+    assert!(lost as f32 <= 0.05 * reached as f32, "{lost} of {reached}");
+    // The solves that crept to the cap stop as soon as they are judged.
+    assert!(
+        saved >= creeping * (128 - engine_ik::solve::GIVE_UP_AFTER - 2),
+        "{saved} for {creeping}"
+    );
+}

@@ -244,6 +244,11 @@ mod tests {
         camera_rate: f32,
         settled_error: f32,
         upside_down_steps: u32,
+        /// How far the body fell behind the sphere: the largest distance, across the sphere's
+        /// up, between the body's origin and the sphere's ground point.
+        lag: f32,
+        /// Steps where the body did not move while the sphere did.
+        still: u32,
     }
 
     fn run(sim: &mut Sim, inputs: &[StepInput]) -> Watch {
@@ -255,8 +260,14 @@ mod tests {
         let catch_up = (std::f32::consts::PI / (CAMERA_RATE * STEP)).ceil() as u32 + 1;
         let (mut still, mut last_up, mut cam_up) = (0u32, sim.player.up, sim.camera.up);
         for i in inputs {
+            let (body, sphere) = (sim.robot.body_position, sim.player.position);
             sim.step(i);
             assert!(sim.is_finite(), "step {}", sim.steps);
+            if sim.robot.body_position.distance(body) < 1e-6
+                && sim.player.position.distance(sphere) > 1e-4
+            {
+                w.still += 1;
+            }
             let rig = &sim.robot.rig;
             for (c, r) in &rig.body {
                 let p = sim.robot.body_position + sim.robot.body_rotation * *c;
@@ -295,6 +306,9 @@ mod tests {
             if sim.player.up.y < -0.99 {
                 w.upside_down_steps += 1;
             }
+            let up = sim.player.up;
+            let d = sim.robot.body_position - (sim.player.position - up * sim.player.config.radius);
+            w.lag = w.lag.max((d - up * d.dot(up)).length());
         }
         w
     }
@@ -334,6 +348,14 @@ mod tests {
         assert!(w.body >= 0.005, "body clearance {}", w.body);
         assert!(w.legs >= 0.0, "leg clearance {}", w.legs);
         assert_eq!(w.crossed, 0, "bones through a surface");
+        // Where the legs hold it back (wrapping an edge) the body lags behind the sphere, but
+        // never by more than its own length (front to back of its spheres, 36 cm): measured
+        // 34.8 cm at the slab's near end (64 cm at the wall's top before swings went round
+        // convex edges; the simulation is bit-identical across builds, so this is no flake).
+        let z = sim.robot.rig.body.iter().map(|(c, r)| (c.z - r, c.z + r));
+        let length = z.clone().map(|z| z.1).fold(f32::MIN, f32::max)
+            - z.map(|z| z.0).fold(f32::MAX, f32::min);
+        assert!(w.lag < length, "lag {} of a {length} m body", w.lag);
         // The camera turned at its rate at most and sat on the robot's up once it could.
         assert!(w.camera_rate <= CAMERA_RATE + 1e-3, "{}", w.camera_rate);
         assert!(w.settled_error < 1e-3, "{}", w.settled_error);

@@ -1072,3 +1072,118 @@ fn alpha_clipped_casters_cast_the_shadow_of_what_they_draw() {
         drop(r);
     });
 }
+
+/// A profile from outside the crate, as a porter would write one: pc's configuration with the
+/// directional shadows' fit replaced (one tile over every caster).
+struct SmallLevel;
+
+impl engine_render::profile::Profile for SmallLevel {
+    fn name(&self) -> &'static str {
+        "small level"
+    }
+    fn config(&self) -> engine_render::profile::RenderConfig {
+        engine_render::profile::Profile::config(&Pc)
+    }
+    fn shadow_fit(
+        &self,
+        _: &engine_render::profile::RenderConfig,
+    ) -> std::sync::Arc<dyn engine_render::lighting::cascades::ShadowFit> {
+        std::sync::Arc::new(engine_render::lighting::cascades::WholeScene)
+    }
+}
+
+#[test]
+fn a_profile_replaces_the_shadow_fit_and_a_whole_scene_tile_is_drawn_once() {
+    use engine_render::lighting::cascades::{FitInput, ShadowFit, WholeScene};
+    let (asset, lo, hi) = box_on_plane();
+    let scene = asset.main_scene().unwrap();
+    let to_light = -sun_dir();
+    let tile = engine_render::profile::Profile::config(&Pc)
+        .shadows
+        .directional_tile;
+    // The casters' sphere, from the geometry: the 20 m ground's half-diagonal holds the
+    // ground and the box on it; so one texel is 2R / tile.
+    let radius = 10.0 * std::f32::consts::SQRT_2;
+    let texel = 2.0 * radius / tile as f32;
+    common::validated(|ctx| {
+        let mut r = Renderer::new(ctx, &SmallLevel, &asset, scene, Default::default()).unwrap();
+        assert_eq!(r.shadow_fit.name(), "whole scene");
+        sun(&mut r, sun_dir());
+        r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+        r.lighting.shadows[0] = ShadowSettings {
+            mode: ShadowMode::Hard,
+            ..Default::default()
+        };
+        let camera = look(Vec3::new(2.6, 2.4, 2.8), Vec3::new(0.6, 0.0, 0.2), 0.8);
+        let (w, h) = (128, 128);
+        let ground = ground_points(&camera, w, h, lo, hi);
+        let (terms, _, stats) = shadow_terms(&mut r, &asset, &camera, w, h);
+        assert_eq!((stats.shadowed_lights, stats.cascades), (1, 1));
+        // The fit the renderer used is the one over that sphere (the same texel).
+        let settings = r.shadow_cascades;
+        let fit = WholeScene.fit(&FitInput {
+            view: camera.view,
+            proj: camera.proj,
+            to_light,
+            settings: &settings,
+            tile,
+            pull_back: r.lighting.shadows[0].near_plane,
+            casters: Some((Vec3::ZERO, radius)),
+        });
+        assert_eq!(fit.len(), 1);
+        assert!((fit[0].texel - texel).abs() < 1e-6, "{}", fit[0].texel);
+        let (mut compared, mut in_shadow, mut worst) = (0, 0, 0.0f32);
+        for (i, p) in ground.points.iter().enumerate() {
+            let Some(p) = *p else { continue };
+            let truth = shadowed(p, to_light, lo, hi);
+            compared += 1;
+            in_shadow += truth as u32;
+            if truth != (terms[i] < 0.5) {
+                let d = edge_distance(p, to_light, lo, hi, 8.0 * texel).unwrap_or(f32::INFINITY);
+                worst = worst.max(d / texel);
+            }
+        }
+        // The same bound as the view-fitted test's, hard filter: a texel plus the normal
+        // bias's shrink of the box's lit faces.
+        let shrink = [Vec3::Y, Vec3::NEG_X, Vec3::NEG_Z]
+            .iter()
+            .map(|n| 1.0 - n.dot(to_light))
+            .fold(0.0f32, f32::max);
+        let bound = 1.0 + r.lighting.shadows[0].normal_bias * shrink;
+        println!(
+            "whole-scene fit: {compared} ground pixels, {in_shadow} in shadow, worst mismatch \
+             {worst:.2} texels of {texel:.4} m (bound {bound:.2})"
+        );
+        assert!(
+            compared > 10000 && in_shadow > 300,
+            "{compared} {in_shadow}"
+        );
+        assert!(worst <= bound, "a mismatch {worst} texels from the edge");
+
+        // The camera moves and turns: the whole-scene tile is not drawn again; the engine's
+        // view-fitted cascades are.
+        let settings = FrameSettings {
+            width: 64,
+            height: 64,
+            background: [0.0; 3],
+            ..Default::default()
+        };
+        let moved = look(Vec3::new(3.4, 2.0, 1.5), Vec3::new(0.0, 0.3, -0.5), 0.8);
+        let frames = |r: &mut Renderer<'_>| {
+            let a = r.render(&asset, scene, &camera, &settings).unwrap().stats;
+            let b = r.render(&asset, scene, &moved, &settings).unwrap().stats;
+            (
+                a.shadow_tiles_rendered + a.shadow_tiles_reused,
+                b.shadow_tiles_rendered,
+                b.shadow_tiles_reused,
+            )
+        };
+        let whole = frames(&mut r);
+        r.shadow_fit = std::sync::Arc::new(engine_render::lighting::cascades::ViewCascades);
+        let view = frames(&mut r);
+        println!("tiles (first frame's, then drawn and reused after the move): whole scene {whole:?}, view cascades {view:?}");
+        assert_eq!(whole, (1, 0, 1));
+        assert_eq!(view.0, 4);
+        assert!(view.1 >= 1, "{view:?}");
+    });
+}

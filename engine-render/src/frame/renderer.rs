@@ -201,6 +201,9 @@ pub struct Renderer<'a> {
     /// How directional shadows are cascaded (the count starts at the profile's); edit
     /// freely between frames.
     pub shadow_cascades: crate::lighting::cascades::CascadeSettings,
+    /// Where the directional shadows' tiles go (the profile's `shadow_fit`); replace freely
+    /// between frames.
+    pub shadow_fit: std::sync::Arc<dyn crate::lighting::cascades::ShadowFit>,
     /// Fit the directional cascades to this camera instead of the frame's (freezes them
     /// while the view moves: for debugging a fit, or for seeing one fit from elsewhere).
     pub shadow_camera: Option<CameraSetup>,
@@ -294,6 +297,7 @@ impl<'a> Renderer<'a> {
                 count: config.shadows.cascades,
                 ..Default::default()
             },
+            shadow_fit: profile.shadow_fit(&config),
             shadows_gpu: None,
             shadow_camera: None,
             shadow_idle: [0; 2],
@@ -1293,6 +1297,7 @@ impl<'a> Renderer<'a> {
                 &PlanInput {
                     camera: self.shadow_camera.as_ref().unwrap_or(camera),
                     settings: &self.shadow_cascades,
+                    fit: self.shadow_fit.as_ref(),
                     tile: cfg.directional_tile,
                     pcf: cfg.pcf,
                     depth_clamp: self.t.ctx.depth_clamp,

@@ -15,7 +15,9 @@ use super::scene_gpu::PrimGpu;
 use super::shadows_gpu::{atlas_grid, CasterKey, CasterPush, ShadowData, MAX_CASCADE_TILES};
 use super::view::DrawData;
 use crate::camera::{transform_box, CameraSetup, Frustum};
-use crate::lighting::cascades::{cascades, casts_into, CascadeSettings};
+use crate::lighting::cascades::{
+    casts_into, enclosing_sphere, CascadeSettings, FitInput, ShadowFit,
+};
 use crate::lighting::punctual::{PunctualLight, ShadowMode, ShadowSettings};
 use crate::lighting::shadow_units::{Assignment, SHADOW_UNITS};
 use crate::material::gpu::{texture_mask, Materials};
@@ -156,6 +158,8 @@ pub(crate) struct Plan {
 pub(crate) struct PlanInput<'a> {
     pub camera: &'a CameraSetup,
     pub settings: &'a CascadeSettings,
+    /// Where the tiles go (the profile's or the renderer's `shadow_fit`).
+    pub fit: &'a dyn ShadowFit,
     pub tile: u32,
     /// The profile's filter width (bias scales with it).
     pub pcf: u32,
@@ -175,15 +179,25 @@ pub(crate) fn plan(
 ) -> Option<Plan> {
     let s = input.settings;
     let mut all = Vec::new();
+    let sphere = enclosing_sphere(casters.iter().map(|k| (k.center, k.radius)));
     for sun in suns.iter().take(4) {
-        let cs = cascades(
-            input.camera.view,
-            input.camera.proj,
-            sun.to_light,
-            s,
-            input.tile,
-            sun.settings.near_plane,
-        );
+        let mut cs = input.fit.fit(&FitInput {
+            view: input.camera.view,
+            proj: input.camera.proj,
+            to_light: sun.to_light,
+            settings: s,
+            tile: input.tile,
+            pull_back: sun.settings.near_plane,
+            casters: sphere,
+        });
+        // What the shader cannot use is dropped (that part of the view goes unshadowed).
+        cs.retain(|c| {
+            c.view_proj.is_finite()
+                && c.center.is_finite()
+                && c.radius > 0.0
+                && c.radius.is_finite()
+        });
+        cs.truncate(4);
         if cs.is_empty() || all.len() + cs.len() > MAX_CASCADE_TILES {
             continue;
         }
@@ -556,6 +570,7 @@ mod tests {
         let input = |holds| PlanInput {
             camera: &cam,
             settings: &settings,
+            fit: &crate::lighting::cascades::ViewCascades,
             tile: 256,
             pcf: 5,
             depth_clamp: true,
@@ -683,12 +698,73 @@ mod tests {
     }
 
     #[test]
+    fn what_a_fit_returns_that_the_shader_cannot_use_is_dropped() {
+        use crate::lighting::cascades::{Cascade, FitInput, ShadowFit, ViewCascades};
+        // A fit returning a NaN cascade, one of radius 0, then six good ones: the plan keeps
+        // the first four good ones.
+        struct Broken;
+        impl ShadowFit for Broken {
+            fn name(&self) -> &'static str {
+                "broken"
+            }
+            fn fit(&self, i: &FitInput<'_>) -> Vec<Cascade> {
+                let good = ViewCascades.fit(i)[0];
+                let mut nan = good;
+                nan.view_proj.x_axis.x = f32::NAN;
+                let zero = Cascade {
+                    radius: 0.0,
+                    ..good
+                };
+                let mut v = vec![nan, zero];
+                v.extend(std::iter::repeat_n(good, 6));
+                v
+            }
+        }
+        let settings = CascadeSettings::default();
+        let cam = camera(Vec3::new(0.0, 2.0, 5.0));
+        let input = PlanInput {
+            camera: &cam,
+            settings: &settings,
+            fit: &Broken,
+            tile: 256,
+            pcf: 3,
+            depth_clamp: true,
+            holds: None,
+        };
+        let mut data = ShadowData::zeroed_data();
+        let p = plan(&[sun()], &[], &input, &mut data).unwrap();
+        assert_eq!(p.tiles, 4);
+        assert_eq!(data.suns[0], [0, 4, 0, 0]);
+        assert!(data
+            .cascade_view_proj
+            .iter()
+            .flatten()
+            .all(|v| v.is_finite()));
+        // A fit that returns nothing: no plan (the light goes unshadowed).
+        struct Nothing;
+        impl ShadowFit for Nothing {
+            fn name(&self) -> &'static str {
+                "nothing"
+            }
+            fn fit(&self, _: &FitInput<'_>) -> Vec<Cascade> {
+                Vec::new()
+            }
+        }
+        let input = PlanInput {
+            fit: &Nothing,
+            ..input
+        };
+        assert!(plan(&[sun()], &[], &input, &mut ShadowData::zeroed_data()).is_none());
+    }
+
+    #[test]
     fn shader_data_selects_the_nested_cascades_and_marks_hard_lights() {
         let settings = CascadeSettings::default();
         let cam = camera(Vec3::new(0.0, 2.0, 5.0));
         let input = PlanInput {
             camera: &cam,
             settings: &settings,
+            fit: &crate::lighting::cascades::ViewCascades,
             tile: 512,
             pcf: 3,
             depth_clamp: false,

@@ -219,33 +219,155 @@ pub fn cascades(
             return Vec::new();
         };
         let center = inv_view.transform_point3(c_view);
-        let texel = 2.0 * radius / tile as f32;
-        let mut c = rot.transform_point3(center);
-        if s.stable {
-            c = (c / texel).round() * texel;
-        }
-        let zn = c.z + radius + pull;
-        let zf = c.z - radius;
-        // x: (p − c) / r; y: (c − p) / r (Vulkan's y points down, as the cameras'
-        // projections flip it: triangles keep their winding, so back faces are culled as in
-        // the camera's view); depth: (zn − z) / (zn − zf).
-        let depth = 1.0 / (zn - zf);
-        let proj = Mat4::from_cols(
-            Vec4::new(1.0 / radius, 0.0, 0.0, 0.0),
-            Vec4::new(0.0, -1.0 / radius, 0.0, 0.0),
-            Vec4::new(0.0, 0.0, -depth, 0.0),
-            Vec4::new(-c.x / radius, c.y / radius, zn * depth, 1.0),
-        );
-        out.push(Cascade {
-            view_proj: proj * rot,
-            center: rot.inverse().transform_point3(c),
+        out.push(over_sphere(
+            center,
             radius,
-            texel,
-            slice: (d0, d1),
-            depth_range: zn - zf,
-        });
+            &rot,
+            tile,
+            pull,
+            s.stable,
+            (d0, d1),
+        ));
     }
     out
+}
+
+/// The cascade that covers the world sphere (`center`, `radius`) seen along the light whose
+/// light-space rotation is `rot` (`light_rotation`), in a `tile`-texel tile: an orthographic
+/// projection `2 radius` wide, its near plane `pull` beyond the sphere towards the light,
+/// its centre snapped to whole texels when `stable`. `slice` is recorded as given.
+pub fn over_sphere(
+    center: Vec3,
+    radius: f32,
+    rot: &Mat4,
+    tile: u32,
+    pull: f32,
+    stable: bool,
+    slice: (f32, f32),
+) -> Cascade {
+    let texel = 2.0 * radius / tile.max(1) as f32;
+    let mut c = rot.transform_point3(center);
+    if stable {
+        c = (c / texel).round() * texel;
+    }
+    let zn = c.z + radius + pull;
+    let zf = c.z - radius;
+    // x: (p − c) / r; y: (c − p) / r (Vulkan's y points down, as the cameras'
+    // projections flip it: triangles keep their winding, so back faces are culled as in
+    // the camera's view); depth: (zn − z) / (zn − zf).
+    let depth = 1.0 / (zn - zf);
+    let proj = Mat4::from_cols(
+        Vec4::new(1.0 / radius, 0.0, 0.0, 0.0),
+        Vec4::new(0.0, -1.0 / radius, 0.0, 0.0),
+        Vec4::new(0.0, 0.0, -depth, 0.0),
+        Vec4::new(-c.x / radius, c.y / radius, zn * depth, 1.0),
+    );
+    Cascade {
+        view_proj: proj * *rot,
+        center: rot.inverse().transform_point3(c),
+        radius,
+        texel,
+        slice,
+        depth_range: zn - zf,
+    }
+}
+
+/// What a directional light's shadow fit is given each frame.
+#[derive(Debug, Clone, Copy)]
+pub struct FitInput<'a> {
+    /// The camera the shadows are fitted to.
+    pub view: Mat4,
+    pub proj: Mat4,
+    /// Unit vector towards the light.
+    pub to_light: Vec3,
+    pub settings: &'a CascadeSettings,
+    /// Texels on a side of one tile (the profile's `directional_tile`).
+    pub tile: u32,
+    /// The light's `near_plane` setting: how far beyond a cascade's sphere casters still
+    /// render towards the light (everything nearer is pancaked onto the near plane anyway).
+    pub pull_back: f32,
+    /// A sphere (world) holding every shadow caster of the frame, None when there are none.
+    pub casters: Option<(Vec3, f32)>,
+}
+
+/// Where a directional light's shadow tiles go: the subsystem a profile replaces
+/// (`Profile::shadow_fit`). It returns up to four cascades, nearest first; receivers take the
+/// first whose sphere holds them (the lit shader tests the same spheres), so the spheres must
+/// cover what should be shadowed. Each cascade's `view_proj` maps its sphere's square across
+/// the light to the tile and its depth range to 0..1 (`over_sphere` builds one). The renderer
+/// drops a cascade with a non-finite projection or a radius that is not positive (that part
+/// of the view is then unshadowed) and any beyond the fourth, and reuses a tile while its
+/// projection and casters are unchanged (a fit that does not move keeps its tiles).
+pub trait ShadowFit: Send + Sync {
+    fn name(&self) -> &'static str;
+    fn fit(&self, input: &FitInput<'_>) -> Vec<Cascade>;
+}
+
+/// The engine's fit: stable cascades over the view's slices (`cascades`), on every profile
+/// unless it says otherwise.
+pub struct ViewCascades;
+
+impl ShadowFit for ViewCascades {
+    fn name(&self) -> &'static str {
+        "view cascades"
+    }
+    fn fit(&self, i: &FitInput<'_>) -> Vec<Cascade> {
+        cascades(i.view, i.proj, i.to_light, i.settings, i.tile, i.pull_back)
+    }
+}
+
+/// One tile over every caster of the frame, whatever the camera does: for small levels on
+/// weak devices. It moves only when the casters' sphere changes (a crate falling), so a static
+/// level's shadow is drawn once and then reused however the camera moves or turns; its texel
+/// is the casters' diameter over the tile, so it suits levels a few tiles' worth of texels
+/// across. The shadow distance and its fade still apply; the cascade count is ignored.
+pub struct WholeScene;
+
+impl ShadowFit for WholeScene {
+    fn name(&self) -> &'static str {
+        "whole scene"
+    }
+    fn fit(&self, i: &FitInput<'_>) -> Vec<Cascade> {
+        let Some((center, radius)) = i.casters else {
+            return Vec::new();
+        };
+        let to_light = i.to_light.normalize_or_zero();
+        if to_light == Vec3::ZERO || !center.is_finite() || !(radius > 0.0 && radius.is_finite()) {
+            return Vec::new();
+        }
+        let rot = light_rotation(to_light);
+        let near = near_of(i.proj).unwrap_or(0.0);
+        vec![over_sphere(
+            center,
+            radius,
+            &rot,
+            i.tile,
+            i.pull_back.max(0.0),
+            i.settings.stable,
+            (near, i.settings.distance),
+        )]
+    }
+}
+
+/// A sphere holding every sphere of `spheres` (centre at the middle of their bounding box,
+/// radius to the farthest surface): None for none, or when none is finite.
+pub fn enclosing_sphere(spheres: impl Iterator<Item = (Vec3, f32)>) -> Option<(Vec3, f32)> {
+    let list: Vec<(Vec3, f32)> = spheres
+        .filter(|(c, r)| c.is_finite() && r.is_finite() && *r >= 0.0)
+        .collect();
+    let (lo, hi) = list.iter().fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(lo, hi), (c, r)| (lo.min(*c - *r), hi.max(*c + *r)),
+    );
+    if list.is_empty() {
+        return None;
+    }
+    let center = (lo + hi) * 0.5;
+    let radius = list
+        .iter()
+        .map(|(c, r)| c.distance(center) + r)
+        .fold(0.0, f32::max);
+    Some((center, radius.max(1e-3)))
 }
 
 /// Whether a caster bounded by the sphere (`center`, `radius`) can shadow something inside
@@ -278,6 +400,116 @@ mod tests {
             }
         }
         v
+    }
+
+    #[test]
+    fn an_enclosing_sphere_holds_every_sphere_and_skips_what_is_not_finite() {
+        let mut seed = 7u32;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(1664525).wrapping_add(1013904223);
+            (seed >> 8) as f32 / (1u32 << 24) as f32
+        };
+        for _ in 0..200 {
+            let n = 1 + (rnd() * 8.0) as usize;
+            let list: Vec<(Vec3, f32)> = (0..n)
+                .map(|_| {
+                    let c = Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 40.0;
+                    (c, rnd() * 5.0)
+                })
+                .collect();
+            let (c, r) = enclosing_sphere(list.iter().copied()).unwrap();
+            for (p, q) in &list {
+                // Every point of every sphere: its centre plus its radius in any direction.
+                assert!(
+                    p.distance(c) + q <= r * (1.0 + 1e-5),
+                    "{p} {q} outside {c} {r}"
+                );
+            }
+            // And no bigger than the farthest sphere surface from its centre needs.
+            let need = list
+                .iter()
+                .map(|(p, q)| p.distance(c) + q)
+                .fold(0.0, f32::max);
+            assert!(r <= need.max(1e-3) * (1.0 + 1e-5));
+        }
+        assert_eq!(enclosing_sphere(std::iter::empty()), None);
+        assert_eq!(
+            enclosing_sphere([(Vec3::NAN, 1.0), (Vec3::ZERO, f32::INFINITY)].into_iter()),
+            None
+        );
+        let one = enclosing_sphere([(Vec3::NAN, 1.0), (Vec3::X, 2.0)].into_iter());
+        assert_eq!(one, Some((Vec3::X, 2.0)));
+    }
+
+    #[test]
+    fn a_whole_scene_fit_covers_its_casters_whatever_the_camera_does() {
+        let to_light = Vec3::new(-0.6, 1.0, -0.25).normalize();
+        let settings = CascadeSettings::default();
+        let (center, radius) = (Vec3::new(3.0, 1.0, -2.0), 12.0);
+        let casters = Some((center, radius));
+        let fit_from = |eye: Vec3, at: Vec3| {
+            WholeScene.fit(&FitInput {
+                view: look_at(eye, at, Vec3::Y),
+                proj: proj(),
+                to_light,
+                settings: &settings,
+                tile: 1024,
+                pull_back: 0.1,
+                casters,
+            })
+        };
+        let a = fit_from(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO);
+        let b = fit_from(Vec3::new(-20.0, 9.0, 3.0), Vec3::new(5.0, 0.0, -7.0));
+        assert_eq!(a, b, "the camera does not move it");
+        assert_eq!(a.len(), 1);
+        let c = a[0];
+        assert!((c.texel - 24.0 / 1024.0).abs() < 1e-7);
+        // The casters' sphere (computed here from its centre and radius, not through the
+        // cascade) lands inside the tile and the depth range: its extreme points across the
+        // light within one snapped texel of the tile's edge, and towards and away from it.
+        let u = to_light.any_orthonormal_vector();
+        let v = to_light.cross(u);
+        for d in [u, -u, v, -v, to_light, -to_light] {
+            let q = c.view_proj * (center + d * radius).extend(1.0);
+            let slack = 1.0 + 2.0 * c.texel / radius;
+            assert!(q.x.abs() <= slack && q.y.abs() <= slack, "{d}: {q}");
+            assert!((-1e-4..=1.0 + 1e-4).contains(&q.z), "{d}: depth {}", q.z);
+        }
+        // No casters, or a light with no direction: no tile.
+        let none = WholeScene.fit(&FitInput {
+            view: Mat4::IDENTITY,
+            proj: proj(),
+            to_light,
+            settings: &settings,
+            tile: 1024,
+            pull_back: 0.0,
+            casters: None,
+        });
+        assert!(none.is_empty());
+        let dark = WholeScene.fit(&FitInput {
+            view: Mat4::IDENTITY,
+            proj: proj(),
+            to_light: Vec3::ZERO,
+            settings: &settings,
+            tile: 1024,
+            pull_back: 0.0,
+            casters,
+        });
+        assert!(dark.is_empty());
+        // The engine's fit is `cascades` itself.
+        let input = FitInput {
+            view: look_at(Vec3::new(0.0, 2.0, 8.0), Vec3::ZERO, Vec3::Y),
+            proj: proj(),
+            to_light,
+            settings: &settings,
+            tile: 512,
+            pull_back: 0.1,
+            casters,
+        };
+        assert_eq!(
+            ViewCascades.fit(&input),
+            cascades(input.view, input.proj, to_light, &settings, 512, 0.1)
+        );
     }
 
     #[test]

@@ -11,6 +11,9 @@ mod switch;
 pub use pc::Pc;
 pub use switch::Switch;
 
+use std::sync::Arc;
+
+use crate::lighting::cascades::{ShadowFit, ViewCascades};
 use crate::post_fx::PostStack;
 
 /// Formats of the HDR colour target.
@@ -171,6 +174,13 @@ pub trait Profile: Send + Sync {
     /// The post-effect stack a renderer starts with (users insert and remove effects later).
     fn post_effects(&self, _config: &RenderConfig) -> PostStack {
         PostStack::standard()
+    }
+
+    /// Where directional shadows' tiles go (`lighting::cascades::ShadowFit`): stable cascades
+    /// over the view unless a profile brings its own (e.g. `WholeScene`, one tile over every
+    /// caster for a small level on a weak device).
+    fn shadow_fit(&self, _config: &RenderConfig) -> Arc<dyn ShadowFit> {
+        Arc::new(ViewCascades)
     }
 }
 

@@ -207,6 +207,9 @@ pub struct Material {
     /// "GeneratorEnergy"); `None` means the standard Lit (or Unlit with `unlit`). A renderer
     /// that does not know the name draws the material in magenta in development builds.
     pub shader: Option<String>,
+    /// The material's `extras` object as authored (the shader's parameters live there; the
+    /// renderer's material kind reads and validates the ones it knows). Empty when none.
+    pub extras: serde_json::Map<String, serde_json::Value>,
 }
 
 impl Material {
@@ -241,6 +244,7 @@ impl Default for Material {
             double_sided: false,
             unlit: false,
             shader: None,
+            extras: serde_json::Map::new(),
         }
     }
 }

@@ -118,9 +118,10 @@ fn the_material_block_matches_the_wgsl_struct() {
             ("uv_mask0", offset_of!(MaterialData, uv_mask0)),
             ("uv_mask1", offset_of!(MaterialData, uv_mask1)),
             ("sets", offset_of!(MaterialData, sets)),
+            ("extra", offset_of!(MaterialData, extra)),
         ],
     );
-    assert_eq!(size_of::<MaterialData>(), 160);
+    assert_eq!(size_of::<MaterialData>(), 288);
 }
 
 #[test]

@@ -74,9 +74,10 @@ fn every_variant_of_every_shader_compiles_and_validates() {
         compiles += lib.compiles();
     }
     let _ = std::fs::remove_dir_all(&dir);
-    // Lit 2^10, Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo, equirectangular sky;
-    // in two configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
-    assert_eq!(count, 2 * (1024 + 16 + 16 + 5));
+    // Lit 2^10, Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo, equirectangular sky,
+    // GeneratorEnergy; in two configurations (pc and switch differ in the shadow filter,
+    // SHADOW_PCF).
+    assert_eq!(count, 2 * (1024 + 16 + 16 + 6));
     assert_eq!(compiles, count);
 }
 

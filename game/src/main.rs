@@ -109,6 +109,9 @@ enum Command {
         /// Darken the corners (0 to 1): the example post effect in game/src/vignette.rs.
         #[arg(long, default_value_t = 0.0)]
         vignette: f32,
+        /// Seconds on the frame's clock (animated shaders such as GeneratorEnergy).
+        #[arg(long, default_value_t = 0.0)]
+        time: f32,
         /// Post-FX settings (JSON, a `post_fx` object) overriding the level's.
         #[arg(long)]
         post_fx: Option<std::path::PathBuf>,
@@ -350,6 +353,7 @@ fn main() -> ExitCode {
             sky_exr,
             release,
             vignette,
+            time,
             post_fx,
             no_post_fx,
             msaa,
@@ -366,6 +370,7 @@ fn main() -> ExitCode {
             sky_exr: sky_exr.as_deref(),
             release,
             vignette,
+            time,
             post_fx: post_fx.as_deref(),
             no_post_fx,
             msaa,

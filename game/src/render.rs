@@ -47,6 +47,8 @@ pub struct RenderArgs<'a> {
     pub release: bool,
     /// Strength of the example vignette effect (0: off).
     pub vignette: f32,
+    /// Seconds on the frame's clock.
+    pub time: f32,
     /// A JSON file of post-FX settings overriding the level's (docs/level-format.md).
     pub post_fx: Option<&'a Path>,
     /// No post effects at all: exposure 1, clamp, encode (the engine's bare final pass).
@@ -157,6 +159,7 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
         },
         exposure: 1.0,
         read_hdr: a.exr.is_some(),
+        time: a.time,
     };
     let mut renderer = Renderer::new(
         &ctx,

@@ -19,7 +19,8 @@ struct FrameData {
     more_sun_count: vec4<u32>,
     // x: the factor of display-relative sources (emission, Unlit colours; the ambient SH and
     // skies have it applied on the CPU): auto exposure's current exposure over the level's
-    // reference one, 1 with a fixed exposure.
+    // reference one, 1 with a fixed exposure. y: the frame's time in seconds
+    // (FrameSettings::time).
     exposure: vec4<f32>,
 };
 
@@ -46,6 +47,8 @@ struct MaterialData {
     uv_mask1: vec4<f32>,
     // texture coordinate set (0 or 1) of the base, normal and mask maps
     sets: vec4<u32>,
+    // Parameters of kinds other than Lit and Unlit (each kind says what they mean).
+    extra: array<vec4<f32>, 8>,
 };
 
 @group(0) @binding(0) var<uniform> frame: FrameData;

@@ -523,6 +523,14 @@ impl<'a> MaterialBuilder<'a> {
             Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
             _ => AlphaMode::Opaque,
         };
+        let extras = match m
+            .extras
+            .as_ref()
+            .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
+        {
+            Some(serde_json::Value::Object(o)) => o,
+            _ => serde_json::Map::new(),
+        };
         Ok(Material {
             name: m.name.clone(),
             base_color: Vec4::new(r, g, b, a),
@@ -538,11 +546,11 @@ impl<'a> MaterialBuilder<'a> {
             alpha_cutoff: m.alpha_cutoff.as_ref().map_or(0.5, |c| c.0),
             double_sided: m.double_sided,
             unlit: m.extensions.as_ref().is_some_and(|e| e.unlit.is_some()),
-            shader: m
-                .extras
-                .as_ref()
-                .and_then(|raw| serde_json::from_str::<serde_json::Value>(raw.get()).ok())
-                .and_then(|e| e.get("shader")?.as_str().map(str::to_string)),
+            shader: extras
+                .get("shader")
+                .and_then(|s| s.as_str())
+                .map(str::to_string),
+            extras,
         })
     }
 }

@@ -87,7 +87,7 @@ pub fn prepare_scene(
             }
         }
     }
-    let (materials, blocks) = prepare_materials(asset, &used, kinds);
+    let (materials, blocks) = prepare_materials(asset, &used, kinds)?;
     // The (material, texture mask) pairs drawn: one descriptor set each, and their textures.
     let default_material = Material::default();
     let mut set_keys: Vec<(usize, u8, [Option<usize>; 3])> = Vec::new();

@@ -1859,7 +1859,13 @@ impl<'a> Renderer<'a> {
             (base_instance as u64 * DRAW_BYTES) as usize,
             bytemuck::cast_slice(&records),
         )?;
-        let constants = frame_data(camera, &self.lighting, light_exposure, relative);
+        let constants = frame_data(
+            camera,
+            &self.lighting,
+            light_exposure,
+            relative,
+            settings.time,
+        );
         slots::write(&mut self.t, frame_ubo, 0, bytemuck::bytes_of(&constants))?;
         let gizmos = match self.gizmo_bytes() {
             Some((bytes, before, after)) => {
@@ -2202,6 +2208,7 @@ fn frame_data(
     lighting: &Lighting,
     light_exposure: f32,
     relative: f32,
+    time: f32,
 ) -> FrameData {
     let (to_light, radiance) = match lighting.sun {
         Some(s) => (s.to_light(), s.radiance_scale() * light_exposure),
@@ -2231,7 +2238,12 @@ fn frame_data(
         sh,
         more_suns: more,
         more_sun_count: [count, 0, 0, 0],
-        exposure: [relative, 0.0, 0.0, 0.0],
+        exposure: [
+            relative,
+            if time.is_finite() { time } else { 0.0 },
+            0.0,
+            0.0,
+        ],
     }
 }
 

@@ -148,6 +148,9 @@ pub struct FrameSettings {
     pub exposure: f32,
     /// Also read the linear HDR target back (for EXR and tests).
     pub read_hdr: bool,
+    /// Seconds on the caller's clock, for shaders that animate (`frame.exposure.y` in WGSL):
+    /// a headless frame is the same image for the same time.
+    pub time: f32,
 }
 
 impl Default for FrameSettings {
@@ -159,6 +162,7 @@ impl Default for FrameSettings {
             sky: None,
             exposure: 1.0,
             read_hdr: true,
+            time: 0.0,
         }
     }
 }

@@ -35,6 +35,9 @@ pub struct MaterialData {
     pub uv_mask1: [f32; 4],
     /// Texture coordinate set (0 or 1) of the base, normal and mask maps.
     pub sets: [u32; 4],
+    /// Parameters of kinds other than Lit and Unlit (each kind says what they mean; zero
+    /// for those two).
+    pub extra: [[f32; 4]; 8],
 }
 
 impl MaterialData {
@@ -69,6 +72,7 @@ impl MaterialData {
                 set(&m.mask_texture),
                 0,
             ],
+            extra: [[0.0; 4]; 8],
         }
     }
 }
@@ -145,6 +149,8 @@ pub enum MaterialEditError {
     NoSuchMaterial(usize),
     #[error("material {0}: textures, alpha mode, shader, unlit and emission on/off choose the shader variant and vertex layout; change them by rebuilding the renderer")]
     ChangesVariant(usize),
+    #[error("material {0}: {1}")]
+    Invalid(usize, String),
 }
 
 /// The descriptor-set and pipeline layouts every scene shares (pipelines are made against
@@ -330,7 +336,7 @@ pub(crate) fn prepare_materials(
     asset: &SceneAsset,
     used: &[(usize, usize)],
     kinds: &MaterialRegistry,
-) -> (Vec<MaterialGpu>, Vec<MaterialData>) {
+) -> Result<(Vec<MaterialGpu>, Vec<MaterialData>), crate::vk::GpuError> {
     let default_material = Material::default();
     let material_at = |i: usize| asset.materials.get(i).unwrap_or(&default_material);
     let count = asset.materials.len() + 1;
@@ -349,7 +355,14 @@ pub(crate) fn prepare_materials(
         let m = material_at(i);
         let kind = kinds.kind_of(m).unwrap_or(MaterialRegistry::ERROR);
         if let Some(s) = s {
-            blocks[s as usize] = kinds.get(kind).parameters(m);
+            let k = kinds.get(kind);
+            k.check(m)
+                .map_err(|message| crate::vk::GpuError::Material {
+                    material: m.name.clone().unwrap_or_else(|| format!("#{i}")),
+                    kind: k.name(),
+                    message,
+                })?;
+            blocks[s as usize] = k.parameters(m);
         }
         list.push(MaterialGpu {
             slot: s,
@@ -359,7 +372,7 @@ pub(crate) fn prepare_materials(
             fingerprint: fingerprint(kinds, m),
         });
     }
-    (list, blocks)
+    Ok((list, blocks))
 }
 
 /// The materials of one scene on the GPU.
@@ -430,6 +443,10 @@ impl Materials {
             // Not drawn by this scene: nothing on the GPU to change.
             return Ok(());
         };
+        kinds
+            .get(g.kind)
+            .check(m)
+            .map_err(|e| MaterialEditError::Invalid(id, e))?;
         let block = kinds.get(g.kind).parameters(m);
         let bytes = bytemuck::bytes_of(&block);
         // Frames in flight may be reading the buffer: wait for them (material edits are

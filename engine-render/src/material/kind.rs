@@ -118,6 +118,13 @@ pub trait MaterialKind: Send + Sync {
         }
     }
 
+    /// Whether `m`'s parameters (its `extras`) are ones this kind can draw: an error says
+    /// which parameter and why (the renderer adds the material's name). Called before
+    /// `parameters`, when a scene is added and when a material is edited.
+    fn check(&self, _m: &Material) -> Result<(), String> {
+        Ok(())
+    }
+
     /// The parameter block the shader reads from the material buffer.
     fn parameters(&self, m: &Material) -> MaterialData {
         MaterialData::from_material(m)
@@ -196,12 +203,14 @@ impl std::fmt::Debug for MaterialRegistry {
 }
 
 impl Default for MaterialRegistry {
-    /// The engine's kinds: the error shader, Lit, Unlit.
+    /// The engine's kinds: the error shader, Lit, Unlit, and the source's special shaders
+    /// (each a file of its own, registered here as a user's kind would be).
     fn default() -> Self {
         let mut r = MaterialRegistry { kinds: Vec::new() };
         r.kinds.push(Arc::new(ErrorKind));
         r.register(Arc::new(Lit));
         r.register(Arc::new(Unlit));
+        r.register(Arc::new(super::generator_energy::GeneratorEnergy));
         r
     }
 }
@@ -270,7 +279,7 @@ mod tests {
         assert_eq!(r.kind_of(&m(Some("Ice"), false)), None);
         // The error kind is not reachable by name.
         assert_eq!(r.kind_of(&m(Some("(error)"), false)), None);
-        assert_eq!(r.names(), ["Lit", "Unlit"]);
+        assert_eq!(r.names(), ["Lit", "Unlit", "GeneratorEnergy"]);
         let blend = Material {
             alpha_mode: AlphaMode::Blend,
             ..Default::default()

@@ -153,7 +153,7 @@ pub mod builtin {
     };
 
     /// Every shader the engine ships (the exhaustive compile test walks these).
-    pub const ALL: [ShaderDesc; 8] = [
+    pub const ALL: [ShaderDesc; 9] = [
         LIT,
         UNLIT,
         ERROR,
@@ -162,6 +162,7 @@ pub mod builtin {
         GIZMO,
         FINAL,
         SHADOW_CASTER,
+        crate::material::generator_energy::SHADER,
     ];
 }
 

@@ -29,6 +29,13 @@ pub enum GpuError {
     PostFx(String),
     #[error(transparent)]
     Light(#[from] crate::lighting::punctual::LightError),
+    /// A material's parameters its kind refuses (`MaterialKind::check`).
+    #[error("material {material} ({kind}): {message}")]
+    Material {
+        material: String,
+        kind: &'static str,
+        message: String,
+    },
 }
 
 pub(crate) fn vk_err(call: &'static str) -> impl Fn(vk::Result) -> GpuError {

@@ -1,0 +1,336 @@
+//! `GeneratorEnergy`: the source's energetic generator core, a material kind of its own
+//! registered like a user's (shaders/generator_energy.wgsl). Unlit HDR emission from masks —
+//! fresnel rim, scrolling gradient noise with an overlay, an inner colour, a screen-space
+//! starfield in the centre zone — with an on/off state and a transition time, so that a
+//! puzzle can switch it and a player tells at once (on and off differ by `1 / off_glow` in
+//! luminance). Its parameters are the material's `extras` (docs/level-format.md), checked
+//! with errors naming the parameter; they ride in the material block's `extra` rows.
+
+use engine_core::scene::Material;
+use serde_json::Value;
+
+use super::gpu::MaterialData;
+use super::kind::{MaterialKind, PipelineState, Queue};
+use super::library::ShaderDesc;
+use super::PassTag;
+
+pub const SHADER: ShaderDesc = ShaderDesc::plain(
+    "shaders/generator_energy.wgsl",
+    include_str!("../../../shaders/generator_energy.wgsl"),
+);
+
+/// The parameters, with the defaults a material that names none gets.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GeneratorParams {
+    /// HDR colour of the fresnel rim, and its exponent (higher: a thinner rim).
+    pub rim_color: [f32; 3],
+    pub rim_power: f32,
+    /// HDR colour the noise modulates.
+    pub inner_color: [f32; 3],
+    /// Noise frequency over the object (per object-space unit).
+    pub noise_scale: f32,
+    /// Unit direction the noise scrolls in (object space) and its speed (noise cells per
+    /// second at scale 1).
+    pub noise_direction: [f32; 3],
+    pub noise_speed: f32,
+    /// Rotation of the noise's domain about the object's +Y (degrees).
+    pub noise_rotation: f32,
+    /// The overlay noise: its frequency, vertical speed and how much it modulates (0..1).
+    pub overlay_scale: f32,
+    pub overlay_speed: f32,
+    pub overlay_strength: f32,
+    /// The centre zone: how far from head-on (1 − |N·V|) it reaches (0..1; 0: none), its
+    /// stars' HDR colour, the fraction of screen cells holding a star (0..1) and the cell
+    /// size (pixels).
+    pub window_size: f32,
+    pub window_color: [f32; 3],
+    pub star_density: f32,
+    pub star_cell: f32,
+    /// On or off; the seconds a switch takes; the frame time of the last switch (a puzzle sets
+    /// it with `on` through `Renderer::update_material`); the fraction of the glow left when
+    /// off (0..1).
+    pub on: bool,
+    pub transition: f32,
+    pub switched_at: f32,
+    pub off_glow: f32,
+    /// Multiplies everything.
+    pub intensity: f32,
+}
+
+impl Default for GeneratorParams {
+    fn default() -> Self {
+        GeneratorParams {
+            rim_color: [0.6, 2.4, 6.0],
+            rim_power: 3.0,
+            inner_color: [0.1, 0.6, 1.6],
+            noise_scale: 4.0,
+            noise_direction: [0.0, 1.0, 0.0],
+            noise_speed: 0.8,
+            noise_rotation: 0.0,
+            overlay_scale: 11.0,
+            overlay_speed: -0.5,
+            overlay_strength: 0.5,
+            window_size: 0.25,
+            window_color: [3.0, 3.0, 3.5],
+            star_density: 0.06,
+            star_cell: 6.0,
+            on: true,
+            transition: 0.5,
+            switched_at: -1.0e6,
+            off_glow: 0.05,
+            intensity: 1.0,
+        }
+    }
+}
+
+fn number(v: &Value, name: &str) -> Result<f32, String> {
+    let x = v
+        .as_f64()
+        .ok_or_else(|| format!("`{name}` must be a number, not {v}"))? as f32;
+    if !x.is_finite() {
+        return Err(format!("`{name}` must be finite, not {v}"));
+    }
+    Ok(x)
+}
+
+fn triple(v: &Value, name: &str) -> Result<[f32; 3], String> {
+    let a = v
+        .as_array()
+        .filter(|a| a.len() == 3)
+        .ok_or_else(|| format!("`{name}` must be an array of 3 numbers, not {v}"))?;
+    let mut out = [0.0; 3];
+    for (o, x) in out.iter_mut().zip(a) {
+        *o = number(x, name)?;
+    }
+    Ok(out)
+}
+
+fn within(x: f32, lo: f32, hi: f32, name: &str) -> Result<f32, String> {
+    if x < lo || x > hi {
+        return Err(format!("`{name}` must be within {lo} and {hi}, not {x}"));
+    }
+    Ok(x)
+}
+
+fn colour(c: [f32; 3], name: &str) -> Result<[f32; 3], String> {
+    if c.iter().any(|x| *x < 0.0) {
+        return Err(format!("`{name}` must not be negative, not {c:?}"));
+    }
+    Ok(c)
+}
+
+/// The keys the kind reads (anything else in `extras` is left alone: other systems keep their
+/// data there too).
+pub const KEYS: &[&str] = &[
+    "rim_color",
+    "rim_power",
+    "inner_color",
+    "noise_scale",
+    "noise_direction",
+    "noise_speed",
+    "noise_rotation",
+    "overlay_scale",
+    "overlay_speed",
+    "overlay_strength",
+    "window_size",
+    "window_color",
+    "star_density",
+    "star_cell",
+    "on",
+    "transition",
+    "switched_at",
+    "off_glow",
+    "intensity",
+];
+
+impl GeneratorParams {
+    /// The parameters of `m`'s `extras` (defaults for those it does not name), or the first
+    /// one that is wrong and why.
+    pub fn of(m: &Material) -> Result<GeneratorParams, String> {
+        let mut p = GeneratorParams::default();
+        let e = &m.extras;
+        let get = |k: &str| e.get(k);
+        if let Some(v) = get("rim_color") {
+            p.rim_color = colour(triple(v, "rim_color")?, "rim_color")?;
+        }
+        if let Some(v) = get("rim_power") {
+            p.rim_power = within(number(v, "rim_power")?, 0.01, 64.0, "rim_power")?;
+        }
+        if let Some(v) = get("inner_color") {
+            p.inner_color = colour(triple(v, "inner_color")?, "inner_color")?;
+        }
+        if let Some(v) = get("noise_scale") {
+            p.noise_scale = within(number(v, "noise_scale")?, 0.0, 1.0e4, "noise_scale")?;
+        }
+        if let Some(v) = get("noise_direction") {
+            let d = triple(v, "noise_direction")?;
+            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+            if len.is_nan() || len <= 1e-6 {
+                return Err(format!("`noise_direction` must not be zero, not {d:?}"));
+            }
+            p.noise_direction = d.map(|x| x / len);
+        }
+        if let Some(v) = get("noise_speed") {
+            p.noise_speed = within(number(v, "noise_speed")?, -1.0e3, 1.0e3, "noise_speed")?;
+        }
+        if let Some(v) = get("noise_rotation") {
+            p.noise_rotation = number(v, "noise_rotation")?;
+        }
+        if let Some(v) = get("overlay_scale") {
+            p.overlay_scale = within(number(v, "overlay_scale")?, 0.0, 1.0e4, "overlay_scale")?;
+        }
+        if let Some(v) = get("overlay_speed") {
+            p.overlay_speed = within(number(v, "overlay_speed")?, -1.0e3, 1.0e3, "overlay_speed")?;
+        }
+        if let Some(v) = get("overlay_strength") {
+            p.overlay_strength =
+                within(number(v, "overlay_strength")?, 0.0, 1.0, "overlay_strength")?;
+        }
+        if let Some(v) = get("window_size") {
+            p.window_size = within(number(v, "window_size")?, 0.0, 1.0, "window_size")?;
+        }
+        if let Some(v) = get("window_color") {
+            p.window_color = colour(triple(v, "window_color")?, "window_color")?;
+        }
+        if let Some(v) = get("star_density") {
+            p.star_density = within(number(v, "star_density")?, 0.0, 1.0, "star_density")?;
+        }
+        if let Some(v) = get("star_cell") {
+            p.star_cell = within(number(v, "star_cell")?, 1.0, 4096.0, "star_cell")?;
+        }
+        if let Some(v) = get("on") {
+            p.on = v
+                .as_bool()
+                .ok_or_else(|| format!("`on` must be true or false, not {v}"))?;
+        }
+        if let Some(v) = get("transition") {
+            p.transition = within(number(v, "transition")?, 0.0, 3600.0, "transition")?;
+        }
+        if let Some(v) = get("switched_at") {
+            p.switched_at = number(v, "switched_at")?;
+        }
+        if let Some(v) = get("off_glow") {
+            p.off_glow = within(number(v, "off_glow")?, 0.0, 1.0, "off_glow")?;
+        }
+        if let Some(v) = get("intensity") {
+            p.intensity = within(number(v, "intensity")?, 0.0, 1.0e6, "intensity")?;
+        }
+        Ok(p)
+    }
+
+    /// The rows of the material block's `extra` the shader reads.
+    pub fn rows(&self) -> [[f32; 4]; 8] {
+        let [r0, r1, r2] = self.rim_color;
+        let [i0, i1, i2] = self.inner_color;
+        let d = self.noise_direction.map(|x| x * self.noise_speed);
+        let [w0, w1, w2] = self.window_color;
+        [
+            [r0, r1, r2, self.rim_power],
+            [i0, i1, i2, self.noise_scale],
+            [d[0], d[1], d[2], self.noise_rotation.to_radians()],
+            [
+                self.overlay_scale,
+                self.overlay_speed,
+                self.overlay_strength,
+                self.window_size,
+            ],
+            [w0, w1, w2, self.star_density],
+            [
+                self.on as u32 as f32,
+                self.transition,
+                self.switched_at,
+                self.off_glow,
+            ],
+            [self.intensity, self.star_cell, 0.0, 0.0],
+            [0.0; 4],
+        ]
+    }
+}
+
+/// The kind.
+pub struct GeneratorEnergy;
+
+impl MaterialKind for GeneratorEnergy {
+    fn name(&self) -> &'static str {
+        "GeneratorEnergy"
+    }
+    fn shader(&self) -> ShaderDesc {
+        SHADER
+    }
+    /// Opaque (the source's core is a solid glowing mass), drawn in the forward pass and not
+    /// a shadow caster: it is the light, not something in its way.
+    fn queue(&self, _: &Material) -> Queue {
+        Queue::Opaque
+    }
+    fn state(&self, pass: PassTag, _: &Material) -> Option<PipelineState> {
+        (pass == PassTag::Forward).then_some(PipelineState::OPAQUE)
+    }
+    fn check(&self, m: &Material) -> Result<(), String> {
+        GeneratorParams::of(m).map(|_| ())
+    }
+    fn parameters(&self, m: &Material) -> MaterialData {
+        let mut d = MaterialData::from_material(m);
+        d.extra = GeneratorParams::of(m).unwrap_or_default().rows();
+        d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn with(extras: serde_json::Value) -> Material {
+        Material {
+            shader: Some("GeneratorEnergy".into()),
+            extras: extras.as_object().unwrap().clone(),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn parameters_read_with_defaults_and_bad_ones_are_named() {
+        let p = GeneratorParams::of(&with(json!({}))).unwrap();
+        assert_eq!(p, GeneratorParams::default());
+        let p = GeneratorParams::of(&with(json!({
+            "rim_color": [1, 2, 3], "on": false, "noise_direction": [0, 0, 2],
+            "noise_speed": 2.0, "off_glow": 0.1, "unrelated": "kept for others"
+        })))
+        .unwrap();
+        assert_eq!(p.rim_color, [1.0, 2.0, 3.0]);
+        assert!(!p.on);
+        assert_eq!(p.noise_direction, [0.0, 0.0, 1.0]);
+        let rows = p.rows();
+        assert_eq!(rows[2][..3], [0.0, 0.0, 2.0]);
+        assert_eq!(rows[5][0], 0.0);
+        assert_eq!(rows[5][3], 0.1);
+        for (extras, says) in [
+            (
+                json!({"rim_power": "strong"}),
+                "`rim_power` must be a number",
+            ),
+            (
+                json!({"rim_color": [1, 2]}),
+                "`rim_color` must be an array of 3",
+            ),
+            (
+                json!({"inner_color": [1, -2, 0]}),
+                "`inner_color` must not be negative",
+            ),
+            (
+                json!({"off_glow": 1.5}),
+                "`off_glow` must be within 0 and 1",
+            ),
+            (json!({"on": 1}), "`on` must be true or false"),
+            (
+                json!({"noise_direction": [0, 0, 0]}),
+                "`noise_direction` must not be zero",
+            ),
+            (json!({"transition": -1}), "`transition` must be within"),
+            (json!({"star_cell": 0}), "`star_cell` must be within"),
+        ] {
+            let e = GeneratorParams::of(&with(extras.clone())).unwrap_err();
+            assert!(e.starts_with(says), "{extras}: {e}");
+        }
+    }
+}

@@ -109,7 +109,8 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let turned = vec3<f32>(c * o.x + s * o.z, o.y, c * o.z - s * o.x);
     let n1 = 0.5 + 0.5 * gradient_noise(turned * noise_scale - scroll * t);
     let n2 = 0.5 + 0.5 * gradient_noise(o * overlay_scale + vec3<f32>(0.0, overlay_speed * t, 0.0));
-    let energy = n1 * mix(1.0, n2, overlay_strength);
+    // The noise's middle range stretched to full contrast (bands of energy, not a haze).
+    let energy = smoothstep(0.3, 0.7, n1) * mix(1.0, n2, overlay_strength);
 
     // The centre zone: where the surface faces the viewer within `window_size` of head-on.
     let inside = smoothstep(1.0 - window_size, 1.0 - window_size * 0.5, facing);

@@ -46,7 +46,7 @@ class Doc:
         self.views, self.accessors, self.meshes, self.nodes, self.materials = [], [], [], [], []
         self.material_index = {}
 
-    def material(self, name, colour, metallic=0.0, roughness=0.8, emissive=None):
+    def material(self, name, colour, metallic=0.0, roughness=0.8, emissive=None, extras=None):
         if name in self.material_index:
             return self.material_index[name]
         m = {'name': name, 'pbrMetallicRoughness': {
@@ -54,6 +54,8 @@ class Doc:
         if emissive:
             m['emissiveFactor'] = emissive
             m['extensions'] = {'KHR_materials_emissive_strength': {'emissiveStrength': 4.0}}
+        if extras:
+            m['extras'] = extras
         self.materials.append(m)
         self.material_index[name] = len(self.materials) - 1
         return len(self.materials) - 1
@@ -128,7 +130,15 @@ class Doc:
 def generator(doc, name, guid, at, toggles, colour, on=True):
     """A generator: a pillar with a glowing head of its own material."""
     body = doc.material('generator-body', [0.25, 0.26, 0.3], metallic=0.8, roughness=0.4)
-    head = doc.material(name + '-glow', [0.1, 0.1, 0.1], emissive=colour)
+    # The source's generator shader (docs/level-format.md, GeneratorEnergy): its rim and core
+    # in the generator's colour, its state the generator's (the game switches it).
+    head = doc.material(name + '-glow', [0.1, 0.1, 0.1], emissive=colour, extras={
+        'shader': 'GeneratorEnergy',
+        'rim_color': [round(c * 5.0, 3) for c in colour],
+        'inner_color': [round(c * 1.5, 3) for c in colour],
+        'window_color': [2.5, 2.5, 2.8], 'window_size': 0.05,
+        'noise_scale': 9.0, 'overlay_scale': 23.0, 'star_cell': 3,
+        'on': on})
     pillar = doc.mesh([((0, 0, 0), (0.2, 0.4, 0.2))], body)
     doc.node(name + '-pillar', list(at), mesh=pillar)
     lamp = doc.mesh([((0, 0, 0), (0.16, 0.08, 0.16))], head)

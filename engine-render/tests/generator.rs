@@ -136,7 +136,7 @@ fn reference(p: Vec3, eye: Vec3, x: u32, y: u32, t: f32, on_level: f32) -> (Vec3
     let turned = Vec3::new(c * o.x + s * o.z, o.y, c * o.z - s * o.x);
     let n1 = 0.5 + 0.5 * noise(turned * noise_scale - scroll * t);
     let n2 = 0.5 + 0.5 * noise(o * overlay_scale + Vec3::new(0.0, overlay_speed * t, 0.0));
-    let energy = n1 * mix(1.0, n2, overlay_strength);
+    let energy = smoothstep(0.3, 0.7, n1) * mix(1.0, n2, overlay_strength);
     let inside = smoothstep(1.0 - window_size, 1.0 - window_size * 0.5, facing);
     let frag = (x as f32 + 0.5, y as f32 + 0.5);
     let h = hash3([
@@ -320,6 +320,79 @@ fn bad_generator_parameters_are_a_typed_error_naming_the_material() {
                 e.to_string().contains("material core (GeneratorEnergy)"),
                 "{e}"
             );
+        }
+    });
+}
+
+/// `ALONE_GENERATOR_PICTURE=path cargo test -p engine-render --test generator picture` writes
+/// the docs' picture: a sphere with the default parameters on, half-way through switching off
+/// and off, through the level defaults' post effects (AgX, bloom); otherwise it only checks
+/// that the three differ in the order the state says.
+#[test]
+fn picture() {
+    common::validated(|ctx| {
+        let mut b = SceneBuilder::new("generator picture");
+        let m = b.material(Material {
+            name: Some("core".into()),
+            shader: Some("GeneratorEnergy".into()),
+            ..Default::default()
+        });
+        let g = b.mesh(engine_core::procedural::uv_sphere(0.8, 48, 24), Some(m));
+        b.node(Some(g), Mat4::IDENTITY);
+        let asset = b.build();
+        let scene = asset.main_scene().unwrap();
+        let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
+        r.set_post_fx(&engine_render::post_fx::PostFxSettings::level_default(
+            false,
+        ));
+        let eye = Vec3::new(0.0, 0.6, 2.6);
+        let camera = CameraSetup {
+            view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
+            proj: CameraSetup::vulkan_perspective(0.75, 1.0, 0.1, 20.0),
+            position: eye,
+        };
+        let size = 160;
+        let mut strip = Vec::new();
+        let mut means = Vec::new();
+        for (on, at) in [(true, -1.0e6), (false, 0.75), (false, -1.0e6)] {
+            let mut mat = asset.materials[0].clone();
+            mat.extras.insert("on".into(), json!(on));
+            mat.extras.insert("switched_at".into(), json!(at));
+            r.update_material(0, &mat).unwrap();
+            let f = r
+                .render(
+                    &asset,
+                    scene,
+                    &camera,
+                    &FrameSettings {
+                        width: size,
+                        height: size,
+                        background: [0.01, 0.012, 0.02],
+                        time: 1.0,
+                        read_hdr: false,
+                        ..Default::default()
+                    },
+                )
+                .unwrap();
+            let px: Vec<[u8; 4]> = (0..size * size)
+                .map(|i| f.ldr.pixel(i % size, i / size))
+                .collect();
+            means.push(px.iter().map(|p| p[1] as f32).sum::<f32>() / px.len() as f32);
+            strip.push(px);
+        }
+        assert!(means[0] > means[1] && means[1] > means[2], "{means:?}");
+        if let Some(path) = std::env::var_os("ALONE_GENERATOR_PICTURE") {
+            let mut out = vec![0u8; (size * size * 3 * 3) as usize];
+            for (k, px) in strip.iter().enumerate() {
+                for y in 0..size {
+                    for x in 0..size {
+                        let p = px[(y * size + x) as usize];
+                        let o = ((y * size * 3 + k as u32 * size + x) * 3) as usize;
+                        out[o..o + 3].copy_from_slice(&p[..3]);
+                    }
+                }
+            }
+            image::save_buffer(path, &out, size * 3, size, image::ColorType::Rgb8).unwrap();
         }
     });
 }

@@ -203,6 +203,7 @@ impl App<'_> {
             height: size.height,
             background: crate::render::BACKGROUND,
             sky: Some(engine_render::Sky::Gradient(crate::render::SKY)),
+            time: crate::present::clock(sim, alpha),
             ..Default::default()
         };
         let world = live.presenter.world(sim, &mut live.renderer, alpha)?;

@@ -134,6 +134,10 @@ pub fn run(
             let world = presenter.world(&sim, &mut renderer, 1.0)?;
             let presented = t.elapsed().as_secs_f64() * 1e3;
             let t = Instant::now();
+            let settings = FrameSettings {
+                time: crate::present::clock(&sim, 1.0),
+                ..settings
+            };
             let f = renderer
                 .render_world(&world, &camera, &settings)
                 .map_err(|e| e.to_string())?;

@@ -19,8 +19,32 @@ use crate::sim::StepInput;
 /// How bright an off generator's materials glow against their authored emission.
 pub const OFF_GLOW: f32 = 0.05;
 
-/// A generator's GUID, its mesh's materials (id, as authored) and the state they show.
-type Lamp = (Guid, Vec<(usize, Material)>, bool);
+/// A generator's GUID, its mesh's materials (id, as authored) and the state they show (None
+/// before the first frame).
+type Lamp = (Guid, Vec<(usize, Material)>, Option<bool>);
+
+/// The frame clock the renderer's animated shaders read (`FrameSettings::time`): the
+/// simulation's time, `alpha` of the way from the previous step to the current one.
+pub fn clock(sim: &Sim, alpha: f32) -> f32 {
+    ((sim.steps as f64 - 1.0 + alpha.clamp(0.0, 1.0) as f64) * crate::sim::STEP as f64).max(0.0)
+        as f32
+}
+
+/// `authored` showing a generator `on`, switched at `at` seconds of the frame clock (None:
+/// settled, as when the level loads): a GeneratorEnergy material takes the state as its `on`
+/// and `switched_at` parameters (its shader fades over its transition); any other keeps
+/// `OFF_GLOW` of its emission when off.
+pub fn lamp_material(authored: &Material, on: bool, at: Option<f32>) -> Material {
+    let mut m = authored.clone();
+    if m.shader.as_deref() == Some("GeneratorEnergy") {
+        m.extras.insert("on".into(), serde_json::Value::Bool(on));
+        let at = at.map_or(-1.0e6, f64::from);
+        m.extras.insert("switched_at".into(), serde_json::json!(at));
+    } else if !on {
+        m.emissive *= OFF_GLOW;
+    }
+    m
+}
 
 struct Drawn {
     name: String,
@@ -156,7 +180,7 @@ impl Presenter {
                                 .collect()
                         })
                         .unwrap_or_default();
-                    (g.guid, mats, true)
+                    (g.guid, mats, None)
                 })
                 .collect();
             self.drawn.push(Drawn {
@@ -196,19 +220,19 @@ impl Presenter {
                     .find(|g| g.guid == *guid)
                     .map(|g| g.on);
                 let Some(on) = on else { continue };
-                if on == *shown {
+                if Some(on) == *shown {
                     continue;
                 }
+                // A change seen after the first frame is a switch now; the first frame shows
+                // the state settled.
+                let at = shown.map(|_| sim.steps as f32 * crate::sim::STEP);
                 for (k, authored) in mats.iter() {
-                    let mut m = authored.clone();
-                    if !on {
-                        m.emissive *= OFF_GLOW;
-                    }
+                    let m = lamp_material(authored, on, at);
                     renderer
                         .update_material_in(d.id, *k, &m)
                         .map_err(|e| format!("{}: generator material {k}: {e}", d.name))?;
                 }
-                *shown = on;
+                *shown = Some(on);
             }
         }
         let pose = match &self.previous {
@@ -376,8 +400,9 @@ mod tests {
             .find(|g| g.name == "G1")
             .unwrap()
             .position;
-        // Looking at the lamp from 0.7 m: the centre pixel is its face.
-        let eye = lamp + Vec3::new(-0.7, 0.05, 0.0);
+        // Looking at the lamp from 0.7 m, 30° off its face (off the centre zone, where its
+        // shader shows stars): the centre pixel is its face.
+        let eye = lamp + Vec3::new(-0.6, 0.05, 0.35);
         let camera = CameraSetup {
             view: engine_core::math::camera::rh::view::look_at_mat4(eye, lamp, Vec3::Y),
             proj: CameraSetup::vulkan_perspective(30f32.to_radians(), 1.0, 0.05, 50.0),
@@ -389,26 +414,44 @@ mod tests {
             read_hdr: false,
             ..Default::default()
         };
-        let mut centre = |sim: &Sim, r: &mut Renderer<'_>| {
+        // At `after` seconds past the current step (the lamp's shader fades over its
+        // transition, 0.5 s by default).
+        let mut centre = |sim: &Sim, r: &mut Renderer<'_>, after: f32| {
             let world = p.world(sim, r, 1.0).unwrap();
+            let settings = engine_render::FrameSettings {
+                time: clock(sim, 1.0) + after,
+                ..settings
+            };
             let f = r.render_world(&world, &camera, &settings).unwrap();
             let c = f.ldr.pixel(16, 16);
             [c[0] as f32, c[1] as f32, c[2] as f32]
         };
         let luma = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-        let off = centre(&sim, &mut r);
+        let off = centre(&sim, &mut r, 0.0);
         assert!(!sim.generators.iter().find(|g| g.name == "G1").unwrap().on);
         sim.step(&StepInput {
             interact: true,
             ..Default::default()
         });
         assert!(sim.generators.iter().find(|g| g.name == "G1").unwrap().on);
-        let on = centre(&sim, &mut r);
-        println!("lamp off {off:?}, on {on:?}");
-        // On, the lamp glows (its emission at full strength takes the pixel near white
-        // through the tone curve); off, it keeps 5 % of it, a dim cyan.
+        // Just switched: still at the off state's glow; half-way up after a quarter second; on
+        // once the transition is over.
+        let switched = centre(&sim, &mut r, 0.0);
+        let half = centre(&sim, &mut r, 0.25);
+        let on = centre(&sim, &mut r, 1.0);
+        println!("lamp off {off:?}, just switched {switched:?}, half-way {half:?}, on {on:?}");
+        assert!(
+            (luma(switched) - luma(off)).abs() <= 2.0,
+            "{switched:?} {off:?}"
+        );
+        assert!(
+            luma(off) + 20.0 < luma(half) && luma(half) + 5.0 < luma(on),
+            "{half:?}"
+        );
+        // On, the lamp glows (GeneratorEnergy at full strength, bright cyan through the tone
+        // curve); off, it keeps 5 % of it (off_glow), a dim cyan.
         assert!(luma(on) > luma(off) + 60.0, "off {off:?}, on {on:?}");
-        assert!(luma(on) > 200.0, "{on:?}");
+        assert!(luma(on) > 140.0 && luma(off) < 50.0, "{on:?} {off:?}");
         assert!(off[0] < off[1] && off[0] < off[2], "a dim cyan: {off:?}");
         drop(p);
         drop(r);

@@ -234,6 +234,10 @@ pub fn headless(a: HeadlessArgs<'_>) -> Result<Outcome, String> {
         renderer.gizmos.after_fx =
             crate::present::hud_lines(&crate::present::hud_text(sim), &camera);
         let world = presenter.world(sim, renderer, 1.0)?;
+        let settings = FrameSettings {
+            time: crate::present::clock(sim, 1.0),
+            ..settings
+        };
         let f = renderer
             .render_world(&world, &camera, &settings)
             .map_err(|e| e.to_string())?;

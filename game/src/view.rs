@@ -233,6 +233,8 @@ struct App<'a> {
     near_far: (f32, f32),
     keys: Keys,
     last: Instant,
+    /// The frame clock's zero (animated shaders).
+    started: Instant,
     redraws: u64,
     report: ViewReport,
     cpu_ms_sum: f64,
@@ -313,6 +315,7 @@ impl App<'_> {
                 .then_some(engine_render::Sky::Gradient(crate::render::SKY)),
             background: crate::render::BACKGROUND,
             read_hdr: false,
+            time: self.started.elapsed().as_secs_f32(),
             ..Default::default()
         };
         let result = match self.world.as_mut() {
@@ -607,6 +610,7 @@ pub fn run(a: ViewArgs<'_>) -> Result<(), String> {
         near_far: (radius * 1e-3, radius * 100.0),
         keys: Keys::default(),
         last: Instant::now(),
+        started: Instant::now(),
         redraws: 0,
         report: ViewReport {
             device: ctx.device_name.clone(),

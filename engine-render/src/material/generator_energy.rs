@@ -60,9 +60,9 @@ pub struct GeneratorParams {
 impl Default for GeneratorParams {
     fn default() -> Self {
         GeneratorParams {
-            rim_color: [0.6, 2.4, 6.0],
+            rim_color: [0.25, 1.1, 2.8],
             rim_power: 3.0,
-            inner_color: [0.1, 0.6, 1.6],
+            inner_color: [0.15, 0.9, 2.4],
             noise_scale: 4.0,
             noise_direction: [0.0, 1.0, 0.0],
             noise_speed: 0.8,
@@ -70,14 +70,14 @@ impl Default for GeneratorParams {
             overlay_scale: 11.0,
             overlay_speed: -0.5,
             overlay_strength: 0.5,
-            window_size: 0.25,
+            window_size: 0.1,
             window_color: [3.0, 3.0, 3.5],
-            star_density: 0.06,
-            star_cell: 6.0,
+            star_density: 0.12,
+            star_cell: 3.0,
             on: true,
             transition: 0.5,
             switched_at: -1.0e6,
-            off_glow: 0.05,
+            off_glow: 0.03,
             intensity: 1.0,
         }
     }

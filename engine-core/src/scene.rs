@@ -210,6 +210,15 @@ pub struct Material {
     /// The material's `extras` object as authored (the shader's parameters live there; the
     /// renderer's material kind reads and validates the ones it knows). Empty when none.
     pub extras: serde_json::Map<String, serde_json::Value>,
+    /// KHR_materials_volume: the thickness of the volume under the surface in the mesh's
+    /// units (`thicknessFactor`; 0: thin-walled, the default), its map (the G channel scales
+    /// the factor), and the Beer–Lambert absorption: white light turns `attenuation_color`
+    /// after travelling `attenuation_distance` (world units; infinite: no absorption). Lit
+    /// ignores them; kinds that transmit light (Ice) read them.
+    pub thickness: f32,
+    pub thickness_texture: Option<TextureRef>,
+    pub attenuation_distance: f32,
+    pub attenuation_color: Vec3,
 }
 
 impl Material {
@@ -219,9 +228,14 @@ impl Material {
     }
 
     pub fn texture_refs(&self) -> impl Iterator<Item = &TextureRef> {
-        [&self.base_texture, &self.normal_texture, &self.mask_texture]
-            .into_iter()
-            .flatten()
+        [
+            &self.base_texture,
+            &self.normal_texture,
+            &self.mask_texture,
+            &self.thickness_texture,
+        ]
+        .into_iter()
+        .flatten()
     }
 }
 
@@ -245,6 +259,10 @@ impl Default for Material {
             unlit: false,
             shader: None,
             extras: serde_json::Map::new(),
+            thickness: 0.0,
+            thickness_texture: None,
+            attenuation_distance: f32::INFINITY,
+            attenuation_color: Vec3::ONE,
         }
     }
 }
@@ -311,6 +329,8 @@ pub enum TextureUse {
     Normal,
     /// The packed MOES mask.
     Mask,
+    /// KHR_materials_volume's thickness map (G channel).
+    Thickness,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]

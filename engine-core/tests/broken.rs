@@ -665,6 +665,22 @@ fn material_factors_and_unreadable_extras_are_errors_naming_the_field() {
             json!({"emissiveFactor": [1, 1, 1], "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 1e39}}}),
             "materials[0].emissiveFactor",
         ),
+        (
+            json!({"extensions": {"KHR_materials_volume": {"thicknessFactor": -0.5}}}),
+            "materials[0].extensions.KHR_materials_volume.thicknessFactor",
+        ),
+        (
+            json!({"extensions": {"KHR_materials_volume": {"thicknessFactor": 1e39}}}),
+            "materials[0].extensions.KHR_materials_volume.thicknessFactor",
+        ),
+        (
+            json!({"extensions": {"KHR_materials_volume": {"attenuationDistance": 0}}}),
+            "materials[0].extensions.KHR_materials_volume.attenuationDistance",
+        ),
+        (
+            json!({"extensions": {"KHR_materials_volume": {"attenuationColor": [1.5, 0, 0]}}}),
+            "materials[0].extensions.KHR_materials_volume.attenuationColor",
+        ),
     ] {
         match with_material(m.clone()) {
             Err(ImportError::Validation { path, .. }) => assert_eq!(path, field, "{m}"),

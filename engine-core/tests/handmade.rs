@@ -225,6 +225,45 @@ fn material_factors_and_extensions() {
 }
 
 #[test]
+fn khr_materials_volume_gives_thickness_its_map_and_absorption() {
+    let doc = material_doc(
+        json!({
+            "extensions": {"KHR_materials_volume": {
+                "thicknessFactor": 0.2,
+                "thicknessTexture": {"index": 0, "texCoord": 1},
+                "attenuationDistance": 0.5,
+                "attenuationColor": [0.5, 0.8, 1.0]
+            }}
+        }),
+        json!([{"uri": png_uri(2, 2, |x, _| [0, if x == 0 { 255 } else { 51 }, 0, 255])}]),
+    );
+    let asset = load_json(&doc).unwrap();
+    let m = &asset.materials[0];
+    assert_eq!(m.thickness, 0.2);
+    assert_eq!(m.attenuation_distance, 0.5);
+    assert_eq!(m.attenuation_color, Vec3::new(0.5, 0.8, 1.0));
+    let t = m.thickness_texture.expect("the thickness map");
+    assert_eq!(t.tex_coord, 1);
+    let tex = &asset.textures[t.texture];
+    assert_eq!(
+        (tex.usage, tex.color_space),
+        (TextureUse::Thickness, ColorSpace::Linear),
+        "a thickness is data, not a colour"
+    );
+    // The G channel as written (no sRGB decoding).
+    let img = &asset.images[tex.image];
+    assert_eq!((img.texel(0, 0)[1], img.texel(1, 0)[1]), (255, 51));
+    assert_eq!(m.texture_refs().count(), 1);
+    // Without the extension: thin-walled, nothing absorbed.
+    let plain = load_json(&material_doc(json!({}), json!([]))).unwrap();
+    let p = &plain.materials[0];
+    assert_eq!(p.thickness, 0.0);
+    assert!(p.thickness_texture.is_none());
+    assert_eq!(p.attenuation_distance, f32::INFINITY);
+    assert_eq!(p.attenuation_color, Vec3::ONE);
+}
+
+#[test]
 fn moes_mask_packs_three_sources_into_one_texture() {
     // metallicRoughness: G (roughness) 51, B (metal) 204; occlusion R 102; emissive pure green.
     let doc = material_doc(

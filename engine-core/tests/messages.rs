@@ -88,7 +88,7 @@ fn files_containers_and_json() {
     says!(
         embedded(|d| d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])),
         ImportError::UnsupportedRequiredExtension { .. },
-        "the file requires the extension 'KHR_draco_mesh_compression', which this engine does not support (supported: KHR_lights_punctual, KHR_materials_emissive_strength, KHR_texture_transform, KHR_materials_unlit)"
+        "the file requires the extension 'KHR_draco_mesh_compression', which this engine does not support (supported: KHR_lights_punctual, KHR_materials_emissive_strength, KHR_texture_transform, KHR_materials_unlit, KHR_materials_volume)"
     );
     std::fs::remove_dir_all(&dir).ok();
 }

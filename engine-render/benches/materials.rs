@@ -3,8 +3,11 @@
 //! kind in a renderer of its own under the default sun; GPU ms of the scene passes
 //! (timestamps) as the median [min–max] of 15 frames after 3 warm-up frames, three
 //! invocations alternating the kinds. Validation off; the device the loader picks (lavapipe
-//! in CI). The error side is tests/generator.rs (the shader against its CPU reference: worst
-//! relative error under 2e-3).
+//! in CI). The error side is the kinds' tests against their CPU references:
+//! tests/generator.rs (worst relative error under 2e-3), tests/emission_gradient.rs (under
+//! 5e-3 of the band's peak) and tests/ice.rs (under 1e-2; Ice here
+//! with the default parameters and a thickness of 0.1, its lights all in front: the
+//! transmission is evaluated, whatever it adds).
 
 use engine_core::math::{Mat4, Vec3, Vec4};
 use engine_core::procedural::{uv_sphere, SceneBuilder};
@@ -24,6 +27,7 @@ fn sphere(shader: Option<&str>) -> SceneAsset {
         base_color: Vec4::new(0.7, 0.7, 0.7, 1.0),
         roughness: 0.5,
         shader: shader.map(str::to_string),
+        thickness: 0.1,
         ..Default::default()
     });
     let g = b.mesh(uv_sphere(1.0, 48, 24), Some(m));
@@ -52,6 +56,8 @@ fn main() {
         ("Lit", None),
         ("Unlit", Some("Unlit")),
         ("GeneratorEnergy", Some("GeneratorEnergy")),
+        ("Ice", Some("Ice")),
+        ("EmissionGradient", Some("EmissionGradient")),
     ];
     println!("| kind | invocation | scene passes, GPU ms | × Lit |");
     println!("|---|---:|---:|---:|");

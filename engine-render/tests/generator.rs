@@ -326,8 +326,8 @@ fn bad_generator_parameters_are_a_typed_error_naming_the_material() {
 
 /// `ALONE_GENERATOR_PICTURE=path cargo test -p engine-render --test generator picture` writes
 /// the docs' picture: a sphere with the default parameters on, half-way through switching off
-/// and off, through the level defaults' post effects (AgX, bloom); otherwise it only checks
-/// that the three differ in the order the state says.
+/// and off, through the level defaults' post effects (AgX, bloom). It checks that the three
+/// differ in the order the state says, and the "on" frame against its golden.
 #[test]
 fn picture() {
     common::validated(|ctx| {
@@ -381,6 +381,19 @@ fn picture() {
             strip.push(px);
         }
         assert!(means[0] > means[1] && means[1] > means[2], "{means:?}");
+        // The "on" frame is the kind's golden (FLIP against tests/goldens/generator_energy.png;
+        // `UPDATE_GOLDENS=1` rewrites it).
+        let on: Vec<u8> = strip[0].iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let failure = common::check_golden(
+            "generator_energy",
+            &root.join("tests/goldens/generator_energy.png"),
+            &on,
+            0.01,
+            size,
+            &std::env::temp_dir().join("alone-generator-golden"),
+        );
+        assert!(failure.is_none(), "{failure:?}");
         if let Some(path) = std::env::var_os("ALONE_GENERATOR_PICTURE") {
             let mut out = vec![0u8; (size * size * 3 * 3) as usize];
             for (k, px) in strip.iter().enumerate() {

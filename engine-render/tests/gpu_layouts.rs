@@ -117,11 +117,13 @@ fn the_material_block_matches_the_wgsl_struct() {
             ("uv_normal1", offset_of!(MaterialData, uv_normal1)),
             ("uv_mask0", offset_of!(MaterialData, uv_mask0)),
             ("uv_mask1", offset_of!(MaterialData, uv_mask1)),
+            ("uv_thickness0", offset_of!(MaterialData, uv_thickness0)),
+            ("uv_thickness1", offset_of!(MaterialData, uv_thickness1)),
             ("sets", offset_of!(MaterialData, sets)),
             ("extra", offset_of!(MaterialData, extra)),
         ],
     );
-    assert_eq!(size_of::<MaterialData>(), 288);
+    assert_eq!(size_of::<MaterialData>(), 320);
 }
 
 #[test]

@@ -209,10 +209,11 @@ fn transparent_draws_blend_back_to_front_whatever_the_scene_order() {
     assert_eq!(messages.take(), Vec::<String>::new());
 }
 
-fn ice_scene() -> SceneAsset {
-    let mut b = SceneBuilder::new("ice");
+/// A cube whose material asks for a shader no kind has.
+fn unknown_kind_scene() -> SceneAsset {
+    let mut b = SceneBuilder::new("unknown");
     let ice = b.material(Material {
-        shader: Some("Ice".into()),
+        shader: Some("NoSuchShader".into()),
         ..Default::default()
     });
     let mesh = b.mesh(cuboid(Vec3::ONE), Some(ice));
@@ -224,7 +225,7 @@ fn ice_scene() -> SceneAsset {
 fn unsupported_materials_are_magenta_in_development_and_skipped_in_release() {
     let ctx = context();
     let messages = ctx.validation_messages();
-    let asset = ice_scene();
+    let asset = unknown_kind_scene();
     let scene = asset.main_scene().unwrap();
     let camera = look(Vec3::new(0.0, 0.0, 5.0), Vec3::ZERO, Vec3::Y, 0.8, 1.0);
     let mut r = Renderer::new(&ctx, &Pc, &asset, scene, dev()).unwrap();
@@ -423,7 +424,10 @@ fn frames_repeat_exactly_and_materials_are_written_only_when_they_change() {
     );
     assert_eq!(f1.hdr.pixels, f2.hdr.pixels);
     // The one material the scene draws written at creation, nothing after.
-    assert_eq!(f1.stats.material_bytes_written, 160);
+    assert_eq!(
+        f1.stats.material_bytes_written,
+        std::mem::size_of::<engine_render::material::MaterialData>() as u64
+    );
     assert_eq!(f2.stats.material_bytes_written, 0);
     assert_eq!(
         f2.stats.variants, f1.stats.variants,
@@ -436,7 +440,10 @@ fn frames_repeat_exactly_and_materials_are_written_only_when_they_change() {
     };
     r.update_material(0, &edited).unwrap();
     let f4 = r.render(&asset, scene, &camera, &s).unwrap();
-    assert_eq!(f4.stats.material_bytes_written, 160);
+    assert_eq!(
+        f4.stats.material_bytes_written,
+        std::mem::size_of::<engine_render::material::MaterialData>() as u64
+    );
     let (before, after) = (f1.hdr.texel(24, 24), f4.hdr.texel(24, 24));
     assert!(
         after[0] > before[0] * 2.0 && after[2] < before[2] * 0.5,
@@ -926,7 +933,8 @@ fn what_a_scene_does_not_draw_or_ask_for_costs_nothing() {
     };
     let f = r.render(&asset, scene, &camera, &ldr_only).unwrap();
     assert_eq!(
-        f.stats.material_bytes_written, 160,
+        f.stats.material_bytes_written,
+        std::mem::size_of::<engine_render::material::MaterialData>() as u64,
         "only the drawn material"
     );
     assert!(f.hdr.pixels.is_empty());

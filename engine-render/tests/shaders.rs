@@ -2,7 +2,6 @@
 //! when `spirv-val` is installed (CI installs spirv-tools), the SPIR-V validator for Vulkan 1.3.
 
 use engine_render::material::library::{builtin, ShaderLibrary};
-use engine_render::material::variant::compile_variant;
 use engine_render::profile::PROFILES;
 
 fn spirv_val() -> Option<std::path::PathBuf> {
@@ -27,8 +26,6 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     // Every requestable variant: the subsets of each shader's material keywords, in each
     // shipped profile's configuration (global axes take one value per run, so the count grows
     // with the number of global values, not as 2^n).
-    let mut count = 0;
-    let mut compiles = 0;
     let mut configs: Vec<Vec<(&'static str, &'static str)>> = Vec::new();
     for p in PROFILES {
         let g = p.config().globals().unwrap();
@@ -36,55 +33,83 @@ fn every_variant_of_every_shader_compiles_and_validates() {
             configs.push(g);
         }
     }
+    // Split over the machine's cores (each thread its own library): naga and spirv-val are
+    // the whole cost.
+    let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+    let (mut count, mut compiles) = (0, 0);
     for globals in configs {
-        let mut lib = ShaderLibrary::new(globals);
-        for shader in builtin::ALL {
-            let name = shader.file;
-            for k in ShaderLibrary::requestable(&shader) {
-                let compiled = lib
-                    .get(&shader, k)
-                    .unwrap_or_else(|e| panic!("{name} [{k}]: {e}"));
-                let stages: Vec<_> = compiled.entry_points.iter().map(|e| e.1.as_str()).collect();
-                assert!(
-                    stages.contains(&"vs_main") && stages.contains(&"fs_main"),
-                    "{name} [{k}]: {stages:?}"
-                );
-                if let Some(val) = &val {
-                    let path = dir.join(format!("{}-{}.spv", name.replace('/', "_"), k.0));
-                    let bytes: Vec<u8> = compiled
-                        .spirv
-                        .iter()
-                        .flat_map(|w| w.to_le_bytes())
-                        .collect();
-                    std::fs::write(&path, bytes).unwrap();
-                    let out = std::process::Command::new(val)
-                        .args(["--target-env", "vulkan1.3"])
-                        .arg(&path)
-                        .output()
-                        .unwrap();
-                    assert!(
-                        out.status.success(),
-                        "{name} [{k}]: {}",
-                        String::from_utf8_lossy(&out.stderr)
-                    );
-                }
-                count += 1;
-            }
+        let jobs: Vec<_> = builtin::ALL
+            .iter()
+            .flat_map(|shader| ShaderLibrary::requestable(shader).map(move |k| (*shader, k)))
+            .collect();
+        let chunk = jobs.len().div_ceil(threads);
+        let done: Vec<(usize, u32)> = std::thread::scope(|scope| {
+            let handles: Vec<_> = jobs
+                .chunks(chunk)
+                .enumerate()
+                .map(|(t, part)| {
+                    let (globals, val, dir) = (globals.clone(), val.clone(), dir.clone());
+                    scope.spawn(move || {
+                        let mut lib = ShaderLibrary::new(globals);
+                        for (shader, k) in part {
+                            let name = shader.file;
+                            let compiled = lib
+                                .get(shader, *k)
+                                .unwrap_or_else(|e| panic!("{name} [{k}]: {e}"));
+                            let stages: Vec<_> =
+                                compiled.entry_points.iter().map(|e| e.1.as_str()).collect();
+                            assert!(
+                                stages.contains(&"vs_main") && stages.contains(&"fs_main"),
+                                "{name} [{k}]: {stages:?}"
+                            );
+                            if let Some(val) = &val {
+                                let path = dir.join(format!("{t}.spv"));
+                                let bytes: Vec<u8> = compiled
+                                    .spirv
+                                    .iter()
+                                    .flat_map(|w| w.to_le_bytes())
+                                    .collect();
+                                std::fs::write(&path, bytes).unwrap();
+                                let out = std::process::Command::new(val)
+                                    .args(["--target-env", "vulkan1.3"])
+                                    .arg(&path)
+                                    .output()
+                                    .unwrap();
+                                assert!(
+                                    out.status.success(),
+                                    "{name} [{k}]: {}",
+                                    String::from_utf8_lossy(&out.stderr)
+                                );
+                            }
+                        }
+                        (part.len(), lib.compiles())
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for (n, c) in done {
+            count += n;
+            compiles += c;
         }
-        compiles += lib.compiles();
     }
     let _ = std::fs::remove_dir_all(&dir);
-    // Lit 2^10, Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo, equirectangular sky,
-    // GeneratorEnergy; in two configurations (pc and switch differ in the shadow filter,
-    // SHADOW_PCF).
-    assert_eq!(count, 2 * (1024 + 16 + 16 + 6));
-    assert_eq!(compiles, count);
+    // Lit 2^10, Ice 2^11 (Lit's and the thickness map), EmissionGradient 2^10 (Lit's, its
+    // SURFACE_COORDS always on), Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo,
+    // equirectangular sky, GeneratorEnergy; in two configurations (pc and switch differ in the
+    // shadow filter, SHADOW_PCF).
+    assert_eq!(count, 2 * (1024 + 2048 + 1024 + 16 + 16 + 6));
+    assert_eq!(compiles as usize, count);
 }
 
 #[test]
 fn a_broken_shader_reports_its_file_line_and_column() {
-    // Lit with a typo injected on a known line of a variant-only block.
-    let src = builtin::LIT.source;
+    use engine_render::material::variant::{
+        builtin_include, compile_in, Keyword, Keywords, VariantCtx,
+    };
+    // Lit's surface (common/forward.wgsl, which lit.wgsl includes) with a typo injected on a
+    // known line of a variant-only block, served through the include table.
+    let src = builtin_include("common/forward.wgsl").unwrap().1;
     let line = src
         .lines()
         .position(|l| l.contains("emission = m.emission.rgb;"))
@@ -100,28 +125,34 @@ fn a_broken_shader_reports_its_file_line_and_column() {
             }
         })
         .collect();
-    // The shader includes shaders/include/scene.wgsl above that line: the error is still
-    // reported at the line of lit.wgsl.
-    // (Without SHADOWS and UNIT_SHADOWS: their include reads a global axis this plain compile
-    // does not set.)
-    let k = builtin::LIT
-        .keywords
-        .set(engine_render::material::variant::Keyword::Shadows, false)
-        .set(
-            engine_render::material::variant::Keyword::UnitShadows,
-            false,
-        );
-    let e = compile_variant("shaders/lit.wgsl", &broken, k).unwrap_err();
+    let broken: &'static str = Box::leak(broken.into_boxed_str());
+    let includes = |name: &str| {
+        if name == "common/forward.wgsl" {
+            Some(("shaders/common/forward.wgsl", broken))
+        } else {
+            builtin_include(name)
+        }
+    };
+    let ctx = |keywords| VariantCtx {
+        keywords,
+        axes: builtin::LIT.axes,
+        globals: &[],
+        includes: &includes,
+    };
+    // The include sits above that line in lit.wgsl: the error is still reported at the
+    // included file's own line.
+    let k = Keywords::NONE
+        .with(Keyword::Emission)
+        .with(Keyword::Shadows);
+    let e = compile_in(builtin::LIT.file, builtin::LIT.source, &ctx(k)).unwrap_err();
     assert_eq!(e.line as usize, line + 1, "{e}");
     assert!(e.column > 0);
-    assert!(e.to_string().starts_with("shaders/lit.wgsl:"), "{e}");
+    assert!(
+        e.to_string().starts_with("shaders/common/forward.wgsl:"),
+        "{e}"
+    );
     // Without EMISSION the broken line is not compiled at all.
-    compile_variant(
-        "shaders/lit.wgsl",
-        &broken,
-        engine_render::material::variant::Keywords::NONE,
-    )
-    .unwrap();
+    compile_in(builtin::LIT.file, builtin::LIT.source, &ctx(Keywords::NONE)).unwrap();
 }
 
 #[test]

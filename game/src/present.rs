@@ -411,47 +411,66 @@ mod tests {
         let settings = engine_render::FrameSettings {
             width: 32,
             height: 32,
-            read_hdr: false,
+            read_hdr: true,
             ..Default::default()
         };
-        // At `after` seconds past the current step (the lamp's shader fades over its
-        // transition, 0.5 s by default).
-        let mut centre = |sim: &Sim, r: &mut Renderer<'_>, after: f32| {
+        let luma = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        // At shader time `at` (the lamp's shader fades over its transition, 0.5 s by default):
+        // the mean displayed colour and the mean linear luminance of the middle 12 x 12
+        // pixels, all on the lamp's face.
+        let mut centre = |sim: &Sim, r: &mut Renderer<'_>, at: f32| {
             let world = p.world(sim, r, 1.0).unwrap();
             let settings = engine_render::FrameSettings {
-                time: clock(sim, 1.0) + after,
+                time: at,
                 ..settings
             };
             let f = r.render_world(&world, &camera, &settings).unwrap();
-            let c = f.ldr.pixel(16, 16);
-            [c[0] as f32, c[1] as f32, c[2] as f32]
+            let (mut shown, mut linear) = ([0.0f32; 3], 0.0f32);
+            for y in 10..22 {
+                for x in 10..22 {
+                    let c = f.ldr.pixel(x, y);
+                    for k in 0..3 {
+                        shown[k] += c[k] as f32 / 144.0;
+                    }
+                    let h = f.hdr.texel(x, y);
+                    linear += luma([h[0], h[1], h[2]]) / 144.0;
+                }
+            }
+            (shown, linear)
         };
-        let luma = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
-        let off = centre(&sim, &mut r, 0.0);
+        // The lamp's noise moves with the time, and its glow is the noise times the switch's
+        // level: each state is compared with the off state at the same shader time.
+        let before = clock(&sim, 1.0);
+        let dt = 1.0 / 60.0;
+        let times = [before + dt, before + dt + 0.25, before + dt + 1.0];
+        let off_at: Vec<f32> = times.iter().map(|t| centre(&sim, &mut r, *t).1).collect();
+        let (off, _) = centre(&sim, &mut r, before);
         assert!(!sim.generators.iter().find(|g| g.name == "G1").unwrap().on);
         sim.step(&StepInput {
             interact: true,
             ..Default::default()
         });
         assert!(sim.generators.iter().find(|g| g.name == "G1").unwrap().on);
-        // Just switched: still at the off state's glow; half-way up after a quarter second; on
-        // once the transition is over.
-        let switched = centre(&sim, &mut r, 0.0);
-        let half = centre(&sim, &mut r, 0.25);
-        let on = centre(&sim, &mut r, 1.0);
-        println!("lamp off {off:?}, just switched {switched:?}, half-way {half:?}, on {on:?}");
-        assert!(
-            (luma(switched) - luma(off)).abs() <= 2.0,
-            "{switched:?} {off:?}"
-        );
-        assert!(
-            luma(off) + 20.0 < luma(half) && luma(half) + 5.0 < luma(on),
-            "{half:?}"
-        );
+        assert!((clock(&sim, 1.0) - times[0]).abs() < 1e-4);
+        // Just switched: still at the off state's glow; half-way up after a quarter second (in
+        // linear light: the tone curve compresses the top); on once the transition is over.
+        let (_, switched) = centre(&sim, &mut r, times[0]);
+        let (_, half) = centre(&sim, &mut r, times[1]);
+        let (on, on_linear) = centre(&sim, &mut r, times[2]);
+        let gain = [switched, half, on_linear]
+            .iter()
+            .zip(&off_at)
+            .map(|(a, b)| a / b)
+            .collect::<Vec<_>>();
+        println!("lamp off {off:?}, on {on:?}; over the off state at the same time: just switched {:.3}, half-way {:.3}, on {:.3}", gain[0], gain[1], gain[2]);
+        assert!((gain[0] - 1.0).abs() < 0.01, "{gain:?}");
+        // level = off_glow + (1 − off_glow) k: half-way (k = 1/2) is half of on's gain over off.
+        let share = (gain[1] - 1.0) / (gain[2] - 1.0);
+        assert!((share - 0.5).abs() < 0.02, "half-way at {share} of the way");
         // On, the lamp glows (GeneratorEnergy at full strength, bright cyan through the tone
         // curve); off, it keeps 5 % of it (off_glow), a dim cyan.
         assert!(luma(on) > luma(off) + 60.0, "off {off:?}, on {on:?}");
-        assert!(luma(on) > 140.0 && luma(off) < 50.0, "{on:?} {off:?}");
+        assert!(luma(on) > 120.0 && luma(off) < 50.0, "{on:?} {off:?}");
         assert!(off[0] < off[1] && off[0] < off[2], "a dim cyan: {off:?}");
         drop(p);
         drop(r);

@@ -45,7 +45,10 @@ struct MaterialData {
     uv_normal1: vec4<f32>,
     uv_mask0: vec4<f32>,
     uv_mask1: vec4<f32>,
-    // texture coordinate set (0 or 1) of the base, normal and mask maps
+    // the thickness map's (KHR_materials_volume; kinds that transmit light read it)
+    uv_thickness0: vec4<f32>,
+    uv_thickness1: vec4<f32>,
+    // texture coordinate set (0 or 1) of the base, normal, mask and thickness maps
     sets: vec4<u32>,
     // Parameters of kinds other than Lit and Unlit (each kind says what they mean).
     extra: array<vec4<f32>, 8>,

@@ -34,6 +34,8 @@ pub(crate) struct Slots {
     pub metallic_roughness: Option<Slot>,
     pub occlusion: Option<Slot>,
     pub emissive: Option<Slot>,
+    /// KHR_materials_volume's thicknessTexture.
+    pub thickness: Option<Slot>,
 }
 
 fn transform_from_info(info: &json::texture::Info) -> (UvTransform, Option<u32>) {
@@ -122,6 +124,12 @@ pub(crate) fn slots(index: usize, m: &json::Material) -> Result<Slots, ImportErr
         emissive: m.emissive_texture.as_ref().map(info),
         normal,
         occlusion,
+        thickness: m
+            .extensions
+            .as_ref()
+            .and_then(|e| e.volume.as_ref())
+            .and_then(|v| v.thickness_texture.as_ref())
+            .map(info),
     };
     // Every slot's transform must be finite (a NaN offset samples garbage on every pixel).
     for (name, slot) in [
@@ -133,6 +141,10 @@ pub(crate) fn slots(index: usize, m: &json::Material) -> Result<Slots, ImportErr
         ("emissiveTexture", &s.emissive),
         ("normalTexture", &s.normal),
         ("occlusionTexture", &s.occlusion),
+        (
+            "extensions.KHR_materials_volume.thicknessTexture",
+            &s.thickness,
+        ),
     ] {
         if let Some(t) = slot {
             let u = t.transform;
@@ -374,7 +386,7 @@ impl<'a> MaterialBuilder<'a> {
         }
         let color_space = match usage {
             TextureUse::BaseColor => ColorSpace::Srgb,
-            TextureUse::Normal | TextureUse::Mask => ColorSpace::Linear,
+            TextureUse::Normal | TextureUse::Mask | TextureUse::Thickness => ColorSpace::Linear,
         };
         self.textures.push(Texture {
             image,
@@ -419,6 +431,10 @@ impl<'a> MaterialBuilder<'a> {
         let normal_texture = s
             .normal
             .map(|b| self.plain(b, TextureUse::Normal))
+            .transpose()?;
+        let thickness_texture = s
+            .thickness
+            .map(|b| self.plain(b, TextureUse::Thickness))
             .transpose()?;
 
         // MOES mask from whichever of metallicRoughness, occlusion, emissive exist.
@@ -518,6 +534,31 @@ impl<'a> MaterialBuilder<'a> {
                 ),
             ));
         }
+        // KHR_materials_volume (its schema's ranges: thickness >= 0, distance > 0, colour in
+        // [0, 1]); absent means thin-walled and no absorption.
+        let volume = m.extensions.as_ref().and_then(|e| e.volume.as_ref());
+        let thickness = volume.map_or(0.0, |v| v.thickness_factor.0);
+        let attenuation_distance = volume.map_or(f32::INFINITY, |v| v.attenuation_distance.0);
+        let attenuation_color = volume.map_or([1.0; 3], |v| v.attenuation_color.0);
+        let volume_field = |name: &str| format!("extensions.KHR_materials_volume.{name}");
+        if !(thickness.is_finite() && thickness >= 0.0) {
+            return Err(field(
+                &volume_field("thicknessFactor"),
+                format!("{thickness} must be a finite number >= 0"),
+            ));
+        }
+        if attenuation_distance.is_nan() || attenuation_distance <= 0.0 {
+            return Err(field(
+                &volume_field("attenuationDistance"),
+                format!("{attenuation_distance} must be > 0"),
+            ));
+        }
+        if !attenuation_color.into_iter().all(unit) {
+            return Err(field(
+                &volume_field("attenuationColor"),
+                format!("{attenuation_color:?} must be three numbers in [0, 1]"),
+            ));
+        }
         let alpha_mode = match m.alpha_mode {
             Checked::Valid(json::material::AlphaMode::Mask) => AlphaMode::Mask,
             Checked::Valid(json::material::AlphaMode::Blend) => AlphaMode::Blend,
@@ -551,6 +592,10 @@ impl<'a> MaterialBuilder<'a> {
                 .and_then(|s| s.as_str())
                 .map(str::to_string),
             extras,
+            thickness,
+            thickness_texture,
+            attenuation_distance,
+            attenuation_color: Vec3::from_array(attenuation_color),
         })
     }
 }

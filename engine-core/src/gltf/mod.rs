@@ -32,6 +32,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_materials_emissive_strength",
     "KHR_texture_transform",
     "KHR_materials_unlit",
+    "KHR_materials_volume",
 ];
 
 /// Imports a `.gltf` or `.glb` file. External buffers and images are resolved relative to the
@@ -433,6 +434,7 @@ impl<'a> Importer<'a> {
                 s.metallic_roughness,
                 s.occlusion,
                 s.emissive,
+                s.thickness,
             ]
             .into_iter()
             .flatten()

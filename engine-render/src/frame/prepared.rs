@@ -9,7 +9,9 @@ use engine_core::scene::{ColorSpace, Material, Sampler, Scene, SceneAsset};
 use super::draw_list::{pipeline_key, PipelineKey};
 use super::scene_gpu::PreparedGeometry;
 use crate::lighting::Lighting;
-use crate::material::gpu::{keywords_of, prepare_materials, texture_mask, MaterialGpu, Materials};
+use crate::material::gpu::{
+    keywords_of, prepare_materials, slot_refs, texture_mask, MaterialGpu, Materials, TEXTURE_SLOTS,
+};
 use crate::material::{MaterialData, MaterialRegistry, Queue};
 use crate::profile::RenderConfig;
 use crate::vk::GpuError;
@@ -30,7 +32,7 @@ pub struct PreparedScene {
     pub(crate) materials: Vec<MaterialGpu>,
     pub(crate) blocks: Vec<MaterialData>,
     /// (material, texture mask, texture index per base/normal/mask slot): one set each.
-    pub(crate) set_keys: Vec<(usize, u8, [Option<usize>; 3])>,
+    pub(crate) set_keys: Vec<(usize, u8, [Option<usize>; TEXTURE_SLOTS])>,
     pub(crate) textures: Vec<PreparedTexture>,
     pub(crate) geometry: PreparedGeometry,
     pub(crate) lighting: Lighting,
@@ -90,19 +92,19 @@ pub fn prepare_scene(
     let (materials, blocks) = prepare_materials(asset, &used, kinds)?;
     // The (material, texture mask) pairs drawn: one descriptor set each, and their textures.
     let default_material = Material::default();
-    let mut set_keys: Vec<(usize, u8, [Option<usize>; 3])> = Vec::new();
+    let mut set_keys: Vec<(usize, u8, [Option<usize>; TEXTURE_SLOTS])> = Vec::new();
     let mut wanted: Vec<usize> = Vec::new();
     for &(m, i) in &used {
         let p = &asset.meshes[m].primitives[i];
         let mi = Materials::index_of(asset, p);
         let mat = asset.materials.get(mi).unwrap_or(&default_material);
         let kind = kinds.get(materials[mi].kind);
-        let mask = texture_mask(keywords_of(asset, mat, p).masked(kind.shader().keywords));
+        let mask = texture_mask(kind.shader().variant(keywords_of(asset, mat, p)));
         if mask == 0 || set_keys.iter().any(|k| (k.0, k.1) == (mi, mask)) {
             continue;
         }
-        let refs = [mat.base_texture, mat.normal_texture, mat.mask_texture];
-        let mut slots = [None; 3];
+        let refs = slot_refs(mat);
+        let mut slots = [None; TEXTURE_SLOTS];
         for (slot, r) in refs.iter().enumerate() {
             if mask & (1 << slot) == 0 {
                 continue;

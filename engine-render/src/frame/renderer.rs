@@ -359,7 +359,7 @@ impl<'a> Renderer<'a> {
     /// it is drawn from the frame that records its last upload on, once they are made.
     pub fn add_prepared(&mut self, p: PreparedScene, streamed: bool) -> Result<SceneId, GpuError> {
         let textured = p.set_keys.len() as u32;
-        let images = (3 * textured).max(1);
+        let images = (crate::material::gpu::TEXTURE_SLOTS as u32 * textured).max(1);
         let pool = self.t.descriptor_pool(
             FRAMES_IN_FLIGHT as u32 + textured,
             &pool_sizes(images, images),

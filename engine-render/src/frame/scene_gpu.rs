@@ -60,7 +60,7 @@ impl PreparedGeometry {
                 .get(Materials::index_of(asset, p))
                 .unwrap_or(&default_material);
             let kind = kinds.kind_of(mat).unwrap_or(MaterialRegistry::ERROR);
-            let keywords = keywords_of(asset, mat, p).masked(kinds.get(kind).shader().keywords);
+            let keywords = kinds.get(kind).shader().variant(keywords_of(asset, mat, p));
             let layout = VertexLayout::of(keywords);
             let (vertices, indices) = streams.entry(layout).or_default();
             let base = vertices.len() / layout.floats();

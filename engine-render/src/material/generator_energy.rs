@@ -7,11 +7,11 @@
 //! with errors naming the parameter; they ride in the material block's `extra` rows.
 
 use engine_core::scene::Material;
-use serde_json::Value;
 
 use super::gpu::MaterialData;
 use super::kind::{MaterialKind, PipelineState, Queue};
 use super::library::ShaderDesc;
+use super::params::Params;
 use super::PassTag;
 
 pub const SHADER: ShaderDesc = ShaderDesc::plain(
@@ -83,42 +83,6 @@ impl Default for GeneratorParams {
     }
 }
 
-fn number(v: &Value, name: &str) -> Result<f32, String> {
-    let x = v
-        .as_f64()
-        .ok_or_else(|| format!("`{name}` must be a number, not {v}"))? as f32;
-    if !x.is_finite() {
-        return Err(format!("`{name}` must be finite, not {v}"));
-    }
-    Ok(x)
-}
-
-fn triple(v: &Value, name: &str) -> Result<[f32; 3], String> {
-    let a = v
-        .as_array()
-        .filter(|a| a.len() == 3)
-        .ok_or_else(|| format!("`{name}` must be an array of 3 numbers, not {v}"))?;
-    let mut out = [0.0; 3];
-    for (o, x) in out.iter_mut().zip(a) {
-        *o = number(x, name)?;
-    }
-    Ok(out)
-}
-
-fn within(x: f32, lo: f32, hi: f32, name: &str) -> Result<f32, String> {
-    if x < lo || x > hi {
-        return Err(format!("`{name}` must be within {lo} and {hi}, not {x}"));
-    }
-    Ok(x)
-}
-
-fn colour(c: [f32; 3], name: &str) -> Result<[f32; 3], String> {
-    if c.iter().any(|x| *x < 0.0) {
-        return Err(format!("`{name}` must not be negative, not {c:?}"));
-    }
-    Ok(c)
-}
-
 /// The keys the kind reads (anything else in `extras` is left alone: other systems keep their
 /// data there too).
 pub const KEYS: &[&str] = &[
@@ -148,73 +112,44 @@ impl GeneratorParams {
     /// one that is wrong and why.
     pub fn of(m: &Material) -> Result<GeneratorParams, String> {
         let mut p = GeneratorParams::default();
-        let e = &m.extras;
-        let get = |k: &str| e.get(k);
-        if let Some(v) = get("rim_color") {
-            p.rim_color = colour(triple(v, "rim_color")?, "rim_color")?;
-        }
-        if let Some(v) = get("rim_power") {
-            p.rim_power = within(number(v, "rim_power")?, 0.01, 64.0, "rim_power")?;
-        }
-        if let Some(v) = get("inner_color") {
-            p.inner_color = colour(triple(v, "inner_color")?, "inner_color")?;
-        }
-        if let Some(v) = get("noise_scale") {
-            p.noise_scale = within(number(v, "noise_scale")?, 0.0, 1.0e4, "noise_scale")?;
-        }
-        if let Some(v) = get("noise_direction") {
-            let d = triple(v, "noise_direction")?;
-            let len = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
-            if len.is_nan() || len <= 1e-6 {
-                return Err(format!("`noise_direction` must not be zero, not {d:?}"));
+        let e = Params(&m.extras);
+        let set = |x: &mut f32, v: Option<f32>| {
+            if let Some(v) = v {
+                *x = v;
             }
-            p.noise_direction = d.map(|x| x / len);
+        };
+        let paint = |x: &mut [f32; 3], v: Option<[f32; 3]>| {
+            if let Some(v) = v {
+                *x = v;
+            }
+        };
+        paint(&mut p.rim_color, e.colour("rim_color")?);
+        set(&mut p.rim_power, e.number("rim_power", 0.01, 64.0)?);
+        paint(&mut p.inner_color, e.colour("inner_color")?);
+        set(&mut p.noise_scale, e.number("noise_scale", 0.0, 1.0e4)?);
+        paint(&mut p.noise_direction, e.direction("noise_direction")?);
+        set(&mut p.noise_speed, e.number("noise_speed", -1.0e3, 1.0e3)?);
+        set(&mut p.noise_rotation, e.any_number("noise_rotation")?);
+        set(&mut p.overlay_scale, e.number("overlay_scale", 0.0, 1.0e4)?);
+        set(
+            &mut p.overlay_speed,
+            e.number("overlay_speed", -1.0e3, 1.0e3)?,
+        );
+        set(
+            &mut p.overlay_strength,
+            e.number("overlay_strength", 0.0, 1.0)?,
+        );
+        set(&mut p.window_size, e.number("window_size", 0.0, 1.0)?);
+        paint(&mut p.window_color, e.colour("window_color")?);
+        set(&mut p.star_density, e.number("star_density", 0.0, 1.0)?);
+        set(&mut p.star_cell, e.number("star_cell", 1.0, 4096.0)?);
+        if let Some(on) = e.boolean("on")? {
+            p.on = on;
         }
-        if let Some(v) = get("noise_speed") {
-            p.noise_speed = within(number(v, "noise_speed")?, -1.0e3, 1.0e3, "noise_speed")?;
-        }
-        if let Some(v) = get("noise_rotation") {
-            p.noise_rotation = number(v, "noise_rotation")?;
-        }
-        if let Some(v) = get("overlay_scale") {
-            p.overlay_scale = within(number(v, "overlay_scale")?, 0.0, 1.0e4, "overlay_scale")?;
-        }
-        if let Some(v) = get("overlay_speed") {
-            p.overlay_speed = within(number(v, "overlay_speed")?, -1.0e3, 1.0e3, "overlay_speed")?;
-        }
-        if let Some(v) = get("overlay_strength") {
-            p.overlay_strength =
-                within(number(v, "overlay_strength")?, 0.0, 1.0, "overlay_strength")?;
-        }
-        if let Some(v) = get("window_size") {
-            p.window_size = within(number(v, "window_size")?, 0.0, 1.0, "window_size")?;
-        }
-        if let Some(v) = get("window_color") {
-            p.window_color = colour(triple(v, "window_color")?, "window_color")?;
-        }
-        if let Some(v) = get("star_density") {
-            p.star_density = within(number(v, "star_density")?, 0.0, 1.0, "star_density")?;
-        }
-        if let Some(v) = get("star_cell") {
-            p.star_cell = within(number(v, "star_cell")?, 1.0, 4096.0, "star_cell")?;
-        }
-        if let Some(v) = get("on") {
-            p.on = v
-                .as_bool()
-                .ok_or_else(|| format!("`on` must be true or false, not {v}"))?;
-        }
-        if let Some(v) = get("transition") {
-            p.transition = within(number(v, "transition")?, 0.0, 3600.0, "transition")?;
-        }
-        if let Some(v) = get("switched_at") {
-            p.switched_at = number(v, "switched_at")?;
-        }
-        if let Some(v) = get("off_glow") {
-            p.off_glow = within(number(v, "off_glow")?, 0.0, 1.0, "off_glow")?;
-        }
-        if let Some(v) = get("intensity") {
-            p.intensity = within(number(v, "intensity")?, 0.0, 1.0e6, "intensity")?;
-        }
+        set(&mut p.transition, e.number("transition", 0.0, 3600.0)?);
+        set(&mut p.switched_at, e.any_number("switched_at")?);
+        set(&mut p.off_glow, e.number("off_glow", 0.0, 1.0)?);
+        set(&mut p.intensity, e.number("intensity", 0.0, 1.0e6)?);
         Ok(p)
     }
 

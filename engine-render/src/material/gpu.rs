@@ -33,7 +33,10 @@ pub struct MaterialData {
     pub uv_normal1: [f32; 4],
     pub uv_mask0: [f32; 4],
     pub uv_mask1: [f32; 4],
-    /// Texture coordinate set (0 or 1) of the base, normal and mask maps.
+    /// The thickness map's UV transform (KHR_materials_volume; kinds that read it).
+    pub uv_thickness0: [f32; 4],
+    pub uv_thickness1: [f32; 4],
+    /// Texture coordinate set (0 or 1) of the base, normal, mask and thickness maps.
     pub sets: [u32; 4],
     /// Parameters of kinds other than Lit and Unlit (each kind says what they mean; zero
     /// for those two).
@@ -50,6 +53,7 @@ impl MaterialData {
         let (b0, b1) = rows(&m.base_texture);
         let (n0, n1) = rows(&m.normal_texture);
         let (k0, k1) = rows(&m.mask_texture);
+        let (t0, t1) = rows(&m.thickness_texture);
         let set = |r: &Option<engine_core::scene::TextureRef>| r.map_or(0, |r| r.tex_coord.min(1));
         MaterialData {
             base_color: m.base_color.to_array(),
@@ -66,11 +70,13 @@ impl MaterialData {
             uv_normal1: n1,
             uv_mask0: k0,
             uv_mask1: k1,
+            uv_thickness0: t0,
+            uv_thickness1: t1,
             sets: [
                 set(&m.base_texture),
                 set(&m.normal_texture),
                 set(&m.mask_texture),
-                0,
+                set(&m.thickness_texture),
             ],
             extra: [[0.0; 4]; 8],
         }
@@ -94,7 +100,8 @@ pub(crate) fn keywords_of(asset: &SceneAsset, m: &Material, p: &Primitive) -> Ke
     let base = valid(&m.base_texture);
     let normal = valid(&m.normal_texture).filter(|_| p.tangents.is_some());
     let mask = valid(&m.mask_texture);
-    let uv1 = [base, normal, mask]
+    let thickness = valid(&m.thickness_texture);
+    let uv1 = [base, normal, mask, thickness]
         .iter()
         .flatten()
         .any(|r| r.tex_coord == 1);
@@ -106,28 +113,47 @@ pub(crate) fn keywords_of(asset: &SceneAsset, m: &Material, p: &Primitive) -> Ke
         .set(Keyword::AlphaClip, m.alpha_mode == AlphaMode::Mask)
         .set(Keyword::VertexColor, p.colors.is_some())
         .set(Keyword::Uv1, uv1)
+        .set(Keyword::ThicknessMap, thickness.is_some())
 }
 
-/// Which of the base (bit 0), normal (bit 1) and mask (bit 2) maps a variant reads.
+/// The texture slots of set 1, in binding order (slot k at bindings 2k and 2k + 1): base,
+/// normal, mask, thickness.
+pub(crate) const TEXTURE_SLOTS: usize = 4;
+
+/// A material's texture in each slot.
+pub(crate) fn slot_refs(m: &Material) -> [Option<engine_core::scene::TextureRef>; TEXTURE_SLOTS] {
+    [
+        m.base_texture,
+        m.normal_texture,
+        m.mask_texture,
+        m.thickness_texture,
+    ]
+}
+
+/// Which of the base (bit 0), normal (bit 1), mask (bit 2) and thickness (bit 3) maps a
+/// variant reads.
 pub(crate) fn texture_mask(k: Keywords) -> u8 {
     k.has(Keyword::BaseMap) as u8
         | (k.has(Keyword::NormalMap) as u8) << 1
         | (k.has(Keyword::MaskMap) as u8) << 2
+        | (k.has(Keyword::ThicknessMap) as u8) << 3
 }
 
 /// What decides variants and layouts (edits that change it are refused).
-type Fingerprint = (Option<KindId>, bool, AlphaMode, [Option<usize>; 3], bool);
+type Fingerprint = (
+    Option<KindId>,
+    bool,
+    AlphaMode,
+    [Option<usize>; TEXTURE_SLOTS],
+    bool,
+);
 
 fn fingerprint(kinds: &MaterialRegistry, m: &Material) -> Fingerprint {
     (
         kinds.kind_of(m),
         m.unlit,
         m.alpha_mode,
-        [
-            m.base_texture.map(|t| t.texture),
-            m.normal_texture.map(|t| t.texture),
-            m.mask_texture.map(|t| t.texture),
-        ],
+        slot_refs(m).map(|r| r.map(|t| t.texture)),
         m.emissive.max_element() > 0.0,
     )
 }
@@ -317,7 +343,7 @@ impl Layouts {
         if let Some(l) = self.by_mask.get(&mask) {
             return Ok(*l);
         }
-        let bindings: Vec<_> = (0..3u32)
+        let bindings: Vec<_> = (0..TEXTURE_SLOTS as u32)
             .filter(|i| mask & (1 << i) != 0)
             .flat_map(|i| texture_bindings(2 * i))
             .collect();
@@ -464,7 +490,7 @@ impl Materials {
     }
 
     /// The set-1 descriptor set of material `mi` for `mask`, from its textures (`refs`: the
-    /// texture index of the base, normal and mask slot), every binding written (lavapipe 22.3
+    /// texture index of each slot, [`slot_refs`]), every binding written (lavapipe 22.3
     /// crashes on bound sets with unwritten bindings, even unused ones).
     pub fn make_set(
         &mut self,
@@ -473,7 +499,7 @@ impl Materials {
         pool: vk::DescriptorPool,
         mi: usize,
         mask: u8,
-        refs: [Option<usize>; 3],
+        refs: [Option<usize>; TEXTURE_SLOTS],
     ) -> Result<vk::DescriptorSet, GpuError> {
         let mut entries = Vec::new();
         for (slot, r) in refs.iter().enumerate() {

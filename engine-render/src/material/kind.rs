@@ -211,6 +211,8 @@ impl Default for MaterialRegistry {
         r.register(Arc::new(Lit));
         r.register(Arc::new(Unlit));
         r.register(Arc::new(super::generator_energy::GeneratorEnergy));
+        r.register(Arc::new(super::ice::Ice));
+        r.register(Arc::new(super::emission_gradient::EmissionGradient));
         r
     }
 }
@@ -276,10 +278,13 @@ mod tests {
             r.get(r.kind_of(&m(Some("Unlit"), false)).unwrap()).name(),
             "Unlit"
         );
-        assert_eq!(r.kind_of(&m(Some("Ice"), false)), None);
+        assert_eq!(r.kind_of(&m(Some("NoSuchShader"), false)), None);
         // The error kind is not reachable by name.
         assert_eq!(r.kind_of(&m(Some("(error)"), false)), None);
-        assert_eq!(r.names(), ["Lit", "Unlit", "GeneratorEnergy"]);
+        assert_eq!(
+            r.names(),
+            ["Lit", "Unlit", "GeneratorEnergy", "Ice", "EmissionGradient"]
+        );
         let blend = Material {
             alpha_mode: AlphaMode::Blend,
             ..Default::default()

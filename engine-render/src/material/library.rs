@@ -21,6 +21,9 @@ pub struct ShaderDesc {
     pub keywords: Keywords,
     /// The global axes it reacts to (values from the profile's `RenderConfig`).
     pub axes: &'static [GlobalAxis],
+    /// Keywords every variant has (also in `keywords`): the kind's own inputs, like
+    /// [`Keyword::SurfaceCoords`], not a material's toggles. Usually none.
+    pub always: Keywords,
 }
 
 impl ShaderDesc {
@@ -31,11 +34,19 @@ impl ShaderDesc {
             source,
             keywords: Keywords::NONE,
             axes: &[],
+            always: Keywords::NONE,
         }
+    }
+
+    /// The variant a draw with `keywords` gets: those this shader reacts to, and its
+    /// `always` ones.
+    pub fn variant(&self, keywords: Keywords) -> Keywords {
+        keywords.masked(self.keywords).union(self.always)
     }
 }
 
-const fn keywords(list: &[Keyword]) -> Keywords {
+/// The set of `list` (const, for [`ShaderDesc`]s).
+pub const fn keywords(list: &[Keyword]) -> Keywords {
     let mut bits = 0u16;
     let mut i = 0;
     while i < list.len() {
@@ -52,9 +63,24 @@ pub mod builtin {
     pub const LIT: ShaderDesc = ShaderDesc {
         file: "shaders/lit.wgsl",
         source: include_str!("../../../shaders/lit.wgsl"),
-        keywords: keywords(&Keyword::ALL),
+        keywords: keywords(&LIT_KEYWORDS),
         axes: &[SHADOW_PCF],
+        always: Keywords::NONE,
     };
+    /// What Lit reacts to: every keyword but the thickness map (kinds built on Lit's
+    /// surface, like Ice, add what they read).
+    pub const LIT_KEYWORDS: [Keyword; 10] = [
+        Keyword::BaseMap,
+        Keyword::NormalMap,
+        Keyword::MaskMap,
+        Keyword::Emission,
+        Keyword::AlphaClip,
+        Keyword::VertexColor,
+        Keyword::Uv1,
+        Keyword::AdditionalLights,
+        Keyword::Shadows,
+        Keyword::UnitShadows,
+    ];
     pub const UNLIT: ShaderDesc = ShaderDesc {
         file: "shaders/unlit.wgsl",
         source: include_str!("../../../shaders/unlit.wgsl"),
@@ -65,6 +91,7 @@ pub mod builtin {
             Keyword::Uv1,
         ]),
         axes: &[],
+        always: Keywords::NONE,
     };
     /// Flat magenta: materials asking for a shader the engine does not have.
     pub const ERROR: ShaderDesc = ShaderDesc::plain(
@@ -144,6 +171,7 @@ pub mod builtin {
             Keyword::VertexColor,
         ]),
         axes: &[],
+        always: Keywords::NONE,
     };
 
     /// The shadow filter of lit shaders: a tent N texels wide (`RenderConfig::shadows.pcf`).
@@ -153,7 +181,7 @@ pub mod builtin {
     };
 
     /// Every shader the engine ships (the exhaustive compile test walks these).
-    pub const ALL: [ShaderDesc; 9] = [
+    pub const ALL: [ShaderDesc; 11] = [
         LIT,
         UNLIT,
         ERROR,
@@ -163,6 +191,8 @@ pub mod builtin {
         FINAL,
         SHADOW_CASTER,
         crate::material::generator_energy::SHADER,
+        crate::material::ice::SHADER,
+        crate::material::emission_gradient::SHADER,
     ];
 }
 
@@ -271,7 +301,7 @@ impl ShaderLibrary {
         shader: &ShaderDesc,
         keywords: Keywords,
     ) -> Result<VariantJob, ShaderError> {
-        let k = keywords.masked(shader.keywords);
+        let k = shader.variant(keywords);
         let ctx_globals: Vec<&'static str> = shader
             .axes
             .iter()
@@ -341,7 +371,10 @@ impl ShaderLibrary {
     /// The variants of `shader` that can be requested in a run with `globals`: every subset
     /// of its material keywords (the global axes take the run's value).
     pub fn requestable(shader: &ShaderDesc) -> impl Iterator<Item = Keywords> {
-        shader.keywords.subsets()
+        let always = shader.always;
+        Keywords(shader.keywords.0 & !always.0)
+            .subsets()
+            .map(move |k| k.union(always))
     }
 }
 
@@ -398,6 +431,7 @@ mod tests {
             source: "#include \"common/fullscreen.wgsl\"\n@fragment fn fs_main() -> @location(0) vec4<f32> {\n#if BLUR_LOW\n  return vec4<f32>(0.0);\n#else\n  return vec4<f32>(1.0);\n#endif\n}",
             keywords: Keywords::NONE,
             axes: &[AXIS],
+            always: Keywords::NONE,
         };
         let mut low = ShaderLibrary::default();
         let mut high = ShaderLibrary::new(vec![("BLUR", "HIGH")]);

@@ -46,10 +46,17 @@ pub enum Keyword {
     /// with `AdditionalLights`; set 3 as for `Shadows`). Separate from `Shadows` because the
     /// unit lookup in the light loop costs lavapipe even where no light has units.
     UnitShadows = 9,
+    /// A thickness map (KHR_materials_volume's `thicknessTexture`), read by kinds that
+    /// transmit light through the surface (Ice); Lit does not react to it.
+    ThicknessMap = 10,
+    /// The fragment stage gets the object-space position and TEXCOORD_0 (the vertex layout
+    /// then carries UV0): a kind's own input, on for every variant of shaders that list it in
+    /// `ShaderDesc::always` (EmissionGradient's energy runs along them), never a material's.
+    SurfaceCoords = 11,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 10] = [
+    pub const ALL: [Keyword; 12] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -60,6 +67,8 @@ impl Keyword {
         Keyword::AdditionalLights,
         Keyword::Shadows,
         Keyword::UnitShadows,
+        Keyword::ThicknessMap,
+        Keyword::SurfaceCoords,
     ];
 
     /// The name used in `#if` lines.
@@ -75,6 +84,8 @@ impl Keyword {
             Keyword::AdditionalLights => "ADDITIONAL_LIGHTS",
             Keyword::Shadows => "SHADOWS",
             Keyword::UnitShadows => "UNIT_SHADOWS",
+            Keyword::ThicknessMap => "THICKNESS_MAP",
+            Keyword::SurfaceCoords => "SURFACE_COORDS",
         }
     }
 
@@ -104,6 +115,11 @@ impl Keywords {
 
     pub fn has(self, k: Keyword) -> bool {
         self.0 & (1 << k as u16) != 0
+    }
+
+    /// The keywords of either.
+    pub const fn union(self, other: Keywords) -> Keywords {
+        Keywords(self.0 | other.0)
     }
 
     /// Only the keywords in `allowed`.
@@ -213,6 +229,10 @@ pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
         "common/lighting.wgsl" => Some((
             "shaders/common/lighting.wgsl",
             include_str!("../../../shaders/common/lighting.wgsl"),
+        )),
+        "common/forward.wgsl" => Some((
+            "shaders/common/forward.wgsl",
+            include_str!("../../../shaders/common/forward.wgsl"),
         )),
         "common/shadows.wgsl" => Some((
             "shaders/common/shadows.wgsl",

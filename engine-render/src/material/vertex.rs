@@ -17,7 +17,11 @@ impl VertexLayout {
     /// The layout of a variant with `k` (already masked by its shader's keywords).
     pub fn of(k: Keywords) -> VertexLayout {
         VertexLayout {
-            uv0: k.has(Keyword::BaseMap) || k.has(Keyword::NormalMap) || k.has(Keyword::MaskMap),
+            uv0: k.has(Keyword::BaseMap)
+                || k.has(Keyword::NormalMap)
+                || k.has(Keyword::MaskMap)
+                || k.has(Keyword::ThicknessMap)
+                || k.has(Keyword::SurfaceCoords),
             uv1: k.has(Keyword::Uv1),
             tangent: k.has(Keyword::NormalMap),
             color: k.has(Keyword::VertexColor),

@@ -1,0 +1,299 @@
+// The forward surface shared by Lit and the kinds built on it (Ice): the material's texture
+// bindings (set 1), the frame's point and spot lights and their screen clusters (set 2, with
+// ADDITIONAL_LIGHTS), the vertex stage, and the surface a fragment sees (textures, normal map,
+// MOES mask, alpha test). Each kind's file includes this and writes its own fs_main.
+//
+// Keywords (engine-render/src/material/variant.rs): BASE_MAP NORMAL_MAP MASK_MAP EMISSION
+// ALPHA_CLIP VERTEX_COLOR UV1 ADDITIONAL_LIGHTS SHADOWS UNIT_SHADOWS THICKNESS_MAP, and
+// SURFACE_COORDS (a kind's own: the object-space position and TEXCOORD_0 per fragment); global axis
+// SHADOW_PCF. Set 0 is per frame (frame constants, per-draw ring, materials); set 1 the
+// material's textures (only the bindings its variant reads exist in the set); set 2, with
+// ADDITIONAL_LIGHTS only (objects some point or spot light reaches), the frame's point and
+// spot lights and the screen tiles listing which can reach each tile's pixels; set 3, with
+// SHADOWS (a shadowed directional light this frame) or UNIT_SHADOWS (point or spot lights
+// reaching the object hold shadow units), the shadow atlases and their data
+// (common/shadows.wgsl).
+
+#include "common/scene.wgsl"
+#include "common/lighting.wgsl"
+#if SHADOWS|UNIT_SHADOWS
+#include "common/shadows.wgsl"
+#endif
+
+#if BASE_MAP
+@group(1) @binding(0) var base_tex: texture_2d<f32>;
+@group(1) @binding(1) var base_smp: sampler;
+#endif
+#if NORMAL_MAP
+@group(1) @binding(2) var normal_tex: texture_2d<f32>;
+@group(1) @binding(3) var normal_smp: sampler;
+#endif
+#if MASK_MAP
+@group(1) @binding(4) var mask_tex: texture_2d<f32>;
+@group(1) @binding(5) var mask_smp: sampler;
+#endif
+#if THICKNESS_MAP
+@group(1) @binding(6) var thickness_tex: texture_2d<f32>;
+@group(1) @binding(7) var thickness_smp: sampler;
+#endif
+
+#if ADDITIONAL_LIGHTS
+// One point or spot light (engine-render/src/lighting/punctual.rs, `LightData`).
+struct LightData {
+    // xyz position, w 1 / range^2 (0: infinite range)
+    position: vec4<f32>,
+    // rgb colour x candela / pi, w 1 for hard shadows
+    color: vec4<f32>,
+    // xyz where a spot shines, w the falloff's scale (0 for a point light)
+    direction: vec4<f32>,
+    // x the falloff's offset (1 for a point light: full strength everywhere); y 1 + its first
+    // shadow unit (0: unshadowed this frame), z its unit count, w its shadow strength
+    spot: vec4<f32>,
+};
+@group(2) @binding(0) var<storage, read> lights: array<LightData>;
+// The screen in tiles, each cut into depth slices, each cluster listing the lights that can
+// reach it (engine-render/src/lighting/tiles.rs): tiles across, tile edge in pixels, words per
+// cluster, slices, the slicing (slice = ln(depth) x scale + bias), the camera's forward, then
+// per cluster the count and the 8-bit indices four to a word.
+struct LightTiles {
+    tiles_x: u32,
+    tile_pixels: u32,
+    words: u32,
+    slices: u32,
+    slice_scale: f32,
+    slice_bias: f32,
+    pad0: u32,
+    pad1: u32,
+    forward: vec4<f32>,
+    data: array<u32>,
+};
+@group(2) @binding(1) var<storage, read> tiles: LightTiles;
+
+// Design section 3: inverse square (distances below 1 cm count as 1 cm) x range fade x spot
+// falloff.
+fn light_attenuation(li: LightData, to_light: vec3<f32>) -> f32 {
+    let d2 = dot(to_light, to_light);
+    let x = d2 * li.position.w;
+    let fade = max(1.0 - x * x, 0.0);
+    var a = fade * fade / max(d2, 0.0001);
+    let l = to_light * inverseSqrt(max(d2, 1e-12));
+    let t = saturate(dot(-l, li.direction.xyz) * li.direction.w + li.spot.x);
+    return a * t * t;
+}
+
+// The cluster of the pixel at `frag` showing `world`: (index of its first word, light count).
+fn light_cluster(frag: vec2<f32>, world: vec3<f32>) -> vec2<u32> {
+    let tile = vec2<u32>(frag) / tiles.tile_pixels;
+    let depth = max(dot(world - frame.camera_pos.xyz, tiles.forward.xyz), 1e-4);
+    let slice = u32(clamp(floor(log(depth) * tiles.slice_scale + tiles.slice_bias), 0.0, f32(tiles.slices - 1u)));
+    let at = ((tile.y * tiles.tiles_x + tile.x) * tiles.slices + slice) * tiles.words;
+    return vec2<u32>(at, tiles.data[at]);
+}
+
+// The k-th light of the cluster whose first word is `at`.
+fn cluster_light(at: u32, k: u32) -> u32 {
+    let word = tiles.data[at + 1u + k / 4u];
+    return (word >> ((k % 4u) * 8u)) & 0xffu;
+}
+#endif
+
+struct VsIn {
+    @builtin(instance_index) instance: u32,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+#if BASE_MAP|NORMAL_MAP|MASK_MAP|THICKNESS_MAP|SURFACE_COORDS
+    @location(2) uv0: vec2<f32>,
+#endif
+#if UV1
+    @location(3) uv1: vec2<f32>,
+#endif
+#if NORMAL_MAP
+    @location(4) tangent: vec4<f32>,
+#endif
+#if VERTEX_COLOR
+    @location(5) color: vec4<f32>,
+#endif
+};
+
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) world_pos: vec3<f32>,
+    // The world normal before normalisation: the normal matrix (the world matrix's inverse
+    // transpose) times the mesh's unit normal, so its length is 1 / (the world length of a mesh
+    // unit along the normal) — how kinds convert mesh-space thickness to world space.
+    @location(1) normal: vec3<f32>,
+    @location(2) @interpolate(flat) material: u32,
+    // Each map's final UV (set chosen, KHR_texture_transform applied) computed per vertex:
+    // lavapipe 22.3 returns zeros for storage-buffer loads in helper invocations, so UVs
+    // derived from material data in the fragment shader break the derivatives at triangle
+    // edges (wrong mip levels). xy base, zw normal; uv_mask.xy mask.
+    @location(3) uv: vec4<f32>,
+    @location(6) uv_mask: vec2<f32>,
+#if NORMAL_MAP
+    @location(4) tangent: vec4<f32>,
+#endif
+#if VERTEX_COLOR
+    @location(5) color: vec4<f32>,
+#endif
+#if THICKNESS_MAP
+    @location(7) uv_thickness: vec2<f32>,
+#endif
+#if SURFACE_COORDS
+    @location(8) object: vec3<f32>,
+    @location(9) uv0: vec2<f32>,
+#endif
+};
+
+@vertex
+fn vs_main(v: VsIn) -> VsOut {
+    let d = draws[v.instance];
+    var out: VsOut;
+    let world = d.world * vec4<f32>(v.position, 1.0);
+    out.clip = frame.view_proj * world;
+    out.world_pos = world.xyz;
+    let nm = mat3x3<f32>(d.n0.xyz, d.n1.xyz, d.n2.xyz);
+    out.normal = nm * v.normal;
+    out.material = d.material.x;
+    var uvs = vec4<f32>(0.0);
+#if BASE_MAP|NORMAL_MAP|MASK_MAP|THICKNESS_MAP|SURFACE_COORDS
+    uvs = vec4<f32>(v.uv0, v.uv0);
+#endif
+#if UV1
+    uvs = vec4<f32>(uvs.xy, v.uv1);
+#endif
+    let m = materials[d.material.x];
+    out.uv = vec4<f32>(
+        map_uv(uvs, m.sets.x, m.uv_base0, m.uv_base1),
+        map_uv(uvs, m.sets.y, m.uv_normal0, m.uv_normal1)
+    );
+    out.uv_mask = map_uv(uvs, m.sets.z, m.uv_mask0, m.uv_mask1);
+#if THICKNESS_MAP
+    out.uv_thickness = map_uv(uvs, m.sets.w, m.uv_thickness0, m.uv_thickness1);
+#endif
+#if SURFACE_COORDS
+    out.object = v.position;
+    out.uv0 = uvs.xy;
+#endif
+#if NORMAL_MAP
+    // Tangents transform with the world matrix (they lie in the surface).
+    out.tangent = vec4<f32>((d.world * vec4<f32>(v.tangent.xyz, 0.0)).xyz, v.tangent.w);
+#endif
+#if VERTEX_COLOR
+    out.color = v.color;
+#endif
+    return out;
+}
+
+// What a fragment of a forward material sees: the surface (its shading normal facing the
+// viewer's side), the emission (display-relative: times the exposure ratio), and whether the
+// alpha test keeps it.
+struct ForwardSurface {
+    surface: Surface,
+    emission: vec3<f32>,
+    kept: bool,
+};
+
+fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
+    let m = materials[in.material];
+    var base = m.base_color;
+#if BASE_MAP
+    base *= textureSample(base_tex, base_smp, in.uv.xy);
+#endif
+#if VERTEX_COLOR
+    base *= in.color;
+#endif
+    var out: ForwardSurface;
+    out.kept = true;
+#if ALPHA_CLIP
+    out.kept = base.a >= m.params.w;
+#endif
+    var n = normalize(in.normal);
+#if NORMAL_MAP
+    let tn = textureSample(normal_tex, normal_smp, in.uv.zw).xyz * 2.0 - 1.0;
+    let scaled = vec3<f32>(tn.xy * m.emission.w, tn.z);
+    let t = normalize(in.tangent.xyz - n * dot(n, in.tangent.xyz));
+    let bt = cross(n, t) * in.tangent.w;
+    let mapped = t * scaled.x + bt * scaled.y + n * scaled.z;
+    if dot(mapped, mapped) > 0.0 {
+        n = normalize(mapped);
+    }
+#endif
+    if !front {
+        n = -n;
+    }
+    var s: Surface;
+    s.normal = n;
+    s.view = normalize(frame.camera_pos.xyz - in.world_pos);
+    s.color = base.rgb;
+    s.alpha = base.a;
+    s.metallic = m.params.x;
+    s.smoothness = m.params.y;
+    s.occlusion = 1.0;
+    s.fresnel_strength = 1.0;
+    var emission = vec3<f32>(0.0);
+#if EMISSION
+    emission = m.emission.rgb;
+#endif
+#if MASK_MAP
+    let mask = textureSample(mask_tex, mask_smp, in.uv_mask);
+    s.metallic *= mask.r;
+    s.occlusion = 1.0 + m.params.z * (mask.g - 1.0);
+    emission *= mask.b;
+    s.smoothness = 1.0 - (1.0 - m.params.y) * (1.0 - mask.a);
+#endif
+    out.surface = s;
+    out.emission = emission * frame.exposure.x;
+    return out;
+}
+
+// The direct light of every light on a Lit surface: the sun (shadowed with SHADOWS), the other
+// directional lights, and with ADDITIONAL_LIGHTS the point and spot lights of the pixel's
+// cluster (shadowed with UNIT_SHADOWS).
+fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
+    let l = frame.to_light.xyz;
+    var incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
+#if SHADOWS
+    // (Surfaces facing away get no direct light: their shadow is not looked up.)
+    if dot(incoming, incoming) > 0.0 {
+        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy);
+    }
+#endif
+    let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
+    var colour = direct;
+    // The other directional lights (none in most scenes: the loop does not run).
+    for (var k = 0u; k < frame.more_sun_count.x; k++) {
+        let lk = frame.more_suns[2u * k].xyz;
+        var incoming_k = saturate(dot(s.normal, lk)) * frame.more_suns[2u * k + 1u].rgb;
+#if SHADOWS
+        if dot(incoming_k, incoming_k) > 0.0 {
+            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy);
+        }
+#endif
+        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
+    }
+#if ADDITIONAL_LIGHTS
+    let cluster = light_cluster(in.clip.xy, in.world_pos);
+    for (var k = 0u; k < cluster.y; k++) {
+        let index = cluster_light(cluster.x, k);
+        // The cluster's list is conservative (a light's box): beyond the range (or behind
+        // the surface) nothing more of the light is read and the BRDF is not evaluated.
+        let position = lights[index].position;
+        let to = position.xyz - in.world_pos;
+        let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
+        let nl = dot(s.normal, lk);
+        if dot(to, to) * position.w >= 1.0 || nl <= 0.0 {
+            continue;
+        }
+        let li = lights[index];
+        var radiance = li.color.rgb * light_attenuation(li, to);
+#if UNIT_SHADOWS
+        if li.spot.y > 0.0 {
+            let lit = unit_shadow(u32(li.spot.y) - 1u, u32(li.spot.z), li.color.w > 0.5, position.xyz, in.world_pos);
+            radiance *= 1.0 - li.spot.w * (1.0 - lit);
+        }
+#endif
+        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * radiance;
+    }
+#endif
+    return colour;
+}

@@ -1,0 +1,114 @@
+// Ice: Lit plus light transmitted through the object after Barre-Brisebois & Bouchard (GDC
+// 2011, "Approximating Translucency for a Fast, Cheap and Convincing Subsurface Scattering
+// Look"), for the sun, the other directional lights and every point and spot light. Per light
+// of direction l (towards it) and radiance E at the surface:
+//
+//     h = l + n * distortion
+//     transmitted = tint * exp(-sigma * d) * E * shadow(q) * (pow(saturate(dot(v, -h)), power) * scale + ambient)
+//
+// n the shading normal, v towards the viewer, d the object's thickness in world units (the
+// material's thickness in mesh units, times its thickness map's G channel, through the world
+// matrix along the normal), sigma the Beer-Lambert absorption of KHR_materials_volume
+// (-ln(attenuationColor) / attenuationDistance). The light enters at q = p - n_geometric * d, the
+// point straight through the object: its shadow there is what carries through (a caster
+// between the light and the ice darkens the transmitted light; the ice's own far side does
+// not, the way the source reused the far side's lighting). The parameters are
+// engine-render/src/material/ice.rs (`extra` rows); the CPU reference is
+// engine-render/tests/ice.rs.
+
+#include "common/forward.wgsl"
+
+// The transmitted light of one light (direction `l`, radiance `e` with its shadow at the entry
+// point already applied).
+fn transmitted(m: MaterialData, s: Surface, l: vec3<f32>, e: vec3<f32>, absorbed: vec3<f32>) -> vec3<f32> {
+    let h = l + s.normal * m.extra[0].w;
+    let through = pow(saturate(dot(s.view, -h)), m.extra[1].x) * m.extra[1].y + m.extra[1].z;
+    return m.extra[0].xyz * absorbed * e * through;
+}
+
+@fragment
+fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let f = forward_surface(in, front);
+#if ALPHA_CLIP
+    if !f.kept {
+        discard;
+    }
+#endif
+    let m = materials[in.material];
+    let s = f.surface;
+    let b = get_brdf(s);
+
+    // The thickness in world units and where the light enters.
+    var thickness = m.extra[1].w;
+#if THICKNESS_MAP
+    thickness *= textureSample(thickness_tex, thickness_smp, in.uv_thickness).g;
+#endif
+    let d = thickness / max(length(in.normal), 1e-12);
+    var ng = normalize(in.normal);
+    if !front {
+        ng = -ng;
+    }
+    let q = in.world_pos - ng * d;
+    let absorbed = exp(-m.extra[2].xyz * d);
+
+    let l = frame.to_light.xyz;
+    var incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
+    var through_sun = frame.light.rgb;
+#if SHADOWS
+    if dot(incoming, incoming) > 0.0 {
+        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy);
+    }
+    through_sun *= sun_shadow(0u, q, in.clip.xy);
+#endif
+    let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
+    var colour = indirect(s, b) + direct + f.emission + transmitted(m, s, l, through_sun, absorbed);
+    for (var k = 0u; k < frame.more_sun_count.x; k++) {
+        let lk = frame.more_suns[2u * k].xyz;
+        let e = frame.more_suns[2u * k + 1u].rgb;
+        var incoming_k = saturate(dot(s.normal, lk)) * e;
+        var through_k = e;
+#if SHADOWS
+        if dot(incoming_k, incoming_k) > 0.0 {
+            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy);
+        }
+        through_k *= sun_shadow(k + 1u, q, in.clip.xy);
+#endif
+        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
+        colour += transmitted(m, s, lk, through_k, absorbed);
+    }
+#if ADDITIONAL_LIGHTS
+    let cluster = light_cluster(in.clip.xy, in.world_pos);
+    for (var k = 0u; k < cluster.y; k++) {
+        let index = cluster_light(cluster.x, k);
+        // Lights behind the surface count too (they are the ones shining through); beyond
+        // the range nothing of the light is read.
+        let position = lights[index].position;
+        let to = position.xyz - in.world_pos;
+        if dot(to, to) * position.w >= 1.0 {
+            continue;
+        }
+        let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
+        let nl = dot(s.normal, lk);
+        let li = lights[index];
+        let radiance = li.color.rgb * light_attenuation(li, to);
+        var front_lit = radiance;
+        var through = radiance;
+#if UNIT_SHADOWS
+        if li.spot.y > 0.0 {
+            let hard = li.color.w > 0.5;
+            let first = u32(li.spot.y) - 1u;
+            let count = u32(li.spot.z);
+            if nl > 0.0 {
+                front_lit *= 1.0 - li.spot.w * (1.0 - unit_shadow(first, count, hard, position.xyz, in.world_pos));
+            }
+            through *= 1.0 - li.spot.w * (1.0 - unit_shadow(first, count, hard, position.xyz, q));
+        }
+#endif
+        if nl > 0.0 {
+            colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * front_lit;
+        }
+        colour += transmitted(m, s, lk, through, absorbed);
+    }
+#endif
+    return vec4<f32>(colour, s.alpha);
+}

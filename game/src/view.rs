@@ -212,6 +212,10 @@ struct ViewReport {
     shadow_atlas_bytes: u64,
     /// The post effects of the last frame (tone curve, bloom, FXAA, exposure).
     post_fx: String,
+    /// The last frame's draws, and those of materials whose shader the renderer does not
+    /// have (magenta in development builds).
+    draws: u32,
+    unsupported_materials: u32,
 }
 
 /// Field order is drop order: the swapchain and surface go before the window they belong to.
@@ -351,6 +355,8 @@ impl App<'_> {
                 r.shadow_tiles_rendered = stats.shadow_tiles_rendered + stats.unit_tiles_rendered;
                 r.shadow_tiles_reused = stats.shadow_tiles_reused + stats.unit_tiles_reused;
                 r.shadow_atlas_bytes = stats.shadow_atlas_bytes;
+                r.draws = stats.draws;
+                r.unsupported_materials = stats.unsupported;
                 let p = &self.post;
                 r.post_fx = format!(
                     "tone {} bloom {} fxaa {} graded {} ev100 {:?} passes {}",

@@ -298,3 +298,58 @@ fn post_fx_and_msaa_come_from_the_level_and_the_command_line() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("3x MSAA"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Every special shader of the source built so far draws in `game render`: no magenta, no
+/// unsupported material, each object showing its kind (test-assets/special, made by
+/// tools/make_special_shaders.py; `game view` is checked on the same file in view.rs).
+#[test]
+fn every_special_shader_draws_without_magenta() {
+    let dir = std::env::temp_dir().join(format!("alone-render-special-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../test-assets/special/special_shaders.gltf");
+    let (png, stats) = (dir.join("s.png"), dir.join("s.json"));
+    let out = game(&[
+        "render".as_ref(),
+        scene.as_os_str(),
+        "--size".as_ref(),
+        "256x144".as_ref(),
+        "--validation".as_ref(),
+        "--out".as_ref(),
+        png.as_os_str(),
+        "--stats".as_ref(),
+        stats.as_os_str(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert_eq!(s["draws"], 5, "{s}");
+    assert_eq!(s["unsupported_materials"], 0, "{s}");
+    assert_eq!(s["validation_messages"], 0);
+    let img = image::open(&png).unwrap().to_rgb8();
+    let magenta = img
+        .pixels()
+        .filter(|p| p.0[0] > 200 && p.0[1] < 60 && p.0[2] > 200)
+        .count();
+    assert_eq!(magenta, 0, "no magenta pixel");
+    // The glowing kinds are the brightest things in the frame: the generator's box and the
+    // cable's bands reach near white-blue, far above the Lit box beside them.
+    let bright = |x0: u32, x1: u32, y0: u32, y1: u32| {
+        let mut n = 0;
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let [_, g, b] = img.get_pixel(x, y).0;
+                n += (b > 200 && g > 150) as u32;
+            }
+        }
+        n
+    };
+    assert!(bright(180, 230, 30, 80) > 100, "the generator glows");
+    assert!(bright(120, 180, 65, 82) > 20, "the cable's bands glow");
+    assert_eq!(bright(25, 75, 35, 80), 0, "the Lit box does not");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -181,6 +181,50 @@ fn view_presents_resizes_and_exits_cleanly_under_xvfb() {
 }
 
 #[test]
+fn view_draws_every_special_shader_without_magenta() {
+    if std::env::var_os("ALONE_SKIP_WINDOW_TESTS").is_some() {
+        return;
+    }
+    let x = start_xvfb();
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../test-assets/special/special_shaders.gltf"
+    );
+    let stats =
+        std::env::temp_dir().join(format!("alone-view-special-{}.json", std::process::id()));
+    let out = Command::new(env!("CARGO_BIN_EXE_game"))
+        .args([
+            "view",
+            file,
+            "--size",
+            "160x90",
+            "--frames",
+            "3",
+            "--validation",
+            "--stats",
+        ])
+        .arg(&stats)
+        .env("DISPLAY", &x.display)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    std::fs::remove_file(&stats).ok();
+    assert_eq!(s["validation_messages"], 0, "{s}");
+    assert_eq!(s["frames_presented"], 3, "{s}");
+    assert_eq!(
+        (s["draws"].as_u64(), s["unsupported_materials"].as_u64()),
+        (Some(5), Some(0)),
+        "{s}"
+    );
+}
+
+#[test]
 fn view_streams_a_multi_scene_level_in_a_window() {
     if std::env::var_os("ALONE_SKIP_WINDOW_TESTS").is_some() {
         return;

@@ -29,11 +29,6 @@ fn transmitted(m: MaterialData, s: Surface, l: vec3<f32>, e: vec3<f32>, absorbed
 @fragment
 fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let f = forward_surface(in, front);
-#if ALPHA_CLIP
-    if !f.kept {
-        discard;
-    }
-#endif
     let m = materials[in.material];
     let s = f.surface;
     let b = get_brdf(s);

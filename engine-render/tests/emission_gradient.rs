@@ -11,7 +11,6 @@ use engine_core::scene::{Material, SceneAsset};
 use engine_render::brdf::AmbientSh;
 use engine_render::camera::CameraSetup;
 use engine_render::profile::Pc;
-use engine_render::vk::GpuError;
 use engine_render::{FrameSettings, Renderer};
 use serde_json::json;
 
@@ -275,16 +274,7 @@ fn golden_of_three_cables() {
         if let Some(path) = std::env::var_os("ALONE_GRADIENT_PICTURE") {
             common::save_png(std::path::Path::new(&path), &rgb, size);
         }
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let failure = common::check_golden(
-            "emission_gradient",
-            &root.join("tests/goldens/emission_gradient.png"),
-            &rgb,
-            0.01,
-            size,
-            &std::env::temp_dir().join("alone-gradient-golden"),
-        );
-        assert!(failure.is_none(), "{failure:?}");
+        common::assert_golden("emission_gradient", &rgb, 0.01, size);
     });
 }
 
@@ -301,16 +291,6 @@ fn bad_gradient_parameters_are_a_typed_error_naming_the_material() {
         )
         .err()
         .expect("an unknown `along` is refused");
-        match e {
-            GpuError::Material {
-                material,
-                kind,
-                message,
-            } => {
-                assert_eq!((material.as_str(), kind), ("cable", "EmissionGradient"));
-                assert!(message.starts_with("`along` must be one of"), "{message}");
-            }
-            other => panic!("{other}"),
-        }
+        common::assert_material_error(&e, "cable", "EmissionGradient", "`along` must be one of");
     });
 }

@@ -397,12 +397,13 @@ fn an_inactive_effect_costs_nothing_and_changes_no_byte() {
 #[test]
 fn the_stack_keeps_hdr_effects_before_ldr_ones_and_names_unique() {
     let mut s = engine_render::PostStack::standard();
-    // Design order: bloom -> user HDR effects -> grading + tone mapping -> FXAA -> user LDR.
-    assert_eq!(s.names(), ["bloom", "final", "fxaa"]);
+    // Design order: fog -> bloom -> user HDR effects -> grading + tone mapping -> FXAA -> user
+    // LDR.
+    assert_eq!(s.names(), ["fog", "bloom", "final", "fxaa"]);
     s.insert(Position::End, Box::new(DepthView)).unwrap();
     assert_eq!(
         s.names(),
-        ["bloom", "depth view", "final", "fxaa"],
+        ["fog", "bloom", "depth view", "final", "fxaa"],
         "End of the HDR stage"
     );
     assert_eq!(
@@ -410,8 +411,8 @@ fn the_stack_keeps_hdr_effects_before_ldr_ones_and_names_unique() {
         Err(PostFxError::WrongStage("off"))
     );
     assert_eq!(
-        s.insert(Position::Before("fog"), Box::new(Off)),
-        Err(PostFxError::NoAnchor("fog"))
+        s.insert(Position::Before("haze"), Box::new(Off)),
+        Err(PostFxError::NoAnchor("haze"))
     );
     assert_eq!(
         s.insert(Position::End, Box::new(DepthView)),
@@ -423,8 +424,8 @@ fn the_stack_keeps_hdr_effects_before_ldr_ones_and_names_unique() {
         "\"off\" would put an HDR effect after an LDR one (HDR effects come first)"
     );
     assert_eq!(
-        PostFxError::NoAnchor("fog").to_string(),
-        "there is no post effect named \"fog\" to insert next to"
+        PostFxError::NoAnchor("haze").to_string(),
+        "there is no post effect named \"haze\" to insert next to"
     );
     assert_eq!(
         PostFxError::Duplicate("depth view").to_string(),
@@ -433,7 +434,7 @@ fn the_stack_keeps_hdr_effects_before_ldr_ones_and_names_unique() {
     assert!(s.get_mut::<DepthView>("depth view").is_some());
     assert!(s.get_mut::<Off>("depth view").is_none(), "wrong type");
     assert!(s.remove("depth view").is_some());
-    assert_eq!(s.names(), ["bloom", "final", "fxaa"]);
+    assert_eq!(s.names(), ["fog", "bloom", "final", "fxaa"]);
     assert_eq!(DepthView.stage(), PostStage::Hdr);
 }
 

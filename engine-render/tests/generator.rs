@@ -11,7 +11,6 @@ use engine_core::procedural::{ground, SceneBuilder};
 use engine_core::scene::{Material, SceneAsset};
 use engine_render::camera::CameraSetup;
 use engine_render::profile::Pc;
-use engine_render::vk::GpuError;
 use engine_render::{FrameSettings, Renderer};
 use serde_json::json;
 
@@ -304,22 +303,7 @@ fn bad_generator_parameters_are_a_typed_error_naming_the_material() {
             )
             .err()
             .unwrap_or_else(|| panic!("{extra} was accepted"));
-            match &e {
-                GpuError::Material {
-                    material,
-                    kind,
-                    message,
-                } => {
-                    assert_eq!(material, "core");
-                    assert_eq!(*kind, "GeneratorEnergy");
-                    assert!(message.starts_with(says), "{message}");
-                }
-                other => panic!("{extra}: {other}"),
-            }
-            assert!(
-                e.to_string().contains("material core (GeneratorEnergy)"),
-                "{e}"
-            );
+            common::assert_material_error(&e, "core", "GeneratorEnergy", says);
         }
     });
 }
@@ -384,16 +368,7 @@ fn picture() {
         // The "on" frame is the kind's golden (FLIP against tests/goldens/generator_energy.png;
         // `UPDATE_GOLDENS=1` rewrites it).
         let on: Vec<u8> = strip[0].iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let failure = common::check_golden(
-            "generator_energy",
-            &root.join("tests/goldens/generator_energy.png"),
-            &on,
-            0.01,
-            size,
-            &std::env::temp_dir().join("alone-generator-golden"),
-        );
-        assert!(failure.is_none(), "{failure:?}");
+        common::assert_golden("generator_energy", &on, 0.01, size);
         if let Some(path) = std::env::var_os("ALONE_GENERATOR_PICTURE") {
             let mut out = vec![0u8; (size * size * 3 * 3) as usize];
             for (k, px) in strip.iter().enumerate() {

@@ -14,7 +14,6 @@ use engine_render::brdf::{AmbientSh, DirectionalLight};
 use engine_render::camera::CameraSetup;
 use engine_render::lighting::punctual::{PunctualLight, ShadowMode, ShadowSettings};
 use engine_render::profile::Pc;
-use engine_render::vk::GpuError;
 use engine_render::{FrameSettings, Renderer};
 use serde_json::json;
 
@@ -93,6 +92,32 @@ fn render(r: &mut Renderer<'_>, asset: &SceneAsset) -> Vec<[f32; 4]> {
         .pixels
 }
 
+/// The HDR frame of `asset` lit by `sun` (its shadow settings `shadows`, if any) and `lights`,
+/// without ambient light.
+fn lit_by(
+    ctx: &engine_render::vk::GpuContext,
+    asset: &SceneAsset,
+    sun: Option<DirectionalLight>,
+    shadows: Option<ShadowSettings>,
+    lights: Vec<PunctualLight>,
+) -> Vec<[f32; 4]> {
+    let mut r = Renderer::new(
+        ctx,
+        &Pc,
+        asset,
+        asset.main_scene().unwrap(),
+        Default::default(),
+    )
+    .unwrap();
+    r.lighting.sun = sun;
+    if let Some(s) = shadows {
+        r.lighting.shadows[0] = s;
+    }
+    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+    r.lights = lights;
+    render(&mut r, asset)
+}
+
 /// The front face's points: (pixel index, world point, unit direction from the eye).
 fn front_points(margin: f32) -> Vec<(usize, Vec3, Vec3)> {
     let mut out = Vec::new();
@@ -154,25 +179,11 @@ fn a_slab_lit_from_behind_transmits_the_formula_for_the_sun_and_a_point_light() 
     let points = front_points(0.05);
     assert!(points.len() > 3000, "{}", points.len());
     common::validated(|ctx| {
-        let go = |asset: &SceneAsset, sun: Option<DirectionalLight>, lights: Vec<PunctualLight>| {
-            let mut r = Renderer::new(
-                ctx,
-                &Pc,
-                asset,
-                asset.main_scene().unwrap(),
-                Default::default(),
-            )
-            .unwrap();
-            r.lighting.sun = sun;
-            r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-            r.lights = lights;
-            render(&mut r, asset)
-        };
         // The sun.
         let sun = sun_behind();
         let (ice, lit) = (
-            go(&ice_asset, Some(sun), vec![]),
-            go(&lit_asset, Some(sun), vec![]),
+            lit_by(ctx, &ice_asset, Some(sun), None, vec![]),
+            lit_by(ctx, &lit_asset, Some(sun), None, vec![]),
         );
         let e = sun.radiance_scale();
         let err = worst(&ice, &lit, &points, |_, d| {
@@ -199,8 +210,8 @@ fn a_slab_lit_from_behind_transmits_the_formula_for_the_sun_and_a_point_light() 
             shadows: ShadowSettings::none(),
         };
         let (ice, lit) = (
-            go(&ice_asset, None, vec![point.clone()]),
-            go(&lit_asset, None, vec![point.clone()]),
+            lit_by(ctx, &ice_asset, None, None, vec![point.clone()]),
+            lit_by(ctx, &lit_asset, None, None, vec![point.clone()]),
         );
         let err = worst(&ice, &lit, &points, |p, d| {
             let to = (point.position - p).as_dvec3();
@@ -256,20 +267,10 @@ fn the_thickness_map_and_the_volume_absorption_scale_the_light_by_beer_lambert()
         .collect();
     common::validated(|ctx| {
         let sun = sun_behind();
-        let go = |asset: &SceneAsset| {
-            let mut r = Renderer::new(
-                ctx,
-                &Pc,
-                asset,
-                asset.main_scene().unwrap(),
-                Default::default(),
-            )
-            .unwrap();
-            r.lighting.sun = Some(sun);
-            r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-            render(&mut r, asset)
-        };
-        let (ice, lit) = (go(&ice_asset), go(&lit_asset));
+        let (ice, lit) = (
+            lit_by(ctx, &ice_asset, Some(sun), None, vec![]),
+            lit_by(ctx, &lit_asset, Some(sun), None, vec![]),
+        );
         let e = sun.radiance_scale();
         let absorbed = |g: f64| {
             let d = 2.0 * HALF_DEPTH as f64 * g;
@@ -329,24 +330,14 @@ fn a_caster_between_the_sun_and_the_ice_takes_the_transmitted_light_away() {
     let points = front_points(0.05);
     common::validated(|ctx| {
         let sun = sun_behind();
-        let go = |asset: &SceneAsset| {
-            let mut r = Renderer::new(
-                ctx,
-                &Pc,
-                asset,
-                asset.main_scene().unwrap(),
-                Default::default(),
-            )
-            .unwrap();
-            r.lighting.sun = Some(sun);
-            r.lighting.shadows[0] = ShadowSettings {
-                mode: ShadowMode::Hard,
-                ..Default::default()
-            };
-            r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-            render(&mut r, asset)
-        };
-        let (ice, lit) = (go(&ice_asset), go(&lit_asset));
+        let hard = Some(ShadowSettings {
+            mode: ShadowMode::Hard,
+            ..Default::default()
+        });
+        let (ice, lit) = (
+            lit_by(ctx, &ice_asset, Some(sun), hard, vec![]),
+            lit_by(ctx, &lit_asset, Some(sun), hard, vec![]),
+        );
         let l = sun.to_light();
         let e = sun.radiance_scale();
         // The entry point straight through the slab, and how far (along x) it is from the
@@ -410,17 +401,7 @@ fn bad_ice_parameters_are_a_typed_error_naming_the_material() {
         )
         .err()
         .expect("a negative power is refused");
-        match e {
-            GpuError::Material {
-                material,
-                kind,
-                message,
-            } => {
-                assert_eq!((material.as_str(), kind), ("ice", "Ice"));
-                assert!(message.starts_with("`power` must be within"), "{message}");
-            }
-            other => panic!("{other}"),
-        }
+        common::assert_material_error(&e, "ice", "Ice", "`power` must be within");
     });
 }
 
@@ -522,15 +503,6 @@ fn golden_of_an_ice_scene() {
         if let Some(path) = std::env::var_os("ALONE_ICE_PICTURE") {
             common::save_png(std::path::Path::new(&path), &rgb, size);
         }
-        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        let failure = common::check_golden(
-            "ice",
-            &root.join("tests/goldens/ice.png"),
-            &rgb,
-            0.01,
-            size,
-            &std::env::temp_dir().join("alone-ice-golden"),
-        );
-        assert!(failure.is_none(), "{failure:?}");
+        common::assert_golden("ice", &rgb, 0.01, size);
     });
 }

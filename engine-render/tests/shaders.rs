@@ -96,9 +96,9 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     let _ = std::fs::remove_dir_all(&dir);
     // Lit 2^10, Ice 2^11 (Lit's and the thickness map), EmissionGradient 2^10 (Lit's, its
     // SURFACE_COORDS always on), Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo,
-    // equirectangular sky, GeneratorEnergy; in two configurations (pc and switch differ in the
+    // equirectangular sky, GeneratorEnergy, fog; in two configurations (pc and switch differ in the
     // shadow filter, SHADOW_PCF).
-    assert_eq!(count, 2 * (1024 + 2048 + 1024 + 16 + 16 + 6));
+    assert_eq!(count, 2 * (1024 + 2048 + 1024 + 16 + 16 + 7));
     assert_eq!(compiles as usize, count);
 }
 

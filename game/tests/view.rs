@@ -180,6 +180,35 @@ fn view_presents_resizes_and_exits_cleanly_under_xvfb() {
     );
 }
 
+/// Runs `game view FILE ARGS --validation --stats F` on display `x` and returns the stats it
+/// wrote (`what` names the run in failures).
+fn view_stats(x: &Xvfb, file: &str, args: &[&str], what: &str) -> serde_json::Value {
+    let stats = std::env::temp_dir().join(format!(
+        "alone-view-{}-{}.json",
+        what.replace(' ', "-"),
+        std::process::id()
+    ));
+    let out = Command::new(env!("CARGO_BIN_EXE_game"))
+        .arg("view")
+        .arg(file)
+        .args(args)
+        .args(["--validation", "--stats"])
+        .arg(&stats)
+        .env("DISPLAY", &x.display)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{what}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    std::fs::remove_file(&stats).ok();
+    assert_eq!(s["validation_messages"], 0, "{what}: {s}");
+    s
+}
+
 #[test]
 fn view_draws_every_special_shader_without_magenta() {
     if std::env::var_os("ALONE_SKIP_WINDOW_TESTS").is_some() {
@@ -190,32 +219,7 @@ fn view_draws_every_special_shader_without_magenta() {
         env!("CARGO_MANIFEST_DIR"),
         "/../test-assets/special/special_shaders.gltf"
     );
-    let stats =
-        std::env::temp_dir().join(format!("alone-view-special-{}.json", std::process::id()));
-    let out = Command::new(env!("CARGO_BIN_EXE_game"))
-        .args([
-            "view",
-            file,
-            "--size",
-            "160x90",
-            "--frames",
-            "3",
-            "--validation",
-            "--stats",
-        ])
-        .arg(&stats)
-        .env("DISPLAY", &x.display)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let s: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    std::fs::remove_file(&stats).ok();
-    assert_eq!(s["validation_messages"], 0, "{s}");
+    let s = view_stats(&x, file, &["--size", "160x90", "--frames", "3"], "special");
     assert_eq!(s["frames_presented"], 3, "{s}");
     assert_eq!(
         (s["draws"].as_u64(), s["unsupported_materials"].as_u64()),
@@ -275,33 +279,21 @@ fn view_draws_every_light_s_shadows_on_pc_and_switch() {
     // pc with MSAA 4x (switch allows 2x, which lavapipe does not have): the whole post stack
     // of the level's defaults in a window on both profiles.
     for (profile, cascades, msaa) in [("pc", 4, "4"), ("switch", 2, "1")] {
-        let stats = std::env::temp_dir().join(format!(
-            "alone-view-shadows-{profile}-{}.json",
-            std::process::id()
-        ));
-        let out = Command::new(env!("CARGO_BIN_EXE_game"))
-            .args(["view", level, "--size", "160x90", "--frames", "6"])
-            .args([
+        let s = view_stats(
+            &x,
+            level,
+            &[
+                "--size",
+                "160x90",
+                "--frames",
+                "6",
                 "--profile",
                 profile,
                 "--msaa",
                 msaa,
-                "--validation",
-                "--stats",
-            ])
-            .arg(&stats)
-            .env("DISPLAY", &x.display)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{profile}: {}",
-            String::from_utf8_lossy(&out.stderr)
+            ],
+            profile,
         );
-        let s: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-        std::fs::remove_file(&stats).ok();
-        assert_eq!(s["validation_messages"], 0, "{profile}");
         assert_eq!(s["shadowed_lights"], 3, "{profile}: {s}");
         assert_eq!(s["cascades"], cascades, "{profile}");
         // Point 6 + spot 1 units.

@@ -185,12 +185,11 @@ fn vs_main(v: VsIn) -> VsOut {
 }
 
 // What a fragment of a forward material sees: the surface (its shading normal facing the
-// viewer's side), the emission (display-relative: times the exposure ratio), and whether the
-// alpha test keeps it.
+// viewer's side) and the emission (display-relative: times the exposure ratio). A fragment the
+// alpha test (ALPHA_CLIP) refuses is discarded here.
 struct ForwardSurface {
     surface: Surface,
     emission: vec3<f32>,
-    kept: bool,
 };
 
 fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
@@ -202,11 +201,12 @@ fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
 #if VERTEX_COLOR
     base *= in.color;
 #endif
-    var out: ForwardSurface;
-    out.kept = true;
 #if ALPHA_CLIP
-    out.kept = base.a >= m.params.w;
+    if base.a < m.params.w {
+        discard;
+    }
 #endif
+    var out: ForwardSurface;
     var n = normalize(in.normal);
 #if NORMAL_MAP
     let tn = textureSample(normal_tex, normal_smp, in.uv.zw).xyz * 2.0 - 1.0;

@@ -2030,6 +2030,8 @@ impl<'a> Renderer<'a> {
             hdr_format: self.hdr_format,
             output_format,
             encode_srgb: !crate::vk::conv::is_srgb(output_format),
+            inv_view_proj: (camera.proj * camera.view).inverse().to_cols_array(),
+            camera: camera.position.to_array(),
         };
         let hdr_read;
         {

@@ -181,7 +181,7 @@ pub mod builtin {
     };
 
     /// Every shader the engine ships (the exhaustive compile test walks these).
-    pub const ALL: [ShaderDesc; 11] = [
+    pub const ALL: [ShaderDesc; 12] = [
         LIT,
         UNLIT,
         ERROR,
@@ -193,6 +193,7 @@ pub mod builtin {
         crate::material::generator_energy::SHADER,
         crate::material::ice::SHADER,
         crate::material::emission_gradient::SHADER,
+        crate::post_fx::fog::SHADER,
     ];
 }
 

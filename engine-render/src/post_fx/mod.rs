@@ -17,6 +17,7 @@ pub mod auto_exposure;
 mod bloom;
 mod color_grading;
 mod final_pass;
+pub mod fog;
 mod fxaa;
 pub mod reference;
 pub mod settings;
@@ -24,10 +25,11 @@ pub mod settings;
 pub use bloom::{Bloom, BloomPush};
 pub use color_grading::{lut_bake_pushes, BakeLinearPush, BakePush};
 pub use final_pass::{FinalLutPush, FinalPass, FinalPush};
+pub use fog::{Fog, FogPush};
 pub use fxaa::{Fxaa, FxaaPush};
 pub use settings::{
-    BloomMode, BloomSettings, FxaaQuality, GradingSettings, PostFxSettings, PostFxSettingsError,
-    ToneMapping,
+    BloomMode, BloomSettings, FogMode, FogSettings, FxaaQuality, GradingSettings, HeightFog,
+    PostFxSettings, PostFxSettingsError, ToneMapping,
 };
 
 use std::any::Any;
@@ -64,6 +66,10 @@ pub struct ViewInfo {
     pub output_format: vk::Format,
     /// The output is UNORM: the converting effect must apply the sRGB curve itself.
     pub encode_srgb: bool,
+    /// The camera: the inverse of its view-projection (clip to world) and its position, for
+    /// effects that rebuild world positions from depth (fog).
+    pub inv_view_proj: [f32; 16],
+    pub camera: [f32; 3],
 }
 
 /// An effect's input.
@@ -139,13 +145,14 @@ impl PostStack {
         }
     }
 
-    /// The engine's stack, in the design's order: bloom (HDR) → final (exposure, grading and
+    /// The engine's stack, in the design's order: fog (HDR, from depth) → bloom (HDR) → final (exposure, grading and
     /// the tone curve through the LUT, sRGB) → FXAA (LDR); user HDR effects go before
     /// `final`, user LDR effects after. Each is inactive until `Renderer::set_post_fx` asks
     /// for it (the LUT when grading or a tone curve does).
     pub fn standard() -> PostStack {
         PostStack {
             effects: vec![
+                Box::new(Fog::default()),
                 Box::new(Bloom::default()),
                 Box::new(FinalPass::default()),
                 Box::new(Fxaa::default()),
@@ -153,8 +160,11 @@ impl PostStack {
         }
     }
 
-    /// Hands `settings` to the engine's effects (bloom, final, fxaa) that are in the stack.
+    /// Hands `settings` to the engine's effects (fog, bloom, final, fxaa) that are in the stack.
     pub fn configure(&mut self, settings: &PostFxSettings, config: &crate::profile::PostConfig) {
+        if let Some(f) = self.get_mut::<Fog>("fog") {
+            f.settings = settings.fog;
+        }
         if let Some(b) = self.get_mut::<Bloom>("bloom") {
             b.settings = settings.bloom;
             b.levels = config.bloom_levels;

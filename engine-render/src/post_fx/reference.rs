@@ -458,6 +458,34 @@ pub fn delta_e_srgb8(a: [u8; 3], b: [u8; 3]) -> f64 {
     delta_e2000(lab(lin(a)), lab(lin(b)))
 }
 
+/// The fog's share at a point `distance` metres from a camera at height `eye_y`, the point at
+/// height `point_y` (post_fx/fog.rs's formula, in f64 from its definition: the height fog's
+/// optical depth integrated numerically here, not from the closed form the shader uses). The
+/// pixel is `scene · (1 − share) + colour · share`.
+pub fn fog_share(s: &super::settings::FogSettings, distance: f64, eye_y: f64, point_y: f64) -> f64 {
+    use super::settings::FogMode;
+    let x = (distance - s.start as f64).max(0.0);
+    let fd = match s.mode {
+        None => 0.0,
+        Some(FogMode::Linear) => (x / (s.end as f64 - s.start as f64)).clamp(0.0, 1.0),
+        Some(FogMode::Exponential) => 1.0 - (-(s.density as f64) * x).exp(),
+        Some(FogMode::ExponentialSquared) => 1.0 - (-((s.density as f64) * x).powi(2)).exp(),
+    };
+    let optical = s.height.map_or(0.0, |h| {
+        // Midpoint rule over 4096 steps along the ray.
+        let n = 4096;
+        let dt = distance / n as f64;
+        (0..n)
+            .map(|i| {
+                let y = eye_y + (point_y - eye_y) * (i as f64 + 0.5) / n as f64;
+                h.density as f64 * (-(h.falloff as f64) * (y - h.base as f64)).exp() * dt
+            })
+            .sum::<f64>()
+    });
+    let kept = (1.0 - fd) * (-optical).exp();
+    (1.0 - kept).min(s.max_opacity as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

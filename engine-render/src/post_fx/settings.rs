@@ -249,10 +249,75 @@ pub fn uses_lut(g: &GradingSettings, t: ToneMapping) -> bool {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PostFxSettings {
     pub exposure: ExposureSettings,
+    pub fog: FogSettings,
     pub bloom: BloomSettings,
     pub grading: GradingSettings,
     pub tone_mapping: ToneMapping,
     pub fxaa: Option<FxaaQuality>,
+}
+
+/// How fog thickens with the distance from the camera (Unity's three modes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FogMode {
+    /// From none at `start` to `max_opacity` at `end`.
+    Linear,
+    /// `1 − e^(−density · (d − start))`.
+    Exponential,
+    /// `1 − e^(−(density · (d − start))²)`.
+    ExponentialSquared,
+}
+
+/// Fog from the depth texture (the `fog` post effect, post_fx/fog.rs): distance fog and height
+/// fog, each optional, in one colour. The fraction of the scene kept is the product of the two
+/// transmittances; `max_opacity` caps the fog's share.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FogSettings {
+    /// Linear HDR colour (display-relative like emission: values of the frame's scale).
+    pub color: [f32; 3],
+    /// Distance fog (None: none).
+    pub mode: Option<FogMode>,
+    /// Metres from the camera where distance fog starts, and where linear fog is full.
+    pub start: f32,
+    pub end: f32,
+    /// Per metre, for the exponential modes.
+    pub density: f32,
+    /// Height fog (None: none): `height_density · e^(−height_falloff · (y − height_base))` per
+    /// metre at height y, integrated exactly along the view ray.
+    pub height: Option<HeightFog>,
+    /// At most this share of fog (0..1).
+    pub max_opacity: f32,
+    /// Whether pixels showing the sky (nothing drawn: depth at the far plane) are fogged, as at
+    /// `sky_distance` metres.
+    pub sky: bool,
+    pub sky_distance: f32,
+}
+
+/// Fog thinning with height.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeightFog {
+    pub base: f32,
+    pub falloff: f32,
+    pub density: f32,
+}
+
+impl FogSettings {
+    /// No fog (the effect is inactive: no pass, no pipeline).
+    pub const OFF: FogSettings = FogSettings {
+        color: [0.5, 0.55, 0.6],
+        mode: None,
+        start: 0.0,
+        end: 100.0,
+        density: 0.05,
+        height: None,
+        max_opacity: 1.0,
+        sky: false,
+        sky_distance: 1000.0,
+    };
+
+    /// Whether there is any fog to draw.
+    pub fn is_on(&self) -> bool {
+        (self.mode.is_some() || self.height.is_some()) && self.max_opacity > 0.0
+    }
 }
 
 impl Default for PostFxSettings {
@@ -269,6 +334,7 @@ impl PostFxSettings {
                 ev100: None,
                 auto: None,
             },
+            fog: FogSettings::OFF,
             bloom: BloomSettings::off(),
             grading: GradingSettings::IDENTITY,
             tone_mapping: ToneMapping::None,
@@ -286,6 +352,7 @@ impl PostFxSettings {
                 ev100: physical_lights.then_some(PHYSICAL_EV100),
                 auto: None,
             },
+            fog: FogSettings::OFF,
             bloom: BloomSettings::modest(),
             grading: GradingSettings::IDENTITY,
             tone_mapping: ToneMapping::Agx,
@@ -341,7 +408,66 @@ impl PostFxSettings {
     ) -> Result<PostFxSettings, PostFxSettingsError> {
         let mut s = base;
         let r = Reader::object(post_fx, source, "post_fx")?;
-        r.only(&["exposure", "bloom", "grading", "tone_mapping", "fxaa"])?;
+        r.only(&[
+            "exposure",
+            "fog",
+            "bloom",
+            "grading",
+            "tone_mapping",
+            "fxaa",
+        ])?;
+        if let Some(f) = r.child("fog")? {
+            f.only(&[
+                "mode",
+                "color",
+                "start",
+                "end",
+                "density",
+                "height",
+                "max_opacity",
+                "sky",
+                "sky_distance",
+            ])?;
+            let fog = &mut s.fog;
+            if let Some(m) = f.choice(
+                "mode",
+                &["off", "linear", "exponential", "exponential_squared"],
+            )? {
+                fog.mode = [
+                    None,
+                    Some(FogMode::Linear),
+                    Some(FogMode::Exponential),
+                    Some(FogMode::ExponentialSquared),
+                ][m];
+            }
+            f.color(&mut fog.color, "color", 0.0, 1e4)?;
+            f.set(&mut fog.start, "start", 0.0, 1e6)?;
+            f.set(&mut fog.end, "end", 0.0, 1e6)?;
+            f.set(&mut fog.density, "density", 0.0, 1e3)?;
+            f.set(&mut fog.max_opacity, "max_opacity", 0.0, 1.0)?;
+            f.flag(&mut fog.sky, "sky")?;
+            f.set(&mut fog.sky_distance, "sky_distance", 0.0, 1e6)?;
+            if fog.mode == Some(FogMode::Linear) && fog.end <= fog.start {
+                return Err(f.err("end", "linear fog's end must be beyond its start".into()));
+            }
+            match f.get("height") {
+                None => {}
+                Some(Value::Bool(false)) | Some(Value::Null) => fog.height = None,
+                Some(_) => {
+                    let h = f.child("height")?.expect("present");
+                    h.only(&["base", "falloff", "density"])?;
+                    let mut x = fog.height.unwrap_or(HeightFog {
+                        base: 0.0,
+                        falloff: 0.5,
+                        density: 0.05,
+                    });
+                    h.set(&mut x.base, "base", -1e6, 1e6)?;
+                    h.set(&mut x.falloff, "falloff", 0.0, 1e3)?;
+                    h.set(&mut x.density, "density", 0.0, 1e3)?;
+                    fog.height = Some(x);
+                }
+            }
+        }
         if let Some(e) = r.child("exposure")? {
             e.only(&["ev100", "auto"])?;
             match e.get("auto") {

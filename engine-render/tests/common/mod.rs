@@ -106,3 +106,44 @@ pub fn check_golden(
     );
     Some(format!("{name}: mean FLIP {mean} > {threshold}"))
 }
+
+/// Asserts that `e` is the typed error of a material kind refusing a parameter: material
+/// `material`, kind `kind`, a message starting with `says`, all three in its text.
+pub fn assert_material_error(
+    e: &engine_render::vk::GpuError,
+    material: &str,
+    kind: &str,
+    says: &str,
+) {
+    match e {
+        engine_render::vk::GpuError::Material {
+            material: m,
+            kind: k,
+            message,
+        } => {
+            assert_eq!((m.as_str(), *k), (material, kind), "{e}");
+            assert!(message.starts_with(says), "{message}");
+        }
+        other => panic!("not a material error: {other}"),
+    }
+    assert!(
+        e.to_string()
+            .contains(&format!("material {material} ({kind})")),
+        "{e}"
+    );
+}
+
+/// [`check_golden`] against `tests/goldens/<name>.png` (failures written under the temporary
+/// folder's `alone-golden-<name>`), asserted.
+pub fn assert_golden(name: &str, rgb: &[u8], threshold: f32, size: u32) {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+    let failure = check_golden(
+        name,
+        &root.join(format!("tests/goldens/{name}.png")),
+        rgb,
+        threshold,
+        size,
+        &std::env::temp_dir().join(format!("alone-golden-{name}")),
+    );
+    assert!(failure.is_none(), "{failure:?}");
+}

@@ -34,9 +34,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let k = x - spacing * floor(x / spacing + 0.5);
     let bb = saturate(1.0 - abs(k) / (0.5 * width));
     let band = bb * bb * (3.0 - 2.0 * bb);
-    let on = m.extra[3].x;
-    let switch_k = saturate((t - m.extra[3].z) / max(m.extra[3].y, 1e-4));
-    let level = mix(1.0 - switch_k, switch_k, on);
+    let level = switch_level(m.extra[3], t);
     let energy = m.extra[0].xyz * m.extra[3].w * (base + (1.0 - base) * band) * level;
 
     let colour = indirect(s, b) + f.emission + lit_lights(in, s, b) + energy * frame.exposure.x;

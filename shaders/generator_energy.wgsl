@@ -90,9 +90,6 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let window_size = m.extra[3].w;
     let window_color = m.extra[4].xyz;
     let star_density = m.extra[4].w;
-    let on = m.extra[5].x;
-    let transition = m.extra[5].y;
-    let switched_at = m.extra[5].z;
     let off_glow = m.extra[5].w;
     let intensity = m.extra[6].x;
     let star_cell = m.extra[6].y;
@@ -121,9 +118,6 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
     let star = star_on * (0.5 + 0.5 * f32(h & 255u) / 255.0);
 
     let glow = rim_color * rim + inner_color * energy * (1.0 - inside) + window_color * star * inside;
-    // 0 at the switch, 1 after `transition` seconds; the level goes from the old state's to
-    // the new one's.
-    let k = saturate((t - switched_at) / max(transition, 1e-4));
-    let level = mix(off_glow, 1.0, mix(1.0 - k, k, on));
+    let level = mix(off_glow, 1.0, switch_level(m.extra[5], t));
     return vec4<f32>(glow * intensity * level * frame.exposure.x, 1.0);
 }

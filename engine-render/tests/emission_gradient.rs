@@ -246,35 +246,9 @@ fn golden_of_three_cables() {
     let size = 160;
     common::validated(|ctx| {
         let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
-        r.set_post_fx(&engine_render::post_fx::PostFxSettings::level_default(
-            false,
-        ));
-        let eye = Vec3::new(0.4, 1.6, 2.0);
-        let camera = CameraSetup {
-            view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
-            proj: CameraSetup::vulkan_perspective(0.8, 1.0, 0.1, 20.0),
-            position: eye,
-        };
-        let f = r
-            .render(
-                &asset,
-                scene,
-                &camera,
-                &FrameSettings {
-                    width: size,
-                    height: size,
-                    background: [0.05, 0.06, 0.08],
-                    read_hdr: false,
-                    time: 0.4,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-        let rgb = f.ldr.rgb();
-        if let Some(path) = std::env::var_os("ALONE_GRADIENT_PICTURE") {
-            common::save_png(std::path::Path::new(&path), &rgb, size);
-        }
-        common::assert_golden("emission_gradient", &rgb, 0.01, size);
+        let camera = common::look_at(Vec3::new(0.4, 1.6, 2.0), Vec3::ZERO, 0.8);
+        let rgb = common::picture(&mut r, &asset, &camera, size, [0.05, 0.06, 0.08], 0.4);
+        common::assert_picture("emission_gradient", "ALONE_GRADIENT_PICTURE", &rgb, size);
     });
 }
 

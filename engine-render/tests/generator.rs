@@ -326,15 +326,7 @@ fn picture() {
         let asset = b.build();
         let scene = asset.main_scene().unwrap();
         let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
-        r.set_post_fx(&engine_render::post_fx::PostFxSettings::level_default(
-            false,
-        ));
-        let eye = Vec3::new(0.0, 0.6, 2.6);
-        let camera = CameraSetup {
-            view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
-            proj: CameraSetup::vulkan_perspective(0.75, 1.0, 0.1, 20.0),
-            position: eye,
-        };
+        let camera = common::look_at(Vec3::new(0.0, 0.6, 2.6), Vec3::ZERO, 0.75);
         let size = 160;
         let mut strip = Vec::new();
         let mut means = Vec::new();
@@ -343,31 +335,15 @@ fn picture() {
             mat.extras.insert("on".into(), json!(on));
             mat.extras.insert("switched_at".into(), json!(at));
             r.update_material(0, &mat).unwrap();
-            let f = r
-                .render(
-                    &asset,
-                    scene,
-                    &camera,
-                    &FrameSettings {
-                        width: size,
-                        height: size,
-                        background: [0.01, 0.012, 0.02],
-                        time: 1.0,
-                        read_hdr: false,
-                        ..Default::default()
-                    },
-                )
-                .unwrap();
-            let px: Vec<[u8; 4]> = (0..size * size)
-                .map(|i| f.ldr.pixel(i % size, i / size))
-                .collect();
+            let rgb = common::picture(&mut r, &asset, &camera, size, [0.01, 0.012, 0.02], 1.0);
+            let px: Vec<[u8; 3]> = rgb.chunks(3).map(|p| [p[0], p[1], p[2]]).collect();
             means.push(px.iter().map(|p| p[1] as f32).sum::<f32>() / px.len() as f32);
             strip.push(px);
         }
         assert!(means[0] > means[1] && means[1] > means[2], "{means:?}");
         // The "on" frame is the kind's golden (FLIP against tests/goldens/generator_energy.png;
         // `UPDATE_GOLDENS=1` rewrites it).
-        let on: Vec<u8> = strip[0].iter().flat_map(|p| [p[0], p[1], p[2]]).collect();
+        let on: Vec<u8> = strip[0].iter().flatten().copied().collect();
         common::assert_golden("generator_energy", &on, 0.01, size);
         if let Some(path) = std::env::var_os("ALONE_GENERATOR_PICTURE") {
             let mut out = vec![0u8; (size * size * 3 * 3) as usize];
@@ -376,7 +352,7 @@ fn picture() {
                     for x in 0..size {
                         let p = px[(y * size + x) as usize];
                         let o = ((y * size * 3 + k as u32 * size + x) * 3) as usize;
-                        out[o..o + 3].copy_from_slice(&p[..3]);
+                        out[o..o + 3].copy_from_slice(&p);
                     }
                 }
             }

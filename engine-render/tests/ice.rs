@@ -455,9 +455,6 @@ fn golden_of_an_ice_scene() {
     let size = 160;
     common::validated(|ctx| {
         let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
-        r.set_post_fx(&engine_render::post_fx::PostFxSettings::level_default(
-            false,
-        ));
         r.lighting.sun = Some(DirectionalLight {
             direction: Vec3::new(0.1, -0.35, 1.0).normalize(),
             color: Vec3::new(1.0, 0.92, 0.8),
@@ -475,34 +472,8 @@ fn golden_of_an_ice_scene() {
             cone: None,
             shadows: ShadowSettings::none(),
         }];
-        let eye = Vec3::new(0.3, 1.1, 3.2);
-        let camera = CameraSetup {
-            view: engine_core::math::camera::rh::view::look_at_mat4(
-                eye,
-                Vec3::new(0.0, 0.45, 0.0),
-                Vec3::Y,
-            ),
-            proj: CameraSetup::vulkan_perspective(0.8, 1.0, 0.1, 20.0),
-            position: eye,
-        };
-        let f = r
-            .render(
-                &asset,
-                scene,
-                &camera,
-                &FrameSettings {
-                    width: size,
-                    height: size,
-                    background: [0.05, 0.06, 0.08],
-                    read_hdr: false,
-                    ..Default::default()
-                },
-            )
-            .unwrap();
-        let rgb = f.ldr.rgb();
-        if let Some(path) = std::env::var_os("ALONE_ICE_PICTURE") {
-            common::save_png(std::path::Path::new(&path), &rgb, size);
-        }
-        common::assert_golden("ice", &rgb, 0.01, size);
+        let camera = common::look_at(Vec3::new(0.3, 1.1, 3.2), Vec3::new(0.0, 0.45, 0.0), 0.8);
+        let rgb = common::picture(&mut r, &asset, &camera, size, [0.05, 0.06, 0.08], 0.0);
+        common::assert_picture("ice", "ALONE_ICE_PICTURE", &rgb, size);
     });
 }

@@ -67,3 +67,11 @@ fn map_uv(uv: vec4<f32>, uv_set: u32, r0: vec4<f32>, r1: vec4<f32>) -> vec2<f32>
     let h = vec3<f32>(t, 1.0);
     return vec2<f32>(dot(r0.xyz, h), dot(r1.xyz, h));
 }
+
+// The level of an on/off switch at frame time t, from a row [on, transition, switched_at, _]
+// (material/params.rs `Switch`): 0 at the switch, 1 after `transition` seconds, going from the
+// old state's level (1 - on) to the new one's (on).
+fn switch_level(s: vec4<f32>, t: f32) -> f32 {
+    let k = saturate((t - s.z) / max(s.y, 1e-4));
+    return mix(1.0 - k, k, s.x);
+}

@@ -10,7 +10,7 @@ use super::draw_list::{pipeline_key, PipelineKey};
 use super::scene_gpu::PreparedGeometry;
 use crate::lighting::Lighting;
 use crate::material::gpu::{
-    keywords_of, prepare_materials, slot_refs, texture_mask, MaterialGpu, Materials, TEXTURE_SLOTS,
+    prepare_materials, slot_refs, texture_mask, variant_of, MaterialGpu, Materials, TEXTURE_SLOTS,
 };
 use crate::material::{MaterialData, MaterialRegistry, Queue};
 use crate::profile::RenderConfig;
@@ -99,7 +99,7 @@ pub fn prepare_scene(
         let mi = Materials::index_of(asset, p);
         let mat = asset.materials.get(mi).unwrap_or(&default_material);
         let kind = kinds.get(materials[mi].kind);
-        let mask = texture_mask(kind.shader().variant(keywords_of(asset, mat, p)));
+        let mask = texture_mask(variant_of(&kind.shader(), asset, mat, p));
         if mask == 0 || set_keys.iter().any(|k| (k.0, k.1) == (mi, mask)) {
             continue;
         }

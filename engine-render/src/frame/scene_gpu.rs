@@ -8,7 +8,7 @@ use engine_core::math::{Vec3, Vec4};
 use engine_core::scene::{Material, SceneAsset};
 use gpu_allocator::MemoryLocation;
 
-use crate::material::gpu::{keywords_of, Materials};
+use crate::material::gpu::{variant_of, Materials};
 use crate::material::vertex::VertexLayout;
 use crate::material::{Keywords, MaterialRegistry};
 use crate::vk::upload::Job;
@@ -60,7 +60,7 @@ impl PreparedGeometry {
                 .get(Materials::index_of(asset, p))
                 .unwrap_or(&default_material);
             let kind = kinds.kind_of(mat).unwrap_or(MaterialRegistry::ERROR);
-            let keywords = kinds.get(kind).shader().variant(keywords_of(asset, mat, p));
+            let keywords = variant_of(&kinds.get(kind).shader(), asset, mat, p);
             let layout = VertexLayout::of(keywords);
             let (vertices, indices) = streams.entry(layout).or_default();
             let base = vertices.len() / layout.floats();

@@ -12,23 +12,13 @@ use engine_core::scene::Material;
 use super::gpu::MaterialData;
 use super::kind::MaterialKind;
 use super::library::{builtin::LIT_KEYWORDS, keywords, ShaderDesc};
-use super::params::Params;
+use super::params::{Params, Switch};
 use super::variant::Keyword;
-
-const KEYWORDS: [Keyword; 11] = {
-    let mut k = [Keyword::SurfaceCoords; 11];
-    let mut i = 0;
-    while i < LIT_KEYWORDS.len() {
-        k[i] = LIT_KEYWORDS[i];
-        i += 1;
-    }
-    k
-};
 
 pub const SHADER: ShaderDesc = ShaderDesc {
     file: "shaders/emission_gradient.wgsl",
     source: include_str!("../../../shaders/emission_gradient.wgsl"),
-    keywords: keywords(&KEYWORDS),
+    keywords: LIT_KEYWORDS.union(keywords(&[Keyword::SurfaceCoords])),
     axes: &[super::library::builtin::SHADOW_PCF],
     always: keywords(&[Keyword::SurfaceCoords]),
 };
@@ -59,9 +49,7 @@ pub struct GradientParams {
     pub floor: f32,
     pub intensity: f32,
     /// On or off, the seconds a switch takes, and when the state last changed (frame clock).
-    pub on: bool,
-    pub transition: f32,
-    pub switched_at: f32,
+    pub switch: Switch,
 }
 
 impl Default for GradientParams {
@@ -74,9 +62,7 @@ impl Default for GradientParams {
             width: 0.3,
             floor: 0.05,
             intensity: 1.0,
-            on: true,
-            transition: 0.5,
-            switched_at: -1.0e6,
+            switch: Switch::default(),
         }
     }
 }
@@ -120,9 +106,7 @@ impl GradientParams {
             width: e.number("width", 1.0e-4, 1.0e4)?.unwrap_or(d.width),
             floor: e.number("floor", 0.0, 1.0)?.unwrap_or(d.floor),
             intensity: e.number("intensity", 0.0, 1.0e6)?.unwrap_or(d.intensity),
-            on: e.boolean("on")?.unwrap_or(d.on),
-            transition: e.number("transition", 0.0, 3600.0)?.unwrap_or(d.transition),
-            switched_at: e.any_number("switched_at")?.unwrap_or(d.switched_at),
+            switch: e.switch()?,
         };
         Ok(p)
     }
@@ -139,12 +123,7 @@ impl GradientParams {
         rows[0] = [c0, c1, c2, self.speed];
         rows[1] = [axis[0], axis[1], axis[2], self.spacing];
         rows[2] = [uv[0], uv[1], self.width, self.floor];
-        rows[3] = [
-            self.on as u32 as f32,
-            self.transition,
-            self.switched_at,
-            self.intensity,
-        ];
+        rows[3] = self.switch.row(self.intensity);
         rows
     }
 }

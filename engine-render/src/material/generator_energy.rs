@@ -11,7 +11,7 @@ use engine_core::scene::Material;
 use super::gpu::MaterialData;
 use super::kind::{MaterialKind, PipelineState, Queue};
 use super::library::ShaderDesc;
-use super::params::Params;
+use super::params::{Params, Switch};
 use super::PassTag;
 
 pub const SHADER: ShaderDesc = ShaderDesc::plain(
@@ -49,9 +49,7 @@ pub struct GeneratorParams {
     /// On or off; the seconds a switch takes; the frame time of the last switch (a puzzle sets
     /// it with `on` through `Renderer::update_material`); the fraction of the glow left when
     /// off (0..1).
-    pub on: bool,
-    pub transition: f32,
-    pub switched_at: f32,
+    pub switch: Switch,
     pub off_glow: f32,
     /// Multiplies everything.
     pub intensity: f32,
@@ -74,9 +72,7 @@ impl Default for GeneratorParams {
             window_color: [3.0, 3.0, 3.5],
             star_density: 0.12,
             star_cell: 3.0,
-            on: true,
-            transition: 0.5,
-            switched_at: -1.0e6,
+            switch: Switch::default(),
             off_glow: 0.03,
             intensity: 1.0,
         }
@@ -143,11 +139,7 @@ impl GeneratorParams {
         paint(&mut p.window_color, e.colour("window_color")?);
         set(&mut p.star_density, e.number("star_density", 0.0, 1.0)?);
         set(&mut p.star_cell, e.number("star_cell", 1.0, 4096.0)?);
-        if let Some(on) = e.boolean("on")? {
-            p.on = on;
-        }
-        set(&mut p.transition, e.number("transition", 0.0, 3600.0)?);
-        set(&mut p.switched_at, e.any_number("switched_at")?);
+        p.switch = e.switch()?;
         set(&mut p.off_glow, e.number("off_glow", 0.0, 1.0)?);
         set(&mut p.intensity, e.number("intensity", 0.0, 1.0e6)?);
         Ok(p)
@@ -170,12 +162,7 @@ impl GeneratorParams {
                 self.window_size,
             ],
             [w0, w1, w2, self.star_density],
-            [
-                self.on as u32 as f32,
-                self.transition,
-                self.switched_at,
-                self.off_glow,
-            ],
+            self.switch.row(self.off_glow),
             [self.intensity, self.star_cell, 0.0, 0.0],
             [0.0; 4],
         ]
@@ -233,7 +220,7 @@ mod tests {
         })))
         .unwrap();
         assert_eq!(p.rim_color, [1.0, 2.0, 3.0]);
-        assert!(!p.on);
+        assert!(!p.switch.on);
         assert_eq!(p.noise_direction, [0.0, 0.0, 1.0]);
         let rows = p.rows();
         assert_eq!(rows[2][..3], [0.0, 0.0, 2.0]);

@@ -12,6 +12,7 @@ use engine_core::scene::{AlphaMode, Material, Primitive, SceneAsset};
 use gpu_allocator::MemoryLocation;
 
 use super::kind::{KindId, MaterialRegistry, Queue};
+use super::library::ShaderDesc;
 use super::variant::{Keyword, Keywords};
 use crate::vk::descriptor::{texture_bindings, SetEntry};
 use crate::vk::image::GpuTexture;
@@ -85,8 +86,16 @@ impl MaterialData {
 
 pub(crate) const MATERIAL_BYTES: u64 = std::mem::size_of::<MaterialData>() as u64;
 
-/// The keywords a primitive with material `m` needs (before masking by its shader).
-pub(crate) fn keywords_of(asset: &SceneAsset, m: &Material, p: &Primitive) -> Keywords {
+/// The variant of `shader` a primitive with material `m` draws with: the keywords it needs,
+/// masked by those the shader reacts to, plus the shader's `always` ones. `Uv1` comes from
+/// the texture slots the variant keeps: a map the shader never reads (Lit and a thickness map
+/// on TEXCOORD_1) adds no UV1 stream.
+pub(crate) fn variant_of(
+    shader: &ShaderDesc,
+    asset: &SceneAsset,
+    m: &Material,
+    p: &Primitive,
+) -> Keywords {
     let valid = |r: &Option<engine_core::scene::TextureRef>| {
         r.as_ref()
             .filter(|r| {
@@ -101,19 +110,26 @@ pub(crate) fn keywords_of(asset: &SceneAsset, m: &Material, p: &Primitive) -> Ke
     let normal = valid(&m.normal_texture).filter(|_| p.tangents.is_some());
     let mask = valid(&m.mask_texture);
     let thickness = valid(&m.thickness_texture);
-    let uv1 = [base, normal, mask, thickness]
+    let k = shader.variant(
+        Keywords::NONE
+            .set(Keyword::BaseMap, base.is_some())
+            .set(Keyword::NormalMap, normal.is_some())
+            .set(Keyword::MaskMap, mask.is_some())
+            .set(Keyword::Emission, m.emissive.max_element() > 0.0)
+            .set(Keyword::AlphaClip, m.alpha_mode == AlphaMode::Mask)
+            .set(Keyword::VertexColor, p.colors.is_some())
+            .set(Keyword::ThicknessMap, thickness.is_some()),
+    );
+    let kept = [
+        (Keyword::BaseMap, base),
+        (Keyword::NormalMap, normal),
+        (Keyword::MaskMap, mask),
+        (Keyword::ThicknessMap, thickness),
+    ];
+    let uv1 = kept
         .iter()
-        .flatten()
-        .any(|r| r.tex_coord == 1);
-    Keywords::NONE
-        .set(Keyword::BaseMap, base.is_some())
-        .set(Keyword::NormalMap, normal.is_some())
-        .set(Keyword::MaskMap, mask.is_some())
-        .set(Keyword::Emission, m.emissive.max_element() > 0.0)
-        .set(Keyword::AlphaClip, m.alpha_mode == AlphaMode::Mask)
-        .set(Keyword::VertexColor, p.colors.is_some())
-        .set(Keyword::Uv1, uv1)
-        .set(Keyword::ThicknessMap, thickness.is_some())
+        .any(|(kw, r)| k.has(*kw) && r.is_some_and(|r| r.tex_coord == 1));
+    shader.variant(k.set(Keyword::Uv1, uv1))
 }
 
 /// The texture slots of set 1, in binding order (slot k at bindings 2k and 2k + 1): base,
@@ -530,5 +546,58 @@ impl Materials {
             t.release_image(tex.image, tex.view, true);
             t.release_sampler(tex.sampler);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::material::ice;
+    use crate::material::library::builtin::LIT;
+    use engine_core::procedural::{uv_sphere, SceneBuilder};
+    use engine_core::scene::{Image, TextureUse};
+
+    /// A thickness map read through TEXCOORD_1: Ice (which reads the map) gets the UV1 stream
+    /// and the map's slot; Lit (which does not) gets neither, and a base map on TEXCOORD_1
+    /// gives Lit its UV1 stream back.
+    #[test]
+    fn uv1_comes_only_from_maps_the_variant_reads() {
+        let mut b = SceneBuilder::new("uv1");
+        let image = Image {
+            source: "t".into(),
+            width: 1,
+            height: 1,
+            pixels: vec![0, 255, 0, 255],
+        };
+        let mut map = b.texture(image.clone(), TextureUse::Thickness);
+        map.tex_coord = 1;
+        let m = Material {
+            thickness_texture: Some(map),
+            ..Default::default()
+        };
+        b.material(m.clone());
+        let asset = b.build();
+        let p = &uv_sphere(1.0, 8, 4);
+        let ice = variant_of(&ice::SHADER, &asset, &m, p);
+        assert!(
+            ice.has(Keyword::Uv1) && ice.has(Keyword::ThicknessMap),
+            "{ice:?}"
+        );
+        assert_eq!(texture_mask(ice), 0b1000);
+        let lit = variant_of(&LIT, &asset, &m, p);
+        assert!(
+            !lit.has(Keyword::Uv1) && !lit.has(Keyword::ThicknessMap),
+            "{lit:?}"
+        );
+        assert_eq!(texture_mask(lit), 0);
+        let with_base = Material {
+            base_texture: Some(map),
+            ..m
+        };
+        let lit = variant_of(&LIT, &asset, &with_base, p);
+        assert!(
+            lit.has(Keyword::Uv1) && lit.has(Keyword::BaseMap),
+            "{lit:?}"
+        );
     }
 }

@@ -17,20 +17,10 @@ use super::library::{builtin::LIT_KEYWORDS, keywords, ShaderDesc};
 use super::params::Params;
 use super::variant::Keyword;
 
-const KEYWORDS: [Keyword; 11] = {
-    let mut k = [Keyword::ThicknessMap; 11];
-    let mut i = 0;
-    while i < LIT_KEYWORDS.len() {
-        k[i] = LIT_KEYWORDS[i];
-        i += 1;
-    }
-    k
-};
-
 pub const SHADER: ShaderDesc = ShaderDesc {
     file: "shaders/ice.wgsl",
     source: include_str!("../../../shaders/ice.wgsl"),
-    keywords: keywords(&KEYWORDS),
+    keywords: LIT_KEYWORDS.union(keywords(&[Keyword::ThicknessMap])),
     axes: &[super::library::builtin::SHADOW_PCF],
     always: super::variant::Keywords::NONE,
 };

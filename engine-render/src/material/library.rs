@@ -63,13 +63,13 @@ pub mod builtin {
     pub const LIT: ShaderDesc = ShaderDesc {
         file: "shaders/lit.wgsl",
         source: include_str!("../../../shaders/lit.wgsl"),
-        keywords: keywords(&LIT_KEYWORDS),
+        keywords: LIT_KEYWORDS,
         axes: &[SHADOW_PCF],
         always: Keywords::NONE,
     };
     /// What Lit reacts to: every keyword but the thickness map (kinds built on Lit's
     /// surface, like Ice, add what they read).
-    pub const LIT_KEYWORDS: [Keyword; 10] = [
+    pub const LIT_KEYWORDS: Keywords = keywords(&[
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -80,7 +80,7 @@ pub mod builtin {
         Keyword::AdditionalLights,
         Keyword::Shadows,
         Keyword::UnitShadows,
-    ];
+    ]);
     pub const UNLIT: ShaderDesc = ShaderDesc {
         file: "shaders/unlit.wgsl",
         source: include_str!("../../../shaders/unlit.wgsl"),

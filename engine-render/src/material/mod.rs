@@ -21,5 +21,5 @@ pub use kind::{
     VertexInputs,
 };
 pub use library::{ShaderDesc, ShaderLibrary};
-pub use params::Params;
+pub use params::{Params, Switch};
 pub use variant::{GlobalAxis, Keyword, Keywords};

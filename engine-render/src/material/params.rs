@@ -96,3 +96,50 @@ impl Params<'_> {
             .ok_or_else(|| format!("`{name}` must be one of {choices:?}, not {v}"))
     }
 }
+
+/// An on/off state that fades from the old state to the new one over `transition` seconds
+/// since `switched_at` (frame clock): the switch of GeneratorEnergy and EmissionGradient (a
+/// puzzle sets `on` and `switched_at` through `Renderer::update_material`). On the GPU it is
+/// one row `[on, transition, switched_at, w]` read by `switch_level` in
+/// shaders/common/scene.wgsl.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Switch {
+    pub on: bool,
+    pub transition: f32,
+    pub switched_at: f32,
+}
+
+impl Default for Switch {
+    /// On since long before the level started, half a second to switch.
+    fn default() -> Self {
+        Switch {
+            on: true,
+            transition: 0.5,
+            switched_at: -1.0e6,
+        }
+    }
+}
+
+impl Switch {
+    /// The keys it reads from `extras`.
+    pub const KEYS: [&'static str; 3] = ["on", "transition", "switched_at"];
+
+    /// The row the shaders read, with `w` in the fourth lane (a kind's own parameter).
+    pub fn row(&self, w: f32) -> [f32; 4] {
+        [self.on as u32 as f32, self.transition, self.switched_at, w]
+    }
+}
+
+impl Params<'_> {
+    /// The switch (defaults for the keys it does not name).
+    pub fn switch(&self) -> Result<Switch, String> {
+        let d = Switch::default();
+        Ok(Switch {
+            on: self.boolean("on")?.unwrap_or(d.on),
+            transition: self
+                .number("transition", 0.0, 3600.0)?
+                .unwrap_or(d.transition),
+            switched_at: self.any_number("switched_at")?.unwrap_or(d.switched_at),
+        })
+    }
+}

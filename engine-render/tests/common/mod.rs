@@ -147,3 +147,53 @@ pub fn assert_golden(name: &str, rgb: &[u8], threshold: f32, size: u32) {
     );
     assert!(failure.is_none(), "{failure:?}");
 }
+
+/// A square-frame perspective camera at `eye` looking at `target` (vertical field of view
+/// `fov` radians, near 0.1, far 20).
+pub fn look_at(eye: Vec3, target: Vec3, fov: f32) -> CameraSetup {
+    CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(eye, target, Vec3::Y),
+        proj: CameraSetup::vulkan_perspective(fov, 1.0, 0.1, 20.0),
+        position: eye,
+    }
+}
+
+/// The kinds' golden pictures: `asset`'s main scene in a `size`² frame at shader time `time`,
+/// through the level defaults' post effects (AgX, bloom), as RGB8.
+pub fn picture(
+    r: &mut engine_render::Renderer<'_>,
+    asset: &engine_core::scene::SceneAsset,
+    camera: &CameraSetup,
+    size: u32,
+    background: [f32; 3],
+    time: f32,
+) -> Vec<u8> {
+    r.set_post_fx(&engine_render::post_fx::PostFxSettings::level_default(
+        false,
+    ));
+    let f = r
+        .render(
+            asset,
+            asset.main_scene().unwrap(),
+            camera,
+            &engine_render::FrameSettings {
+                width: size,
+                height: size,
+                background,
+                read_hdr: false,
+                time,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+    f.ldr.rgb()
+}
+
+/// [`assert_golden`] of a kind's picture, which is also the docs' picture: written to the
+/// path in the environment variable `picture_var` when it is set.
+pub fn assert_picture(name: &str, picture_var: &str, rgb: &[u8], size: u32) {
+    if let Some(path) = std::env::var_os(picture_var) {
+        save_png(std::path::Path::new(&path), rgb, size);
+    }
+    assert_golden(name, rgb, 0.01, size);
+}

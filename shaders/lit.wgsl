@@ -8,9 +8,5 @@
 
 @fragment
 fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let f = forward_surface(in, front);
-    let s = f.surface;
-    let b = get_brdf(s);
-    let colour = indirect(s, b) + f.emission + lit_lights(in, s, b);
-    return vec4<f32>(colour, s.alpha);
+    return lit_fragment(in, front);
 }

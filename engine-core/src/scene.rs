@@ -219,7 +219,15 @@ pub struct Material {
     pub thickness_texture: Option<TextureRef>,
     pub attenuation_distance: f32,
     pub attenuation_color: Vec3,
+    /// Extra colour layers (sRGB, like the base map) named by glTF texture index in the
+    /// material's `extras.layers` (up to [`MAX_LAYERS`], in order): the layers painted over
+    /// the base by vertex colour (TriplanarEnvironment) or laid on top by the surface's
+    /// orientation (TriplanarVegetation). Lit ignores them.
+    pub layers: [Option<TextureRef>; MAX_LAYERS],
 }
+
+/// How many extra colour layers a material can name in `extras.layers`.
+pub const MAX_LAYERS: usize = 3;
 
 impl Material {
     /// Smoothness = 1 - roughness factor (the source game's convention).
@@ -235,6 +243,7 @@ impl Material {
             &self.thickness_texture,
         ]
         .into_iter()
+        .chain(&self.layers)
         .flatten()
     }
 }
@@ -263,6 +272,7 @@ impl Default for Material {
             thickness_texture: None,
             attenuation_distance: f32::INFINITY,
             attenuation_color: Vec3::ONE,
+            layers: [None; MAX_LAYERS],
         }
     }
 }

@@ -263,6 +263,58 @@ fn khr_materials_volume_gives_thickness_its_map_and_absorption() {
     assert_eq!(p.attenuation_color, Vec3::ONE);
 }
 
+/// `extras.layers` names extra colour layers by glTF texture index (integers or `{"index": n}`):
+/// each decoded once, sRGB like a base map, in order, kept in `extras` too; bad entries are a
+/// validation error naming the entry.
+#[test]
+fn extras_layers_are_imported_as_srgb_textures_in_order() {
+    let images = json!([
+        {"uri": png_uri(1, 1, |_, _| [200, 0, 0, 255])},
+        {"uri": png_uri(1, 1, |_, _| [0, 200, 0, 255])},
+        {"uri": png_uri(1, 1, |_, _| [0, 0, 200, 255])}
+    ]);
+    let doc = material_doc(
+        json!({
+            "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+            "extras": {"shader": "TriplanarEnvironment", "layers": [2, {"index": 1}]}
+        }),
+        images.clone(),
+    );
+    let asset = load_json(&doc).unwrap();
+    let m = &asset.materials[0];
+    let texel = |r: &engine_core::scene::TextureRef| {
+        let t = &asset.textures[r.texture];
+        assert_eq!(t.color_space, ColorSpace::Srgb);
+        asset.images[t.image].texel(0, 0)
+    };
+    assert_eq!(texel(&m.layers[0].unwrap()), [0, 0, 200, 255]);
+    assert_eq!(texel(&m.layers[1].unwrap()), [0, 200, 0, 255]);
+    assert!(m.layers[2].is_none());
+    assert_eq!(m.texture_refs().count(), 3);
+    assert_eq!(m.extras["layers"], json!([2, {"index": 1}]));
+    // The same image as base map and as a layer is one texture.
+    let doc = material_doc(
+        json!({
+            "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}},
+            "extras": {"layers": [0]}
+        }),
+        images.clone(),
+    );
+    let asset = load_json(&doc).unwrap();
+    assert_eq!(asset.textures.len(), 1);
+    assert_eq!(asset.images.len(), 1, "unused images are not decoded");
+    for (layers, says) in [
+        (json!(3), "extras.layers"),
+        (json!([0, 1, 2, 0]), "at most 3"),
+        (json!(["stone"]), "extras.layers[0]"),
+        (json!([9]), "texture 9"),
+    ] {
+        let doc = material_doc(json!({"extras": {"layers": layers}}), images.clone());
+        let e = load_json(&doc).unwrap_err().to_string();
+        assert!(e.contains(says), "{layers}: {e}");
+    }
+}
+
 #[test]
 fn moes_mask_packs_three_sources_into_one_texture() {
     // metallicRoughness: G (roughness) 51, B (metal) 204; occlusion R 102; emissive pure green.

@@ -327,7 +327,7 @@ fn every_special_shader_draws_without_magenta() {
     );
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
-    assert_eq!(s["draws"], 5, "{s}");
+    assert_eq!(s["draws"], 9, "{s}");
     assert_eq!(s["unsupported_materials"], 0, "{s}");
     assert_eq!(s["validation_messages"], 0);
     let img = image::open(&png).unwrap().to_rgb8();
@@ -336,20 +336,70 @@ fn every_special_shader_draws_without_magenta() {
         .filter(|p| p.0[0] > 200 && p.0[1] < 60 && p.0[2] > 200)
         .count();
     assert_eq!(magenta, 0, "no magenta pixel");
-    // The glowing kinds are the brightest things in the frame: the generator's box and the
-    // cable's bands reach near white-blue, far above the Lit box beside them.
-    let bright = |x0: u32, x1: u32, y0: u32, y1: u32| {
-        let mut n = 0;
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let [_, g, b] = img.get_pixel(x, y).0;
-                n += (b > 200 && g > 150) as u32;
+    // Each object's pixels: the centre half of its bounds projected through the file's camera
+    // (so the checks follow the scene, not rectangles picked by looking at the picture), and
+    // the share of them `test` accepts.
+    let asset = engine_core::gltf::load_file(&scene).unwrap();
+    let sc = asset.main_scene().unwrap();
+    let (w, h) = (img.width() as f32, img.height() as f32);
+    let camera = engine_render::camera::CameraSetup::from_scene(&asset, sc, 0, w / h).unwrap();
+    let share = |name: &str, test: &dyn Fn([u8; 3]) -> bool| {
+        let node = sc
+            .nodes
+            .iter()
+            .find(|n| n.name.as_deref() == Some(name))
+            .unwrap();
+        let b = asset.meshes[node.mesh.unwrap()].primitives[0].bounds;
+        let (c, half) = ((b.min + b.max) * 0.5, (b.max - b.min) * 0.25);
+        let (mut lo, mut hi) = (engine_core::math::Vec2::MAX, engine_core::math::Vec2::MIN);
+        for k in 0..8 {
+            let s = engine_core::math::Vec3::new(
+                if k & 1 == 0 { -1.0 } else { 1.0 },
+                if k & 2 == 0 { -1.0 } else { 1.0 },
+                if k & 4 == 0 { -1.0 } else { 1.0 },
+            );
+            let clip =
+                camera.proj * camera.view * node.world.transform_point3(c + half * s).extend(1.0);
+            let ndc = clip.truncate().truncate() / clip.w;
+            let px = (ndc + 1.0) * 0.5 * engine_core::math::Vec2::new(w, h);
+            lo = lo.min(px);
+            hi = hi.max(px);
+        }
+        let (mut n, mut yes) = (0, 0);
+        for y in lo.y.max(0.0) as u32..(hi.y.min(h) as u32) {
+            for x in lo.x.max(0.0) as u32..(hi.x.min(w) as u32) {
+                n += 1;
+                yes += test(img.get_pixel(x, y).0) as u32;
             }
         }
-        n
+        assert!(n > 20, "{name}: {n} pixels");
+        println!("{name}: {yes} of {n}");
+        yes as f32 / n as f32
     };
-    assert!(bright(180, 230, 30, 80) > 100, "the generator glows");
-    assert!(bright(120, 180, 65, 82) > 20, "the cable's bands glow");
-    assert_eq!(bright(25, 75, 35, 80), 0, "the Lit box does not");
+    // The glowing kinds are the brightest things in the frame (near white-blue) and the Lit box
+    // has none of that (measured: generator 23 %, cable 25 %, Lit 0; the generator's noise and
+    // starfield leave dimmer cells between bright ones).
+    let glow = |[_, g, b]: [u8; 3]| b > 200 && g > 150;
+    assert!(share("generator", &glow) > 0.1, "the generator glows");
+    assert!(share("cable", &glow) > 0.1, "the cable's bands glow");
+    assert_eq!(share("lit", &glow), 0.0, "the Lit box does not");
+    // The triplanar boxes show their textures without UVs: brick red (measured 83 %); moss
+    // green on the vegetation's front (its `up` is +Z; 100 %); the environment's front face
+    // painted green (98 %), no brick left on it.
+    let brick = |[r, g, _]: [u8; 3]| r as i32 > g as i32 + 20;
+    let green = |[r, g, b]: [u8; 3]| g as i32 > r as i32 + 30 && g > b;
+    assert!(share("triplanar", &brick) > 0.4, "triplanar brick");
+    assert!(
+        share("triplanar normal", &brick) > 0.4,
+        "triplanar normal brick"
+    );
+    assert!(share("vegetation", &green) > 0.5, "moss on the front");
+    assert!(share("environment", &green) > 0.5, "the green front");
+    assert!(share("environment", &brick) < 0.1, "painted over the brick");
+    assert_eq!(
+        share("triplanar", &green),
+        0.0,
+        "no moss on plain triplanar"
+    );
     std::fs::remove_dir_all(&dir).ok();
 }

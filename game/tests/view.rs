@@ -223,7 +223,7 @@ fn view_draws_every_special_shader_without_magenta() {
     assert_eq!(s["frames_presented"], 3, "{s}");
     assert_eq!(
         (s["draws"].as_u64(), s["unsupported_materials"].as_u64()),
-        (Some(5), Some(0)),
+        (Some(9), Some(0)),
         "{s}"
     );
 }

@@ -5,8 +5,11 @@
 //
 // Keywords (engine-render/src/material/variant.rs): BASE_MAP NORMAL_MAP MASK_MAP EMISSION
 // ALPHA_CLIP VERTEX_COLOR UV1 ADDITIONAL_LIGHTS SHADOWS UNIT_SHADOWS THICKNESS_MAP, and
-// SURFACE_COORDS (a kind's own: the object-space position and TEXCOORD_0 per fragment); global axis
-// SHADOW_PCF. Set 0 is per frame (frame constants, per-draw ring, materials); set 1 the
+// SURFACE_COORDS (a kind's own: the object-space position and TEXCOORD_0 per fragment),
+// TRIPLANAR (the triplanar kinds' own: every map projected along three axes, common/
+// triplanar.wgsl; no UVs or tangents in the vertex layout) and LAYERS (the extra colour layers
+// of TriplanarVegetation and TriplanarEnvironment, bindings 8-13, mixed in by the kind's
+// `paint_layers`); global axis SHADOW_PCF. Set 0 is per frame (frame constants, per-draw ring, materials); set 1 the
 // material's textures (only the bindings its variant reads exist in the set); set 2, with
 // ADDITIONAL_LIGHTS only (objects some point or spot light reaches), the frame's point and
 // spot lights and the screen tiles listing which can reach each tile's pixels; set 3, with
@@ -35,6 +38,17 @@
 #if THICKNESS_MAP
 @group(1) @binding(6) var thickness_tex: texture_2d<f32>;
 @group(1) @binding(7) var thickness_smp: sampler;
+#endif
+#if LAYERS
+@group(1) @binding(8) var layer1_tex: texture_2d<f32>;
+@group(1) @binding(9) var layer1_smp: sampler;
+@group(1) @binding(10) var layer2_tex: texture_2d<f32>;
+@group(1) @binding(11) var layer2_smp: sampler;
+@group(1) @binding(12) var layer3_tex: texture_2d<f32>;
+@group(1) @binding(13) var layer3_smp: sampler;
+#endif
+#if TRIPLANAR
+#include "common/triplanar.wgsl"
 #endif
 
 #if ADDITIONAL_LIGHTS
@@ -101,6 +115,7 @@ struct VsIn {
     @builtin(instance_index) instance: u32,
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
+#ifnot TRIPLANAR
 #if BASE_MAP|NORMAL_MAP|MASK_MAP|THICKNESS_MAP|SURFACE_COORDS
     @location(2) uv0: vec2<f32>,
 #endif
@@ -109,6 +124,7 @@ struct VsIn {
 #endif
 #if NORMAL_MAP
     @location(4) tangent: vec4<f32>,
+#endif
 #endif
 #if VERTEX_COLOR
     @location(5) color: vec4<f32>,
@@ -130,7 +146,9 @@ struct VsOut {
     @location(3) uv: vec4<f32>,
     @location(6) uv_mask: vec2<f32>,
 #if NORMAL_MAP
+#ifnot TRIPLANAR
     @location(4) tangent: vec4<f32>,
+#endif
 #endif
 #if VERTEX_COLOR
     @location(5) color: vec4<f32>,
@@ -141,6 +159,18 @@ struct VsOut {
 #if SURFACE_COORDS
     @location(8) object: vec3<f32>,
     @location(9) uv0: vec2<f32>,
+#endif
+#if TRIPLANAR
+    // The projected position (world or object space, times the kind's scale) and the normal
+    // in the same space; with NORMAL_MAP the projection space's axes in world space (the
+    // tangent frames are built from them; constant per draw).
+    @location(10) tri_pos: vec3<f32>,
+    @location(11) tri_normal: vec3<f32>,
+#if NORMAL_MAP
+    @location(12) @interpolate(flat) tri_x: vec3<f32>,
+    @location(13) @interpolate(flat) tri_y: vec3<f32>,
+    @location(14) @interpolate(flat) tri_z: vec3<f32>,
+#endif
 #endif
 };
 
@@ -155,13 +185,33 @@ fn vs_main(v: VsIn) -> VsOut {
     out.normal = nm * v.normal;
     out.material = d.material.x;
     var uvs = vec4<f32>(0.0);
+#ifnot TRIPLANAR
 #if BASE_MAP|NORMAL_MAP|MASK_MAP|THICKNESS_MAP|SURFACE_COORDS
     uvs = vec4<f32>(v.uv0, v.uv0);
 #endif
 #if UV1
     uvs = vec4<f32>(uvs.xy, v.uv1);
 #endif
+#endif
     let m = materials[d.material.x];
+#if TRIPLANAR
+    // extra[0]: sharpness, scale (projections per unit), 1 for object space. The scale is
+    // applied here, not per fragment (lavapipe: storage loads in helper invocations).
+    let object_space = m.extra[0].z;
+    out.tri_pos = mix(world.xyz, v.position, object_space) * m.extra[0].y;
+    out.tri_normal = mix(out.normal, v.normal, object_space);
+#if NORMAL_MAP
+    let to_world = mat3x3<f32>(d.world[0].xyz, d.world[1].xyz, d.world[2].xyz);
+    let axes = mat3x3<f32>(
+        mix(vec3<f32>(1.0, 0.0, 0.0), to_world[0], object_space),
+        mix(vec3<f32>(0.0, 1.0, 0.0), to_world[1], object_space),
+        mix(vec3<f32>(0.0, 0.0, 1.0), to_world[2], object_space)
+    );
+    out.tri_x = axes[0];
+    out.tri_y = axes[1];
+    out.tri_z = axes[2];
+#endif
+#endif
     out.uv = vec4<f32>(
         map_uv(uvs, m.sets.x, m.uv_base0, m.uv_base1),
         map_uv(uvs, m.sets.y, m.uv_normal0, m.uv_normal1)
@@ -175,8 +225,10 @@ fn vs_main(v: VsIn) -> VsOut {
     out.uv0 = uvs.xy;
 #endif
 #if NORMAL_MAP
+#ifnot TRIPLANAR
     // Tangents transform with the world matrix (they lie in the surface).
     out.tangent = vec4<f32>((d.world * vec4<f32>(v.tangent.xyz, 0.0)).xyz, v.tangent.w);
+#endif
 #endif
 #if VERTEX_COLOR
     out.color = v.color;
@@ -195,11 +247,25 @@ struct ForwardSurface {
 fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
     let m = materials[in.material];
     var base = m.base_color;
+#if TRIPLANAR
+    let tri = triplanar(in.tri_pos, in.tri_normal, m.extra[0].x);
+#endif
 #if BASE_MAP
-    base *= textureSample(base_tex, base_smp, in.uv.xy);
+#if TRIPLANAR
+    var texel = tri_sample(base_tex, base_smp, tri);
+#if LAYERS
+    // The kind's own (TriplanarVegetation, TriplanarEnvironment): its layers over the base.
+    texel = paint_layers(texel, in, tri);
+#endif
+#else
+    let texel = textureSample(base_tex, base_smp, in.uv.xy);
+#endif
+    base *= texel;
 #endif
 #if VERTEX_COLOR
+#ifnot LAYERS
     base *= in.color;
+#endif
 #endif
 #if ALPHA_CLIP
     if base.a < m.params.w {
@@ -209,11 +275,15 @@ fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
     var out: ForwardSurface;
     var n = normalize(in.normal);
 #if NORMAL_MAP
+#if TRIPLANAR
+    let mapped = tri_normal(normal_tex, normal_smp, tri, n, mat3x3<f32>(in.tri_x, in.tri_y, in.tri_z), m.emission.w);
+#else
     let tn = textureSample(normal_tex, normal_smp, in.uv.zw).xyz * 2.0 - 1.0;
     let scaled = vec3<f32>(tn.xy * m.emission.w, tn.z);
     let t = normalize(in.tangent.xyz - n * dot(n, in.tangent.xyz));
     let bt = cross(n, t) * in.tangent.w;
     let mapped = t * scaled.x + bt * scaled.y + n * scaled.z;
+#endif
     if dot(mapped, mapped) > 0.0 {
         n = normalize(mapped);
     }
@@ -235,7 +305,11 @@ fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
     emission = m.emission.rgb;
 #endif
 #if MASK_MAP
+#if TRIPLANAR
+    let mask = tri_sample(mask_tex, mask_smp, tri);
+#else
     let mask = textureSample(mask_tex, mask_smp, in.uv_mask);
+#endif
     s.metallic *= mask.r;
     s.occlusion = 1.0 + m.params.z * (mask.g - 1.0);
     emission *= mask.b;
@@ -296,4 +370,13 @@ fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
     }
 #endif
     return colour;
+}
+
+// The fragment of a Lit surface: ambient, emission and every light (Lit's whole fs_main, and
+// the triplanar kinds').
+fn lit_fragment(in: VsOut, front: bool) -> vec4<f32> {
+    let f = forward_surface(in, front);
+    let s = f.surface;
+    let b = get_brdf(s);
+    return vec4<f32>(indirect(s, b) + f.emission + lit_lights(in, s, b), s.alpha);
 }

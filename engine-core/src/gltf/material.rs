@@ -16,7 +16,7 @@ use crate::image::{decode_rgba8, srgb_to_linear};
 use crate::math::{Vec2, Vec3, Vec4};
 use crate::scene::{
     AlphaMode, ColorSpace, Filter, Image, ImageId, Material, Sampler, Texture, TextureId,
-    TextureRef, TextureUse, UvTransform, Wrap,
+    TextureRef, TextureUse, UvTransform, Wrap, MAX_LAYERS,
 };
 
 /// A texture slot of a glTF material, before import.
@@ -36,6 +36,59 @@ pub(crate) struct Slots {
     pub emissive: Option<Slot>,
     /// KHR_materials_volume's thicknessTexture.
     pub thickness: Option<Slot>,
+    /// `extras.layers`: extra colour layers by glTF texture index (TEXCOORD_0, no transform).
+    pub layers: [Option<Slot>; MAX_LAYERS],
+}
+
+/// `extras.layers` of material `index`: an array of up to [`MAX_LAYERS`] glTF texture indices
+/// (or `{"index": n}` objects), checked here; that each index names a texture is checked when
+/// its image is looked up.
+fn layer_slots(
+    index: usize,
+    m: &json::Material,
+) -> Result<[Option<Slot>; MAX_LAYERS], ImportError> {
+    let mut out = [None; MAX_LAYERS];
+    let Some(raw) = m.extras.as_ref() else {
+        return Ok(out);
+    };
+    let Ok(serde_json::Value::Object(extras)) =
+        serde_json::from_str::<serde_json::Value>(raw.get())
+    else {
+        return Ok(out);
+    };
+    let Some(layers) = extras.get("layers") else {
+        return Ok(out);
+    };
+    let bad = |path: String, problem: String| ImportError::Validation { path, problem };
+    let list = layers.as_array().ok_or_else(|| {
+        bad(
+            format!("materials[{index}].extras.layers"),
+            format!("must be an array of texture indices, not {layers}"),
+        )
+    })?;
+    if list.len() > MAX_LAYERS {
+        return Err(bad(
+            format!("materials[{index}].extras.layers"),
+            format!("names {} layers; at most {MAX_LAYERS}", list.len()),
+        ));
+    }
+    for (k, (o, v)) in out.iter_mut().zip(list).enumerate() {
+        let texture = v
+            .as_u64()
+            .or_else(|| v.get("index").and_then(|i| i.as_u64()))
+            .ok_or_else(|| {
+                bad(
+                    format!("materials[{index}].extras.layers[{k}]"),
+                    format!("must be a texture index or {{\"index\": n}}, not {v}"),
+                )
+            })?;
+        *o = Some(Slot {
+            texture: usize::try_from(texture).unwrap_or(usize::MAX),
+            tex_coord: 0,
+            transform: UvTransform::default(),
+        });
+    }
+    Ok(out)
 }
 
 fn transform_from_info(info: &json::texture::Info) -> (UvTransform, Option<u32>) {
@@ -130,6 +183,7 @@ pub(crate) fn slots(index: usize, m: &json::Material) -> Result<Slots, ImportErr
             .and_then(|e| e.volume.as_ref())
             .and_then(|v| v.thickness_texture.as_ref())
             .map(info),
+        layers: layer_slots(index, m)?,
     };
     // Every slot's transform must be finite (a NaN offset samples garbage on every pixel).
     for (name, slot) in [
@@ -436,6 +490,12 @@ impl<'a> MaterialBuilder<'a> {
             .thickness
             .map(|b| self.plain(b, TextureUse::Thickness))
             .transpose()?;
+        let mut layers = [None; MAX_LAYERS];
+        for (o, l) in layers.iter_mut().zip(s.layers) {
+            *o = l
+                .map(|l| self.plain(l, TextureUse::BaseColor))
+                .transpose()?;
+        }
 
         // MOES mask from whichever of metallicRoughness, occlusion, emissive exist.
         let sources = [s.metallic_roughness, s.occlusion, s.emissive];
@@ -596,6 +656,7 @@ impl<'a> MaterialBuilder<'a> {
             thickness_texture,
             attenuation_distance,
             attenuation_color: Vec3::from_array(attenuation_color),
+            layers,
         })
     }
 }

@@ -437,6 +437,7 @@ impl<'a> Importer<'a> {
                 s.thickness,
             ]
             .into_iter()
+            .chain(s.layers)
             .flatten()
             {
                 let img = material::texture_image(root, slot.texture)?;

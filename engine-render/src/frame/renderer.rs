@@ -359,7 +359,13 @@ impl<'a> Renderer<'a> {
     /// it is drawn from the frame that records its last upload on, once they are made.
     pub fn add_prepared(&mut self, p: PreparedScene, streamed: bool) -> Result<SceneId, GpuError> {
         let textured = p.set_keys.len() as u32;
-        let images = (crate::material::gpu::TEXTURE_SLOTS as u32 * textured).max(1);
+        // One image and one sampler per texture a set holds (its mask's bits).
+        let images = p
+            .set_keys
+            .iter()
+            .map(|k| k.1.count_ones())
+            .sum::<u32>()
+            .max(1);
         let pool = self.t.descriptor_pool(
             FRAMES_IN_FLIGHT as u32 + textured,
             &pool_sizes(images, images),

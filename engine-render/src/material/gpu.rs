@@ -107,9 +107,17 @@ pub(crate) fn variant_of(
             .copied()
     };
     let base = valid(&m.base_texture);
-    let normal = valid(&m.normal_texture).filter(|_| p.tangents.is_some());
+    // A triplanar shader makes its own tangent frames.
+    let projected = shader.always.has(Keyword::Triplanar);
+    let normal = valid(&m.normal_texture).filter(|_| p.tangents.is_some() || projected);
     let mask = valid(&m.mask_texture);
     let thickness = valid(&m.thickness_texture);
+    let layers = base.is_some()
+        && m.layers.iter().any(Option::is_some)
+        && m.layers
+            .iter()
+            .flatten()
+            .all(|l| valid(&Some(*l)).is_some());
     let k = shader.variant(
         Keywords::NONE
             .set(Keyword::BaseMap, base.is_some())
@@ -118,7 +126,8 @@ pub(crate) fn variant_of(
             .set(Keyword::Emission, m.emissive.max_element() > 0.0)
             .set(Keyword::AlphaClip, m.alpha_mode == AlphaMode::Mask)
             .set(Keyword::VertexColor, p.colors.is_some())
-            .set(Keyword::ThicknessMap, thickness.is_some()),
+            .set(Keyword::ThicknessMap, thickness.is_some())
+            .set(Keyword::Layers, layers),
     );
     let kept = [
         (Keyword::BaseMap, base),
@@ -133,26 +142,33 @@ pub(crate) fn variant_of(
 }
 
 /// The texture slots of set 1, in binding order (slot k at bindings 2k and 2k + 1): base,
-/// normal, mask, thickness.
-pub(crate) const TEXTURE_SLOTS: usize = 4;
+/// normal, mask, thickness, then the three extra colour layers.
+pub(crate) const TEXTURE_SLOTS: usize = 7;
+const _: () = assert!(engine_core::scene::MAX_LAYERS == 3, "three layer slots");
 
-/// A material's texture in each slot.
+/// A material's texture in each slot (a layer it does not name: its base map, which the
+/// `LAYERS` variants show there).
 pub(crate) fn slot_refs(m: &Material) -> [Option<engine_core::scene::TextureRef>; TEXTURE_SLOTS] {
+    let layer = |k: usize| m.layers[k].or(m.base_texture);
     [
         m.base_texture,
         m.normal_texture,
         m.mask_texture,
         m.thickness_texture,
+        layer(0),
+        layer(1),
+        layer(2),
     ]
 }
 
-/// Which of the base (bit 0), normal (bit 1), mask (bit 2) and thickness (bit 3) maps a
-/// variant reads.
+/// Which of the base (bit 0), normal (bit 1), mask (bit 2), thickness (bit 3) maps and the
+/// three layers (bits 4–6, all or none) a variant reads.
 pub(crate) fn texture_mask(k: Keywords) -> u8 {
     k.has(Keyword::BaseMap) as u8
         | (k.has(Keyword::NormalMap) as u8) << 1
         | (k.has(Keyword::MaskMap) as u8) << 2
         | (k.has(Keyword::ThicknessMap) as u8) << 3
+        | (k.has(Keyword::Layers) as u8 * 0b111) << 4
 }
 
 /// What decides variants and layouts (edits that change it are refused).

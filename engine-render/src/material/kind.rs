@@ -213,6 +213,14 @@ impl Default for MaterialRegistry {
         r.register(Arc::new(super::generator_energy::GeneratorEnergy));
         r.register(Arc::new(super::ice::Ice));
         r.register(Arc::new(super::emission_gradient::EmissionGradient));
+        for v in [
+            super::triplanar::Variant::Simple,
+            super::triplanar::Variant::Normal,
+            super::triplanar::Variant::Vegetation,
+            super::triplanar::Variant::Environment,
+        ] {
+            r.register(Arc::new(super::triplanar::Triplanar(v)));
+        }
         r
     }
 }
@@ -283,7 +291,17 @@ mod tests {
         assert_eq!(r.kind_of(&m(Some("(error)"), false)), None);
         assert_eq!(
             r.names(),
-            ["Lit", "Unlit", "GeneratorEnergy", "Ice", "EmissionGradient"]
+            [
+                "Lit",
+                "Unlit",
+                "GeneratorEnergy",
+                "Ice",
+                "EmissionGradient",
+                "Triplanar",
+                "TriplanarNormal",
+                "TriplanarVegetation",
+                "TriplanarEnvironment"
+            ]
         );
         let blend = Material {
             alpha_mode: AlphaMode::Blend,

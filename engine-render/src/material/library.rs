@@ -181,7 +181,7 @@ pub mod builtin {
     };
 
     /// Every shader the engine ships (the exhaustive compile test walks these).
-    pub const ALL: [ShaderDesc; 12] = [
+    pub const ALL: [ShaderDesc; 16] = [
         LIT,
         UNLIT,
         ERROR,
@@ -193,6 +193,10 @@ pub mod builtin {
         crate::material::generator_energy::SHADER,
         crate::material::ice::SHADER,
         crate::material::emission_gradient::SHADER,
+        crate::material::triplanar::SIMPLE,
+        crate::material::triplanar::NORMAL,
+        crate::material::triplanar::VEGETATION,
+        crate::material::triplanar::ENVIRONMENT,
         crate::post_fx::fog::SHADER,
     ];
 }

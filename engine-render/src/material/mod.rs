@@ -9,6 +9,7 @@ pub mod kind;
 pub mod library;
 pub mod params;
 pub mod shader;
+pub mod triplanar;
 pub mod variant;
 pub(crate) mod vertex;
 
@@ -22,4 +23,5 @@ pub use kind::{
 };
 pub use library::{ShaderDesc, ShaderLibrary};
 pub use params::{Params, Switch};
+pub use triplanar::{Space, Triplanar, TriplanarParams};
 pub use variant::{GlobalAxis, Keyword, Keywords};

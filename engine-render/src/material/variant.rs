@@ -53,10 +53,18 @@ pub enum Keyword {
     /// then carries UV0): a kind's own input, on for every variant of shaders that list it in
     /// `ShaderDesc::always` (EmissionGradient's energy runs along them), never a material's.
     SurfaceCoords = 11,
+    /// The maps are projected along the three axes of world or object space (the triplanar
+    /// kinds' own, in their `ShaderDesc::always`): the vertex layout then carries no UV sets
+    /// and no tangents — the projection makes both.
+    Triplanar = 12,
+    /// The material's extra colour layers (`extras.layers`, set 1 bindings 8–13, one per
+    /// layer; a layer the material does not name shows its base map): on when the material
+    /// has a base map and its named layers exist.
+    Layers = 13,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 12] = [
+    pub const ALL: [Keyword; 14] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -69,6 +77,8 @@ impl Keyword {
         Keyword::UnitShadows,
         Keyword::ThicknessMap,
         Keyword::SurfaceCoords,
+        Keyword::Triplanar,
+        Keyword::Layers,
     ];
 
     /// The name used in `#if` lines.
@@ -86,6 +96,8 @@ impl Keyword {
             Keyword::UnitShadows => "UNIT_SHADOWS",
             Keyword::ThicknessMap => "THICKNESS_MAP",
             Keyword::SurfaceCoords => "SURFACE_COORDS",
+            Keyword::Triplanar => "TRIPLANAR",
+            Keyword::Layers => "LAYERS",
         }
     }
 
@@ -233,6 +245,10 @@ pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
         "common/forward.wgsl" => Some((
             "shaders/common/forward.wgsl",
             include_str!("../../../shaders/common/forward.wgsl"),
+        )),
+        "common/triplanar.wgsl" => Some((
+            "shaders/common/triplanar.wgsl",
+            include_str!("../../../shaders/common/triplanar.wgsl"),
         )),
         "common/shadows.wgsl" => Some((
             "shaders/common/shadows.wgsl",

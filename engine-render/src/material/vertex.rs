@@ -16,14 +16,17 @@ pub(crate) struct VertexLayout {
 impl VertexLayout {
     /// The layout of a variant with `k` (already masked by its shader's keywords).
     pub fn of(k: Keywords) -> VertexLayout {
+        // A triplanar variant projects its maps: neither UVs nor tangents.
+        let mapped = !k.has(Keyword::Triplanar);
         VertexLayout {
-            uv0: k.has(Keyword::BaseMap)
-                || k.has(Keyword::NormalMap)
-                || k.has(Keyword::MaskMap)
-                || k.has(Keyword::ThicknessMap)
+            uv0: mapped
+                && (k.has(Keyword::BaseMap)
+                    || k.has(Keyword::NormalMap)
+                    || k.has(Keyword::MaskMap)
+                    || k.has(Keyword::ThicknessMap))
                 || k.has(Keyword::SurfaceCoords),
-            uv1: k.has(Keyword::Uv1),
-            tangent: k.has(Keyword::NormalMap),
+            uv1: mapped && k.has(Keyword::Uv1),
+            tangent: mapped && k.has(Keyword::NormalMap),
             color: k.has(Keyword::VertexColor),
         }
     }

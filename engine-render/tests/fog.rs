@@ -2,7 +2,10 @@
 //! a grazing angle against the fog formula evaluated in f64 at the distance and heights the
 //! pixel's ray gives (`post_fx::reference::fog_share`, whose height fog is integrated
 //! numerically), for each distance mode, height fog, both, and a capped opacity; the sky left
-//! alone unless asked; fog off costs nothing.
+//! alone unless asked; fog off costs nothing. Fog volumes (exclude, include, overlapping, box
+//! and sphere, rotated) against a brute-force march of each pixel's ray
+//! (`reference::fog_share_along`); what lies wholly in an exclude volume is exactly unfogged,
+//! and without volumes neither their shader nor their buffer exists.
 
 mod common;
 use common::pixel_ray;
@@ -11,7 +14,9 @@ use engine_core::procedural::{ground, SceneBuilder};
 use engine_core::scene::{Material, SceneAsset};
 use engine_render::camera::CameraSetup;
 use engine_render::post_fx::{
-    reference::fog_share, FogMode, FogSettings, HeightFog, PostFxSettings,
+    reference::{fog_share, fog_share_along},
+    FogMode, FogSettings, FogShape, FogVolume, FogVolumeMode, FogVolumes, HeightFog,
+    PostFxSettings,
 };
 use engine_render::profile::Pc;
 use engine_render::{FrameSettings, Renderer};
@@ -253,4 +258,241 @@ fn fog_settings_are_read_from_json_with_errors_naming_the_field() {
         let e = PostFxSettings::from_json(&json, base, "test").unwrap_err();
         assert_eq!(e.path, path, "{json}: {e}");
     }
+}
+
+/// The ground's pixels: (index, world point).
+fn ground_points() -> Vec<(usize, Vec3)> {
+    let mut out = Vec::new();
+    for y in 0..H {
+        for x in 0..W {
+            let (o, d) = pixel_ray(&camera(), x, y, W, H);
+            if d.y >= -1e-3 {
+                continue;
+            }
+            let p = o + d * (-o.y / d.y);
+            if p.x.abs() < 49.0 && p.z.abs() < 49.0 {
+                out.push(((y * W + x) as usize, p));
+            }
+        }
+    }
+    out
+}
+
+fn volume(world: Mat4, shape: FogShape, mode: FogVolumeMode) -> FogVolume {
+    FogVolume {
+        world_to_local: world.inverse().to_cols_array(),
+        shape,
+        mode,
+    }
+}
+
+#[test]
+fn fog_volumes_keep_the_fog_out_or_in_along_each_ray() {
+    use engine_core::math::Quat;
+    let asset = plane();
+    let points = ground_points();
+    let colour = [0.6f32, 0.65, 0.7];
+    let base = FogSettings {
+        color: colour,
+        mode: Some(FogMode::Exponential),
+        start: 1.0,
+        density: 0.08,
+        height: Some(HeightFog {
+            base: 0.0,
+            falloff: 0.5,
+            density: 0.05,
+        }),
+        ..FogSettings::OFF
+    };
+    let boxed = Mat4::from_scale_rotation_translation(
+        Vec3::new(5.0, 2.0, 4.0),
+        Quat::from_rotation_y(0.4),
+        Vec3::new(2.0, 0.0, -12.0),
+    );
+    let around_eye = Mat4::from_scale_rotation_translation(Vec3::splat(8.0), Quat::IDENTITY, EYE);
+    let far_sphere = Mat4::from_scale_rotation_translation(
+        Vec3::splat(7.0),
+        Quat::IDENTITY,
+        Vec3::new(-4.0, 0.0, -25.0),
+    );
+    let big_box = Mat4::from_scale_rotation_translation(
+        Vec3::new(10.0, 3.0, 10.0),
+        Quat::IDENTITY,
+        Vec3::new(0.0, 0.0, -20.0),
+    );
+    let hole = Mat4::from_scale_rotation_translation(
+        Vec3::splat(5.0),
+        Quat::IDENTITY,
+        Vec3::new(0.0, 0.0, -20.0),
+    );
+    use FogShape::{Box, Sphere};
+    use FogVolumeMode::{Exclude, Include};
+    let cases = [
+        ("an exclude box, rotated", vec![volume(boxed, Box, Exclude)]),
+        (
+            "an exclude sphere round the camera",
+            vec![volume(around_eye, Sphere, Exclude)],
+        ),
+        (
+            "an include sphere",
+            vec![volume(far_sphere, Sphere, Include)],
+        ),
+        (
+            "an include box with an exclude sphere inside, and the rotated box",
+            vec![
+                volume(big_box, Box, Include),
+                volume(hole, Sphere, Exclude),
+                volume(boxed, Box, Exclude),
+            ],
+        ),
+    ];
+    common::validated(|ctx| {
+        let mut r = Renderer::new(
+            ctx,
+            &Pc,
+            &asset,
+            asset.main_scene().unwrap(),
+            Default::default(),
+        )
+        .unwrap();
+        let settings = FrameSettings {
+            width: W,
+            height: H,
+            background: BACKGROUND,
+            read_hdr: true,
+            ..Default::default()
+        };
+        let mut render = |fog: FogSettings| {
+            r.set_post_fx(&PostFxSettings {
+                fog,
+                ..PostFxSettings::none()
+            });
+            r.render(&asset, asset.main_scene().unwrap(), &camera(), &settings)
+                .unwrap()
+        };
+        let clear = render(FogSettings::OFF).hdr.pixels;
+        let plain = render(base);
+        assert!(
+            !plain.stats.post_persistent.contains(&"fog volumes"),
+            "no volumes, no buffer: {:?}",
+            plain.stats.post_persistent
+        );
+        let eye = EYE.as_dvec3().to_array();
+        for (name, list) in cases {
+            let fog = FogSettings {
+                volumes: FogVolumes::new(&list).unwrap(),
+                ..base
+            };
+            let f = render(fog);
+            assert!(f.stats.post_persistent.contains(&"fog volumes"));
+            let (mut worst, mut unfogged, mut changed) = (0.0f64, 0, 0);
+            // Every other pixel (the debug-built march is the test's cost).
+            for &(i, p) in points.iter().step_by(2) {
+                let share = fog_share_along(&fog, eye, p.as_dvec3().to_array(), 2048);
+                let plain_share = fog_share(&base, (p - EYE).length() as f64, EYE.y as f64, 0.0);
+                changed += ((share - plain_share).abs() > 0.02) as u32;
+                if share == 0.0 {
+                    // Wholly inside an exclude volume (or outside every include one): exactly
+                    // the scene.
+                    assert_eq!(f.hdr.pixels[i], clear[i], "{name}: pixel {i} is fogged");
+                    unfogged += 1;
+                }
+                for c in 0..3 {
+                    let want = clear[i][c] as f64 * (1.0 - share) + colour[c] as f64 * share;
+                    worst = worst.max((f.hdr.pixels[i][c] as f64 - want).abs() / want);
+                }
+            }
+            println!(
+                "{name}: worst relative error {worst:.2e}, {changed} pixels differ from plain fog, {unfogged} unfogged"
+            );
+            // Measured up to 2.2e-3, most of it the march's own error (its steps are d / 2048;
+            // 1.1e-3 at 4096 steps, 20 s slower). Ignoring the volumes would miss by more than
+            // 0.02 of fog on the `changed` pixels (77 to 1,632 of them per case).
+            assert!(worst < 3e-3, "{name}: worst relative error {worst}");
+            assert!(changed > 50, "{name}: the volumes change {changed} pixels");
+        }
+    });
+}
+
+#[test]
+fn fog_volumes_are_read_from_nodes_with_errors_naming_the_node() {
+    use engine_core::math::Quat;
+    let mut b = SceneBuilder::new("volumes");
+    let room = b.node(
+        None,
+        Mat4::from_scale_rotation_translation(Vec3::new(2.0, 1.0, 3.0), Quat::IDENTITY, Vec3::X),
+    );
+    let pit = b.node(None, Mat4::from_translation(Vec3::new(0.0, -5.0, 0.0)));
+    let mut asset = b.build();
+    let scene = &mut asset.scenes[0];
+    scene.nodes[room].name = Some("room".into());
+    scene.nodes[room].extras = Some(serde_json::json!({"fog_volume": "exclude"}));
+    scene.nodes[pit].extras =
+        Some(serde_json::json!({"fog_volume": {"mode": "include", "shape": "sphere"}}));
+    let v = engine_render::post_fx::fog_volumes(scene).unwrap();
+    let list: Vec<_> = v.iter().collect();
+    assert_eq!(list.len(), 2);
+    assert_eq!(
+        (list[0].shape, list[0].mode),
+        (FogShape::Box, FogVolumeMode::Exclude)
+    );
+    assert_eq!(
+        (list[1].shape, list[1].mode),
+        (FogShape::Sphere, FogVolumeMode::Include)
+    );
+    // The room's box is [-1, 1]^3 through its node: x in 1 +- 2, y in +-1, z in +-3.
+    assert!(list[0].contains([2.9, 0.9, -2.9]) && !list[0].contains([3.1, 0.0, 0.0]));
+    assert!(list[1].contains([0.0, -4.1, 0.0]) && !list[1].contains([0.0, -3.9, 0.0]));
+    // And they reach the frame's settings.
+    assert_eq!(
+        PostFxSettings::from_scene(scene, None)
+            .unwrap()
+            .fog
+            .volumes
+            .len(),
+        2
+    );
+    for (extras, path, says) in [
+        (
+            serde_json::json!({"fog_volume": "out"}),
+            "fog_volume",
+            "must be",
+        ),
+        (
+            serde_json::json!({"fog_volume": {"mode": "include", "shape": "cone"}}),
+            "fog_volume.shape",
+            "must be",
+        ),
+        (
+            serde_json::json!({"fog_volume": {"mode": "exclude", "size": 2}}),
+            "fog_volume.size",
+            "unknown",
+        ),
+        (
+            serde_json::json!({"fog_volume": 3}),
+            "fog_volume",
+            "must be",
+        ),
+    ] {
+        scene.nodes[room].extras = Some(extras.clone());
+        let e = engine_render::post_fx::fog_volumes(scene).unwrap_err();
+        assert_eq!(e.path, path, "{extras}: {e}");
+        assert!(
+            e.problem.starts_with(says) && e.source_name.contains("room"),
+            "{e}"
+        );
+    }
+    // A flattened node has no inside.
+    scene.nodes[room].extras = Some(serde_json::json!({"fog_volume": "exclude"}));
+    scene.nodes[room].world = Mat4::from_scale(Vec3::new(1.0, 0.0, 1.0));
+    assert!(engine_render::post_fx::fog_volumes(scene).is_err());
+    // Nine volumes are refused, not cut to eight.
+    scene.nodes[room].world = Mat4::IDENTITY;
+    for _ in 0..8 {
+        let mut n = scene.nodes[room].clone();
+        n.name = Some("more".into());
+        scene.nodes.push(n);
+    }
+    let e = engine_render::post_fx::fog_volumes(scene).unwrap_err();
+    assert!(e.problem.contains("at most 8"), "{e}");
 }

@@ -322,3 +322,38 @@ fn the_shadow_structs_match_the_wgsl_structs() {
         ],
     );
 }
+
+#[test]
+fn fog_blocks_match_the_wgsl_structs() {
+    use engine_render::post_fx::fog::{FogPush, FogVolumeData, FogVolumesData, VOLUMES_SHADER};
+    let fog = [
+        ("inv_view_proj", offset_of!(FogPush, inv_view_proj)),
+        ("camera", offset_of!(FogPush, camera)),
+        ("color", offset_of!(FogPush, color)),
+        ("distance", offset_of!(FogPush, distance)),
+        ("height", offset_of!(FogPush, height)),
+    ];
+    let (file, source) = (VOLUMES_SHADER.file, VOLUMES_SHADER.source);
+    check(file, source, "Fog", size_of::<FogPush>(), &fog);
+    assert!(size_of::<FogPush>() <= 128);
+    check(
+        file,
+        source,
+        "FogVolume",
+        size_of::<FogVolumeData>(),
+        &[
+            ("rows", offset_of!(FogVolumeData, rows)),
+            ("kind", offset_of!(FogVolumeData, kind)),
+        ],
+    );
+    check(
+        file,
+        source,
+        "FogVolumes",
+        size_of::<FogVolumesData>(),
+        &[
+            ("count", offset_of!(FogVolumesData, count)),
+            ("list", offset_of!(FogVolumesData, list)),
+        ],
+    );
+}

@@ -182,6 +182,7 @@ pub struct Renderer<'a> {
     post_settings: PostFxSettings,
     /// Images post effects keep across frames (the colour LUT).
     post_images: PersistentImages,
+    post_buffers: crate::post_fx::PostBuffers,
     /// Auto exposure's histogram pipeline and per-slot buffers (made when it is first on),
     /// and the EV100 the adaptation stands at.
     auto_exposure: Option<crate::post_fx::auto_exposure::AutoExposureGpu>,
@@ -322,6 +323,7 @@ impl<'a> Renderer<'a> {
             msaa,
             post_settings: PostFxSettings::none(),
             post_images: PersistentImages::default(),
+            post_buffers: Default::default(),
             auto_exposure: None,
             adapted_ev: None,
             last_frame_at: None,
@@ -2046,6 +2048,8 @@ impl<'a> Renderer<'a> {
                 shaders: &mut self.shaders,
                 pipelines: &mut self.pipelines.fullscreen,
                 persistent: &mut self.post_images,
+                buffers: &mut self.post_buffers,
+                slot,
             };
             hdr_read = self
                 .post_fx
@@ -2077,8 +2081,11 @@ impl<'a> Renderer<'a> {
         stats.pipelines_compiling = self.compiling.len() as u32;
         self.post_images
             .end_frame(&mut self.t, FRAMES_IN_FLIGHT + 1);
-        stats.post_persistent_bytes = self.post_images.bytes();
+        self.post_buffers
+            .end_frame(&mut self.t, FRAMES_IN_FLIGHT + 1);
+        stats.post_persistent_bytes = self.post_images.bytes() + self.post_buffers.bytes();
         stats.post_persistent = self.post_images.names();
+        stats.post_persistent.extend(self.post_buffers.names());
         if let Some(a) = &self.auto_exposure {
             stats.post_persistent_bytes += a.bytes();
             stats.post_persistent.push("luminance histogram");

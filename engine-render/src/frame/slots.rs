@@ -76,6 +76,11 @@ impl Slots {
                         ty: vk::DescriptorType::STORAGE_BUFFER,
                         descriptor_count: 2,
                     },
+                    // Post effects' uniform buffers (fog volumes).
+                    vk::DescriptorPoolSize {
+                        ty: vk::DescriptorType::UNIFORM_BUFFER,
+                        descriptor_count: 8,
+                    },
                 ],
             )?;
             slots.push(Slot {

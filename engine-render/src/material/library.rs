@@ -181,7 +181,7 @@ pub mod builtin {
     };
 
     /// Every shader the engine ships (the exhaustive compile test walks these).
-    pub const ALL: [ShaderDesc; 16] = [
+    pub const ALL: [ShaderDesc; 17] = [
         LIT,
         UNLIT,
         ERROR,
@@ -198,6 +198,7 @@ pub mod builtin {
         crate::material::triplanar::VEGETATION,
         crate::material::triplanar::ENVIRONMENT,
         crate::post_fx::fog::SHADER,
+        crate::post_fx::fog::VOLUMES_SHADER,
     ];
 }
 

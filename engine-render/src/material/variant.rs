@@ -266,6 +266,10 @@ pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
             "shaders/post_fx/color.wgsl",
             include_str!("../../../shaders/post_fx/color.wgsl"),
         )),
+        "post_fx/fog_common.wgsl" => Some((
+            "shaders/post_fx/fog_common.wgsl",
+            include_str!("../../../shaders/post_fx/fog_common.wgsl"),
+        )),
         "post_fx/bloom_common.wgsl" => Some((
             "shaders/post_fx/bloom_common.wgsl",
             include_str!("../../../shaders/post_fx/bloom_common.wgsl"),

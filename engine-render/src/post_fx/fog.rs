@@ -3,13 +3,16 @@
 //! squared from `start`) and height fog (a density falling off exponentially with height,
 //! integrated exactly along the view ray), the scene kept by the product of the two
 //! transmittances, the rest the fog's colour. Drawn once for the frame, not per material; off
-//! (`FogSettings::is_on` false): no pass, no pipeline. The CPU reference is
-//! `post_fx::reference::fog_share`.
+//! (`FogSettings::is_on` false): no pass, no pipeline. With fog volumes (nodes'
+//! `extras.fog_volume`) the fog covers only the parts of each view ray outside exclude volumes
+//! and inside include ones (shaders/post_fx/fog_volumes.wgsl, its volumes in a small per-frame
+//! uniform buffer); without, that shader and buffer do not exist. The CPU references are
+//! `post_fx::reference::fog_share` and `fog_share_along`.
 
 use bytemuck::{Pod, Zeroable};
 
-use super::settings::{FogMode, FogSettings};
-use super::{fullscreen, intermediate, GpuCache, PostEffect, PostInput, ViewInfo};
+use super::settings::{FogMode, FogSettings, FogShape, FogVolumeMode, MAX_FOG_VOLUMES};
+use super::{fullscreen_with, intermediate, GpuCache, PostEffect, PostInput, ViewInfo};
 use crate::graph::{FrameGraph, Img};
 use crate::material::library::ShaderDesc;
 use crate::vk::GpuError;
@@ -18,6 +21,51 @@ pub const SHADER: ShaderDesc = ShaderDesc::plain(
     "shaders/post_fx/fog.wgsl",
     include_str!("../../../shaders/post_fx/fog.wgsl"),
 );
+
+/// The fog with volumes.
+pub const VOLUMES_SHADER: ShaderDesc = ShaderDesc::plain(
+    "shaders/post_fx/fog_volumes.wgsl",
+    include_str!("../../../shaders/post_fx/fog_volumes.wgsl"),
+);
+
+/// `FogVolume` in shaders/post_fx/fog_volumes.wgsl.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct FogVolumeData {
+    /// World to the shape's space, the rows of a 3×4 affine map.
+    pub rows: [[f32; 4]; 3],
+    /// x 0 box, 1 sphere; y 0 exclude, 1 include.
+    pub kind: [f32; 4],
+}
+
+/// `FogVolumes` in shaders/post_fx/fog_volumes.wgsl (a uniform block).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
+pub struct FogVolumesData {
+    /// x the count, y how many include.
+    pub count: [u32; 4],
+    pub list: [FogVolumeData; MAX_FOG_VOLUMES],
+}
+
+impl FogVolumesData {
+    pub fn new(s: &FogSettings) -> FogVolumesData {
+        let mut d = FogVolumesData::zeroed();
+        for (o, v) in d.list.iter_mut().zip(s.volumes.iter()) {
+            let m = v.world_to_local;
+            // Column-major to rows.
+            o.rows = [0, 1, 2].map(|r| [m[r], m[4 + r], m[8 + r], m[12 + r]]);
+            o.kind = [
+                (v.shape == FogShape::Sphere) as u32 as f32,
+                (v.mode == FogVolumeMode::Include) as u32 as f32,
+                0.0,
+                0.0,
+            ];
+            d.count[0] += 1;
+            d.count[1] += (v.mode == FogVolumeMode::Include) as u32;
+        }
+        d
+    }
+}
 
 /// `Fog` in shaders/post_fx/fog.wgsl (128 bytes: the push-constant size every device has).
 #[repr(C)]
@@ -93,16 +141,25 @@ impl PostEffect for Fog {
     ) -> Result<Img, GpuError> {
         let dst = intermediate(g, "fog", input.color, input.target);
         let format = g.desc(dst).map_or(view.hdr_format, |d| d.format);
-        let pipeline =
-            gpu.fullscreen_pipeline(&SHADER, format, 2, std::mem::size_of::<FogPush>() as u32)?;
+        let volumes = !self.settings.volumes.is_empty();
+        let shader = if volumes { &VOLUMES_SHADER } else { &SHADER };
+        let push_bytes = std::mem::size_of::<FogPush>() as u32;
+        let pipeline = gpu.fullscreen_pipeline_with(shader, format, 2, push_bytes, volumes)?;
+        let uniform = if volumes {
+            let data = FogVolumesData::new(&self.settings);
+            Some(gpu.uniform("fog volumes", bytemuck::bytes_of(&data))?)
+        } else {
+            None
+        };
         let push = FogPush::new(&self.settings, view);
-        fullscreen(
+        fullscreen_with(
             g,
             "fog",
             pipeline,
             &[input.color, input.depth],
             dst,
             bytemuck::bytes_of(&push).to_vec(),
+            uniform,
         );
         Ok(dst)
     }

@@ -28,8 +28,9 @@ pub use final_pass::{FinalLutPush, FinalPass, FinalPush};
 pub use fog::{Fog, FogPush};
 pub use fxaa::{Fxaa, FxaaPush};
 pub use settings::{
-    BloomMode, BloomSettings, FogMode, FogSettings, FxaaQuality, GradingSettings, HeightFog,
-    PostFxSettings, PostFxSettingsError, ToneMapping,
+    fog_volumes, BloomMode, BloomSettings, FogMode, FogSettings, FogShape, FogVolume,
+    FogVolumeMode, FogVolumes, FxaaQuality, GradingSettings, HeightFog, PostFxSettings,
+    PostFxSettingsError, ToneMapping, MAX_FOG_VOLUMES,
 };
 
 use std::any::Any;
@@ -41,7 +42,7 @@ use crate::graph::{FrameGraph, ImageDesc, Img, Load, Use};
 use crate::material::library::{ShaderDesc, ShaderLibrary};
 use crate::vk::descriptor::sampled_bindings;
 use crate::vk::pipeline::PipelineDesc;
-use crate::vk::{FullscreenPipeline, GpuError, GraphImage, Tracker};
+use crate::vk::{FullscreenPipeline, GpuError, GraphImage, Tracker, UniformRange};
 
 /// Where an effect runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -298,6 +299,63 @@ pub struct GpuCache<'c, 'a> {
     pub(crate) shaders: &'c mut ShaderLibrary,
     pub(crate) pipelines: &'c mut HashMap<FullscreenKey, FullscreenPipeline>,
     pub(crate) persistent: &'c mut PersistentImages,
+    pub(crate) buffers: &'c mut PostBuffers,
+    /// The frame slot being recorded (which copy of a per-frame buffer is this frame's).
+    pub(crate) slot: usize,
+}
+
+/// One effect's uniform buffer, a copy per frame in flight (host-visible, coherent), and the
+/// frames since it was last asked for.
+#[derive(Debug)]
+pub(crate) struct PostBuffer {
+    copies: Vec<(vk::Buffer, usize)>,
+    bytes: u64,
+    idle: usize,
+}
+
+/// The renderer's post-effect uniform buffers, by name: made on an effect's first request,
+/// freed once no frame asked for them since every frame in flight finished (an effect that
+/// does not need one — fog without volumes — costs nothing).
+#[derive(Debug, Default)]
+pub(crate) struct PostBuffers {
+    buffers: HashMap<&'static str, PostBuffer>,
+}
+
+impl PostBuffers {
+    /// After a frame: counts idle frames and frees buffers idle for `after` frames.
+    pub(crate) fn end_frame(&mut self, t: &mut Tracker<'_>, after: usize) {
+        let mut free = Vec::new();
+        for (name, b) in self.buffers.iter_mut() {
+            b.idle += 1;
+            if b.idle > after {
+                free.push(*name);
+            }
+        }
+        if free.is_empty() {
+            return;
+        }
+        let _ = t.ctx.wait_idle();
+        for name in free {
+            if let Some(b) = self.buffers.remove(name) {
+                for (buffer, _) in b.copies {
+                    t.release_buffer(buffer);
+                }
+            }
+        }
+    }
+
+    pub(crate) fn bytes(&self) -> u64 {
+        self.buffers
+            .values()
+            .map(|b| b.bytes * b.copies.len() as u64)
+            .sum()
+    }
+
+    pub(crate) fn names(&self) -> Vec<&'static str> {
+        let mut n: Vec<_> = self.buffers.keys().copied().collect();
+        n.sort();
+        n
+    }
 }
 
 /// An image an effect keeps across frames (a LUT, an exposure history), with the tag its
@@ -372,7 +430,7 @@ pub struct Persistent {
     pub tag: Option<u64>,
 }
 
-pub(crate) type FullscreenKey = (&'static str, vk::Format, u32, u32);
+pub(crate) type FullscreenKey = (&'static str, vk::Format, u32, u32, bool);
 
 impl GpuCache<'_, '_> {
     /// A pipeline drawing `shader` (its `vs_main` should come from
@@ -386,13 +444,36 @@ impl GpuCache<'_, '_> {
         inputs: u32,
         push_bytes: u32,
     ) -> Result<FullscreenPipeline, GpuError> {
-        let key = (shader.file, format, inputs, push_bytes);
+        self.fullscreen_pipeline_with(shader, format, inputs, push_bytes, false)
+    }
+
+    /// [`Self::fullscreen_pipeline`], reading a uniform buffer at the binding after the
+    /// sampler when `uniform` ([`Self::uniform`], [`fullscreen_with`]).
+    pub fn fullscreen_pipeline_with(
+        &mut self,
+        shader: &ShaderDesc,
+        format: vk::Format,
+        inputs: u32,
+        push_bytes: u32,
+        uniform: bool,
+    ) -> Result<FullscreenPipeline, GpuError> {
+        let key = (shader.file, format, inputs, push_bytes, uniform);
         if let Some(p) = self.pipelines.get(&key) {
             return Ok(*p);
         }
         let compiled = self.shaders.get(shader, crate::material::Keywords::NONE)?;
         let module = self.t.shader(&compiled.spirv)?;
-        let set_layout = self.t.set_layout(&sampled_bindings(inputs, true))?;
+        let mut bindings = sampled_bindings(inputs, true);
+        if uniform {
+            bindings.push(
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(inputs + 1)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+            );
+        }
+        let set_layout = self.t.set_layout(&bindings)?;
         let ranges = [vk::PushConstantRange {
             stage_flags: vk::ShaderStageFlags::FRAGMENT,
             offset: 0,
@@ -413,6 +494,7 @@ impl GpuCache<'_, '_> {
             set_layout,
             inputs,
             push_bytes,
+            uniform,
         };
         self.pipelines.insert(key, p);
         Ok(p)
@@ -462,6 +544,53 @@ impl GpuCache<'_, '_> {
         Ok(Persistent {
             image: GraphImage::new(img.image, img.view, img.format, img.extent),
             tag: img.tag,
+        })
+    }
+
+    /// This frame's copy of the uniform buffer `name`, holding `data` (made on first use, and
+    /// remade larger when `data` outgrows it). For data beyond the 128 bytes of push constants
+    /// (fog volumes); the pass reads it through [`fullscreen_with`].
+    pub fn uniform(&mut self, name: &'static str, data: &[u8]) -> Result<UniformRange, GpuError> {
+        let bytes = (data.len() as u64).max(16).next_multiple_of(16);
+        let small = self
+            .buffers
+            .buffers
+            .get(name)
+            .is_some_and(|b| b.bytes < bytes);
+        if small {
+            let _ = self.t.ctx.wait_idle();
+            let old = self.buffers.buffers.remove(name).expect("checked");
+            for (buffer, _) in old.copies {
+                self.t.release_buffer(buffer);
+            }
+        }
+        if !self.buffers.buffers.contains_key(name) {
+            let mut copies = Vec::new();
+            for _ in 0..crate::frame::view::FRAMES_IN_FLIGHT {
+                copies.push(self.t.buffer(
+                    name,
+                    bytes,
+                    vk::BufferUsageFlags::UNIFORM_BUFFER,
+                    gpu_allocator::MemoryLocation::CpuToGpu,
+                )?);
+            }
+            self.buffers.buffers.insert(
+                name,
+                PostBuffer {
+                    copies,
+                    bytes,
+                    idle: 0,
+                },
+            );
+        }
+        let b = self.buffers.buffers.get_mut(name).expect("made above");
+        b.idle = 0;
+        let (buffer, memory) = b.copies[self.slot % b.copies.len()];
+        let size = b.bytes;
+        self.t.mapped(memory)?[..data.len()].copy_from_slice(data);
+        Ok(UniformRange {
+            buffer,
+            bytes: size,
         })
     }
 
@@ -523,6 +652,19 @@ pub fn fullscreen(
     dst: Img,
     push: Vec<u8>,
 ) {
+    fullscreen_with(g, name, pipeline, inputs, dst, push, None)
+}
+
+/// [`fullscreen`] with a uniform buffer for a pipeline that reads one.
+pub fn fullscreen_with(
+    g: &mut FrameGraph<'_>,
+    name: &'static str,
+    pipeline: FullscreenPipeline,
+    inputs: &[Img],
+    dst: Img,
+    push: Vec<u8>,
+    uniform: Option<UniformRange>,
+) {
     let mut b = g.pass(name);
     for i in inputs {
         b = b.uses(*i, Use::Sampled);
@@ -534,6 +676,6 @@ pub fn fullscreen(
                 .iter()
                 .map(|i| views.image(*i))
                 .collect::<Result<Vec<_>, _>>()?;
-            rec.draw_fullscreen(&pipeline, &imgs, &push)
+            rec.draw_fullscreen_with(&pipeline, &imgs, &push, uniform)
         });
 }

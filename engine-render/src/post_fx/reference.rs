@@ -486,6 +486,58 @@ pub fn fog_share(s: &super::settings::FogSettings, distance: f64, eye_y: f64, po
     (1.0 - kept).min(s.max_opacity as f64)
 }
 
+/// The fog's share at a point seen from `eye` with the settings' fog volumes, by brute force:
+/// the ray marched in `steps` midpoint steps, each step fogged when its midpoint is outside
+/// every exclude volume and (with include volumes) inside one, the distance fog's length and
+/// the height fog's density summed over fogged steps (independent of the shader's exact
+/// segment intersection).
+pub fn fog_share_along(
+    s: &super::settings::FogSettings,
+    eye: [f64; 3],
+    point: [f64; 3],
+    steps: usize,
+) -> f64 {
+    use super::settings::{FogMode, FogVolumeMode};
+    let d = (0..3)
+        .map(|k| (point[k] - eye[k]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let includes = s.volumes.iter().any(|v| v.mode == FogVolumeMode::Include);
+    let dt = d / steps as f64;
+    let (mut l, mut optical) = (0.0, 0.0);
+    for i in 0..steps {
+        let t = (i as f64 + 0.5) * dt;
+        let p = [0, 1, 2].map(|k| eye[k] + (point[k] - eye[k]) * t / d.max(1e-300));
+        let mut inside_include = false;
+        let mut excluded = false;
+        for v in s.volumes.iter() {
+            if v.contains(p) {
+                match v.mode {
+                    FogVolumeMode::Exclude => excluded = true,
+                    FogVolumeMode::Include => inside_include = true,
+                }
+            }
+        }
+        if excluded || (includes && !inside_include) {
+            continue;
+        }
+        if t >= s.start as f64 {
+            l += dt;
+        }
+        if let Some(h) = s.height {
+            optical += h.density as f64 * (-(h.falloff as f64) * (p[1] - h.base as f64)).exp() * dt;
+        }
+    }
+    let fd = match s.mode {
+        None => 0.0,
+        Some(FogMode::Linear) => (l / (s.end as f64 - s.start as f64)).clamp(0.0, 1.0),
+        Some(FogMode::Exponential) => 1.0 - (-(s.density as f64) * l).exp(),
+        Some(FogMode::ExponentialSquared) => 1.0 - (-((s.density as f64) * l).powi(2)).exp(),
+    };
+    let kept = (1.0 - fd) * (-optical).exp();
+    (1.0 - kept).min(s.max_opacity as f64)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -290,6 +290,99 @@ pub struct FogSettings {
     /// `sky_distance` metres.
     pub sky: bool,
     pub sky_distance: f32,
+    /// Regions where the fog is kept out (or, with include volumes, the only regions with
+    /// fog): nodes' `extras.fog_volume` (`PostFxSettings::from_scene`).
+    pub volumes: FogVolumes,
+}
+
+/// How many fog volumes a scene may have.
+pub const MAX_FOG_VOLUMES: usize = 8;
+
+/// The shape of a fog volume, in its node's space: the box [−1, 1]³ (Blender's default cube;
+/// the node's scale gives its half sizes) or the unit sphere.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FogShape {
+    Box,
+    Sphere,
+}
+
+/// Whether fog is kept out of a volume or only allowed inside such volumes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FogVolumeMode {
+    /// No fog along the parts of a view ray inside it (a room, a cave mouth).
+    Exclude,
+    /// Fog only along the parts of view rays inside some include volume (a pit, a vent).
+    Include,
+}
+
+/// One fog volume: world to the shape's space (the inverse of its node's world matrix), its
+/// shape and mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FogVolume {
+    pub world_to_local: [f32; 16],
+    pub shape: FogShape,
+    pub mode: FogVolumeMode,
+}
+
+/// Up to [`MAX_FOG_VOLUMES`] fog volumes (a fixed array so that the settings stay `Copy`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FogVolumes {
+    list: [Option<FogVolume>; MAX_FOG_VOLUMES],
+}
+
+impl FogVolumes {
+    pub const NONE: FogVolumes = FogVolumes {
+        list: [None; MAX_FOG_VOLUMES],
+    };
+
+    /// The volumes of `list`, or None when there are more than [`MAX_FOG_VOLUMES`].
+    pub fn new(list: &[FogVolume]) -> Option<FogVolumes> {
+        if list.len() > MAX_FOG_VOLUMES {
+            return None;
+        }
+        let mut v = FogVolumes::NONE;
+        for (o, x) in v.list.iter_mut().zip(list) {
+            *o = Some(*x);
+        }
+        Some(v)
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = &FogVolume> {
+        self.list.iter().flatten()
+    }
+
+    pub fn len(&self) -> usize {
+        self.iter().count()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+impl Default for FogVolumes {
+    fn default() -> Self {
+        FogVolumes::NONE
+    }
+}
+
+impl FogVolume {
+    /// Whether world point `p` is inside the shape.
+    pub fn contains(&self, p: [f64; 3]) -> bool {
+        let m = &self.world_to_local;
+        let q: Vec<f64> = (0..3)
+            .map(|r| {
+                m[r] as f64 * p[0]
+                    + m[4 + r] as f64 * p[1]
+                    + m[8 + r] as f64 * p[2]
+                    + m[12 + r] as f64
+            })
+            .collect();
+        match self.shape {
+            FogShape::Box => q.iter().all(|x| x.abs() <= 1.0),
+            FogShape::Sphere => q.iter().map(|x| x * x).sum::<f64>() <= 1.0,
+        }
+    }
 }
 
 /// Fog thinning with height.
@@ -312,6 +405,7 @@ impl FogSettings {
         max_opacity: 1.0,
         sky: false,
         sky_distance: 1000.0,
+        volumes: FogVolumes::NONE,
     };
 
     /// Whether there is any fog to draw.
@@ -387,6 +481,7 @@ impl PostFxSettings {
         if let Some(v) = scene.extras.as_ref().and_then(|e| e.get("post_fx")) {
             s = PostFxSettings::from_json(v, s, &format!("scene {name:?} extras"))?;
         }
+        s.fog.volumes = fog_volumes(scene)?;
         if let Some(i) = camera {
             let node = scene.nodes.iter().filter(|n| n.camera.is_some()).nth(i);
             if let Some(node) = node {
@@ -626,6 +721,83 @@ impl PostFxSettings {
         }
         Ok(s)
     }
+}
+
+/// The fog volumes of `scene`: every node whose `extras.fog_volume` is `"exclude"`,
+/// `"include"` or `{"mode": ..., "shape": "box" | "sphere"}` (box by default), placed by the
+/// node's world matrix. Errors name the node.
+pub fn fog_volumes(scene: &engine_core::scene::Scene) -> Result<FogVolumes, PostFxSettingsError> {
+    let mut list = Vec::new();
+    for node in &scene.nodes {
+        let Some(v) = node.extras.as_ref().and_then(|e| e.get("fog_volume")) else {
+            continue;
+        };
+        let label = format!("node {:?} extras", node.name.as_deref().unwrap_or(""));
+        let bad = |path: &str, problem: String| PostFxSettingsError {
+            source_name: label.clone(),
+            path: path.to_string(),
+            problem,
+        };
+        let mode_of = |m: &Value, path: &str| match m.as_str() {
+            Some("exclude") => Ok(FogVolumeMode::Exclude),
+            Some("include") => Ok(FogVolumeMode::Include),
+            _ => Err(bad(
+                path,
+                format!("must be \"exclude\" or \"include\", not {m}"),
+            )),
+        };
+        let (mode, shape) = match v {
+            Value::String(_) => (mode_of(v, "fog_volume")?, FogShape::Box),
+            Value::Object(o) => {
+                for k in o.keys() {
+                    if k != "mode" && k != "shape" {
+                        return Err(bad(
+                            &format!("fog_volume.{k}"),
+                            "unknown setting (the settings here are mode, shape)".into(),
+                        ));
+                    }
+                }
+                let mode = mode_of(o.get("mode").unwrap_or(&Value::Null), "fog_volume.mode")?;
+                let shape = match o.get("shape").map(|s| s.as_str()) {
+                    None | Some(Some("box")) => FogShape::Box,
+                    Some(Some("sphere")) => FogShape::Sphere,
+                    _ => {
+                        return Err(bad(
+                            "fog_volume.shape",
+                            format!("must be \"box\" or \"sphere\", not {}", o["shape"]),
+                        ))
+                    }
+                };
+                (mode, shape)
+            }
+            _ => {
+                return Err(bad(
+                    "fog_volume",
+                    format!("must be \"exclude\", \"include\" or an object, not {v}"),
+                ))
+            }
+        };
+        let det = node.world.determinant();
+        if !node.world.is_finite() || det.abs() < 1e-12 {
+            return Err(bad(
+                "fog_volume",
+                "the node's world matrix is not finite or has no volume (a zero scale)".into(),
+            ));
+        }
+        list.push(FogVolume {
+            world_to_local: node.world.inverse().to_cols_array(),
+            shape,
+            mode,
+        });
+    }
+    FogVolumes::new(&list).ok_or_else(|| PostFxSettingsError {
+        source_name: format!("scene {:?}", scene.name.as_deref().unwrap_or("")),
+        path: "fog_volume".into(),
+        problem: format!(
+            "{} nodes are fog volumes; at most {MAX_FOG_VOLUMES}",
+            list.len()
+        ),
+    })
 }
 
 /// A `post_fx` setting that is not valid, with where it was and what is wrong.

@@ -134,6 +134,16 @@ pub struct FullscreenPipeline {
     pub(crate) inputs: u32,
     /// Bytes of fragment push constants.
     pub(crate) push_bytes: u32,
+    /// A uniform buffer at the binding after the sampler (`post_fx::GpuCache::uniform`).
+    pub(crate) uniform: bool,
+}
+
+/// A range of a per-frame uniform buffer a full-screen pass reads
+/// (`post_fx::GpuCache::uniform`): written for this frame, the buffer's memory host-coherent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct UniformRange {
+    pub(crate) buffer: vk::Buffer,
+    pub(crate) bytes: u64,
 }
 
 impl FullscreenPipeline {
@@ -175,6 +185,29 @@ impl<'r> Recorder<'r> {
         inputs: &[&super::GraphImage],
         push: &[u8],
     ) -> Result<(), GpuError> {
+        self.draw_fullscreen_with(pipeline, inputs, push, None)
+    }
+
+    /// [`Self::draw_fullscreen`] with the uniform buffer of a pipeline made to read one
+    /// (bound after the sampler).
+    pub fn draw_fullscreen_with(
+        &mut self,
+        pipeline: &FullscreenPipeline,
+        inputs: &[&super::GraphImage],
+        push: &[u8],
+        uniform: Option<UniformRange>,
+    ) -> Result<(), GpuError> {
+        if uniform.is_some() != pipeline.uniform {
+            return Err(GpuError::Unsupported(format!(
+                "a full-screen pipeline {} a uniform buffer given {}",
+                if pipeline.uniform {
+                    "reading"
+                } else {
+                    "without"
+                },
+                if uniform.is_some() { "one" } else { "none" }
+            )));
+        }
         if inputs.len() as u32 != pipeline.inputs {
             return Err(GpuError::Unsupported(format!(
                 "a full-screen pipeline of {} inputs given {}",
@@ -189,7 +222,7 @@ impl<'r> Recorder<'r> {
                 push.len()
             )));
         }
-        let set = if pipeline.inputs > 0 {
+        let set = if pipeline.inputs > 0 || pipeline.uniform {
             let set = self.t.allocate_set(self.sets, pipeline.set_layout)?;
             let mut entries: Vec<(u32, super::descriptor::SetEntry)> = inputs
                 .iter()
@@ -211,6 +244,17 @@ impl<'r> Recorder<'r> {
                 super::descriptor::SetEntry::Sampler(self.sampler),
             ));
             self.t.write_set(set, &entries);
+            if let Some(u) = uniform {
+                self.t.write_buffers(
+                    set,
+                    &[(
+                        pipeline.inputs + 1,
+                        vk::DescriptorType::UNIFORM_BUFFER,
+                        u.buffer,
+                        u.bytes,
+                    )],
+                );
+            }
             Some(set)
         } else {
             None

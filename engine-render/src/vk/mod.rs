@@ -31,7 +31,7 @@ pub(crate) mod swapchain;
 mod tracker;
 pub(crate) mod upload;
 
-pub use command::{FullscreenPipeline, Recorder};
+pub use command::{FullscreenPipeline, Recorder, UniformRange};
 pub use compute::ComputePipeline;
 pub use conv::decode_b10g11r11;
 pub use device::{ContextOptions, GpuContext, GpuError, ValidationMessages};

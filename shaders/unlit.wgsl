@@ -28,6 +28,9 @@ struct VsIn {
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(2) @interpolate(flat) material: u32,
+    // The world position and whether the fog applies (a transparent material: `forward_fog`).
+    @location(0) world: vec3<f32>,
+    @location(15) @interpolate(flat) fogged: u32,
     // Each map's final UV (set chosen, KHR_texture_transform applied) computed per vertex:
     // lavapipe 22.3 returns zeros for storage-buffer loads in helper invocations, so UVs
     // derived from material data in the fragment shader break the derivatives at triangle
@@ -43,8 +46,11 @@ struct VsOut {
 fn vs_main(v: VsIn) -> VsOut {
     let d = draws[v.instance];
     var out: VsOut;
-    out.clip = frame.view_proj * (d.world * vec4<f32>(v.position, 1.0));
+    let world = d.world * vec4<f32>(v.position, 1.0);
+    out.clip = frame.view_proj * world;
+    out.world = world.xyz;
     out.material = d.material.x;
+    out.fogged = d.material.y;
     var uvs = vec4<f32>(0.0);
 #if BASE_MAP|NORMAL_MAP|MASK_MAP
     uvs = vec4<f32>(v.uv0, v.uv0);
@@ -80,5 +86,5 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
         discard;
     }
 #endif
-    return vec4<f32>(base.rgb * frame.exposure.x, base.a);
+    return vec4<f32>(forward_fog(base.rgb * frame.exposure.x, in.world, in.fogged), base.a);
 }

@@ -496,3 +496,194 @@ fn fog_volumes_are_read_from_nodes_with_errors_naming_the_node() {
     let e = engine_render::post_fx::fog_volumes(scene).unwrap_err();
     assert!(e.problem.contains("at most 8"), "{e}");
 }
+
+/// Two half-transparent Unlit panes standing on the ground 8 m away, one with the default
+/// (`fog` true), one with `extras.fog: false`: the fog pass fogs the ground and sky before the
+/// transparent queue, and each pane blends over that — the first fogged at its own distance,
+/// the second not at all. Every pane pixel against the blend of the references; the old order
+/// (fog after the panes, from the ground's depth) is shown to miss by far more.
+#[test]
+fn transparent_materials_are_fogged_at_their_own_depth_or_not_at_all() {
+    let mut b = SceneBuilder::new("panes in fog");
+    let ground_m = b.material(Material {
+        base_color: Vec4::new(0.8, 0.5, 0.3, 1.0),
+        unlit: true,
+        ..Default::default()
+    });
+    let g = b.mesh(ground(100.0), Some(ground_m));
+    b.node(Some(g), Mat4::IDENTITY);
+    let pane_colour = Vec4::new(0.2, 0.9, 0.3, 0.5);
+    const PANE_Z: f32 = -8.0;
+    let (fogged, clear) = (
+        b.material(Material {
+            base_color: pane_colour,
+            unlit: true,
+            alpha_mode: engine_core::scene::AlphaMode::Blend,
+            ..Default::default()
+        }),
+        b.material(Material {
+            base_color: pane_colour,
+            unlit: true,
+            alpha_mode: engine_core::scene::AlphaMode::Blend,
+            extras: serde_json::json!({"fog": false})
+                .as_object()
+                .unwrap()
+                .clone(),
+            ..Default::default()
+        }),
+    );
+    // Two 3 m square one-sided panes in the plane z = PANE_Z facing the camera (a ground
+    // square turned up), left (fogged) and right (not).
+    for (m, x) in [(fogged, -2.25f32), (clear, 2.25)] {
+        let g = b.mesh(ground(3.0), Some(m));
+        b.node(
+            Some(g),
+            Mat4::from_translation(Vec3::new(x, 1.5, PANE_Z))
+                * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2),
+        );
+    }
+    let asset = b.build();
+    let colour = [0.6f32, 0.65, 0.7];
+    let fog = FogSettings {
+        color: colour,
+        mode: Some(FogMode::Exponential),
+        density: 0.08,
+        height: Some(HeightFog {
+            base: 0.0,
+            falloff: 0.4,
+            density: 0.05,
+        }),
+        ..FogSettings::OFF
+    };
+    common::validated(|ctx| {
+        let mut r = Renderer::new(
+            ctx,
+            &Pc,
+            &asset,
+            asset.main_scene().unwrap(),
+            Default::default(),
+        )
+        .unwrap();
+        let (px, passes) = frame(&mut r, &asset, fog);
+        let fog_at = passes.iter().position(|p| p == "fog").unwrap();
+        let transparent_at = passes.iter().position(|p| p == "transparent").unwrap();
+        assert!(fog_at < transparent_at, "{passes:?}");
+        let share = |p: Vec3| fog_share(&fog, (p - EYE).length() as f64, EYE.y as f64, p.y as f64);
+        let (mut worst, mut old_worst, mut n) = (0.0f64, 0.0f64, [0, 0]);
+        for y in 0..H {
+            for x in 0..W {
+                let (o, d) = pixel_ray(&camera(), x, y, W, H);
+                let t = (PANE_Z - o.z) / d.z;
+                let p = o + d * t;
+                let side = if p.x < -0.8 && p.x > -3.7 {
+                    0
+                } else if p.x > 0.8 && p.x < 3.7 {
+                    1
+                } else {
+                    continue;
+                };
+                if p.y < 0.05 || p.y > 2.95 {
+                    continue;
+                }
+                // Behind the pane: the ground (fogged at its distance) or, above the horizon and
+                // beyond the 100 m ground, the sky (not fogged).
+                let q = o + d * (-o.y / d.y);
+                let (behind, f_behind) = if d.y < -1e-3 && q.x.abs() < 50.0 && q.z.abs() < 50.0 {
+                    ([0.8, 0.5, 0.3], share(q))
+                } else {
+                    (BACKGROUND, 0.0)
+                };
+                let f_pane = if side == 0 { share(p) } else { 0.0 };
+                let a = pane_colour.w as f64;
+                for c in 0..3 {
+                    let bg = behind[c] as f64 * (1.0 - f_behind) + colour[c] as f64 * f_behind;
+                    let pane = pane_colour[c] as f64 * (1.0 - f_pane) + colour[c] as f64 * f_pane;
+                    let want = pane * a + bg * (1.0 - a);
+                    worst = worst.max((px[(y * W + x) as usize][c] as f64 - want).abs() / want);
+                    // Fog after the panes, from the ground's depth.
+                    let mixed = pane_colour[c] as f64 * a + behind[c] as f64 * (1.0 - a);
+                    let old = mixed * (1.0 - f_behind) + colour[c] as f64 * f_behind;
+                    old_worst = old_worst.max((old - want).abs() / want);
+                }
+                n[side] += 1;
+            }
+        }
+        println!(
+            "panes: {n:?} pixels, worst relative error {worst:.2e}; fogging after the panes would be off by {old_worst:.2}"
+        );
+        assert!(n[0] > 150 && n[1] > 150, "{n:?}");
+        assert!(worst < 3e-3, "worst relative error {worst}");
+        assert!(old_worst > 0.05, "{old_worst}");
+        // `fog` must be a boolean, and `false` only on a transparent material.
+        for (extras, alpha, says) in [
+            (
+                serde_json::json!({"fog": "no"}),
+                engine_core::scene::AlphaMode::Blend,
+                "`fog` must be true or false",
+            ),
+            (
+                serde_json::json!({"fog": false}),
+                engine_core::scene::AlphaMode::Opaque,
+                "`fog: false` is for transparent materials",
+            ),
+        ] {
+            let mut bad = asset.clone();
+            bad.materials[fogged].extras = extras.as_object().unwrap().clone();
+            bad.materials[fogged].alpha_mode = alpha;
+            bad.materials[fogged].name = Some("pane".into());
+            let e = Renderer::new(
+                ctx,
+                &Pc,
+                &bad,
+                bad.main_scene().unwrap(),
+                Default::default(),
+            )
+            .err()
+            .unwrap_or_else(|| panic!("{extras} was accepted"));
+            common::assert_material_error(&e, "pane", "Unlit", says);
+        }
+    });
+}
+
+/// With 4× MSAA the fog runs per sample over the multisampled scene: the resolved ground
+/// pixels follow the same reference.
+#[test]
+fn fog_over_an_msaa_scene_follows_the_formula() {
+    let asset = plane();
+    let pixels = ground_pixels();
+    let fog = FogSettings {
+        color: [0.6, 0.65, 0.7],
+        mode: Some(FogMode::Exponential),
+        start: 2.0,
+        density: 0.06,
+        ..FogSettings::OFF
+    };
+    common::validated(|ctx| {
+        let mut r = Renderer::new(
+            ctx,
+            &Pc,
+            &asset,
+            asset.main_scene().unwrap(),
+            engine_render::RendererOptions {
+                msaa: 4,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let (clear, _) = frame(&mut r, &asset, FogSettings::OFF);
+        let (px, passes) = frame(&mut r, &asset, fog);
+        assert!(passes.iter().any(|p| p == "fog"), "{passes:?}");
+        let mut worst = 0.0f64;
+        for &(i, d) in &pixels {
+            let share = fog_share(&fog, d, EYE.y as f64, 0.0);
+            for c in 0..3 {
+                let want = clear[i][c] as f64 * (1.0 - share) + fog.color[c] as f64 * share;
+                worst = worst.max((px[i][c] as f64 - want).abs() / want);
+            }
+        }
+        println!("msaa 4: worst relative error {worst:.2e}");
+        // The four samples of a pixel lie at slightly different distances; their mean fog
+        // differs from the centre's by less than the half-float step here.
+        assert!(worst < 3e-3, "worst relative error {worst}");
+    });
+}

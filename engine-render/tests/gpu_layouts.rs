@@ -78,9 +78,12 @@ fn frame_constants_match_the_wgsl_struct() {
             ("more_suns", offset_of!(FrameData, more_suns)),
             ("more_sun_count", offset_of!(FrameData, more_sun_count)),
             ("exposure", offset_of!(FrameData, exposure)),
+            ("fog_color", offset_of!(FrameData, fog_color)),
+            ("fog_distance", offset_of!(FrameData, fog_distance)),
+            ("fog_height", offset_of!(FrameData, fog_height)),
         ],
     );
-    assert_eq!(size_of::<FrameData>(), 384);
+    assert_eq!(size_of::<FrameData>(), 432);
 }
 
 #[test]

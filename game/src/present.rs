@@ -415,16 +415,23 @@ mod tests {
             ..Default::default()
         };
         let luma = |c: [f32; 3]| 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+        // The level's post effects (set when its first scene loads), for the displayed frames.
+        let _ = p.world(&sim, &mut r, 1.0).unwrap();
+        let level_post = *r.post_fx_settings();
         // At shader time `at` (the lamp's shader fades over its transition, 0.5 s by default):
-        // the mean displayed colour and the mean linear luminance of the middle 12 x 12
-        // pixels, all on the lamp's face.
+        // the mean displayed colour of the middle 12 x 12 pixels (all on the lamp's face)
+        // through the level's post effects, and their mean linear luminance as the scene drew
+        // it (no post effects: bloom would mix in light from around the face).
         let mut centre = |sim: &Sim, r: &mut Renderer<'_>, at: f32| {
             let world = p.world(sim, r, 1.0).unwrap();
             let settings = engine_render::FrameSettings {
                 time: at,
                 ..settings
             };
+            r.set_post_fx(&level_post);
             let f = r.render_world(&world, &camera, &settings).unwrap();
+            r.set_post_fx(&engine_render::post_fx::PostFxSettings::none());
+            let scene = r.render_world(&world, &camera, &settings).unwrap();
             let (mut shown, mut linear) = ([0.0f32; 3], 0.0f32);
             for y in 10..22 {
                 for x in 10..22 {
@@ -432,7 +439,7 @@ mod tests {
                     for k in 0..3 {
                         shown[k] += c[k] as f32 / 144.0;
                     }
-                    let h = f.hdr.texel(x, y);
+                    let h = scene.hdr.texel(x, y);
                     linear += luma([h[0], h[1], h[2]]) / 144.0;
                 }
             }
@@ -464,13 +471,18 @@ mod tests {
             .collect::<Vec<_>>();
         println!("lamp off {off:?}, on {on:?}; over the off state at the same time: just switched {:.3}, half-way {:.3}, on {:.3}", gain[0], gain[1], gain[2]);
         assert!((gain[0] - 1.0).abs() < 0.01, "{gain:?}");
+        // The lamp is GeneratorEnergy alone (unlit emission): on it is 1 / off_glow of off at
+        // the same time, the shader's default off_glow 0.03 (level 1 does not change it).
+        assert!(
+            (gain[2] * 0.03 - 1.0).abs() < 0.01,
+            "on / off = {}",
+            gain[2]
+        );
         // level = off_glow + (1 − off_glow) k: half-way (k = 1/2) is half of on's gain over off.
         let share = (gain[1] - 1.0) / (gain[2] - 1.0);
-        assert!((share - 0.5).abs() < 0.02, "half-way at {share} of the way");
-        // On, the lamp glows (GeneratorEnergy at full strength, bright cyan through the tone
-        // curve); off, it keeps 5 % of it (off_glow), a dim cyan.
+        assert!((share - 0.5).abs() < 0.01, "half-way at {share} of the way");
+        // Displayed, on is bright cyan through the tone curve, off a dim cyan.
         assert!(luma(on) > luma(off) + 60.0, "off {off:?}, on {on:?}");
-        assert!(luma(on) > 120.0 && luma(off) < 50.0, "{on:?} {off:?}");
         assert!(off[0] < off[1] && off[0] < off[2], "a dim cyan: {off:?}");
         drop(p);
         drop(r);

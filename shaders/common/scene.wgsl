@@ -22,6 +22,12 @@ struct FrameData {
     // reference one, 1 with a fixed exposure. y: the frame's time in seconds
     // (FrameSettings::time).
     exposure: vec4<f32>,
+    // The frame's fog for transparent materials that fog themselves (common/fog_math.wgsl):
+    // rgb colour, w the distance mode; start, end, density, max opacity (0: no fog); the
+    // height fog's base, falloff, density.
+    fog_color: vec4<f32>,
+    fog_distance: vec4<f32>,
+    fog_height: vec4<f32>,
 };
 
 struct DrawData {
@@ -29,6 +35,7 @@ struct DrawData {
     n0: vec4<f32>,
     n1: vec4<f32>,
     n2: vec4<f32>,
+    // x the material's index; y 1: a transparent material the fog applies to (`forward_fog`)
     material: vec4<u32>,
 };
 
@@ -74,4 +81,22 @@ fn map_uv(uv: vec4<f32>, uv_set: u32, r0: vec4<f32>, r1: vec4<f32>) -> vec2<f32>
 fn switch_level(s: vec4<f32>, t: f32) -> f32 {
     let k = saturate((t - s.z) / max(s.y, 1e-4));
     return mix(1.0 - k, k, s.x);
+}
+
+#include "common/fog_math.wgsl"
+
+// A transparent surface's colour at world point p fogged at its own distance, as the fog pass
+// fogs what is behind it (the frame's fog, without fog volumes), when `fogged` (its draw's
+// DrawData.material.y: a transparent material whose `extras.fog` is not false). The fog pass
+// ran before the transparent queue, so the surface blends over an already fogged scene.
+fn forward_fog(c: vec3<f32>, p: vec3<f32>, fogged: u32) -> vec3<f32> {
+    if fogged == 0u || frame.fog_distance.w <= 0.0 {
+        return c;
+    }
+    let eye = frame.camera_pos.xyz;
+    let d = length(p - eye);
+    let l = max(d - frame.fog_distance.x, 0.0);
+    let h = fog_height_integral(eye.y, p.y, d, frame.fog_height.x, frame.fog_height.y);
+    let share = fog_share(l, h, u32(frame.fog_color.w + 0.5), frame.fog_distance, frame.fog_height.z);
+    return mix(c, frame.fog_color.rgb, share);
 }

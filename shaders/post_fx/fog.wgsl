@@ -7,11 +7,15 @@
 #include "post_fx/fog_common.wgsl"
 
 @fragment
+#if MULTISAMPLED
+fn fs_main(@builtin(position) p: vec4<f32>, @builtin(sample_index) sample: u32) -> @location(0) vec4<f32> {
+#else
 fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
-    let scene = textureLoad(src, vec2<i32>(p.xy), 0);
-    let r = fog_ray(p);
+    let sample = 0u;
+#endif
+    let r = fog_ray(p, sample);
     if r.d < 0.0 {
-        return scene;
+        return vec4<f32>(0.0);
     }
-    return fog_apply(scene, fog_length(0.0, r.d), fog_height(r.dir.y, 0.0, r.d));
+    return fog_of(fog_length(0.0, r.d), fog_height(r.dir.y, 0.0, r.d));
 }

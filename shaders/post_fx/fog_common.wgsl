@@ -1,5 +1,9 @@
 // What the two fog shaders share (post_fx/fog.wgsl without volumes, post_fx/fog_volumes.wgsl
-// with them): the inputs, the push constants and the fog of a set of ray segments.
+// with them): the inputs, the push constants and the fog of a set of ray segments. The fog is
+// drawn onto the scene's HDR target after the opaque queue and the sky, before the transparent
+// queue, blended: the output is the fog's colour with the fog's share as alpha
+// (engine-render/src/post_fx/fog.rs). With MULTISAMPLED (MSAA) it runs per sample and reads
+// that sample's depth.
 //
 // Along the view ray p(t) = eye + dir t, 0 <= t <= d, the fog applies on a set of segments
 // [a, b] (all of [0, d] without volumes). Over them:
@@ -10,10 +14,19 @@
 //     height fog    optical depth = density_h * sum over segments of the integral of
 //                   exp(-falloff (y(t) - base)) dt, in closed form per segment
 //     kept = (1 - f_d) exp(-optical depth);  fog = min(1 - kept, max_opacity)
-//     out = scene (1 - fog) + colour fog
+//     out = scene (1 - fog) + colour fog       (the blend: colour with alpha = fog)
 
-@group(0) @binding(0) var src: texture_2d<f32>;
-@group(0) @binding(1) var depth_tex: texture_depth_2d;
+#if MULTISAMPLED
+@group(0) @binding(0) var depth_tex: texture_depth_multisampled_2d;
+fn load_depth(px: vec2<i32>, sample: u32) -> f32 {
+    return textureLoad(depth_tex, px, i32(sample));
+}
+#else
+@group(0) @binding(0) var depth_tex: texture_depth_2d;
+fn load_depth(px: vec2<i32>, sample: u32) -> f32 {
+    return textureLoad(depth_tex, px, 0);
+}
+#endif
 
 struct Fog {
     inv_view_proj: mat4x4<f32>,
@@ -30,18 +43,19 @@ struct Fog {
 var<immediate> fog: Fog;
 
 #include "common/fullscreen.wgsl"
+#include "common/fog_math.wgsl"
 
-// The view ray of pixel `p`: (unit direction, distance to what it shows), or a negative
-// distance for a sky pixel left unfogged.
+// The view ray of pixel `p` (its sample `sample`): (unit direction, distance to what it
+// shows), or a negative distance for a sky pixel left unfogged.
 struct FogRay {
     dir: vec3<f32>,
     d: f32,
 };
 
-fn fog_ray(p: vec4<f32>) -> FogRay {
+fn fog_ray(p: vec4<f32>, sample: u32) -> FogRay {
     let px = vec2<i32>(p.xy);
-    let z = textureLoad(depth_tex, px, 0);
-    let size = vec2<f32>(textureDimensions(src));
+    let z = load_depth(px, sample);
+    let size = vec2<f32>(textureDimensions(depth_tex));
     let ndc = p.xy / size * 2.0 - 1.0;
     let sky = z >= 1.0;
     let h = fog.inv_view_proj * vec4<f32>(ndc, min(z, 1.0), 1.0);
@@ -60,36 +74,15 @@ fn fog_length(a: f32, b: f32) -> f32 {
     return max(b - max(a, fog.distance.x), 0.0);
 }
 
-// The integral of the height fog's density profile (without density_h) over [a, b] of the ray
-// from the camera along `dir`: (b - a) times the mean of exp(-falloff (y - base)), whose limit
-// on a level ray is the value at either end.
+// The integral of the height fog's density profile (without its density) over [a, b] of the
+// ray from the camera along `dir`.
 fn fog_height(dir_y: f32, a: f32, b: f32) -> f32 {
-    let falloff = fog.height.y;
-    let ya = fog.camera.y + dir_y * a;
-    let yb = fog.camera.y + dir_y * b;
-    let e0 = exp(clamp(-falloff * (ya - fog.height.x), -80.0, 80.0));
-    let e1 = exp(clamp(-falloff * (yb - fog.height.x), -80.0, 80.0));
-    let k = falloff * (yb - ya);
-    var mean = e0;
-    if abs(k) > 1e-4 {
-        mean = (e0 - e1) / k;
-    }
-    return (b - a) * mean;
+    let y = fog.camera.y;
+    return fog_height_integral(y + dir_y * a, y + dir_y * b, b - a, fog.height.x, fog.height.y);
 }
 
-// The scene colour fogged by a fogged length `l` and a height integral `h`.
-fn fog_apply(scene: vec4<f32>, l: f32, h: f32) -> vec4<f32> {
-    var fd = 0.0;
-    let mode = u32(fog.color.w + 0.5);
-    if mode == 1u {
-        fd = saturate(l / (fog.distance.y - fog.distance.x));
-    } else if mode == 2u {
-        fd = 1.0 - exp(-fog.distance.z * l);
-    } else if mode == 3u {
-        let t = fog.distance.z * l;
-        fd = 1.0 - exp(-t * t);
-    }
-    let kept = (1.0 - fd) * exp(-fog.height.z * h);
-    let amount = min(1.0 - kept, fog.distance.w);
-    return vec4<f32>(mix(scene.rgb, fog.color.rgb, amount), scene.a);
+// The fog's colour and share (alpha) for a fogged length `l` and a height integral `h`.
+fn fog_of(l: f32, h: f32) -> vec4<f32> {
+    let share = fog_share(l, h, u32(fog.color.w + 0.5), fog.distance, fog.height.z);
+    return vec4<f32>(fog.color.rgb, share);
 }

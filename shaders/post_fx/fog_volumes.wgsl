@@ -21,7 +21,7 @@ struct FogVolumes {
     list: array<FogVolume, 8>,
 };
 
-@group(0) @binding(3) var<uniform> volumes: FogVolumes;
+@group(0) @binding(2) var<uniform> volumes: FogVolumes;
 
 fn to_local(v: FogVolume, p: vec4<f32>) -> vec3<f32> {
     return vec3<f32>(dot(v.rows[0], p), dot(v.rows[1], p), dot(v.rows[2], p));
@@ -74,11 +74,15 @@ fn cuts(v: FogVolume, eye: vec3<f32>, dir: vec3<f32>) -> vec2<f32> {
 }
 
 @fragment
+#if MULTISAMPLED
+fn fs_main(@builtin(position) p: vec4<f32>, @builtin(sample_index) sample: u32) -> @location(0) vec4<f32> {
+#else
 fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
-    let scene = textureLoad(src, vec2<i32>(p.xy), 0);
-    let r = fog_ray(p);
+    let sample = 0u;
+#endif
+    let r = fog_ray(p, sample);
     if r.d < 0.0 {
-        return scene;
+        return vec4<f32>(0.0);
     }
     let eye = fog.camera.xyz;
     var t: array<f32, 18>;
@@ -113,5 +117,5 @@ fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
             h += fog_height(r.dir.y, a, b);
         }
     }
-    return fog_apply(scene, l, h);
+    return fog_of(l, h);
 }

@@ -60,6 +60,8 @@ pub(crate) struct Item {
     pub normal: Mat3,
     /// How many point and spot lights reach it (its variant draws them if any).
     pub light_count: u8,
+    /// A transparent material the fog applies to (`DrawData.material.y`).
+    pub fog: bool,
 }
 
 /// Appends the visible primitives of `scene` (the renderer's scene slot `slot`) seen by
@@ -143,6 +145,7 @@ pub(crate) fn collect(
                 world: node.world,
                 normal,
                 light_count,
+                fog: mg.fog,
             });
             stats.triangles += gpu.index_count as u64 / 3;
         }
@@ -255,7 +258,7 @@ pub(crate) fn batch(
             n0: n.x_axis.extend(0.0).to_array(),
             n1: n.y_axis.extend(0.0).to_array(),
             n2: n.z_axis.extend(0.0).to_array(),
-            material: [r.gpu_material, 0, 0, 0],
+            material: [r.gpu_material, item.fog as u32, 0, 0],
         });
         let front = if item.mirrored {
             vk::FrontFace::CLOCKWISE

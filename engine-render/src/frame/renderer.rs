@@ -1873,6 +1873,7 @@ impl<'a> Renderer<'a> {
             light_exposure,
             relative,
             settings.time,
+            &self.post_settings.fog,
         );
         slots::write(&mut self.t, frame_ubo, 0, bytemuck::bytes_of(&constants))?;
         let gizmos = match self.gizmo_bytes() {
@@ -1991,6 +1992,35 @@ impl<'a> Renderer<'a> {
         if let Some(sky) = sky {
             passes::sky::add(&mut g, scene_hdr, scene_depth, sky);
         }
+        let view = ViewInfo {
+            width,
+            height,
+            exposure: if settings.exposure.is_finite() {
+                settings.exposure
+            } else {
+                1.0
+            },
+            hdr_format: self.hdr_format,
+            output_format,
+            encode_srgb: !crate::vk::conv::is_srgb(output_format),
+            inv_view_proj: (camera.proj * camera.view).inverse().to_cols_array(),
+            camera: camera.position.to_array(),
+            samples: self.msaa,
+        };
+        // Scene-stage post effects (the fog) onto the opaque scene and the sky, before the
+        // transparent queue draws over them.
+        if self.post_fx.scene_stage_active(&view) {
+            let mut gpu = GpuCache {
+                t: &mut self.t,
+                shaders: &mut self.shaders,
+                pipelines: &mut self.pipelines.fullscreen,
+                persistent: &mut self.post_images,
+                buffers: &mut self.post_buffers,
+                slot,
+            };
+            self.post_fx
+                .plan_scene(&mut g, &mut gpu, &view, scene_hdr, scene_depth)?;
+        }
         passes::transparent::add(
             &mut g,
             scene_hdr,
@@ -2027,20 +2057,6 @@ impl<'a> Renderer<'a> {
             Prior::discard(vk::PipelineStageFlags2::COPY)
         };
         let out = g.import("output", output, prior);
-        let view = ViewInfo {
-            width,
-            height,
-            exposure: if settings.exposure.is_finite() {
-                settings.exposure
-            } else {
-                1.0
-            },
-            hdr_format: self.hdr_format,
-            output_format,
-            encode_srgb: !crate::vk::conv::is_srgb(output_format),
-            inv_view_proj: (camera.proj * camera.view).inverse().to_cols_array(),
-            camera: camera.position.to_array(),
-        };
         let hdr_read;
         {
             let mut gpu = GpuCache {
@@ -2224,6 +2240,7 @@ fn frame_data(
     light_exposure: f32,
     relative: f32,
     time: f32,
+    fog: &crate::post_fx::FogSettings,
 ) -> FrameData {
     let (to_light, radiance) = match lighting.sun {
         Some(s) => (s.to_light(), s.radiance_scale() * light_exposure),
@@ -2238,6 +2255,8 @@ fn frame_data(
         };
         *o = c.extend(0.0).to_array();
     }
+    // The fog pass's own rows (the same numbers).
+    let [fog_color, fog_distance, fog_height] = crate::post_fx::FogPush::rows(fog);
     let mut more = [[0.0; 4]; 6];
     let mut count = 0u32;
     for s in lighting.more_suns.iter().flatten() {
@@ -2259,6 +2278,9 @@ fn frame_data(
             0.0,
             0.0,
         ],
+        fog_color,
+        fog_distance: if fog.is_on() { fog_distance } else { [0.0; 4] },
+        fog_height: [fog_height[0], fog_height[1], fog_height[2], 0.0],
     }
 }
 

@@ -201,6 +201,12 @@ pub struct FrameData {
     /// x: the factor of display-relative sources (auto exposure's exposure over the
     /// reference one; 1 with a fixed exposure).
     pub exposure: [f32; 4],
+    /// The frame's fog for transparent materials that fog themselves: rgb colour, w the
+    /// distance mode (0 none, 1 linear, 2 exponential, 3 squared); start, end, density, max
+    /// opacity (0 when the frame has no fog); height fog's base, falloff, density.
+    pub fog_color: [f32; 4],
+    pub fog_distance: [f32; 4],
+    pub fog_height: [f32; 4],
 }
 
 /// One record of the per-draw ring (`DrawData` in shaders/common/scene.wgsl).
@@ -212,7 +218,8 @@ pub struct DrawData {
     pub n0: [f32; 4],
     pub n1: [f32; 4],
     pub n2: [f32; 4],
-    /// x: the material's index in the material buffer (y, z, w unused).
+    /// x: the material's index in the material buffer; y: 1 for a transparent material the
+    /// fog applies to (it fogs itself at its own depth); z, w unused.
     pub material: [u32; 4],
 }
 

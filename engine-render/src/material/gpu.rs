@@ -197,7 +197,23 @@ pub(crate) struct MaterialGpu {
     pub kind: KindId,
     pub queue: Queue,
     pub double_sided: bool,
+    /// A transparent material the fog applies to (`extras.fog`, default true): it fogs
+    /// itself at its own depth ([`fog_flag`]).
+    pub fog: bool,
     pub(crate) fingerprint: Fingerprint,
+}
+
+/// Whether the frame's fog applies to material `m` drawn in `queue`: `extras.fog` (true or
+/// false; true when absent) for transparent materials. Opaque surfaces are always fogged by
+/// the fog pass from the depth texture, so `fog: false` on one is refused rather than ignored.
+pub(crate) fn fog_flag(m: &Material, queue: Queue) -> Result<bool, String> {
+    let fog = super::params::Params(&m.extras)
+        .boolean("fog")?
+        .unwrap_or(true);
+    if !fog && queue != Queue::Transparent {
+        return Err("`fog: false` is for transparent materials (alpha mode BLEND): opaque surfaces are fogged from the depth texture".into());
+    }
+    Ok(fog && queue == Queue::Transparent)
 }
 
 /// Why a material edit was refused.
@@ -412,21 +428,25 @@ pub(crate) fn prepare_materials(
     for (i, s) in slot.into_iter().enumerate() {
         let m = material_at(i);
         let kind = kinds.kind_of(m).unwrap_or(MaterialRegistry::ERROR);
+        let queue = kinds.get(kind).queue(m);
+        let mut fog = false;
         if let Some(s) = s {
             let k = kinds.get(kind);
-            k.check(m)
-                .map_err(|message| crate::vk::GpuError::Material {
-                    material: m.name.clone().unwrap_or_else(|| format!("#{i}")),
-                    kind: k.name(),
-                    message,
-                })?;
+            let named = |message| crate::vk::GpuError::Material {
+                material: m.name.clone().unwrap_or_else(|| format!("#{i}")),
+                kind: k.name(),
+                message,
+            };
+            k.check(m).map_err(named)?;
+            fog = fog_flag(m, queue).map_err(named)?;
             blocks[s as usize] = k.parameters(m);
         }
         list.push(MaterialGpu {
             slot: s,
             kind,
-            queue: kinds.get(kind).queue(m),
+            queue,
             double_sided: m.double_sided,
+            fog,
             fingerprint: fingerprint(kinds, m),
         });
     }
@@ -505,6 +525,7 @@ impl Materials {
             .get(g.kind)
             .check(m)
             .map_err(|e| MaterialEditError::Invalid(id, e))?;
+        let fog = fog_flag(m, g.queue).map_err(|e| MaterialEditError::Invalid(id, e))?;
         let block = kinds.get(g.kind).parameters(m);
         let bytes = bytemuck::bytes_of(&block);
         // Frames in flight may be reading the buffer: wait for them (material edits are
@@ -518,6 +539,7 @@ impl Materials {
             map[at..at + bytes.len()].copy_from_slice(bytes);
             self.bytes_written += bytes.len() as u64;
         }
+        self.list[id].fog = fog;
         Ok(())
     }
 

@@ -35,21 +35,24 @@ fn error(file: &str, loc: Option<naga::SourceLocation>, message: String) -> Shad
 pub fn compile(file: &str, source: &str) -> Result<CompiledShader, ShaderError> {
     let module = naga::front::wgsl::parse_str(source)
         .map_err(|e| error(file, e.location(source), e.message().to_string()))?;
-    let info = Validator::new(ValidationFlags::all(), Capabilities::IMMEDIATES)
-        .validate(&module)
-        .map_err(|e| {
-            // The innermost span (the offending expression, not the enclosing function), and
-            // the whole chain of causes.
-            let loc = e.spans().last().map(|(span, _)| span.location(source));
-            let mut message = e.as_inner().to_string();
-            let mut cause = std::error::Error::source(e.as_inner());
-            while let Some(c) = cause {
-                message.push_str(": ");
-                message.push_str(&c.to_string());
-                cause = c.source();
-            }
-            error(file, loc, message)
-        })?;
+    let info = Validator::new(
+        ValidationFlags::all(),
+        Capabilities::IMMEDIATES | Capabilities::MULTISAMPLED_SHADING,
+    )
+    .validate(&module)
+    .map_err(|e| {
+        // The innermost span (the offending expression, not the enclosing function), and
+        // the whole chain of causes.
+        let loc = e.spans().last().map(|(span, _)| span.location(source));
+        let mut message = e.as_inner().to_string();
+        let mut cause = std::error::Error::source(e.as_inner());
+        while let Some(c) = cause {
+            message.push_str(": ");
+            message.push_str(&c.to_string());
+            cause = c.source();
+        }
+        error(file, loc, message)
+    })?;
     let mut options = spv::Options {
         lang_version: (1, 3),
         ..Default::default()

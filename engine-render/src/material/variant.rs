@@ -61,10 +61,13 @@ pub enum Keyword {
     /// layer; a layer the material does not name shows its base map): on when the material
     /// has a base map and its named layers exist.
     Layers = 13,
+    /// A scene-stage full-screen pass over a multisampled target (MSAA): it reads the depth
+    /// of each sample (the fog before the transparent queue); not a material's.
+    Multisampled = 14,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 14] = [
+    pub const ALL: [Keyword; 15] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -79,6 +82,7 @@ impl Keyword {
         Keyword::SurfaceCoords,
         Keyword::Triplanar,
         Keyword::Layers,
+        Keyword::Multisampled,
     ];
 
     /// The name used in `#if` lines.
@@ -98,6 +102,7 @@ impl Keyword {
             Keyword::SurfaceCoords => "SURFACE_COORDS",
             Keyword::Triplanar => "TRIPLANAR",
             Keyword::Layers => "LAYERS",
+            Keyword::Multisampled => "MULTISAMPLED",
         }
     }
 
@@ -245,6 +250,10 @@ pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
         "common/forward.wgsl" => Some((
             "shaders/common/forward.wgsl",
             include_str!("../../../shaders/common/forward.wgsl"),
+        )),
+        "common/fog_math.wgsl" => Some((
+            "shaders/common/fog_math.wgsl",
+            include_str!("../../../shaders/common/fog_math.wgsl"),
         )),
         "common/triplanar.wgsl" => Some((
             "shaders/common/triplanar.wgsl",
@@ -484,7 +493,12 @@ mod tests {
         let pre = preprocess_with_origin("t.wgsl", src, Keywords::NONE).unwrap();
         let inc = builtin_include("common/scene.wgsl").unwrap().1;
         assert!(pre.text.contains("struct FrameData"));
-        assert_eq!(pre.origin.len(), 1 + inc.lines().count() + 3);
+        // scene.wgsl includes fog_math.wgsl in place of its own #include line.
+        let nested = builtin_include("common/fog_math.wgsl").unwrap().1;
+        assert_eq!(
+            pre.origin.len(),
+            1 + inc.lines().count() - 1 + nested.lines().count() + 3
+        );
         assert_eq!(pre.origin[0], ("t.wgsl", 1));
         assert_eq!(pre.origin[1], ("shaders/common/scene.wgsl", 1));
         // The error on t.wgsl's line 4 is reported there, not at its place in the expansion.

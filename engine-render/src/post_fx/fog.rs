@@ -1,5 +1,9 @@
-//! Fog from the depth texture (shaders/post_fx/fog.wgsl) as the first HDR effect: each pixel's
-//! world position rebuilt from depth, then distance fog (linear, exponential or exponential
+//! Fog from the depth texture (shaders/post_fx/fog.wgsl), a scene-stage effect: drawn onto the
+//! scene's HDR target after the opaque queue and the sky, before the transparent queue,
+//! blended (its output is the fog's colour with its share as alpha; per sample over an MSAA
+//! scene), so that transparent materials fog themselves at their own depth afterwards
+//! (`forward_fog` in shaders/common/scene.wgsl, unless their `extras.fog` is false). Each
+//! pixel's world position is rebuilt from depth, then distance fog (linear, exponential or exponential
 //! squared from `start`) and height fog (a density falling off exponentially with height,
 //! integrated exactly along the view ray), the scene kept by the product of the two
 //! transmittances, the rest the fog's colour. Drawn once for the frame, not per material; off
@@ -12,21 +16,31 @@
 use bytemuck::{Pod, Zeroable};
 
 use super::settings::{FogMode, FogSettings, FogShape, FogVolumeMode, MAX_FOG_VOLUMES};
-use super::{fullscreen_with, intermediate, GpuCache, PostEffect, PostInput, ViewInfo};
+use super::{
+    fullscreen_onto, FullscreenSpec, GpuCache, PostEffect, PostInput, PostStage, ViewInfo,
+};
 use crate::graph::{FrameGraph, Img};
-use crate::material::library::ShaderDesc;
+use crate::material::library::{keywords, ShaderDesc};
+use crate::material::{Keyword, Keywords};
 use crate::vk::GpuError;
 
-pub const SHADER: ShaderDesc = ShaderDesc::plain(
-    "shaders/post_fx/fog.wgsl",
-    include_str!("../../../shaders/post_fx/fog.wgsl"),
-);
+/// The fog without volumes (MULTISAMPLED: over an MSAA scene, per sample).
+pub const SHADER: ShaderDesc = ShaderDesc {
+    file: "shaders/post_fx/fog.wgsl",
+    source: include_str!("../../../shaders/post_fx/fog.wgsl"),
+    keywords: keywords(&[Keyword::Multisampled]),
+    axes: &[],
+    always: Keywords::NONE,
+};
 
 /// The fog with volumes.
-pub const VOLUMES_SHADER: ShaderDesc = ShaderDesc::plain(
-    "shaders/post_fx/fog_volumes.wgsl",
-    include_str!("../../../shaders/post_fx/fog_volumes.wgsl"),
-);
+pub const VOLUMES_SHADER: ShaderDesc = ShaderDesc {
+    file: "shaders/post_fx/fog_volumes.wgsl",
+    source: include_str!("../../../shaders/post_fx/fog_volumes.wgsl"),
+    keywords: keywords(&[Keyword::Multisampled]),
+    axes: &[],
+    always: Keywords::NONE,
+};
 
 /// `FogVolume` in shaders/post_fx/fog_volumes.wgsl.
 #[repr(C)]
@@ -84,7 +98,10 @@ pub struct FogPush {
 }
 
 impl FogPush {
-    pub fn new(s: &FogSettings, view: &ViewInfo) -> FogPush {
+    /// The settings' rows: colour and mode (0 none, 1 linear, 2 exponential, 3 squared);
+    /// start, end, density, max opacity; height fog's base, falloff, density, and the sky's
+    /// distance. Also the frame constants' fog (transparent materials fog themselves).
+    pub fn rows(s: &FogSettings) -> [[f32; 4]; 3] {
         let mode = match s.mode {
             None => 0.0,
             Some(FogMode::Linear) => 1.0,
@@ -92,19 +109,28 @@ impl FogPush {
             Some(FogMode::ExponentialSquared) => 3.0,
         };
         let [r, g, b] = s.color;
-        let [cx, cy, cz] = view.camera;
         let h = s.height;
-        FogPush {
-            inv_view_proj: view.inv_view_proj,
-            camera: [cx, cy, cz, s.sky as u32 as f32],
-            color: [r, g, b, mode],
-            distance: [s.start, s.end.max(s.start + 1e-6), s.density, s.max_opacity],
-            height: [
+        [
+            [r, g, b, mode],
+            [s.start, s.end.max(s.start + 1e-6), s.density, s.max_opacity],
+            [
                 h.map_or(0.0, |h| h.base),
                 h.map_or(0.0, |h| h.falloff),
                 h.map_or(0.0, |h| h.density),
                 s.sky_distance,
             ],
+        ]
+    }
+
+    pub fn new(s: &FogSettings, view: &ViewInfo) -> FogPush {
+        let [color, distance, height] = FogPush::rows(s);
+        let [cx, cy, cz] = view.camera;
+        FogPush {
+            inv_view_proj: view.inv_view_proj,
+            camera: [cx, cy, cz, s.sky as u32 as f32],
+            color,
+            distance,
+            height,
         }
     }
 }
@@ -128,6 +154,12 @@ impl PostEffect for Fog {
         "fog"
     }
 
+    /// Drawn onto the scene before the transparent queue (transparent materials fog
+    /// themselves at their own depth, or not: `extras.fog`).
+    fn stage(&self) -> PostStage {
+        PostStage::Scene
+    }
+
     fn active(&self, _view: &ViewInfo) -> bool {
         self.settings.is_on()
     }
@@ -139,12 +171,28 @@ impl PostEffect for Fog {
         view: &ViewInfo,
         input: PostInput,
     ) -> Result<Img, GpuError> {
-        let dst = intermediate(g, "fog", input.color, input.target);
+        let dst = input.target.unwrap_or(input.color);
         let format = g.desc(dst).map_or(view.hdr_format, |d| d.format);
         let volumes = !self.settings.volumes.is_empty();
         let shader = if volumes { &VOLUMES_SHADER } else { &SHADER };
-        let push_bytes = std::mem::size_of::<FogPush>() as u32;
-        let pipeline = gpu.fullscreen_pipeline_with(shader, format, 2, push_bytes, volumes)?;
+        let samples = view.samples.max(1);
+        if samples > 1 && !gpu.t.ctx.sample_rate_shading {
+            return Err(GpuError::Unsupported(
+                "fog over an MSAA scene needs the device's sampleRateShading (it reads each sample's depth); use MSAA 1 or no fog".into(),
+            ));
+        }
+        let pipeline = gpu.fullscreen_pipeline_spec(
+            shader,
+            FullscreenSpec {
+                format,
+                inputs: 1,
+                push_bytes: std::mem::size_of::<FogPush>() as u32,
+                uniform: volumes,
+                blend: true,
+                samples,
+                keywords: Keywords::NONE.set(Keyword::Multisampled, samples > 1),
+            },
+        )?;
         let uniform = if volumes {
             let data = FogVolumesData::new(&self.settings);
             Some(gpu.uniform("fog volumes", bytemuck::bytes_of(&data))?)
@@ -152,11 +200,11 @@ impl PostEffect for Fog {
             None
         };
         let push = FogPush::new(&self.settings, view);
-        fullscreen_with(
+        fullscreen_onto(
             g,
             "fog",
             pipeline,
-            &[input.color, input.depth],
+            &[input.depth],
             dst,
             bytemuck::bytes_of(&push).to_vec(),
             uniform,

@@ -44,10 +44,16 @@ use crate::vk::descriptor::sampled_bindings;
 use crate::vk::pipeline::PipelineDesc;
 use crate::vk::{FullscreenPipeline, GpuError, GraphImage, Tracker, UniformRange};
 
-/// Where an effect runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Where an effect runs (in this order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum PostStage {
-    /// Reads and writes linear HDR colour (bloom, fog, a user's grade).
+    /// Drawn onto the scene's own HDR target after the opaque queue and the sky, before the
+    /// transparent queue, blending over what is there (not replacing it): it reads the scene
+    /// depth (multisampled with MSAA, `ViewInfo::samples`) and its `add` gets the scene's
+    /// colour as `target` and must return it. The fog, so that transparent surfaces drawn
+    /// afterwards are not fogged as what is behind them.
+    Scene,
+    /// Reads and writes linear HDR colour (bloom, a user's grade).
     Hdr,
     /// Reads display values (after the final pass) and writes them (a vignette on the output,
     /// dithering, UI-space effects); the first LDR effect converts from HDR.
@@ -71,6 +77,8 @@ pub struct ViewInfo {
     /// effects that rebuild world positions from depth (fog).
     pub inv_view_proj: [f32; 16],
     pub camera: [f32; 3],
+    /// Samples per pixel of the scene's targets (scene-stage effects draw onto them).
+    pub samples: u32,
 }
 
 /// An effect's input.
@@ -146,7 +154,7 @@ impl PostStack {
         }
     }
 
-    /// The engine's stack, in the design's order: fog (HDR, from depth) → bloom (HDR) → final (exposure, grading and
+    /// The engine's stack, in the design's order: fog (scene stage, from depth) → bloom (HDR) → final (exposure, grading and
     /// the tone curve through the LUT, sRGB) → FXAA (LDR); user HDR effects go before
     /// `final`, user LDR effects after. Each is inactive until `Renderer::set_post_fx` asks
     /// for it (the LUT when grading or a tone curve does).
@@ -200,22 +208,15 @@ impl PostStack {
         let index = match at {
             Position::Before(a) => find(a)?,
             Position::After(a) => find(a)? + 1,
-            Position::End => match effect.stage() {
-                PostStage::Hdr => self
-                    .effects
-                    .iter()
-                    .position(|e| e.stage() == PostStage::Ldr)
-                    .unwrap_or(self.effects.len()),
-                PostStage::Ldr => self.effects.len(),
-            },
+            Position::End => self
+                .effects
+                .iter()
+                .position(|e| e.stage() > effect.stage())
+                .unwrap_or(self.effects.len()),
         };
         let stage = effect.stage();
-        let before_ok = self.effects[..index]
-            .iter()
-            .all(|e| stage == PostStage::Ldr || e.stage() == PostStage::Hdr);
-        let after_ok = self.effects[index..]
-            .iter()
-            .all(|e| stage == PostStage::Hdr || e.stage() == PostStage::Ldr);
+        let before_ok = self.effects[..index].iter().all(|e| e.stage() <= stage);
+        let after_ok = self.effects[index..].iter().all(|e| e.stage() >= stage);
         if !(before_ok && after_ok) {
             return Err(PostFxError::WrongStage(name));
         }
@@ -249,7 +250,9 @@ impl PostStack {
         out: Img,
     ) -> Result<Img, GpuError> {
         let active: Vec<usize> = (0..self.effects.len())
-            .filter(|&i| self.effects[i].active(view))
+            .filter(|&i| {
+                self.effects[i].stage() != PostStage::Scene && self.effects[i].active(view)
+            })
             .collect();
         let Some(&last) = active.last() else {
             return Err(GpuError::PostFx(
@@ -290,6 +293,67 @@ impl PostStack {
         }
         Ok(converted.unwrap_or(hdr))
     }
+}
+
+impl PostStack {
+    /// Adds the active scene-stage effects' passes onto `hdr` (the scene's colour, `depth`
+    /// its depth, both of `view.samples` samples), between the sky and the transparent
+    /// queue.
+    pub(crate) fn plan_scene<'f>(
+        &mut self,
+        g: &mut FrameGraph<'f>,
+        gpu: &mut GpuCache<'_, '_>,
+        view: &ViewInfo,
+        hdr: Img,
+        depth: Img,
+    ) -> Result<(), GpuError> {
+        for e in &mut self.effects {
+            if e.stage() != PostStage::Scene || !e.active(view) {
+                continue;
+            }
+            let wrote = e.add(
+                g,
+                gpu,
+                view,
+                PostInput {
+                    color: hdr,
+                    depth,
+                    target: Some(hdr),
+                },
+            )?;
+            if wrote != hdr {
+                return Err(GpuError::PostFx(format!(
+                    "{:?} is a scene-stage effect but did not draw onto the scene",
+                    e.name()
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether a scene-stage effect runs this frame.
+    pub(crate) fn scene_stage_active(&self, view: &ViewInfo) -> bool {
+        self.effects
+            .iter()
+            .any(|e| e.stage() == PostStage::Scene && e.active(view))
+    }
+}
+
+/// How a full-screen pipeline draws (`GpuCache::fullscreen_pipeline_spec`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct FullscreenSpec {
+    pub format: vk::Format,
+    /// Sampled inputs at bindings 0.. (a linear clamp sampler follows them).
+    pub inputs: u32,
+    pub push_bytes: u32,
+    /// A uniform buffer at the binding after the sampler.
+    pub uniform: bool,
+    /// Blend over the target (straight alpha) instead of replacing it.
+    pub blend: bool,
+    /// Samples of the target (scene-stage effects with MSAA).
+    pub samples: u32,
+    /// The shader's variant.
+    pub keywords: crate::material::Keywords,
 }
 
 /// The GPU objects an effect may ask for: full-screen pipelines (cached by shader, output
@@ -430,7 +494,7 @@ pub struct Persistent {
     pub tag: Option<u64>,
 }
 
-pub(crate) type FullscreenKey = (&'static str, vk::Format, u32, u32, bool);
+pub(crate) type FullscreenKey = (&'static str, FullscreenSpec);
 
 impl GpuCache<'_, '_> {
     /// A pipeline drawing `shader` (its `vs_main` should come from
@@ -447,8 +511,7 @@ impl GpuCache<'_, '_> {
         self.fullscreen_pipeline_with(shader, format, inputs, push_bytes, false)
     }
 
-    /// [`Self::fullscreen_pipeline`], reading a uniform buffer at the binding after the
-    /// sampler when `uniform` ([`Self::uniform`], [`fullscreen_with`]).
+    /// [`Self::fullscreen_pipeline`] with a uniform buffer when `uniform`.
     pub fn fullscreen_pipeline_with(
         &mut self,
         shader: &ShaderDesc,
@@ -457,11 +520,40 @@ impl GpuCache<'_, '_> {
         push_bytes: u32,
         uniform: bool,
     ) -> Result<FullscreenPipeline, GpuError> {
-        let key = (shader.file, format, inputs, push_bytes, uniform);
+        self.fullscreen_pipeline_spec(
+            shader,
+            FullscreenSpec {
+                format,
+                inputs,
+                push_bytes,
+                uniform,
+                blend: false,
+                samples: 1,
+                keywords: crate::material::Keywords::NONE,
+            },
+        )
+    }
+
+    /// A full-screen pipeline as `spec` says: a uniform buffer at the binding after the
+    /// sampler when `spec.uniform` ([`Self::uniform`], [`fullscreen_with`]), blending,
+    /// samples, the shader's variant.
+    pub fn fullscreen_pipeline_spec(
+        &mut self,
+        shader: &ShaderDesc,
+        spec: FullscreenSpec,
+    ) -> Result<FullscreenPipeline, GpuError> {
+        let FullscreenSpec {
+            format,
+            inputs,
+            push_bytes,
+            uniform,
+            ..
+        } = spec;
+        let key = (shader.file, spec);
         if let Some(p) = self.pipelines.get(&key) {
             return Ok(*p);
         }
-        let compiled = self.shaders.get(shader, crate::material::Keywords::NONE)?;
+        let compiled = self.shaders.get(shader, spec.keywords)?;
         let module = self.t.shader(&compiled.spirv)?;
         let mut bindings = sampled_bindings(inputs, true);
         if uniform {
@@ -485,9 +577,12 @@ impl GpuCache<'_, '_> {
             info = info.push_constant_ranges(&ranges);
         }
         let layout = self.t.layout(&info)?;
-        let pipeline = self
-            .t
-            .simple_pipeline(&PipelineDesc::new(module, layout, format, None))?;
+        let mut desc = PipelineDesc::new(module, layout, format, None);
+        desc.samples = spec.samples.max(1);
+        if spec.blend {
+            desc.blend = crate::material::Blend::Alpha;
+        }
+        let pipeline = self.t.simple_pipeline(&desc)?;
         let p = FullscreenPipeline {
             pipeline,
             layout,
@@ -665,17 +760,52 @@ pub fn fullscreen_with(
     push: Vec<u8>,
     uniform: Option<UniformRange>,
 ) {
+    fullscreen_pass(
+        g,
+        name,
+        pipeline,
+        inputs,
+        dst,
+        Load::DontCare,
+        push,
+        uniform,
+    )
+}
+
+/// A full-screen pass drawn onto `dst`'s contents (a blending pipeline: scene-stage effects).
+pub fn fullscreen_onto(
+    g: &mut FrameGraph<'_>,
+    name: &'static str,
+    pipeline: FullscreenPipeline,
+    inputs: &[Img],
+    dst: Img,
+    push: Vec<u8>,
+    uniform: Option<UniformRange>,
+) {
+    fullscreen_pass(g, name, pipeline, inputs, dst, Load::Keep, push, uniform)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fullscreen_pass(
+    g: &mut FrameGraph<'_>,
+    name: &'static str,
+    pipeline: FullscreenPipeline,
+    inputs: &[Img],
+    dst: Img,
+    load: Load,
+    push: Vec<u8>,
+    uniform: Option<UniformRange>,
+) {
     let mut b = g.pass(name);
     for i in inputs {
         b = b.uses(*i, Use::Sampled);
     }
     let inputs = inputs.to_vec();
-    b.uses(dst, Use::Color(Load::DontCare))
-        .record(move |rec, views| {
-            let imgs = inputs
-                .iter()
-                .map(|i| views.image(*i))
-                .collect::<Result<Vec<_>, _>>()?;
-            rec.draw_fullscreen_with(&pipeline, &imgs, &push, uniform)
-        });
+    b.uses(dst, Use::Color(load)).record(move |rec, views| {
+        let imgs = inputs
+            .iter()
+            .map(|i| views.image(*i))
+            .collect::<Result<Vec<_>, _>>()?;
+        rec.draw_fullscreen_with(&pipeline, &imgs, &push, uniform)
+    });
 }

@@ -130,6 +130,9 @@ pub struct GpuContext {
     compiler: Mutex<Option<super::background::Compiler>>,
     /// Whether depth clamp is enabled (shadow casters are then pancaked per fragment).
     pub(crate) depth_clamp: bool,
+    /// `sampleRateShading` is enabled (the device has it): the scene-stage fog with MSAA
+    /// shades each sample (it reads the sample's depth).
+    pub(crate) sample_rate_shading: bool,
 }
 
 impl GpuContext {
@@ -225,11 +228,12 @@ impl GpuContext {
         // clean up on error.
         match Self::device_part(&instance, options) {
             Ok((physical, device_name, device, queue, queue_family, allocator, command_pool)) => {
-                // SAFETY: a plain query; device_part enabled depth clamp exactly when this
-                // says the device has it.
+                // SAFETY: a plain query; device_part enabled depth clamp and sample-rate
+                // shading exactly when this says the device has them.
                 let features = unsafe { instance.get_physical_device_features(physical) };
                 Ok(GpuContext {
                     depth_clamp: features.depth_clamp == vk::TRUE,
+                    sample_rate_shading: features.sample_rate_shading == vk::TRUE,
                     entry,
                     instance,
                     debug,
@@ -331,7 +335,9 @@ impl GpuContext {
         // SAFETY: a plain query on the chosen physical device.
         let supported = unsafe { instance.get_physical_device_features(physical) };
         let depth_clamp = supported.depth_clamp == vk::TRUE;
-        let core = vk::PhysicalDeviceFeatures::default().depth_clamp(depth_clamp);
+        let core = vk::PhysicalDeviceFeatures::default()
+            .depth_clamp(depth_clamp)
+            .sample_rate_shading(supported.sample_rate_shading == vk::TRUE);
         let device_extensions = [ash::khr::swapchain::NAME.as_ptr()];
         let mut create = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)

@@ -614,6 +614,50 @@ fn transparent_materials_are_fogged_at_their_own_depth_or_not_at_all() {
         assert!(n[0] > 150 && n[1] > 150, "{n:?}");
         assert!(worst < 3e-3, "worst relative error {worst}");
         assert!(old_worst > 0.05, "{old_worst}");
+        // With an exclude box round the fogged pane (the last 1.5 m of ray before it and the
+        // ground just behind it are fog-free), the pane's own fog follows the volumes too:
+        // every left-pane pixel against the ray-marched references.
+        let room = Mat4::from_scale_rotation_translation(
+            Vec3::new(2.0, 2.0, 1.5),
+            engine_core::math::Quat::IDENTITY,
+            Vec3::new(-2.25, 1.5, PANE_Z),
+        );
+        let with_room = FogSettings {
+            volumes: FogVolumes::new(&[volume(room, FogShape::Box, FogVolumeMode::Exclude)])
+                .unwrap(),
+            ..fog
+        };
+        let (px, _) = frame(&mut r, &asset, with_room);
+        let eye = EYE.as_dvec3().to_array();
+        let along = |p: Vec3| fog_share_along(&with_room, eye, p.as_dvec3().to_array(), 2048);
+        let (mut worst_room, mut lighter) = (0.0f64, 0);
+        for y in 0..H {
+            for x in 0..W {
+                let (o, d) = pixel_ray(&camera(), x, y, W, H);
+                let p = o + d * ((PANE_Z - o.z) / d.z);
+                if !(p.x < -0.8 && p.x > -3.7 && p.y > 0.05 && p.y < 2.95) {
+                    continue;
+                }
+                let q = o + d * (-o.y / d.y);
+                let (behind, f_behind) = if d.y < -1e-3 && q.x.abs() < 50.0 && q.z.abs() < 50.0 {
+                    ([0.8, 0.5, 0.3], along(q))
+                } else {
+                    (BACKGROUND, 0.0)
+                };
+                let (f_pane, a) = (along(p), pane_colour.w as f64);
+                lighter += (f_pane < share(p) - 0.02) as u32;
+                for c in 0..3 {
+                    let bg = behind[c] as f64 * (1.0 - f_behind) + colour[c] as f64 * f_behind;
+                    let pane = pane_colour[c] as f64 * (1.0 - f_pane) + colour[c] as f64 * f_pane;
+                    let want = pane * a + bg * (1.0 - a);
+                    worst_room =
+                        worst_room.max((px[(y * W + x) as usize][c] as f64 - want).abs() / want);
+                }
+            }
+        }
+        println!("pane in an exclude box: worst relative error {worst_room:.2e}, {lighter} pixels less fogged than without it");
+        assert!(worst_room < 3e-3, "worst relative error {worst_room}");
+        assert!(lighter > 100, "{lighter}");
         // `fog` must be a boolean, and `false` only on a transparent material.
         for (extras, alpha, says) in [
             (

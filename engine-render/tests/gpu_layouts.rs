@@ -81,9 +81,10 @@ fn frame_constants_match_the_wgsl_struct() {
             ("fog_color", offset_of!(FrameData, fog_color)),
             ("fog_distance", offset_of!(FrameData, fog_distance)),
             ("fog_height", offset_of!(FrameData, fog_height)),
+            ("fog_volumes", offset_of!(FrameData, fog_volumes)),
         ],
     );
-    assert_eq!(size_of::<FrameData>(), 432);
+    assert_eq!(size_of::<FrameData>(), 960);
 }
 
 #[test]

@@ -28,6 +28,8 @@ struct FrameData {
     fog_color: vec4<f32>,
     fog_distance: vec4<f32>,
     fog_height: vec4<f32>,
+    // The fog volumes (common/fog_math.wgsl; count 0 without).
+    fog_volumes: FogVolumes,
 };
 
 struct DrawData {
@@ -86,7 +88,7 @@ fn switch_level(s: vec4<f32>, t: f32) -> f32 {
 #include "common/fog_math.wgsl"
 
 // A transparent surface's colour at world point p fogged at its own distance, as the fog pass
-// fogs what is behind it (the frame's fog, without fog volumes), when `fogged` (its draw's
+// fogs what is behind it (the frame's fog and fog volumes), when `fogged` (its draw's
 // DrawData.material.y: a transparent material whose `extras.fog` is not false). The fog pass
 // ran before the transparent queue, so the surface blends over an already fogged scene.
 fn forward_fog(c: vec3<f32>, p: vec3<f32>, fogged: u32) -> vec3<f32> {
@@ -94,9 +96,10 @@ fn forward_fog(c: vec3<f32>, p: vec3<f32>, fogged: u32) -> vec3<f32> {
         return c;
     }
     let eye = frame.camera_pos.xyz;
-    let d = length(p - eye);
-    let l = max(d - frame.fog_distance.x, 0.0);
-    let h = fog_height_integral(eye.y, p.y, d, frame.fog_height.x, frame.fog_height.y);
-    let share = fog_share(l, h, u32(frame.fog_color.w + 0.5), frame.fog_distance, frame.fog_height.z);
+    let ray = p - eye;
+    let d = length(ray);
+    let dir = ray / max(d, 1e-20);
+    let lh = fog_pieces(frame.fog_volumes, eye, dir, d, frame.fog_distance.x, frame.fog_height.x, frame.fog_height.y);
+    let share = fog_share(lh.x, lh.y, u32(frame.fog_color.w + 0.5), frame.fog_distance, frame.fog_height.z);
     return mix(c, frame.fog_color.rgb, share);
 }

@@ -2281,6 +2281,11 @@ fn frame_data(
         fog_color,
         fog_distance: if fog.is_on() { fog_distance } else { [0.0; 4] },
         fog_height: [fog_height[0], fog_height[1], fog_height[2], 0.0],
+        fog_volumes: if fog.is_on() {
+            crate::post_fx::fog::FogVolumesData::new(fog)
+        } else {
+            bytemuck::Zeroable::zeroed()
+        },
     }
 }
 

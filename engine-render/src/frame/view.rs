@@ -207,6 +207,8 @@ pub struct FrameData {
     pub fog_color: [f32; 4],
     pub fog_distance: [f32; 4],
     pub fog_height: [f32; 4],
+    /// The fog volumes (count 0 without, or without fog).
+    pub fog_volumes: crate::post_fx::fog::FogVolumesData,
 }
 
 /// One record of the per-draw ring (`DrawData` in shaders/common/scene.wgsl).

@@ -118,14 +118,7 @@ fn the_bands_follow_the_formula_along_an_axis_and_a_uv_and_move_with_time() {
     let points = quad_points();
     assert!(points.len() > 3000, "{}", points.len());
     common::validated(|ctx| {
-        let mut r = Renderer::new(
-            ctx,
-            &Pc,
-            &along_axis,
-            along_axis.main_scene().unwrap(),
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = common::renderer(ctx, &along_axis);
         let peak = colour.map(|c| c * 1.5);
         let mut lit_pixels = 0;
         for t in [0.0f32, 1.3] {
@@ -141,14 +134,7 @@ fn the_bands_follow_the_formula_along_an_axis_and_a_uv_and_move_with_time() {
         }
         assert!(lit_pixels > 200, "the bands show: {lit_pixels}");
         drop(r);
-        let mut r = Renderer::new(
-            ctx,
-            &Pc,
-            &along_v,
-            along_v.main_scene().unwrap(),
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = common::renderer(ctx, &along_v);
         for t in [0.25f32, 2.0] {
             let px = render(&mut r, &along_v, t);
             let err = worst(&px, &points, colour, |_, uv| {
@@ -256,15 +242,7 @@ fn golden_of_three_cables() {
 fn bad_gradient_parameters_are_a_typed_error_naming_the_material() {
     let asset = quad(json!({"along": "sideways"}));
     common::validated(|ctx| {
-        let e = Renderer::new(
-            ctx,
-            &Pc,
-            &asset,
-            asset.main_scene().unwrap(),
-            Default::default(),
-        )
-        .err()
-        .expect("an unknown `along` is refused");
+        let e = common::refused(ctx, &asset);
         common::assert_material_error(&e, "cable", "EmissionGradient", "`along` must be one of");
     });
 }

@@ -158,14 +158,7 @@ fn fogged_pixels_follow_the_formula_for_every_mode_and_height_fog() {
         ),
     ];
     common::validated(|ctx| {
-        let mut r = Renderer::new(
-            ctx,
-            &Pc,
-            &asset,
-            asset.main_scene().unwrap(),
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = common::renderer(ctx, &asset);
         let (clear, passes) = frame(&mut r, &asset, FogSettings::OFF);
         assert!(
             !passes.iter().any(|p| p == "fog"),
@@ -347,14 +340,7 @@ fn fog_volumes_keep_the_fog_out_or_in_along_each_ray() {
         ),
     ];
     common::validated(|ctx| {
-        let mut r = Renderer::new(
-            ctx,
-            &Pc,
-            &asset,
-            asset.main_scene().unwrap(),
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = common::renderer(ctx, &asset);
         let settings = FrameSettings {
             width: W,
             height: H,
@@ -556,14 +542,7 @@ fn transparent_materials_are_fogged_at_their_own_depth_or_not_at_all() {
         ..FogSettings::OFF
     };
     common::validated(|ctx| {
-        let mut r = Renderer::new(
-            ctx,
-            &Pc,
-            &asset,
-            asset.main_scene().unwrap(),
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = common::renderer(ctx, &asset);
         let (px, passes) = frame(&mut r, &asset, fog);
         let fog_at = passes.iter().position(|p| p == "fog").unwrap();
         let transparent_at = passes.iter().position(|p| p == "transparent").unwrap();
@@ -675,15 +654,7 @@ fn transparent_materials_are_fogged_at_their_own_depth_or_not_at_all() {
             bad.materials[fogged].extras = extras.as_object().unwrap().clone();
             bad.materials[fogged].alpha_mode = alpha;
             bad.materials[fogged].name = Some("pane".into());
-            let e = Renderer::new(
-                ctx,
-                &Pc,
-                &bad,
-                bad.main_scene().unwrap(),
-                Default::default(),
-            )
-            .err()
-            .unwrap_or_else(|| panic!("{extras} was accepted"));
+            let e = common::refused(ctx, &bad);
             common::assert_material_error(&e, "pane", "Unlit", says);
         }
     });

@@ -184,14 +184,7 @@ fn generator_pixels_match_the_cpu_reference_and_switch_by_the_stated_ratio() {
         let cam = camera();
         let t = 1.25;
         let asset = quad(params());
-        let mut r = Renderer::new(
-            ctx,
-            &Pc,
-            &asset,
-            asset.main_scene().unwrap(),
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = common::renderer(ctx, &asset);
         let a = render(&mut r, &asset, t);
 
         // Against the reference, every pixel well inside the quad (a pixel from its edges).
@@ -245,14 +238,7 @@ fn generator_pixels_match_the_cpu_reference_and_switch_by_the_stated_ratio() {
             ("half off", json!({"on": false, "switched_at": t - 0.4})),
         ] {
             let asset = quad(with(extra));
-            let mut r = Renderer::new(
-                ctx,
-                &Pc,
-                &asset,
-                asset.main_scene().unwrap(),
-                Default::default(),
-            )
-            .unwrap();
+            let mut r = common::renderer(ctx, &asset);
             let b = render(&mut r, &asset, t);
             let k = if name == "off" {
                 0.05
@@ -294,15 +280,7 @@ fn bad_generator_parameters_are_a_typed_error_naming_the_material() {
             ),
         ] {
             let asset = quad(with(extra.clone()));
-            let e = Renderer::new(
-                ctx,
-                &Pc,
-                &asset,
-                asset.main_scene().unwrap(),
-                Default::default(),
-            )
-            .err()
-            .unwrap_or_else(|| panic!("{extra} was accepted"));
+            let e = common::refused(ctx, &asset);
             common::assert_material_error(&e, "core", "GeneratorEnergy", says);
         }
     });

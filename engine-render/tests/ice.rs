@@ -392,15 +392,7 @@ fn bad_ice_parameters_are_a_typed_error_naming_the_material() {
     m.extras.insert("power".into(), json!(-3));
     let asset = slab(m, false);
     common::validated(|ctx| {
-        let e = Renderer::new(
-            ctx,
-            &Pc,
-            &asset,
-            asset.main_scene().unwrap(),
-            Default::default(),
-        )
-        .err()
-        .expect("a negative power is refused");
+        let e = common::refused(ctx, &asset);
         common::assert_material_error(&e, "ice", "Ice", "`power` must be within");
     });
 }

@@ -606,15 +606,7 @@ fn bad_triplanar_materials_are_a_typed_error_naming_the_material() {
             let g = b.mesh(cuboid(Vec3::splat(H)), Some(id));
             b.node(Some(g), Mat4::IDENTITY);
             let asset = b.build();
-            let e = Renderer::new(
-                ctx,
-                &Pc,
-                &asset,
-                asset.main_scene().unwrap(),
-                Default::default(),
-            )
-            .err()
-            .unwrap_or_else(|| panic!("{extras} was accepted"));
+            let e = common::refused(ctx, &asset);
             common::assert_material_error(&e, "surface", shader, says);
         }
     });
@@ -704,14 +696,7 @@ fn golden_of_the_four_triplanar_kinds() {
             );
         }
         let asset = b.build();
-        let mut r = Renderer::new(
-            ctx,
-            &Pc,
-            &asset,
-            asset.main_scene().unwrap(),
-            Default::default(),
-        )
-        .unwrap();
+        let mut r = common::renderer(ctx, &asset);
         r.lighting.sun = Some(sun());
         r.lighting.ambient = ambient();
         let camera = common::look_at(Vec3::new(0.0, 1.5, 3.4), Vec3::new(0.0, 0.25, 0.0), 0.8);

@@ -55,6 +55,21 @@ use crate::vk::{
 
 const DEPTH: vk::Format = vk::Format::D32_SFLOAT;
 
+/// The post effects' view of the renderer's GPU objects for frame slot `$slot` (a macro: it
+/// borrows the renderer's fields one by one, so `self.post_fx` stays usable beside it).
+macro_rules! post_gpu {
+    ($r:ident, $slot:expr) => {
+        GpuCache {
+            t: &mut $r.t,
+            shaders: &mut $r.shaders,
+            pipelines: &mut $r.pipelines.fullscreen,
+            persistent: &mut $r.post_images,
+            buffers: &mut $r.post_buffers,
+            slot: $slot,
+        }
+    };
+}
+
 /// How the renderer is built.
 #[derive(Debug, Clone, Default)]
 pub struct RendererOptions {
@@ -2010,14 +2025,7 @@ impl<'a> Renderer<'a> {
         // Scene-stage post effects (the fog) onto the opaque scene and the sky, before the
         // transparent queue draws over them.
         if self.post_fx.scene_stage_active(&view) {
-            let mut gpu = GpuCache {
-                t: &mut self.t,
-                shaders: &mut self.shaders,
-                pipelines: &mut self.pipelines.fullscreen,
-                persistent: &mut self.post_images,
-                buffers: &mut self.post_buffers,
-                slot,
-            };
+            let mut gpu = post_gpu!(self, slot);
             self.post_fx
                 .plan_scene(&mut g, &mut gpu, &view, scene_hdr, scene_depth)?;
         }
@@ -2059,14 +2067,7 @@ impl<'a> Renderer<'a> {
         let out = g.import("output", output, prior);
         let hdr_read;
         {
-            let mut gpu = GpuCache {
-                t: &mut self.t,
-                shaders: &mut self.shaders,
-                pipelines: &mut self.pipelines.fullscreen,
-                persistent: &mut self.post_images,
-                buffers: &mut self.post_buffers,
-                slot,
-            };
+            let mut gpu = post_gpu!(self, slot);
             hdr_read = self
                 .post_fx
                 .plan(&mut g, &mut gpu, &view, hdr, depth, out)?;

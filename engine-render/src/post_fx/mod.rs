@@ -388,24 +388,17 @@ pub(crate) struct PostBuffers {
 impl PostBuffers {
     /// After a frame: counts idle frames and frees buffers idle for `after` frames.
     pub(crate) fn end_frame(&mut self, t: &mut Tracker<'_>, after: usize) {
-        let mut free = Vec::new();
-        for (name, b) in self.buffers.iter_mut() {
-            b.idle += 1;
-            if b.idle > after {
-                free.push(*name);
-            }
-        }
-        if free.is_empty() {
-            return;
-        }
-        let _ = t.ctx.wait_idle();
-        for name in free {
-            if let Some(b) = self.buffers.remove(name) {
+        expire(
+            &mut self.buffers,
+            t,
+            after,
+            |b| &mut b.idle,
+            |t, b| {
                 for (buffer, _) in b.copies {
                     t.release_buffer(buffer);
                 }
-            }
-        }
+            },
+        );
     }
 
     pub(crate) fn bytes(&self) -> u64 {
@@ -416,10 +409,42 @@ impl PostBuffers {
     }
 
     pub(crate) fn names(&self) -> Vec<&'static str> {
-        let mut n: Vec<_> = self.buffers.keys().copied().collect();
-        n.sort();
-        n
+        sorted_names(&self.buffers)
     }
+}
+
+/// Counts a frame on each of `items` and frees (through `release`, the device idle) those idle
+/// for more than `after` frames: every frame in flight that could use them has finished.
+fn expire<T>(
+    items: &mut HashMap<&'static str, T>,
+    t: &mut Tracker<'_>,
+    after: usize,
+    idle: impl Fn(&mut T) -> &mut usize,
+    release: impl Fn(&mut Tracker<'_>, T),
+) {
+    let mut free = Vec::new();
+    for (name, item) in items.iter_mut() {
+        let n = idle(item);
+        *n += 1;
+        if *n > after {
+            free.push(*name);
+        }
+    }
+    if free.is_empty() {
+        return;
+    }
+    let _ = t.ctx.wait_idle();
+    for name in free {
+        if let Some(item) = items.remove(name) {
+            release(t, item);
+        }
+    }
+}
+
+fn sorted_names<T>(items: &HashMap<&'static str, T>) -> Vec<&'static str> {
+    let mut n: Vec<_> = items.keys().copied().collect();
+    n.sort();
+    n
 }
 
 /// An image an effect keeps across frames (a LUT, an exposure history), with the tag its
@@ -445,22 +470,13 @@ pub(crate) struct PersistentImages {
 impl PersistentImages {
     /// After a frame: counts idle frames and frees images idle for `after` frames.
     pub(crate) fn end_frame(&mut self, t: &mut Tracker<'_>, after: usize) {
-        let mut free = Vec::new();
-        for (name, img) in self.images.iter_mut() {
-            img.idle += 1;
-            if img.idle > after {
-                free.push(*name);
-            }
-        }
-        if free.is_empty() {
-            return;
-        }
-        let _ = t.ctx.wait_idle();
-        for name in free {
-            if let Some(img) = self.images.remove(name) {
-                t.release_image(img.image, img.view, false);
-            }
-        }
+        expire(
+            &mut self.images,
+            t,
+            after,
+            |i| &mut i.idle,
+            |t, i| t.release_image(i.image, i.view, false),
+        );
     }
 
     pub(crate) fn bytes(&self) -> u64 {
@@ -471,9 +487,7 @@ impl PersistentImages {
     }
 
     pub(crate) fn names(&self) -> Vec<&'static str> {
-        let mut n: Vec<_> = self.images.keys().copied().collect();
-        n.sort();
-        n
+        sorted_names(&self.images)
     }
 }
 

@@ -197,3 +197,35 @@ pub fn assert_picture(name: &str, picture_var: &str, rgb: &[u8], size: u32) {
     }
     assert_golden(name, rgb, 0.01, size);
 }
+
+/// A pc-profile renderer of `asset`'s main scene with the default options.
+pub fn renderer<'a>(
+    ctx: &'a GpuContext,
+    asset: &engine_core::scene::SceneAsset,
+) -> engine_render::Renderer<'a> {
+    engine_render::Renderer::new(
+        ctx,
+        &engine_render::profile::Pc,
+        asset,
+        asset.main_scene().unwrap(),
+        Default::default(),
+    )
+    .unwrap()
+}
+
+/// The error a pc-profile renderer of `asset` is refused with (a panic if it is accepted).
+pub fn refused(
+    ctx: &GpuContext,
+    asset: &engine_core::scene::SceneAsset,
+) -> engine_render::vk::GpuError {
+    match engine_render::Renderer::new(
+        ctx,
+        &engine_render::profile::Pc,
+        asset,
+        asset.main_scene().unwrap(),
+        Default::default(),
+    ) {
+        Ok(_) => panic!("{} was accepted", asset.source),
+        Err(e) => e,
+    }
+}

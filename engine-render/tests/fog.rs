@@ -76,20 +76,10 @@ fn frame(
 /// The ground's pixels: (index, distance from the eye) where the pixel's ray meets y = 0 within
 /// the plane.
 fn ground_pixels() -> Vec<(usize, f64)> {
-    let mut out = Vec::new();
-    for y in 0..H {
-        for x in 0..W {
-            let (o, d) = pixel_ray(&camera(), x, y, W, H);
-            if d.y >= -1e-3 {
-                continue;
-            }
-            let p = o + d * (-o.y / d.y);
-            if p.x.abs() < 49.0 && p.z.abs() < 49.0 {
-                out.push(((y * W + x) as usize, (p - EYE).length() as f64));
-            }
-        }
-    }
-    out
+    ground_points()
+        .into_iter()
+        .map(|(i, p)| (i, (p - EYE).length() as f64))
+        .collect()
 }
 
 #[test]

@@ -38,5 +38,5 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let energy = m.extra[0].xyz * m.extra[3].w * (base + (1.0 - base) * band) * level;
 
     let colour = indirect(s, b) + f.emission + lit_lights(in, s, b) + energy * frame.exposure.x;
-    return vec4<f32>(forward_fog(colour, in.world_pos, in.fogged), s.alpha);
+    return vec4<f32>(forward_fog(colour, in.world_pos), s.alpha);
 }

@@ -105,5 +105,5 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
         colour += transmitted(m, s, lk, through, absorbed);
     }
 #endif
-    return vec4<f32>(forward_fog(colour, in.world_pos, in.fogged), s.alpha);
+    return vec4<f32>(forward_fog(colour, in.world_pos), s.alpha);
 }

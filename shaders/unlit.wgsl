@@ -28,9 +28,10 @@ struct VsIn {
 struct VsOut {
     @builtin(position) clip: vec4<f32>,
     @location(2) @interpolate(flat) material: u32,
-    // The world position and whether the fog applies (a transparent material: `forward_fog`).
+#if FOG
+    // The world position, for the fog at the surface's own depth (`forward_fog`).
     @location(0) world: vec3<f32>,
-    @location(15) @interpolate(flat) fogged: u32,
+#endif
     // Each map's final UV (set chosen, KHR_texture_transform applied) computed per vertex:
     // lavapipe 22.3 returns zeros for storage-buffer loads in helper invocations, so UVs
     // derived from material data in the fragment shader break the derivatives at triangle
@@ -48,9 +49,10 @@ fn vs_main(v: VsIn) -> VsOut {
     var out: VsOut;
     let world = d.world * vec4<f32>(v.position, 1.0);
     out.clip = frame.view_proj * world;
+#if FOG
     out.world = world.xyz;
+#endif
     out.material = d.material.x;
-    out.fogged = d.material.y;
     var uvs = vec4<f32>(0.0);
 #if BASE_MAP|NORMAL_MAP|MASK_MAP
     uvs = vec4<f32>(v.uv0, v.uv0);
@@ -86,5 +88,9 @@ fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
         discard;
     }
 #endif
-    return vec4<f32>(forward_fog(base.rgb * frame.exposure.x, in.world, in.fogged), base.a);
+    var colour = base.rgb * frame.exposure.x;
+#if FOG
+    colour = forward_fog(colour, in.world);
+#endif
+    return vec4<f32>(colour, base.a);
 }

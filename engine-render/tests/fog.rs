@@ -175,6 +175,14 @@ fn fogged_pixels_follow_the_formula_for_every_mode_and_height_fog() {
             // Sky pixels (nothing drawn) keep the background.
             assert_eq!(px[0], clear[0], "{name}: the sky is not fogged");
         }
+        // Fog over opaque surfaces only: no draw needed the fogged (FOG) variant.
+        assert!(
+            !r.variants()
+                .iter()
+                .any(|(_, k)| k.has(engine_render::material::Keyword::Fog)),
+            "{:?}",
+            r.variants()
+        );
         // Asked to, the sky is fogged as at its distance.
         let sky = FogSettings {
             mode: Some(FogMode::Exponential),
@@ -627,6 +635,13 @@ fn transparent_materials_are_fogged_at_their_own_depth_or_not_at_all() {
         println!("pane in an exclude box: worst relative error {worst_room:.2e}, {lighter} pixels less fogged than without it");
         assert!(worst_room < 3e-3, "worst relative error {worst_room}");
         assert!(lighter > 100, "{lighter}");
+        // The fogged pane drew with Unlit's FOG variant; the clear one without.
+        let unlit_fog: Vec<_> = r
+            .variants()
+            .into_iter()
+            .filter(|(f, k)| f.contains("unlit") && k.has(engine_render::material::Keyword::Fog))
+            .collect();
+        assert_eq!(unlit_fog.len(), 1, "{:?}", r.variants());
         // `fog` must be a boolean, and `false` only on a transparent material.
         for (extras, alpha, says) in [
             (
@@ -647,6 +662,18 @@ fn transparent_materials_are_fogged_at_their_own_depth_or_not_at_all() {
             let e = common::refused(ctx, &bad);
             common::assert_material_error(&e, "pane", "Unlit", says);
         }
+        // A transparent kind that cannot fog itself is refused with the fog on, not drawn
+        // unfogged; with `fog: false` it is accepted.
+        let mut bad = asset.clone();
+        bad.materials[fogged].shader = Some("EmissionGradient".into());
+        bad.materials[fogged].unlit = false;
+        bad.materials[fogged].name = Some("pane".into());
+        let e = common::refused(ctx, &bad);
+        common::assert_material_error(&e, "pane", "EmissionGradient", "this kind does not fog");
+        bad.materials[fogged]
+            .extras
+            .insert("fog".into(), serde_json::json!(false));
+        drop(common::renderer(ctx, &bad));
     });
 }
 

@@ -98,15 +98,16 @@ fn every_variant_of_every_shader_compiles_and_validates() {
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
-    // Lit 2^10, Ice 2^11 (Lit's and the thickness map), EmissionGradient 2^10 (Lit's, its
-    // SURFACE_COORDS always on), Unlit 2^4, shadow caster 2^4, error, sky, final, gizmo,
-    // equirectangular sky, GeneratorEnergy, fog and fog with volumes (2 each: MULTISAMPLED), triplanar.wgsl 2^8 (Triplanar's 2^7 are
-    // TriplanarNormal's without the normal map), triplanar_vegetation and _environment 2^9
-    // each (the projection always on); in two configurations (pc and switch differ in the
-    // shadow filter, SHADOW_PCF).
+    // Lit 2^11 - 2^9 (its surface's ten keywords and FOG, never FOG with ALPHA_CLIP), Ice
+    // 2^12 - 2^10 (and the thickness map), EmissionGradient 2^10 (Lit's surface, its
+    // SURFACE_COORDS always on), Unlit 2^5 - 2^3, shadow caster 2^4, error, sky, final, gizmo,
+    // equirectangular sky, GeneratorEnergy, fog and fog with volumes (2 each: MULTISAMPLED),
+    // triplanar.wgsl 2^8 (Triplanar's 2^7 are TriplanarNormal's without the normal map),
+    // triplanar_vegetation and _environment 2^9 each (the projection always on); in two
+    // configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
     assert_eq!(
         count,
-        2 * (1024 + 2048 + 1024 + 16 + 16 + 10 + 256 + 512 + 512)
+        2 * (1536 + 3072 + 1024 + 24 + 16 + 10 + 256 + 512 + 512)
     );
     assert_eq!(compiles as usize, count);
 }

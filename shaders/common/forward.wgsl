@@ -139,8 +139,6 @@ struct VsOut {
     // unit along the normal) — how kinds convert mesh-space thickness to world space.
     @location(1) normal: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
-    // 1: a transparent material the fog applies to (DrawData.material.y; `forward_fog`).
-    @location(15) @interpolate(flat) fogged: u32,
     // Each map's final UV (set chosen, KHR_texture_transform applied) computed per vertex:
     // lavapipe 22.3 returns zeros for storage-buffer loads in helper invocations, so UVs
     // derived from material data in the fragment shader break the derivatives at triangle
@@ -186,7 +184,6 @@ fn vs_main(v: VsIn) -> VsOut {
     let nm = mat3x3<f32>(d.n0.xyz, d.n1.xyz, d.n2.xyz);
     out.normal = nm * v.normal;
     out.material = d.material.x;
-    out.fogged = d.material.y;
     var uvs = vec4<f32>(0.0);
 #ifnot TRIPLANAR
 #if BASE_MAP|NORMAL_MAP|MASK_MAP|THICKNESS_MAP|SURFACE_COORDS
@@ -382,5 +379,5 @@ fn lit_fragment(in: VsOut, front: bool) -> vec4<f32> {
     let s = f.surface;
     let b = get_brdf(s);
     let colour = indirect(s, b) + f.emission + lit_lights(in, s, b);
-    return vec4<f32>(forward_fog(colour, in.world_pos, in.fogged), s.alpha);
+    return vec4<f32>(forward_fog(colour, in.world_pos), s.alpha);
 }

@@ -37,7 +37,7 @@ struct DrawData {
     n0: vec4<f32>,
     n1: vec4<f32>,
     n2: vec4<f32>,
-    // x the material's index; y 1: a transparent material the fog applies to (`forward_fog`)
+    // x the material's index
     material: vec4<u32>,
 };
 
@@ -86,20 +86,36 @@ fn switch_level(s: vec4<f32>, t: f32) -> f32 {
 }
 
 #include "common/fog_math.wgsl"
+#include "common/fog_pieces.wgsl"
+
+fn fog_volume_count() -> vec2<u32> {
+    return frame.fog_volumes.count.xy;
+}
+
+fn fog_volume(k: u32) -> FogVolume {
+    return frame.fog_volumes.list[k];
+}
 
 // A transparent surface's colour at world point p fogged at its own distance, as the fog pass
-// fogs what is behind it (the frame's fog and fog volumes), when `fogged` (its draw's
-// DrawData.material.y: a transparent material whose `extras.fog` is not false). The fog pass
-// ran before the transparent queue, so the surface blends over an already fogged scene.
-fn forward_fog(c: vec3<f32>, p: vec3<f32>, fogged: u32) -> vec3<f32> {
-    if fogged == 0u || frame.fog_distance.w <= 0.0 {
-        return c;
-    }
+// fogs what is behind it (the frame's fog and fog volumes), in FOG variants (a transparent
+// draw the frame's fog applies to: its material's `extras.fog` is not false). The fog pass ran
+// before the transparent queue, so the surface blends over an already fogged scene. Without
+// FOG it is the colour itself: other draws carry none of this code.
+fn forward_fog(c: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
+#if FOG
     let eye = frame.camera_pos.xyz;
     let ray = p - eye;
     let d = length(ray);
-    let dir = ray / max(d, 1e-20);
-    let lh = fog_pieces(frame.fog_volumes, eye, dir, d, frame.fog_distance.x, frame.fog_height.x, frame.fog_height.y);
+    let start = frame.fog_distance.x;
+    var lh = vec2<f32>(max(d - start, 0.0), 0.0);
+    if frame.fog_volumes.count.x == 0u {
+        lh.y = fog_height_integral(eye.y, p.y, d, frame.fog_height.x, frame.fog_height.y);
+    } else {
+        lh = fog_pieces(eye, ray / max(d, 1e-20), d, start, frame.fog_height.x, frame.fog_height.y);
+    }
     let share = fog_share(lh.x, lh.y, u32(frame.fog_color.w + 0.5), frame.fog_distance, frame.fog_height.z);
     return mix(c, frame.fog_color.rgb, share);
+#else
+    return c;
+#endif
 }

@@ -7,8 +7,17 @@
 // reference (post_fx::reference::fog_share_along) marches the ray instead.
 
 #include "post_fx/fog_common.wgsl"
+#include "common/fog_pieces.wgsl"
 
 @group(0) @binding(2) var<uniform> volumes: FogVolumes;
+
+fn fog_volume_count() -> vec2<u32> {
+    return volumes.count.xy;
+}
+
+fn fog_volume(k: u32) -> FogVolume {
+    return volumes.list[k];
+}
 
 
 @fragment
@@ -22,6 +31,6 @@ fn fs_main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
     if r.d < 0.0 {
         return vec4<f32>(0.0);
     }
-    let lh = fog_pieces(volumes, fog.camera.xyz, r.dir, r.d, fog.distance.x, fog.height.x, fog.height.y);
+    let lh = fog_pieces(fog.camera.xyz, r.dir, r.d, fog.distance.x, fog.height.x, fog.height.y);
     return fog_of(lh.x, lh.y);
 }

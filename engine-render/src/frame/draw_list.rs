@@ -60,8 +60,6 @@ pub(crate) struct Item {
     pub normal: Mat3,
     /// How many point and spot lights reach it (its variant draws them if any).
     pub light_count: u8,
-    /// A transparent material the fog applies to (`DrawData.material.y`).
-    pub fog: bool,
 }
 
 /// Appends the visible primitives of `scene` (the renderer's scene slot `slot`) seen by
@@ -78,6 +76,7 @@ pub(crate) fn collect(
     kinds: &MaterialRegistry,
     development: bool,
     lights: &[PunctualLight],
+    fog: bool,
     stats: &mut FrameStats,
 ) {
     let frustum = Frustum::from_clip(camera.proj * camera.view);
@@ -131,6 +130,11 @@ pub(crate) fn collect(
                     stats.light_refs += n as u32;
                 }
             }
+            // A transparent material the frame's fog applies to: the variant that fogs it at
+            // its own depth (only such draws pay for it).
+            if fog && mg.fog && kinds.get(mg.kind).shader().keywords.has(Keyword::Fog) {
+                key.keywords = key.keywords.with(Keyword::Fog);
+            }
             let cull = cull_mode(key.state.cull, mg.double_sided);
             let centre = (lo + hi) * 0.5;
             items.push(Item {
@@ -145,7 +149,6 @@ pub(crate) fn collect(
                 world: node.world,
                 normal,
                 light_count,
-                fog: mg.fog,
             });
             stats.triangles += gpu.index_count as u64 / 3;
         }
@@ -258,7 +261,7 @@ pub(crate) fn batch(
             n0: n.x_axis.extend(0.0).to_array(),
             n1: n.y_axis.extend(0.0).to_array(),
             n2: n.z_axis.extend(0.0).to_array(),
-            material: [r.gpu_material, item.fog as u32, 0, 0],
+            material: [r.gpu_material, 0, 0, 0],
         });
         let front = if item.mirrored {
             vk::FrontFace::CLOCKWISE

@@ -440,16 +440,21 @@ impl<'a> Renderer<'a> {
             let sun_shadows = !self.shadowed_suns().is_empty();
             let unit_shadows = self.lights.iter().any(|l| l.shadows.casts());
             let shadows = sun_shadows || unit_shadows;
+            // With fog, transparent kinds' fogged variant (over-approximated: also for a
+            // transparent material whose `fog` is false).
+            let fog = self.post_settings.fog.is_on();
             for &(key, queue) in &p.pipeline_keys {
                 let shader = self.kinds.get(key.kind).shader();
                 let lit = lights && shader.keywords.has(Keyword::AdditionalLights);
                 let receives = queue != Queue::Unsupported;
                 let sun = sun_shadows && receives && shader.keywords.has(Keyword::Shadows);
                 let units = unit_shadows && receives && shader.keywords.has(Keyword::UnitShadows);
-                for bits in 1..8u8 {
-                    let (l, s, u) = (bits & 1 != 0, bits & 2 != 0, bits & 4 != 0);
+                let fogged =
+                    fog && queue == Queue::Transparent && shader.keywords.has(Keyword::Fog);
+                for bits in 1..16u8 {
+                    let (l, s, u, f) = (bits & 1 != 0, bits & 2 != 0, bits & 4 != 0, bits & 8 != 0);
                     // Units only with the lights they shadow.
-                    if (l && !lit) || (s && !sun) || (u && (!units || !l)) {
+                    if (l && !lit) || (s && !sun) || (u && (!units || !l)) || (f && !fogged) {
                         continue;
                     }
                     let mut k = key;
@@ -457,7 +462,8 @@ impl<'a> Renderer<'a> {
                         .keywords
                         .set(Keyword::AdditionalLights, l)
                         .set(Keyword::Shadows, s)
-                        .set(Keyword::UnitShadows, u);
+                        .set(Keyword::UnitShadows, u)
+                        .set(Keyword::Fog, f);
                     keys.push((k, queue));
                 }
             }
@@ -1592,6 +1598,7 @@ impl<'a> Renderer<'a> {
                 &self.kinds,
                 self.development,
                 &self.lights,
+                self.post_settings.fog.is_on(),
                 &mut stats,
             );
         }

@@ -220,8 +220,7 @@ pub struct DrawData {
     pub n0: [f32; 4],
     pub n1: [f32; 4],
     pub n2: [f32; 4],
-    /// x: the material's index in the material buffer; y: 1 for a transparent material the
-    /// fog applies to (it fogs itself at its own depth); z, w unused.
+    /// x: the material's index in the material buffer (y, z, w unused).
     pub material: [u32; 4],
 }
 

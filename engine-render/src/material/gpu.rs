@@ -203,6 +203,15 @@ pub(crate) struct MaterialGpu {
     pub(crate) fingerprint: Fingerprint,
 }
 
+/// A transparent material the fog applies to needs a kind whose shader fogs it (lists
+/// `Keyword::Fog`: Lit, Unlit, Ice); the others refuse it rather than draw it unfogged.
+fn fogs_itself(shader: &ShaderDesc, fog: bool) -> Result<(), String> {
+    if fog && !shader.keywords.has(Keyword::Fog) {
+        return Err("this kind does not fog transparent surfaces (Lit, Unlit and Ice do): set `fog: false`, or make the material opaque".into());
+    }
+    Ok(())
+}
+
 /// Whether the frame's fog applies to material `m` drawn in `queue`: `extras.fog` (true or
 /// false; true when absent) for transparent materials. Opaque surfaces are always fogged by
 /// the fog pass from the depth texture, so `fog: false` on one is refused rather than ignored.
@@ -439,6 +448,7 @@ pub(crate) fn prepare_materials(
             };
             k.check(m).map_err(named)?;
             fog = fog_flag(m, queue).map_err(named)?;
+            fogs_itself(&k.shader(), fog).map_err(named)?;
             blocks[s as usize] = k.parameters(m);
         }
         list.push(MaterialGpu {
@@ -525,7 +535,9 @@ impl Materials {
             .get(g.kind)
             .check(m)
             .map_err(|e| MaterialEditError::Invalid(id, e))?;
-        let fog = fog_flag(m, g.queue).map_err(|e| MaterialEditError::Invalid(id, e))?;
+        let fog = fog_flag(m, g.queue)
+            .and_then(|f| fogs_itself(&kinds.get(g.kind).shader(), f).map(|_| f))
+            .map_err(|e| MaterialEditError::Invalid(id, e))?;
         let block = kinds.get(g.kind).parameters(m);
         let bytes = bytemuck::bytes_of(&block);
         // Frames in flight may be reading the buffer: wait for them (material edits are

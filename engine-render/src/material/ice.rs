@@ -20,7 +20,7 @@ use super::variant::Keyword;
 pub const SHADER: ShaderDesc = ShaderDesc {
     file: "shaders/ice.wgsl",
     source: include_str!("../../../shaders/ice.wgsl"),
-    keywords: LIT_KEYWORDS.union(keywords(&[Keyword::ThicknessMap])),
+    keywords: LIT_KEYWORDS.union(keywords(&[Keyword::ThicknessMap, Keyword::Fog])),
     axes: &[super::library::builtin::SHADOW_PCF],
     always: super::variant::Keywords::NONE,
 };

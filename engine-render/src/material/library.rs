@@ -63,12 +63,12 @@ pub mod builtin {
     pub const LIT: ShaderDesc = ShaderDesc {
         file: "shaders/lit.wgsl",
         source: include_str!("../../../shaders/lit.wgsl"),
-        keywords: LIT_KEYWORDS,
+        keywords: LIT_KEYWORDS.union(keywords(&[Keyword::Fog])),
         axes: &[SHADOW_PCF],
         always: Keywords::NONE,
     };
-    /// What Lit reacts to: every keyword but the thickness map (kinds built on Lit's
-    /// surface, like Ice, add what they read).
+    /// Lit's surface keywords (Lit adds FOG; kinds built on Lit's surface, like Ice, add what
+    /// they read).
     pub const LIT_KEYWORDS: Keywords = keywords(&[
         Keyword::BaseMap,
         Keyword::NormalMap,
@@ -89,6 +89,7 @@ pub mod builtin {
             Keyword::AlphaClip,
             Keyword::VertexColor,
             Keyword::Uv1,
+            Keyword::Fog,
         ]),
         axes: &[],
         always: Keywords::NONE,
@@ -381,6 +382,8 @@ impl ShaderLibrary {
         Keywords(shader.keywords.0 & !always.0)
             .subsets()
             .map(move |k| k.union(always))
+            // Fog is set on transparent draws only, which are never alpha-tested.
+            .filter(|k| !(k.has(Keyword::Fog) && k.has(Keyword::AlphaClip)))
     }
 }
 

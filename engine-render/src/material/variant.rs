@@ -64,10 +64,15 @@ pub enum Keyword {
     /// A scene-stage full-screen pass over a multisampled target (MSAA): it reads the depth
     /// of each sample (the fog before the transparent queue); not a material's.
     Multisampled = 14,
+    /// A transparent draw the frame's fog applies to (set per draw, not from the material:
+    /// the frame has fog and the material's `extras.fog` is not false): its colour is fogged
+    /// at its own depth (`forward_fog` in shaders/common/scene.wgsl). Never with `AlphaClip`
+    /// (a transparent material is not alpha-tested), so those variants are not requestable.
+    Fog = 15,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 15] = [
+    pub const ALL: [Keyword; 16] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -83,6 +88,7 @@ impl Keyword {
         Keyword::Triplanar,
         Keyword::Layers,
         Keyword::Multisampled,
+        Keyword::Fog,
     ];
 
     /// The name used in `#if` lines.
@@ -103,6 +109,7 @@ impl Keyword {
             Keyword::Triplanar => "TRIPLANAR",
             Keyword::Layers => "LAYERS",
             Keyword::Multisampled => "MULTISAMPLED",
+            Keyword::Fog => "FOG",
         }
     }
 
@@ -250,6 +257,10 @@ pub fn builtin_include(name: &str) -> Option<(&'static str, &'static str)> {
         "common/forward.wgsl" => Some((
             "shaders/common/forward.wgsl",
             include_str!("../../../shaders/common/forward.wgsl"),
+        )),
+        "common/fog_pieces.wgsl" => Some((
+            "shaders/common/fog_pieces.wgsl",
+            include_str!("../../../shaders/common/fog_pieces.wgsl"),
         )),
         "common/fog_math.wgsl" => Some((
             "shaders/common/fog_math.wgsl",
@@ -493,11 +504,12 @@ mod tests {
         let pre = preprocess_with_origin("t.wgsl", src, Keywords::NONE).unwrap();
         let inc = builtin_include("common/scene.wgsl").unwrap().1;
         assert!(pre.text.contains("struct FrameData"));
-        // scene.wgsl includes fog_math.wgsl in place of its own #include line.
-        let nested = builtin_include("common/fog_math.wgsl").unwrap().1;
+        // scene.wgsl includes fog_math.wgsl and fog_pieces.wgsl in place of two #include lines.
+        let pieces = builtin_include("common/fog_pieces.wgsl").unwrap().1;
+        let math = builtin_include("common/fog_math.wgsl").unwrap().1;
         assert_eq!(
             pre.origin.len(),
-            1 + inc.lines().count() - 1 + nested.lines().count() + 3
+            1 + inc.lines().count() - 2 + math.lines().count() + pieces.lines().count() + 3
         );
         assert_eq!(pre.origin[0], ("t.wgsl", 1));
         assert_eq!(pre.origin[1], ("shaders/common/scene.wgsl", 1));

@@ -719,3 +719,107 @@ fn fog_over_an_msaa_scene_follows_the_formula() {
         assert!(worst < 3e-3, "worst relative error {worst}");
     });
 }
+
+/// The golden of a foggy yard (tests/goldens/fog.png, FLIP; `UPDATE_GOLDENS=1` rewrites it),
+/// also the docs' picture (`ALONE_FOG_PICTURE=docs/images/fog.png`): rows of Lit posts going
+/// back into a bank of fog held by an include volume (a box 1 m high from 8 m away on: the
+/// fog is only inside it), and two half-transparent panes in it (the left fogged at its own
+/// depth, the right `fog: false`), through the level defaults' other post effects.
+#[test]
+fn golden_of_a_foggy_yard() {
+    use engine_core::math::Quat;
+    let mut b = SceneBuilder::new("foggy yard");
+    let floor = b.material(Material {
+        base_color: Vec4::new(0.45, 0.42, 0.38, 1.0),
+        metallic: 0.0,
+        roughness: 0.9,
+        ..Default::default()
+    });
+    let g = b.mesh(ground(80.0), Some(floor));
+    b.node(Some(g), Mat4::IDENTITY);
+    let post = b.material(Material {
+        base_color: Vec4::new(0.7, 0.3, 0.2, 1.0),
+        metallic: 0.0,
+        roughness: 0.6,
+        ..Default::default()
+    });
+    let g = b.mesh(
+        engine_core::procedural::cuboid(Vec3::new(0.25, 1.0, 0.25)),
+        Some(post),
+    );
+    for row in 0..8 {
+        for x in [-3.0f32, 3.0] {
+            b.node(
+                Some(g),
+                Mat4::from_translation(Vec3::new(x, 1.0, -3.0 - row as f32 * 5.0)),
+            );
+        }
+    }
+    for (k, fogged) in [true, false].into_iter().enumerate() {
+        let mut m = Material {
+            base_color: Vec4::new(0.2, 0.6, 1.0, 0.4),
+            unlit: true,
+            alpha_mode: engine_core::scene::AlphaMode::Blend,
+            ..Default::default()
+        };
+        if !fogged {
+            m.extras.insert("fog".into(), serde_json::json!(false));
+        }
+        let id = b.material(m);
+        let g = b.mesh(ground(2.4), Some(id));
+        b.node(
+            Some(g),
+            Mat4::from_translation(Vec3::new(k as f32 * 2.8 - 1.4, 1.3, -10.0))
+                * Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2),
+        );
+    }
+    let asset = b.build();
+    let fog = FogSettings {
+        color: [0.62, 0.66, 0.74],
+        mode: Some(FogMode::Exponential),
+        start: 1.0,
+        density: 0.25,
+        height: Some(HeightFog {
+            base: 0.0,
+            falloff: 1.5,
+            density: 0.1,
+        }),
+        sky: true,
+        sky_distance: 200.0,
+        volumes: FogVolumes::new(&[volume(
+            Mat4::from_scale_rotation_translation(
+                Vec3::new(20.0, 1.0, 14.0),
+                Quat::IDENTITY,
+                Vec3::new(0.0, 0.0, -22.0),
+            ),
+            FogShape::Box,
+            FogVolumeMode::Include,
+        )])
+        .unwrap(),
+        ..FogSettings::OFF
+    };
+    let size = 160;
+    common::validated(|ctx| {
+        let mut r = common::renderer(ctx, &asset);
+        r.set_post_fx(&PostFxSettings {
+            fog,
+            ..PostFxSettings::level_default(false)
+        });
+        let camera = common::look_at(Vec3::new(0.5, 3.0, 4.0), Vec3::new(0.0, 0.5, -12.0), 0.9);
+        let f = r
+            .render(
+                &asset,
+                asset.main_scene().unwrap(),
+                &camera,
+                &FrameSettings {
+                    width: size,
+                    height: size,
+                    background: [0.2, 0.25, 0.35],
+                    read_hdr: false,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+        common::assert_picture("fog", "ALONE_FOG_PICTURE", &f.ldr.rgb(), size);
+    });
+}

@@ -22,6 +22,9 @@ struct VsOut {
     @location(1) normal: vec3<f32>,
     @location(2) @interpolate(flat) material: u32,
     @location(3) object: vec3<f32>,
+#if LOD_FADE
+    @location(15) @interpolate(flat) lod_fade: f32,
+#endif
 };
 
 @vertex
@@ -34,6 +37,9 @@ fn vs_main(v: VsIn) -> VsOut {
     out.normal = mat3x3<f32>(d.n0.xyz, d.n1.xyz, d.n2.xyz) * v.normal;
     out.material = d.material.x;
     out.object = v.position;
+#if LOD_FADE
+    out.lod_fade = bitcast<f32>(d.material.y);
+#endif
     return out;
 }
 
@@ -75,6 +81,9 @@ fn gradient_noise(p: vec3<f32>) -> f32 {
 
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+#if LOD_FADE
+    lod_fade_clip(in.clip, in.lod_fade);
+#endif
     let m = materials[in.material];
     let rim_color = m.extra[0].xyz;
     let rim_power = m.extra[0].w;

@@ -8,7 +8,8 @@
 // Keywords: ALPHA_CLIP (with BASE_MAP, UV1, VERTEX_COLOR as the material has them): the
 // material's alpha test, as Lit and Unlit apply it (base colour x map x vertex colour against
 // the cutoff), so alpha-tested materials cast the shadow of what they draw. Set 1 is then the
-// material's textures; without ALPHA_CLIP there is no fragment stage at all.
+// material's textures. LOD_FADE: a draw mid LOD cross-fade keeps its share of the dither
+// (`lod_fade_clip`), as the camera's draws do. Without either there is no fragment stage.
 
 #include "common/scene.wgsl"
 
@@ -53,6 +54,10 @@ struct VsOut {
     @location(1) uv: vec2<f32>,
     @location(2) color: vec4<f32>,
 #endif
+#if LOD_FADE
+    // The draw's share of a LOD cross-fade, dithered over the tile's texels.
+    @location(3) @interpolate(flat) lod_fade: f32,
+#endif
 };
 
 @vertex
@@ -82,6 +87,9 @@ fn vs_main(v: VsIn) -> VsOut {
     if caster.bias.z > 0.5 {
         out.clip.z = max(out.clip.z, 0.0);
     }
+#if LOD_FADE
+    out.lod_fade = bitcast<f32>(d.material.y);
+#endif
 #if ALPHA_CLIP
     out.material = d.material.x;
     var uvs = vec4<f32>(0.0);
@@ -101,9 +109,13 @@ fn vs_main(v: VsIn) -> VsOut {
     return out;
 }
 
-#if ALPHA_CLIP
+#if ALPHA_CLIP|LOD_FADE
 @fragment
 fn fs_main(in: VsOut) {
+#if LOD_FADE
+    lod_fade_clip(in.clip, in.lod_fade);
+#endif
+#if ALPHA_CLIP
     let m = materials[in.material];
     var alpha = m.base_color.a * in.color.a;
 #if BASE_MAP
@@ -112,6 +124,7 @@ fn fs_main(in: VsOut) {
     if alpha < m.params.w {
         discard;
     }
+#endif
 }
 #else
 @fragment

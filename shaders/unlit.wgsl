@@ -41,6 +41,9 @@ struct VsOut {
 #if VERTEX_COLOR
     @location(5) color: vec4<f32>,
 #endif
+#if LOD_FADE
+    @location(15) @interpolate(flat) lod_fade: f32,
+#endif
 };
 
 @vertex
@@ -53,6 +56,9 @@ fn vs_main(v: VsIn) -> VsOut {
     out.world = world.xyz;
 #endif
     out.material = d.material.x;
+#if LOD_FADE
+    out.lod_fade = bitcast<f32>(d.material.y);
+#endif
     var uvs = vec4<f32>(0.0);
 #if BASE_MAP|NORMAL_MAP|MASK_MAP
     uvs = vec4<f32>(v.uv0, v.uv0);
@@ -75,6 +81,9 @@ fn vs_main(v: VsIn) -> VsOut {
 
 @fragment
 fn fs_main(in: VsOut) -> @location(0) vec4<f32> {
+#if LOD_FADE
+    lod_fade_clip(in.clip, in.lod_fade);
+#endif
     let m = materials[in.material];
     var base = m.base_color;
 #if BASE_MAP

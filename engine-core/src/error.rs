@@ -219,6 +219,9 @@ pub enum ImportWarning {
     EmissiveHueLost { material: usize, max_error: f32 },
     /// An extension used (not required) by the file that this engine ignores.
     UnsupportedExtension { name: String },
+    /// A node's `MSFT_lod` came without `extras.MSFT_screencoverage`: its levels switch at
+    /// coverages 1/2, 1/4, ... and the last is never culled.
+    LodCoverageDefaulted { node: usize },
 }
 
 impl std::fmt::Display for ImportWarning {
@@ -235,6 +238,7 @@ impl std::fmt::Display for ImportWarning {
             MaskUvMismatch { material, source } => write!(f, "material {material}: {source} uses other UVs than the mask's first source; sampled with the mask's"),
             EmissiveHueLost { material, max_error } => write!(f, "material {material}: emissive texture has several hues; mask keeps brightness, colour averaged (max error {max_error:.3})"),
             UnsupportedExtension { name } => write!(f, "extension {name} is used by the file but ignored"),
+            LodCoverageDefaulted { node } => write!(f, "node {node}: MSFT_lod without extras.MSFT_screencoverage; levels switch at coverage 1/2, 1/4, ... and the last is never culled"),
         }
     }
 }

@@ -208,6 +208,33 @@ impl SceneBuilder {
         index
     }
 
+    /// A LOD group of nodes `levels` (node, coverage threshold; most detailed first) in the
+    /// scene's space, checked as an imported one is; its index.
+    pub fn lod_group(
+        &mut self,
+        levels: &[(usize, f32)],
+        bias: f32,
+        fade_seconds: f32,
+    ) -> Result<usize, String> {
+        let spec = crate::lod::LodSpec {
+            name: format!("lod{}", self.scene.lod_groups.len()),
+            anchor: None,
+            levels: levels
+                .iter()
+                .map(|&(node, coverage)| crate::lod::LodLevel { node, coverage })
+                .collect(),
+            bias,
+            fade_seconds,
+        };
+        let group = crate::lod::LodGroup::build(&self.scene, &self.asset.meshes, spec)?;
+        self.scene.lod_groups.push(group);
+        if let Err((_, why)) = crate::lod::check_disjoint(&self.scene, &self.scene.lod_groups) {
+            self.scene.lod_groups.pop();
+            return Err(why);
+        }
+        Ok(self.scene.lod_groups.len() - 1)
+    }
+
     pub fn build(mut self) -> SceneAsset {
         self.asset.scenes.push(self.scene);
         self.asset.default_scene = Some(0);

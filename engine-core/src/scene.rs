@@ -59,6 +59,9 @@ pub struct Scene {
     pub roots: Vec<NodeId>,
     /// The glTF scene's `extras` (scene-wide settings such as `post_fx`), as authored.
     pub extras: Option<serde_json::Value>,
+    /// Its LOD groups (`MSFT_lod` or nodes' `extras.lod`), checked: levels of different
+    /// groups never share a node.
+    pub lod_groups: Vec<crate::lod::LodGroup>,
 }
 
 impl Scene {

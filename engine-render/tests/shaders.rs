@@ -2,6 +2,7 @@
 //! when `spirv-val` is installed (CI installs spirv-tools), the SPIR-V validator for Vulkan 1.3.
 
 use engine_render::material::library::{builtin, ShaderLibrary};
+use engine_render::material::Keywords;
 use engine_render::profile::PROFILES;
 
 fn spirv_val() -> Option<std::path::PathBuf> {
@@ -36,18 +37,23 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     // Split over the machine's cores (each thread its own library): naga and spirv-val are
     // the whole cost.
     let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
-    let (mut count, mut compiles) = (0, 0);
+    let (mut count, mut compiles, mut spirv_validated) = (0, 0, 0);
     for globals in configs {
         // (Kinds sharing a file, like Triplanar and TriplanarNormal, share variants: each
         // (file, keywords) once.)
         let mut seen = std::collections::HashSet::new();
         let jobs: Vec<_> = builtin::ALL
             .iter()
-            .flat_map(|shader| ShaderLibrary::requestable(shader).map(move |k| (*shader, k)))
-            .filter(|(shader, k)| seen.insert((shader.file, *k)))
+            .flat_map(|shader| {
+                let all: Vec<Keywords> = ShaderLibrary::requestable(shader).collect();
+                let set: std::collections::HashSet<Keywords> = all.iter().copied().collect();
+                all.into_iter()
+                    .map(move |k| (*shader, k, spirv_checked(shader, &set, k)))
+            })
+            .filter(|(shader, k, _)| seen.insert((shader.file, *k)))
             .collect();
         let chunk = jobs.len().div_ceil(threads);
-        let done: Vec<(usize, u32)> = std::thread::scope(|scope| {
+        let done: Vec<(usize, u32, usize)> = std::thread::scope(|scope| {
             let handles: Vec<_> = jobs
                 .chunks(chunk)
                 .enumerate()
@@ -55,7 +61,8 @@ fn every_variant_of_every_shader_compiles_and_validates() {
                     let (globals, val, dir) = (globals.clone(), val.clone(), dir.clone());
                     scope.spawn(move || {
                         let mut lib = ShaderLibrary::new(globals);
-                        for (shader, k) in part {
+                        let mut validated = 0usize;
+                        for (shader, k, check) in part {
                             let name = shader.file;
                             let compiled = lib
                                 .get(shader, *k)
@@ -66,7 +73,8 @@ fn every_variant_of_every_shader_compiles_and_validates() {
                                 stages.contains(&"vs_main") && stages.contains(&"fs_main"),
                                 "{name} [{k}]: {stages:?}"
                             );
-                            if let Some(val) = &val {
+                            if let Some(val) = val.as_ref().filter(|_| *check) {
+                                validated += 1;
                                 let path = dir.join(format!("{t}.spv"));
                                 let bytes: Vec<u8> = compiled
                                     .spirv
@@ -86,15 +94,16 @@ fn every_variant_of_every_shader_compiles_and_validates() {
                                 );
                             }
                         }
-                        (part.len(), lib.compiles())
+                        (part.len(), lib.compiles(), validated)
                     })
                 })
                 .collect();
             handles.into_iter().map(|h| h.join().unwrap()).collect()
         });
-        for (n, c) in done {
+        for (n, c, v) in done {
             count += n;
             compiles += c;
+            spirv_validated += v;
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -105,11 +114,40 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     // triplanar.wgsl 2^8 (Triplanar's 2^7 are TriplanarNormal's without the normal map),
     // triplanar_vegetation and _environment 2^9 each (the projection always on); in two
     // configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
+    // Each of those with and without LOD_FADE (LOD cross-fades), but for the nine shaders
+    // without it (error, sky, final, gizmo, equirectangular sky, fog and fog with volumes).
     assert_eq!(
         count,
-        2 * (1536 + 3072 + 1024 + 24 + 16 + 10 + 256 + 512 + 512)
+        2 * (2 * (1536 + 3072 + 1024 + 24 + 16 + 1 + 256 + 512 + 512) + 9)
     );
     assert_eq!(compiles as usize, count);
+    println!("{count} variants compiled and validated by naga, {spirv_validated} by spirv-val");
+    if val.is_some() {
+        assert!(spirv_validated > count / 2, "{spirv_validated}");
+    }
+}
+
+/// Whether `spirv-val` checks variant `k` of `shader` too (naga validates every one). All
+/// variants without LOD_FADE; with it, those whose other keywords are at most one, or a
+/// largest requestable set (no requestable variant adds a keyword to it): LOD_FADE's block
+/// (a flat varying at location 15 and a discard at the top of the fragment stage) touches no
+/// other keyword's lines, so its collisions would show with the most varyings and bindings
+/// present, and on its own. This halves the test's time (spirv-val is three quarters of it).
+fn spirv_checked(
+    shader: &engine_render::material::ShaderDesc,
+    requestable: &std::collections::HashSet<Keywords>,
+    k: Keywords,
+) -> bool {
+    use engine_render::material::variant::Keyword;
+    if !k.has(Keyword::LodFade) {
+        return true;
+    }
+    let optional = Keywords(shader.keywords.0 & !shader.always.0);
+    let others = Keywords(k.0 & optional.0 & !Keywords::NONE.with(Keyword::LodFade).0);
+    others.iter().count() <= 1
+        || !optional
+            .iter()
+            .any(|j| !k.has(j) && requestable.contains(&k.with(j)))
 }
 
 #[test]

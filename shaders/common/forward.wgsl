@@ -172,6 +172,10 @@ struct VsOut {
     @location(14) @interpolate(flat) tri_z: vec3<f32>,
 #endif
 #endif
+#if LOD_FADE
+    // The draw's share of a LOD cross-fade (`lod_fade_clip`).
+    @location(15) @interpolate(flat) lod_fade: f32,
+#endif
 };
 
 @vertex
@@ -184,6 +188,9 @@ fn vs_main(v: VsIn) -> VsOut {
     let nm = mat3x3<f32>(d.n0.xyz, d.n1.xyz, d.n2.xyz);
     out.normal = nm * v.normal;
     out.material = d.material.x;
+#if LOD_FADE
+    out.lod_fade = bitcast<f32>(d.material.y);
+#endif
     var uvs = vec4<f32>(0.0);
 #ifnot TRIPLANAR
 #if BASE_MAP|NORMAL_MAP|MASK_MAP|THICKNESS_MAP|SURFACE_COORDS
@@ -245,6 +252,9 @@ struct ForwardSurface {
 };
 
 fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
+#if LOD_FADE
+    lod_fade_clip(in.clip, in.lod_fade);
+#endif
     let m = materials[in.material];
     var base = m.base_color;
 #if TRIPLANAR

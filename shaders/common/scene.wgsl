@@ -119,3 +119,27 @@ fn forward_fog(c: vec3<f32>, p: vec3<f32>) -> vec3<f32> {
     return c;
 #endif
 }
+
+#if LOD_FADE
+// LOD cross-fade (engine-render/src/frame/lod.rs, which mirrors this): the 8x8 Bayer rank of
+// pixel p plus a half, over 64 (interleaved bits of x ^ y and y, most significant first).
+fn lod_dither(p: vec2<u32>) -> f32 {
+    let a = (p.x ^ p.y) & 7u;
+    let b = p.y & 7u;
+    let rank = ((a & 1u) << 5u) | ((b & 1u) << 4u) | ((a & 2u) << 2u) | ((b & 2u) << 1u)
+        | ((a & 4u) >> 1u) | ((b & 4u) >> 2u);
+    return (f32(rank) + 0.5) / 64.0;
+}
+
+// Discards the fragment at `frag` (its @builtin(position)) outside its draw's share of a
+// cross-fade: `fade` > 0 keeps the pixels whose threshold is below it, `fade` < 0 those whose
+// 1 - threshold is below -fade; the two levels of a fade get v and -(1 - v), so each pixel
+// shows exactly one.
+fn lod_fade_clip(frag: vec4<f32>, fade: f32) {
+    let d = lod_dither(vec2<u32>(frag.xy));
+    let mine = select(1.0 - d, d, fade > 0.0);
+    if mine >= abs(fade) {
+        discard;
+    }
+}
+#endif

@@ -10,6 +10,7 @@
 
 mod accessor;
 mod buffers;
+mod lod;
 mod material;
 mod mesh;
 mod nodes;
@@ -33,6 +34,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_texture_transform",
     "KHR_materials_unlit",
     "KHR_materials_volume",
+    "MSFT_lod",
 ];
 
 /// Imports a `.gltf` or `.glb` file. External buffers and images are resolved relative to the
@@ -348,9 +350,14 @@ impl<'a> Importer<'a> {
         let mut meshes = Interner::default();
         let mut cameras = Interner::default();
         let mut lights = Interner::default();
-        let mut scene_nodes: Vec<Vec<usize>> = Vec::with_capacity(root.scenes.len());
+        // Per scene: its nodes in traversal order, and the MSFT_lod levels it adopted.
+        type Adopted = HashMap<usize, Option<usize>>;
+        let mut scene_nodes: Vec<(Vec<usize>, Adopted)> = Vec::with_capacity(root.scenes.len());
         for (si, scene) in root.scenes.iter().enumerate() {
             let mut order = Vec::new();
+            // MSFT_lod's coarser levels outside the scene's tree, with the parent they take
+            // (the host's: a level stands in for the host).
+            let mut adopted: Adopted = HashMap::new();
             let mut stack: Vec<usize> = scene.nodes.iter().rev().map(|i| i.value()).collect();
             for (k, &r) in stack.iter().enumerate() {
                 // Listed twice, the node would be imported twice (and its gravity source, say,
@@ -385,8 +392,19 @@ impl<'a> Importer<'a> {
                     lights.get(l.light.value());
                 }
                 stack.extend(node.children.iter().flatten().rev().map(|c| c.value()));
+                if let Some(ids) = lod::msft_ids(root, i)? {
+                    let host_parent = adopted.get(&i).copied().unwrap_or(infos[i].parent);
+                    for id in ids {
+                        let in_tree = infos[id].parent.is_some()
+                            || scene.nodes.iter().any(|r| r.value() == id);
+                        if !in_tree && !adopted.contains_key(&id) {
+                            adopted.insert(id, host_parent);
+                            stack.push(id);
+                        }
+                    }
+                }
             }
-            scene_nodes.push(order);
+            scene_nodes.push((order, adopted));
         }
 
         // Materials used by those meshes' triangle primitives.
@@ -507,14 +525,18 @@ impl<'a> Importer<'a> {
 
         // Scenes: flattened trees with world matrices.
         let mut scenes = Vec::with_capacity(root.scenes.len());
-        for (scene, order) in root.scenes.iter().zip(scene_nodes) {
+        for (scene, (order, adopted)) in root.scenes.iter().zip(scene_nodes) {
             let local_id: HashMap<usize, usize> =
                 order.iter().enumerate().map(|(k, &g)| (g, k)).collect();
             let mut out_nodes: Vec<Node> = Vec::with_capacity(order.len());
             for &g in &order {
                 let node = &root.nodes[g];
                 let info = &infos[g];
-                let parent = info.parent.and_then(|p| local_id.get(&p).copied());
+                let parent = adopted
+                    .get(&g)
+                    .copied()
+                    .unwrap_or(info.parent)
+                    .and_then(|p| local_id.get(&p).copied());
                 let world = parent.map_or(Mat4::IDENTITY, |p| out_nodes[p].world) * info.local;
                 if !world.is_finite() {
                     return Err(ImportError::WorldTransformOverflow {
@@ -546,11 +568,20 @@ impl<'a> Importer<'a> {
                     extras: info.extras.clone(),
                 });
             }
-            let roots = scene
+            let mut roots: Vec<usize> = scene
                 .nodes
                 .iter()
                 .filter_map(|r| local_id.get(&r.value()).copied())
                 .collect();
+            // Adopted levels join their new parent's children (or the roots).
+            for (k, &g) in order.iter().enumerate() {
+                if adopted.contains_key(&g) {
+                    match out_nodes[k].parent {
+                        Some(p) => out_nodes[p].children.push(k),
+                        None => roots.push(k),
+                    }
+                }
+            }
             // Extras that do not parse are an error naming the scene (as for nodes).
             let extras = match scene.extras.as_ref() {
                 Some(raw) => Some(serde_json::from_str(raw.get()).map_err(|e| {
@@ -561,12 +592,15 @@ impl<'a> Importer<'a> {
                 })?),
                 None => None,
             };
-            scenes.push(Scene {
+            let mut out = Scene {
                 name: scene.name.clone(),
                 nodes: out_nodes,
                 roots,
                 extras,
-            });
+                lod_groups: Vec::new(),
+            };
+            out.lod_groups = lod::groups(root, &out, &out_meshes, &local_id, &mut self.warnings)?;
+            scenes.push(out);
         }
 
         Ok(SceneAsset {

@@ -8,6 +8,7 @@ use ash::vk;
 use engine_core::math::{Mat3, Mat4};
 use engine_core::scene::{Scene, SceneAsset};
 
+use super::lod::NodeLod;
 use super::scene_gpu::PrimGpu;
 pub(crate) use super::view::DrawData;
 use super::view::FrameStats;
@@ -60,6 +61,8 @@ pub(crate) struct Item {
     pub normal: Mat3,
     /// How many point and spot lights reach it (its variant draws them if any).
     pub light_count: u8,
+    /// Its share of a LOD cross-fade (frame/lod.rs; 0: none), in its record.
+    pub fade: f32,
 }
 
 /// Appends the visible primitives of `scene` (the renderer's scene slot `slot`) seen by
@@ -70,6 +73,7 @@ pub(crate) fn collect(
     slot: u32,
     asset: &SceneAsset,
     scene: &Scene,
+    lod: &[NodeLod],
     camera: &CameraSetup,
     prims: &HashMap<(usize, usize), PrimGpu>,
     materials: &[MaterialGpu],
@@ -80,7 +84,12 @@ pub(crate) fn collect(
     stats: &mut FrameStats,
 ) {
     let frustum = Frustum::from_clip(camera.proj * camera.view);
-    for node in &scene.nodes {
+    for (ni, node) in scene.nodes.iter().enumerate() {
+        let level = lod.get(ni).copied().unwrap_or(NodeLod::Draw);
+        if level == NodeLod::Hidden {
+            // A LOD level not selected: not evaluated at all.
+            continue;
+        }
         let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m).map(|x| (m, x))) else {
             continue;
         };
@@ -109,6 +118,14 @@ pub(crate) fn collect(
             let Some(mut key) = pipeline_key(kinds, mg, gpu.keywords, m) else {
                 continue;
             };
+            let shader_keywords = kinds.get(mg.kind).shader().keywords;
+            let Some(fade) = super::lod::draw_of(level, shader_keywords.has(Keyword::LodFade))
+            else {
+                continue;
+            };
+            if fade != 0.0 {
+                key.keywords = key.keywords.with(Keyword::LodFade);
+            }
             // Whether point or spot lights reach it, for shaders that draw them: then the
             // variant with them (which loops over its pixels' screen tiles' lights).
             let mut light_count = 0u8;
@@ -149,6 +166,7 @@ pub(crate) fn collect(
                 world: node.world,
                 normal,
                 light_count,
+                fade,
             });
             stats.triangles += gpu.index_count as u64 / 3;
         }
@@ -261,7 +279,7 @@ pub(crate) fn batch(
             n0: n.x_axis.extend(0.0).to_array(),
             n1: n.y_axis.extend(0.0).to_array(),
             n2: n.z_axis.extend(0.0).to_array(),
-            material: [r.gpu_material, 0, 0, 0],
+            material: [r.gpu_material, item.fade.to_bits(), 0, 0],
         });
         let front = if item.mirrored {
             vk::FrontFace::CLOCKWISE

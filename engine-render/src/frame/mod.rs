@@ -5,6 +5,7 @@
 
 pub(crate) mod draw_list;
 pub(crate) mod lights_gpu;
+pub mod lod;
 pub(crate) mod passes;
 pub mod prepared;
 pub mod renderer;

@@ -147,6 +147,8 @@ struct SceneSlot {
     awaiting: Vec<Pending>,
     /// Why a pipeline it needs could not be made (it is then never drawn; the others are).
     failed: Option<GpuError>,
+    /// Its LOD groups' levels and cross-fades between frames.
+    lod: super::lod::LodStates,
 }
 
 impl SceneSlot {
@@ -511,6 +513,7 @@ impl<'a> Renderer<'a> {
             aliases: HashMap::new(),
             awaiting,
             failed: None,
+            lod: Default::default(),
         };
         let id = match self.scenes.iter().position(|s| s.is_none()) {
             Some(i) => {
@@ -1259,6 +1262,7 @@ impl<'a> Renderer<'a> {
     fn plan_shadows(
         &mut self,
         world: &[WorldScene<'_>],
+        lods: &[Vec<super::lod::NodeLod>],
         camera: &CameraSetup,
         items: &mut [Item],
     ) -> Result<Option<ShadowFrame>, GpuError> {
@@ -1294,15 +1298,17 @@ impl<'a> Renderer<'a> {
             return Ok(None);
         }
         let mut casters = Vec::new();
-        for w in world {
+        for (w, lod) in world.iter().zip(lods) {
             let Some(s) = self.scene(w.id).filter(|s| s.drawable()) else {
                 continue;
             };
+            // The levels the view draws cast (with the view's cross-fade).
             shadow_plan::collect_casters(
                 &mut casters,
                 w.id.0,
                 w.asset,
                 w.scene,
+                lod,
                 &s.gpu.prims,
                 &s.materials,
                 &self.kinds,
@@ -1581,8 +1587,19 @@ impl<'a> Renderer<'a> {
         // (the copies are recorded before the passes).
         let (uploads, uploaded, staging) = self.stage_uploads(slot)?;
         stats.uploaded_bytes = uploaded;
+        // Each drawn scene's LOD levels for this view (one list per entry of `world`).
+        let lods: Vec<Vec<super::lod::NodeLod>> = world
+            .iter()
+            .map(|w| match self.scenes.get_mut(w.id.0 as usize) {
+                Some(Some(s)) if s.drawable() => {
+                    s.lod
+                        .update(w.scene, camera, self.config.lod_bias, settings.time)
+                }
+                _ => Vec::new(),
+            })
+            .collect();
         let mut items = Vec::new();
-        for w in world {
+        for (w, lod) in world.iter().zip(&lods) {
             let Some(s) = self.scene(w.id).filter(|s| s.drawable()) else {
                 continue;
             };
@@ -1592,6 +1609,7 @@ impl<'a> Renderer<'a> {
                 w.id.0,
                 w.asset,
                 w.scene,
+                lod,
                 camera,
                 &s.gpu.prims,
                 &s.materials.list,
@@ -1624,7 +1642,7 @@ impl<'a> Renderer<'a> {
         }
         // Shadows: planned when a shadowed light shines on a drawn receiver. An atlas no
         // frame has used since every frame in flight finished is freed.
-        let plan = self.plan_shadows(world, camera, &mut items)?;
+        let plan = self.plan_shadows(world, &lods, camera, &mut items)?;
         let used = [
             plan.as_ref().is_some_and(|p| p.sun.is_some()),
             plan.as_ref().is_some_and(|p| p.units.is_some()),

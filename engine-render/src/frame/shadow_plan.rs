@@ -11,6 +11,7 @@ use ash::vk;
 use engine_core::math::{Mat3, Mat4, Vec3};
 use engine_core::scene::{Scene, SceneAsset};
 
+use super::lod::NodeLod;
 use super::scene_gpu::PrimGpu;
 use super::shadows_gpu::{atlas_grid, CasterKey, CasterPush, ShadowData, MAX_CASCADE_TILES};
 use super::view::DrawData;
@@ -42,6 +43,8 @@ pub(crate) struct Caster {
     pub mirrored: bool,
     pub center: Vec3,
     pub radius: f32,
+    /// Its share of a LOD cross-fade (0: none), as the view's draw of it has.
+    pub fade: f32,
 }
 
 impl Caster {
@@ -52,7 +55,7 @@ impl Caster {
             n0: n.x_axis.extend(0.0).to_array(),
             n1: n.y_axis.extend(0.0).to_array(),
             n2: n.z_axis.extend(0.0).to_array(),
-            material: [self.material_slot, 0, 0, 0],
+            material: [self.material_slot, self.fade.to_bits(), 0, 0],
         }
     }
 }
@@ -65,12 +68,18 @@ pub(crate) fn collect_casters(
     slot: u32,
     asset: &SceneAsset,
     scene: &Scene,
+    lod: &[NodeLod],
     prims: &HashMap<(usize, usize), PrimGpu>,
     materials: &Materials,
     kinds: &MaterialRegistry,
 ) {
     let default_material = engine_core::scene::Material::default();
-    for node in &scene.nodes {
+    for (ni, node) in scene.nodes.iter().enumerate() {
+        let level = lod.get(ni).copied().unwrap_or(NodeLod::Draw);
+        // The casters of the view's LOD levels only (the caster shader dithers as the view).
+        let Some(fade) = super::lod::draw_of(level, true) else {
+            continue;
+        };
         let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m).map(|x| (m, x))) else {
             continue;
         };
@@ -109,6 +118,9 @@ pub(crate) fn collect_casters(
             {
                 key = CasterKey::of(gpu.layout, Keywords::NONE);
             }
+            if fade != 0.0 {
+                key = key.fading();
+            }
             out.push(Caster {
                 scene: slot,
                 prim: (mesh.0, pi),
@@ -122,6 +134,7 @@ pub(crate) fn collect_casters(
                 mirrored,
                 center: (lo + hi) * 0.5,
                 radius: (hi - lo).length() * 0.5,
+                fade,
             });
         }
     }
@@ -502,7 +515,7 @@ fn tile_identity(push: &CasterPush, shape: (u32, u32), casters: &[Caster], insid
         let k = &casters[j as usize];
         k.content.hash(&mut hasher);
         bytemuck::bytes_of(&k.world.to_cols_array()).hash(&mut hasher);
-        (k.cull.as_raw(), k.mirrored, k.key).hash(&mut hasher);
+        (k.cull.as_raw(), k.mirrored, k.key, k.fade.to_bits()).hash(&mut hasher);
         // What an alpha test reads: the material (its slot and set).
         if k.key.clip.is_some() {
             use ash::vk::Handle;
@@ -552,6 +565,7 @@ mod tests {
             mirrored: false,
             center,
             radius: 0.9,
+            fade: 0.0,
         }
     }
 

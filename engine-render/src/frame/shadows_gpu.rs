@@ -178,6 +178,14 @@ impl CasterKey {
             mask: crate::material::gpu::texture_mask(keywords),
         }
     }
+
+    /// The same caster mid LOD cross-fade: a fragment stage keeps its share of the dither.
+    pub fn fading(self) -> CasterKey {
+        CasterKey {
+            keywords: self.keywords.with(Keyword::LodFade),
+            ..self
+        }
+    }
 }
 
 impl ShadowsGpu {
@@ -364,7 +372,7 @@ impl ShadowsGpu {
     }
 
     /// The caster pipeline's description for `key` with pipeline layout `layout`: depth only
-    /// (a fragment stage only for the alpha test), culling dynamic, depth clamp where the
+    /// (a fragment stage only for the alpha test and the LOD dither), culling dynamic, depth clamp where the
     /// device has it.
     pub fn caster_spec(
         &self,
@@ -404,7 +412,7 @@ impl ShadowsGpu {
             depth_write: true,
             dynamic_cull: true,
             depth_only: true,
-            fragment: key.clip.is_some(),
+            fragment: key.clip.is_some() || key.keywords.has(Keyword::LodFade),
             depth_clamp,
         }
     }

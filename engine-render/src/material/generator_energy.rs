@@ -14,10 +14,13 @@ use super::library::ShaderDesc;
 use super::params::{Params, Switch};
 use super::PassTag;
 
-pub const SHADER: ShaderDesc = ShaderDesc::plain(
-    "shaders/generator_energy.wgsl",
-    include_str!("../../../shaders/generator_energy.wgsl"),
-);
+pub const SHADER: ShaderDesc = ShaderDesc {
+    file: "shaders/generator_energy.wgsl",
+    source: include_str!("../../../shaders/generator_energy.wgsl"),
+    keywords: super::library::keywords(&[super::variant::Keyword::LodFade]),
+    axes: &[],
+    always: super::variant::Keywords::NONE,
+};
 
 /// The parameters, with the defaults a material that names none gets.
 #[derive(Debug, Clone, Copy, PartialEq)]

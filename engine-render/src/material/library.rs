@@ -47,10 +47,10 @@ impl ShaderDesc {
 
 /// The set of `list` (const, for [`ShaderDesc`]s).
 pub const fn keywords(list: &[Keyword]) -> Keywords {
-    let mut bits = 0u16;
+    let mut bits = 0u32;
     let mut i = 0;
     while i < list.len() {
-        bits |= 1 << list[i] as u16;
+        bits |= 1 << list[i] as u32;
         i += 1;
     }
     Keywords(bits)
@@ -80,6 +80,7 @@ pub mod builtin {
         Keyword::AdditionalLights,
         Keyword::Shadows,
         Keyword::UnitShadows,
+        Keyword::LodFade,
     ]);
     pub const UNLIT: ShaderDesc = ShaderDesc {
         file: "shaders/unlit.wgsl",
@@ -90,6 +91,7 @@ pub mod builtin {
             Keyword::VertexColor,
             Keyword::Uv1,
             Keyword::Fog,
+            Keyword::LodFade,
         ]),
         axes: &[],
         always: Keywords::NONE,
@@ -170,6 +172,7 @@ pub mod builtin {
             Keyword::BaseMap,
             Keyword::Uv1,
             Keyword::VertexColor,
+            Keyword::LodFade,
         ]),
         axes: &[],
         always: Keywords::NONE,

@@ -34,6 +34,7 @@ const PROJECTED: Keywords = keywords(&[
     Keyword::AdditionalLights,
     Keyword::Shadows,
     Keyword::UnitShadows,
+    Keyword::LodFade,
 ]);
 
 const fn desc(

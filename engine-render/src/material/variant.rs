@@ -69,10 +69,15 @@ pub enum Keyword {
     /// at its own depth (`forward_fog` in shaders/common/scene.wgsl). Never with `AlphaClip`
     /// (a transparent material is not alpha-tested), so those variants are not requestable.
     Fog = 15,
+    /// Mid LOD cross-fade (set per draw by frame/lod.rs, not from the material): fragments
+    /// outside the draw's share of the screen-space dither are discarded, the fade read from
+    /// `DrawData.material.y` (`lod_fade_clip` in shaders/common/scene.wgsl). Only fading draws
+    /// take it: a discard costs early depth tests.
+    LodFade = 16,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 16] = [
+    pub const ALL: [Keyword; 17] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -89,6 +94,7 @@ impl Keyword {
         Keyword::Layers,
         Keyword::Multisampled,
         Keyword::Fog,
+        Keyword::LodFade,
     ];
 
     /// The name used in `#if` lines.
@@ -110,6 +116,7 @@ impl Keyword {
             Keyword::Layers => "LAYERS",
             Keyword::Multisampled => "MULTISAMPLED",
             Keyword::Fog => "FOG",
+            Keyword::LodFade => "LOD_FADE",
         }
     }
 
@@ -120,25 +127,25 @@ impl Keyword {
 
 /// A set of keywords (a bit per [`Keyword`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, PartialOrd, Ord)]
-pub struct Keywords(pub u16);
+pub struct Keywords(pub u32);
 
 impl Keywords {
     pub const NONE: Keywords = Keywords(0);
 
     pub fn with(self, k: Keyword) -> Keywords {
-        Keywords(self.0 | 1 << k as u16)
+        Keywords(self.0 | 1 << k as u32)
     }
 
     pub fn set(self, k: Keyword, on: bool) -> Keywords {
         if on {
             self.with(k)
         } else {
-            Keywords(self.0 & !(1 << k as u16))
+            Keywords(self.0 & !(1 << k as u32))
         }
     }
 
     pub fn has(self, k: Keyword) -> bool {
-        self.0 & (1 << k as u16) != 0
+        self.0 & (1 << k as u32) != 0
     }
 
     /// The keywords of either.
@@ -155,10 +162,17 @@ impl Keywords {
         Keyword::ALL.into_iter().filter(move |k| self.has(*k))
     }
 
-    /// Every subset of `self` (for tests that compile every variant).
+    /// Every subset of `self` (for tests that compile every variant), ascending: the
+    /// submasks of the set, walked without visiting the masks outside it.
     pub fn subsets(self) -> impl Iterator<Item = Keywords> {
         let full = self.0;
-        (0..=full).filter(move |s| s & !full == 0).map(Keywords)
+        let mut next = Some(0u32);
+        std::iter::from_fn(move || {
+            let s = next?;
+            // The next submask above s: set the lowest clear bit of the set, clear below.
+            next = (s != full).then(|| (s | !full).wrapping_add(1) & full);
+            Some(Keywords(s))
+        })
     }
 }
 
@@ -553,6 +567,10 @@ mod tests {
         assert_eq!(s.len(), 4);
         assert!(s.iter().all(|x| x.masked(k) == *x));
         assert_eq!(Keywords(0x7f).subsets().count(), 128);
+        // Sparse and high bits: only the set's own combinations, ascending.
+        let sparse: Vec<u32> = Keywords(1 << 16 | 1 << 3).subsets().map(|k| k.0).collect();
+        assert_eq!(sparse, [0, 1 << 3, 1 << 16, 1 << 16 | 1 << 3]);
+        assert_eq!(Keywords(u32::MAX >> 15).subsets().count(), 1 << 17);
     }
 }
 

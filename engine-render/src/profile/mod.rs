@@ -111,6 +111,9 @@ pub struct RenderConfig {
     pub post: PostConfig,
     /// The most MSAA samples a renderer of this profile may ask for (1: none).
     pub max_msaa: u32,
+    /// Multiplies every LOD group's screen coverage before it selects a level (frame/lod.rs):
+    /// below 1 drops detail sooner.
+    pub lod_bias: f32,
 }
 
 impl RenderConfig {
@@ -130,6 +133,9 @@ impl RenderConfig {
                 "bloom of {} levels from 1/{} (2 to 8 levels, from 1/1, 1/2 or 1/4)",
                 p.bloom_levels, p.bloom_start
             ));
+        }
+        if !self.lod_bias.is_finite() || self.lod_bias <= 0.0 {
+            return Err(format!("a LOD bias of {} (above 0)", self.lod_bias));
         }
         if !(1..=4).contains(&s.cascades) {
             return Err(format!("{} shadow cascades (1 to 4)", s.cascades));
@@ -161,6 +167,7 @@ impl Default for RenderConfig {
             shadows: ShadowConfig::default(),
             post: PostConfig::default(),
             max_msaa: 4,
+            lod_bias: 1.0,
         }
     }
 }
@@ -222,6 +229,8 @@ mod tests {
         assert!(sw.shadows.unit_tile < pc.shadows.unit_tile);
         assert!(sw.shadows.cascades < pc.shadows.cascades);
         assert!(sw.shadows.pcf < pc.shadows.pcf);
+        // Switch drops LOD detail sooner.
+        assert!(sw.lod_bias < pc.lod_bias);
         assert_eq!(pc.globals().unwrap(), [("SHADOW_PCF", "5")]);
         assert_eq!(sw.globals().unwrap(), [("SHADOW_PCF", "3")]);
         let bad = |f: fn(&mut ShadowConfig)| {

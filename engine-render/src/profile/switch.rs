@@ -30,6 +30,8 @@ impl Profile for Switch {
                 bloom_start: 4,
             },
             max_msaa: 2,
+            // Half the coverage: each LOD level gives way at half the distance it does on pc.
+            lod_bias: 0.5,
             ..RenderConfig::default()
         }
     }

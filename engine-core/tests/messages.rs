@@ -88,7 +88,21 @@ fn files_containers_and_json() {
     says!(
         embedded(|d| d["extensionsRequired"] = json!(["KHR_draco_mesh_compression"])),
         ImportError::UnsupportedRequiredExtension { .. },
-        "the file requires the extension 'KHR_draco_mesh_compression', which this engine does not support (supported: KHR_lights_punctual, KHR_materials_emissive_strength, KHR_texture_transform, KHR_materials_unlit, KHR_materials_volume)"
+        "the file requires the extension 'KHR_draco_mesh_compression', which this engine does not support (supported: KHR_lights_punctual, KHR_materials_emissive_strength, KHR_texture_transform, KHR_materials_unlit, KHR_materials_volume, MSFT_lod)"
+    );
+    says!(
+        embedded(|d| {
+            d["nodes"][0]["extras"] = json!({"lod": {"coverage": [0.5, 0.1]}});
+        }),
+        ImportError::Validation { .. },
+        "invalid glTF at nodes[0].extras.lod.coverage: 2 thresholds for 0 children (each child is a level, in order)"
+    );
+    says!(
+        embedded(|d| {
+            d["nodes"][0]["extras"] = json!({"lod": {"coverage": [], "fade": 1}});
+        }),
+        ImportError::Validation { .. },
+        "invalid glTF at nodes[0].extras.lod.fade: unknown field (coverage, bias, fade_seconds)"
     );
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -374,15 +374,7 @@ fn shadows_are_cast_by_the_level_the_view_draws() {
     assert!(coverage < 0.5 && coverage > 0.3, "{coverage}");
     common::validated(|ctx| {
         let shot = |asset: &SceneAsset| {
-            let mut r = Renderer::new(
-                ctx,
-                &Pc,
-                asset,
-                asset.main_scene().unwrap(),
-                Default::default(),
-            )
-            .unwrap();
-            r.set_post_fx(&PostFxSettings::none());
+            let mut r = new_renderer(ctx, &Pc, asset);
             r.lighting.sun = Some(engine_render::brdf::DirectionalLight {
                 direction: Vec3::new(-0.8, -1.0, -0.3).normalize(),
                 color: Vec3::ONE,

@@ -5,6 +5,8 @@
 //! (a mesh used by two nodes counts twice, as it is drawn twice); `materials` and `textures`
 //! count distinct engine materials and textures those instances use; `lights` and `cameras`
 //! count nodes carrying one. `aabb` is the exact world-space box of all instanced vertices.
+//! `lod_groups` lists the scene's LOD groups with each level's triangles (the counts above
+//! include every level: they are what the file holds, not what one frame draws).
 
 use std::collections::BTreeSet;
 
@@ -16,6 +18,22 @@ pub struct LightCounts {
     pub directional: usize,
     pub point: usize,
     pub spot: usize,
+}
+
+/// One LOD level: its node's name, its coverage threshold, the triangles of its subtree.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LodLevelSummary {
+    pub node: Option<String>,
+    pub coverage: f32,
+    pub triangles: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LodGroupSummary {
+    pub name: String,
+    pub bias: f32,
+    pub fade_seconds: f32,
+    pub levels: Vec<LodLevelSummary>,
 }
 
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -31,6 +49,7 @@ pub struct SceneSummary {
     pub cameras: usize,
     /// `None` when the scene has no geometry.
     pub aabb: Option<[[f32; 3]; 2]>,
+    pub lod_groups: Vec<LodGroupSummary>,
 }
 
 impl SceneSummary {
@@ -46,6 +65,7 @@ impl SceneSummary {
             lights: LightCounts::default(),
             cameras: 0,
             aabb: None,
+            lod_groups: Vec::new(),
         };
         let mut materials = BTreeSet::new();
         let mut textures = BTreeSet::new();
@@ -80,6 +100,69 @@ impl SceneSummary {
         if !b.is_empty() {
             s.aabb = Some([b.min.to_array(), b.max.to_array()]);
         }
+        let triangles = |root: usize| -> usize {
+            crate::lod::subtree(scene, root)
+                .into_iter()
+                .filter_map(|i| scene.nodes[i].mesh.and_then(|m| asset.meshes.get(m)))
+                .flat_map(|m| &m.primitives)
+                .map(|p| p.triangle_count())
+                .sum()
+        };
+        s.lod_groups = scene
+            .lod_groups
+            .iter()
+            .map(|g| LodGroupSummary {
+                name: g.name.clone(),
+                bias: g.bias,
+                fade_seconds: g.fade_seconds,
+                levels: g
+                    .levels
+                    .iter()
+                    .map(|l| LodLevelSummary {
+                        node: scene.nodes.get(l.node).and_then(|n| n.name.clone()),
+                        coverage: l.coverage,
+                        triangles: triangles(l.node),
+                    })
+                    .collect(),
+            })
+            .collect();
         s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Mat4, Vec3};
+    use crate::procedural::{cuboid, uv_sphere, SceneBuilder};
+
+    #[test]
+    fn lod_groups_list_each_levels_triangles() {
+        let mut b = SceneBuilder::new("lod");
+        let sphere = b.mesh(uv_sphere(1.0, 8, 4), None);
+        let cube = b.mesh(cuboid(Vec3::ONE), None);
+        let n0 = b.node(Some(sphere), Mat4::IDENTITY);
+        let n1 = b.node(Some(cube), Mat4::IDENTITY);
+        b.lod_group(&[(n0, 0.3), (n1, 0.05)], 2.0, 0.25).unwrap();
+        let asset = b.build();
+        let s = SceneSummary::of(&asset, &asset.scenes[0]);
+        let sphere_triangles = asset.meshes[sphere].primitives[0].triangle_count();
+        // A cube is 12 triangles; the file's count holds both levels.
+        assert_eq!(s.triangles, sphere_triangles + 12);
+        assert_eq!(s.lod_groups.len(), 1);
+        let g = &s.lod_groups[0];
+        assert_eq!((g.bias, g.fade_seconds), (2.0, 0.25));
+        let levels: Vec<_> = g
+            .levels
+            .iter()
+            .map(|l| (l.node.as_deref(), l.coverage, l.triangles))
+            .collect();
+        assert_eq!(
+            levels,
+            [
+                (Some("node0"), 0.3, sphere_triangles),
+                (Some("node1"), 0.05, 12)
+            ]
+        );
     }
 }

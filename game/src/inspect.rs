@@ -70,6 +70,30 @@ pub fn run(file: &Path, json: bool) -> Result<(), String> {
             ),
             None => println!("  aabb        (no geometry)"),
         }
+        if !s.lod_groups.is_empty() {
+            println!("  lod groups  {}", s.lod_groups.len());
+        }
+        for g in &s.lod_groups {
+            let levels: Vec<String> = g
+                .levels
+                .iter()
+                .map(|l| {
+                    format!(
+                        "'{}' {} triangles from coverage {}",
+                        l.node.as_deref().unwrap_or(""),
+                        l.triangles,
+                        l.coverage
+                    )
+                })
+                .collect();
+            println!(
+                "    '{}' (bias {}, fade {} s): {}",
+                g.name,
+                g.bias,
+                g.fade_seconds,
+                levels.join(", ")
+            );
+        }
     }
     if asset.warnings.is_empty() {
         println!("no warnings");

@@ -196,3 +196,69 @@ fn the_broken_corpus_never_takes_the_process_down_under_4_gb() {
         }
     }
 }
+
+#[test]
+fn lod_groups_are_listed_with_each_levels_triangles() {
+    // A one-triangle mesh drawn by two children of a LOD group node.
+    let doc = serde_json::json!({
+        "asset": {"version": "2.0"},
+        "scenes": [{"nodes": [0]}],
+        "nodes": [
+            {"name": "Lamp", "children": [1, 2],
+             "extras": {"lod": {"coverage": [0.5, 0.1], "fade_seconds": 0.25}}},
+            {"name": "Lamp LOD0", "mesh": 0},
+            {"name": "Lamp LOD1", "mesh": 0}
+        ],
+        "meshes": [{"primitives": [{"attributes": {"POSITION": 0}}]}],
+        "accessors": [{"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3",
+                       "min": [0.0, 0.0, 0.0], "max": [1.0, 1.0, 0.0]}],
+        "bufferViews": [{"buffer": 0, "byteLength": 36}],
+        "buffers": [{"byteLength": 36, "uri":
+            "data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA"}]
+    });
+    let dir = std::env::temp_dir().join(format!("alone-inspect-lod-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("lod.gltf");
+    std::fs::write(&path, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let out = inspect(&[path.to_str().unwrap(), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let scene = &got["scenes"][0];
+    // The file holds both levels' triangles; the group lists one each.
+    assert_eq!(scene["triangles"], 2);
+    let group = &scene["lod_groups"][0];
+    assert_eq!(group["name"], "Lamp");
+    assert_eq!(group["fade_seconds"], 0.25);
+    assert_eq!(group["bias"], 1.0);
+    let levels: Vec<(String, f64, u64)> = group["levels"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| {
+            (
+                l["node"].as_str().unwrap().to_string(),
+                l["coverage"].as_f64().unwrap(),
+                l["triangles"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        levels,
+        [
+            ("Lamp LOD0".to_string(), 0.5, 1),
+            ("Lamp LOD1".to_string(), 0.1, 1)
+        ]
+    );
+    let text = inspect(&[path.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&text.stdout);
+    assert!(text.contains("  lod groups  1\n"), "{text}");
+    assert!(
+        text.contains("'Lamp' (bias 1, fade 0.25 s): 'Lamp LOD0' 1 triangles from coverage 0.5, 'Lamp LOD1' 1 triangles from coverage 0.1"),
+        "{text}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

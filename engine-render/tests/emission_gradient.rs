@@ -35,12 +35,7 @@ fn quad(params: serde_json::Value) -> SceneAsset {
 }
 
 fn camera() -> CameraSetup {
-    let eye = Vec3::new(0.0, 2.2, 1.2);
-    CameraSetup {
-        view: engine_core::math::camera::rh::view::look_at_mat4(eye, AT, Vec3::Y),
-        proj: CameraSetup::vulkan_perspective(1.0, 1.0, 0.1, 20.0),
-        position: eye,
-    }
+    common::look_at(Vec3::new(0.0, 2.2, 1.2), AT, 1.0)
 }
 
 /// The linear HDR pixels at `time` with no light at all: only the energy shows.

@@ -40,12 +40,7 @@ fn quad(params: serde_json::Value) -> SceneAsset {
 }
 
 fn camera() -> CameraSetup {
-    let eye = Vec3::new(0.1, 1.3, 1.4);
-    CameraSetup {
-        view: engine_core::math::camera::rh::view::look_at_mat4(eye, AT, Vec3::Y),
-        proj: CameraSetup::vulkan_perspective(1.1, 1.0, 0.1, 20.0),
-        position: eye,
-    }
+    common::look_at(Vec3::new(0.1, 1.3, 1.4), AT, 1.1)
 }
 
 /// The linear HDR pixels of the quad at `time`.

@@ -70,12 +70,7 @@ fn slab(material: Material, board: bool) -> SceneAsset {
 }
 
 fn camera() -> CameraSetup {
-    let eye = Vec3::new(0.0, 0.0, 2.6);
-    CameraSetup {
-        view: engine_core::math::camera::rh::view::look_at_mat4(eye, Vec3::ZERO, Vec3::Y),
-        proj: CameraSetup::vulkan_perspective(0.9, 1.0, 0.1, 20.0),
-        position: eye,
-    }
+    common::look_at(Vec3::new(0.0, 0.0, 2.6), Vec3::ZERO, 0.9)
 }
 
 fn render(r: &mut Renderer<'_>, asset: &SceneAsset) -> Vec<[f32; 4]> {

@@ -112,13 +112,14 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     // SURFACE_COORDS always on), Unlit 2^5 - 2^3, shadow caster 2^4, error, sky, final, gizmo,
     // equirectangular sky, GeneratorEnergy, fog and fog with volumes (2 each: MULTISAMPLED),
     // triplanar.wgsl 2^8 (Triplanar's 2^7 are TriplanarNormal's without the normal map),
-    // triplanar_vegetation and _environment 2^9 each (the projection always on); in two
+    // triplanar_vegetation 2^9 (the projection always on), triplanar_environment 2^9 - 2^7
+    // (LAYERS only with VERTEX_COLOR: its layers are painted by the colours); in two
     // configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
     // Each of those with and without LOD_FADE (LOD cross-fades), but for the nine shaders
     // without it (error, sky, final, gizmo, equirectangular sky, fog and fog with volumes).
     assert_eq!(
         count,
-        2 * (2 * (1536 + 3072 + 1024 + 24 + 16 + 1 + 256 + 512 + 512) + 9)
+        2 * (2 * (1536 + 3072 + 1024 + 24 + 16 + 1 + 256 + 512 + 384) + 9)
     );
     assert_eq!(compiles as usize, count);
     println!("{count} variants compiled and validated by naga, {spirv_validated} by spirv-val");

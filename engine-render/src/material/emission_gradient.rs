@@ -21,6 +21,7 @@ pub const SHADER: ShaderDesc = ShaderDesc {
     keywords: LIT_KEYWORDS.union(keywords(&[Keyword::SurfaceCoords])),
     axes: &[super::library::builtin::SHADOW_PCF],
     always: keywords(&[Keyword::SurfaceCoords]),
+    requires: &[],
 };
 
 /// What the energy runs along.

@@ -20,6 +20,7 @@ pub const SHADER: ShaderDesc = ShaderDesc {
     keywords: super::library::keywords(&[super::variant::Keyword::LodFade]),
     axes: &[],
     always: super::variant::Keywords::NONE,
+    requires: &[],
 };
 
 /// The parameters, with the defaults a material that names none gets.

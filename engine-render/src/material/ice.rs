@@ -23,6 +23,7 @@ pub const SHADER: ShaderDesc = ShaderDesc {
     keywords: LIT_KEYWORDS.union(keywords(&[Keyword::ThicknessMap, Keyword::Fog])),
     axes: &[super::library::builtin::SHADOW_PCF],
     always: super::variant::Keywords::NONE,
+    requires: &[],
 };
 
 /// The translucency parameters (the Lit part is the material's glTF PBR values).

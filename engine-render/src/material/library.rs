@@ -24,6 +24,11 @@ pub struct ShaderDesc {
     /// Keywords every variant has (also in `keywords`): the kind's own inputs, like
     /// [`Keyword::SurfaceCoords`], not a material's toggles. Usually none.
     pub always: Keywords,
+    /// Pairs `(a, b)`: a variant has `a` only together with `b` (without `b`, `a` is dropped,
+    /// and with it whatever `a` binds: textures `a` would read are then neither bound nor
+    /// uploaded). For inputs that mean nothing alone — TriplanarEnvironment's layers are
+    /// painted by the vertex colours. Usually none.
+    pub requires: &'static [(Keyword, Keyword)],
 }
 
 impl ShaderDesc {
@@ -35,13 +40,20 @@ impl ShaderDesc {
             keywords: Keywords::NONE,
             axes: &[],
             always: Keywords::NONE,
+            requires: &[],
         }
     }
 
     /// The variant a draw with `keywords` gets: those this shader reacts to, and its
-    /// `always` ones.
+    /// `always` ones, less those whose `requires` partner is missing.
     pub fn variant(&self, keywords: Keywords) -> Keywords {
-        keywords.masked(self.keywords).union(self.always)
+        let mut k = keywords.masked(self.keywords).union(self.always);
+        for &(a, b) in self.requires {
+            if !k.has(b) {
+                k = k.set(a, false);
+            }
+        }
+        k
     }
 }
 
@@ -66,6 +78,7 @@ pub mod builtin {
         keywords: LIT_KEYWORDS.union(keywords(&[Keyword::Fog])),
         axes: &[SHADOW_PCF],
         always: Keywords::NONE,
+        requires: &[],
     };
     /// Lit's surface keywords (Lit adds FOG; kinds built on Lit's surface, like Ice, add what
     /// they read).
@@ -95,6 +108,7 @@ pub mod builtin {
         ]),
         axes: &[],
         always: Keywords::NONE,
+        requires: &[],
     };
     /// Flat magenta: materials asking for a shader the engine does not have.
     pub const ERROR: ShaderDesc = ShaderDesc::plain(
@@ -176,6 +190,7 @@ pub mod builtin {
         ]),
         axes: &[],
         always: Keywords::NONE,
+        requires: &[],
     };
 
     /// The shadow filter of lit shaders: a tent N texels wide (`RenderConfig::shadows.pcf`).
@@ -381,12 +396,13 @@ impl ShaderLibrary {
     /// The variants of `shader` that can be requested in a run with `globals`: every subset
     /// of its material keywords (the global axes take the run's value).
     pub fn requestable(shader: &ShaderDesc) -> impl Iterator<Item = Keywords> {
-        let always = shader.always;
+        let (always, requires) = (shader.always, shader.requires);
         Keywords(shader.keywords.0 & !always.0)
             .subsets()
             .map(move |k| k.union(always))
             // Fog is set on transparent draws only, which are never alpha-tested.
             .filter(|k| !(k.has(Keyword::Fog) && k.has(Keyword::AlphaClip)))
+            .filter(move |k| requires.iter().all(|&(a, b)| !k.has(a) || k.has(b)))
     }
 }
 
@@ -444,6 +460,7 @@ mod tests {
             keywords: Keywords::NONE,
             axes: &[AXIS],
             always: Keywords::NONE,
+            requires: &[],
         };
         let mut low = ShaderLibrary::default();
         let mut high = ShaderLibrary::new(vec![("BLUR", "HIGH")]);

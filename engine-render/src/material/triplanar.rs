@@ -42,6 +42,7 @@ const fn desc(
     source: &'static str,
     extra: &[Keyword],
     always: &[Keyword],
+    requires: &'static [(Keyword, Keyword)],
 ) -> ShaderDesc {
     ShaderDesc {
         file,
@@ -49,6 +50,7 @@ const fn desc(
         keywords: PROJECTED.union(keywords(extra)).union(keywords(always)),
         axes: &[super::library::builtin::SHADOW_PCF],
         always: keywords(always),
+        requires,
     }
 }
 
@@ -58,6 +60,7 @@ pub const SIMPLE: ShaderDesc = desc(
     include_str!("../../../shaders/triplanar.wgsl"),
     &[],
     &[Keyword::Triplanar],
+    &[],
 );
 /// `TriplanarNormal` (the same file, with NORMAL_MAP when the material has a normal map).
 pub const NORMAL: ShaderDesc = desc(
@@ -65,20 +68,24 @@ pub const NORMAL: ShaderDesc = desc(
     include_str!("../../../shaders/triplanar.wgsl"),
     &[Keyword::NormalMap],
     &[Keyword::Triplanar],
+    &[],
 );
-/// `TriplanarVegetation`.
+/// `TriplanarVegetation` (its top layer shows without vertex colours too).
 pub const VEGETATION: ShaderDesc = desc(
     "shaders/triplanar_vegetation.wgsl",
     include_str!("../../../shaders/triplanar_vegetation.wgsl"),
     &[Keyword::NormalMap, Keyword::Layers],
     &[Keyword::Triplanar],
+    &[],
 );
-/// `TriplanarEnvironment`.
+/// `TriplanarEnvironment`: its layers are painted by the vertex colours, so a mesh without
+/// them gets no LAYERS (the layer maps are neither bound nor uploaded).
 pub const ENVIRONMENT: ShaderDesc = desc(
     "shaders/triplanar_environment.wgsl",
     include_str!("../../../shaders/triplanar_environment.wgsl"),
     &[Keyword::NormalMap, Keyword::Layers],
     &[Keyword::Triplanar],
+    &[(Keyword::Layers, Keyword::VertexColor)],
 );
 
 /// The space the maps are projected in.
@@ -324,5 +331,86 @@ mod tests {
         assert!(
             !SIMPLE.keywords.has(Keyword::NormalMap) && NORMAL.keywords.has(Keyword::NormalMap)
         );
+    }
+
+    /// TriplanarEnvironment's layers need vertex colours to show: without them the mesh's
+    /// variant has no LAYERS and the scene prepares (uploads) only the base map; with them,
+    /// the base and both layers. Vegetation's top layer shows (and is uploaded) either way.
+    #[test]
+    fn environment_layers_are_only_prepared_for_meshes_with_vertex_colours() {
+        use crate::material::gpu::{texture_mask, variant_of};
+        use engine_core::procedural::{cuboid, uniform_image, SceneBuilder};
+        use engine_core::scene::{Material, TextureUse};
+        for (colours, kind, layers) in [
+            (false, "TriplanarEnvironment", false),
+            (true, "TriplanarEnvironment", true),
+            (false, "TriplanarVegetation", true),
+        ] {
+            let mut b = SceneBuilder::new("layers");
+            let base = b.texture(
+                uniform_image("base", 2, [200, 0, 0, 255]),
+                TextureUse::BaseColor,
+            );
+            let l1 = b.texture(
+                uniform_image("l1", 2, [0, 200, 0, 255]),
+                TextureUse::BaseColor,
+            );
+            let l2 = b.texture(
+                uniform_image("l2", 2, [0, 0, 200, 255]),
+                TextureUse::BaseColor,
+            );
+            let mut extras = serde_json::Map::new();
+            extras.insert("shader".into(), kind.into());
+            let m = Material {
+                shader: Some(kind.into()),
+                extras,
+                base_texture: Some(base),
+                // Vegetation takes one layer (its top), the environment up to three.
+                layers: [
+                    Some(l1),
+                    Some(l2).filter(|_| kind == "TriplanarEnvironment"),
+                    None,
+                ],
+                ..Default::default()
+            };
+            let mi = b.material(m.clone());
+            let mut p = cuboid(engine_core::math::Vec3::ONE);
+            p.uv0 = None;
+            p.tangents = None;
+            if colours {
+                p.colors = Some(vec![
+                    engine_core::math::Vec4::X + engine_core::math::Vec4::W;
+                    p.positions.len()
+                ]);
+            }
+            let mesh = b.mesh(p.clone(), Some(mi));
+            b.node(Some(mesh), engine_core::math::Mat4::IDENTITY);
+            let asset = b.build();
+            let shader = if kind == "TriplanarEnvironment" {
+                ENVIRONMENT
+            } else {
+                VEGETATION
+            };
+            let k = variant_of(&shader, &asset, &m, &p);
+            assert_eq!(
+                k.has(Keyword::Layers),
+                layers,
+                "{kind} colours {colours}: {k:?}"
+            );
+            assert_eq!(texture_mask(k) >> 4 != 0, layers);
+            let prepared = crate::prepare_scene(
+                &asset,
+                &asset.scenes[0],
+                &crate::profile::RenderConfig::default(),
+                &crate::material::MaterialRegistry::default(),
+            )
+            .unwrap();
+            let want = match (layers, kind) {
+                (false, _) => 1,
+                (true, "TriplanarEnvironment") => 3,
+                (true, _) => 2,
+            };
+            assert_eq!(prepared.textures.len(), want, "{kind} colours {colours}");
+        }
     }
 }

@@ -31,6 +31,7 @@ pub const SHADER: ShaderDesc = ShaderDesc {
     keywords: keywords(&[Keyword::Multisampled]),
     axes: &[],
     always: Keywords::NONE,
+    requires: &[],
 };
 
 /// The fog with volumes.
@@ -40,6 +41,7 @@ pub const VOLUMES_SHADER: ShaderDesc = ShaderDesc {
     keywords: keywords(&[Keyword::Multisampled]),
     axes: &[],
     always: Keywords::NONE,
+    requires: &[],
 };
 
 /// `FogVolume` in shaders/post_fx/fog_volumes.wgsl.

@@ -380,6 +380,47 @@ mod tests {
     }
 
     #[test]
+    fn hard_cases_select_a_defined_level() {
+        let cam = camera(90f32.to_radians());
+        let state = |asset: &engine_core::SceneAsset, time: f32| {
+            LodStates::default().update(&asset.scenes[0], &cam, 1.0, time)
+        };
+        // A NaN in the anchor's transform: the sphere is not finite, its coverage 0, so the
+        // group is culled (below its last threshold, 0.05), not drawn at random.
+        let mut nan = scene(5.0, [0.2, 0.05], 0.5);
+        nan.scenes[0].lod_groups[0].anchor = Some(0);
+        nan.scenes[0].nodes[0].world.w_axis.x = f32::NAN;
+        assert_eq!(state(&nan, 0.0), [NodeLod::Hidden, NodeLod::Hidden]);
+        // Very far (1e30 m): culled; with a last threshold of 0, its coarsest level.
+        assert_eq!(
+            state(&scene(1e30, [0.2, 0.05], 0.5), 0.0),
+            [NodeLod::Hidden, NodeLod::Hidden]
+        );
+        assert_eq!(
+            state(&scene(1e30, [0.2, 0.0], 0.5), 0.0),
+            [NodeLod::Hidden, NodeLod::Draw]
+        );
+        // The eye inside the sphere: the most detailed level.
+        assert_eq!(
+            state(&scene(0.5, [0.2, 0.05], 0.5), 0.0),
+            [NodeLod::Draw, NodeLod::Hidden]
+        );
+        // A non-finite clock: no fade starts, the new level stands at once.
+        let mut s = LodStates::default();
+        let (near, far) = (scene(5.0, [0.2, 0.05], 0.5), scene(20.0, [0.2, 0.05], 0.5));
+        s.update(&near.scenes[0], &cam, 1.0, 0.0);
+        assert_eq!(
+            s.update(&far.scenes[0], &cam, 1.0, f32::NAN),
+            [NodeLod::Hidden, NodeLod::Draw]
+        );
+        // A scene without groups: nothing to say (every node draws).
+        let mut b = SceneBuilder::new("plain");
+        let m = b.mesh(cuboid(Vec3::ONE), None);
+        b.node(Some(m), at(-5.0));
+        assert!(state(&b.build(), 0.0).is_empty());
+    }
+
+    #[test]
     fn a_group_off_screen_switches_at_once() {
         let cam = camera(90f32.to_radians());
         let behind = |z: f32| {

@@ -1,0 +1,135 @@
+//! The path tracer's speed against its error: `cargo bench -p engine-bake --bench trace`.
+//! Rays per second per core in two scenes (the 12-triangle white furnace, a = 0.7; a field of
+//! 400 boxes on a floor under a sky, 4,802 triangles, irradiance at points on the floor), and
+//! the furnace's error against samples per point (RMS over 32 seeds against E / (1 − a)). Median
+//! [min–max] of 5 runs after one warm-up, one thread; then all cores.
+
+use engine_bake::{BakeScene, Surface, TraceSettings};
+use engine_core::math::Vec3;
+use std::time::Instant;
+
+fn quad(out: &mut Vec<[Vec3; 3]>, c: Vec3, u: Vec3, v: Vec3) {
+    let (a, b, cc, d) = (c - u - v, c + u - v, c + u + v, c - u + v);
+    out.push([a, b, cc]);
+    out.push([a, cc, d]);
+}
+
+fn boxed(out: &mut Vec<[Vec3; 3]>, c: Vec3, h: Vec3) {
+    for axis in 0..3 {
+        for s in [-1.0f32, 1.0] {
+            let mut n = Vec3::ZERO;
+            n[axis] = s * h[axis];
+            let mut u = Vec3::ZERO;
+            u[(axis + 1) % 3] = h[(axis + 1) % 3];
+            let mut v = Vec3::ZERO;
+            v[(axis + 2) % 3] = h[(axis + 2) % 3];
+            quad(out, c + n, u, v);
+        }
+    }
+}
+
+fn field() -> BakeScene {
+    let mut t = Vec::new();
+    quad(&mut t, Vec3::ZERO, Vec3::X * 40.0, Vec3::Z * 40.0);
+    for i in 0..20 {
+        for j in 0..20 {
+            let c = Vec3::new(i as f32 * 3.0 - 28.5, 0.5, j as f32 * 3.0 - 28.5);
+            boxed(&mut t, c, Vec3::splat(0.5));
+        }
+    }
+    let n = t.len();
+    BakeScene::new(
+        t,
+        vec![
+            Surface {
+                albedo: Vec3::splat(0.6),
+                emission: Vec3::ZERO,
+            };
+            n
+        ],
+        Vec3::new(0.3, 0.5, 1.0),
+    )
+    .expect("a valid scene")
+}
+
+fn furnace(a: f32) -> BakeScene {
+    let mut t = Vec::new();
+    boxed(&mut t, Vec3::ZERO, Vec3::ONE);
+    let n = t.len();
+    BakeScene::new(
+        t,
+        vec![
+            Surface {
+                albedo: Vec3::splat(a),
+                emission: Vec3::ONE,
+            };
+            n
+        ],
+        Vec3::ZERO,
+    )
+    .expect("a valid scene")
+}
+
+fn spread(v: &mut [f64]) -> String {
+    v.sort_by(|a, b| a.total_cmp(b));
+    format!("{:.2} [{:.2}–{:.2}]", v[v.len() / 2], v[0], v[v.len() - 1])
+}
+
+fn main() {
+    let s = TraceSettings::default();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    println!("| scene | threads | Mrays/s | rays per path |");
+    println!("|---|---:|---:|---:|");
+    let furnace = furnace(0.7);
+    let field = field();
+    let points: Vec<(Vec3, Vec3)> = (0..64)
+        .map(|k| {
+            let (i, j) = ((k % 8) as f32, (k / 8) as f32);
+            (
+                Vec3::new(i * 3.0 - 10.0 + 1.5, 0.0, j * 3.0 - 10.0 + 1.5),
+                Vec3::Y,
+            )
+        })
+        .collect();
+    let inside: Vec<(Vec3, Vec3)> = points
+        .iter()
+        .map(|&(p, _)| (p * 0.04, Vec3::new(p.x, 1.0, p.z).normalize()))
+        .collect();
+    for (name, scene, pts) in [
+        ("furnace (12 triangles, a = 0.7)", &furnace, &inside),
+        ("field (4,802 triangles, a = 0.6)", &field, &points),
+    ] {
+        for threads in [1, cores] {
+            let mut rates = Vec::new();
+            let mut per_path = 0.0;
+            for run in 0..6 {
+                let t0 = Instant::now();
+                let est = scene.irradiance_many(pts, 2_000, run, threads, &s);
+                let secs = t0.elapsed().as_secs_f64();
+                let rays: u64 = est.iter().map(|e| e.rays).sum();
+                per_path = rays as f64 / (pts.len() as f64 * 2_000.0);
+                if run > 0 {
+                    rates.push(rays as f64 / secs / 1e6);
+                }
+            }
+            println!(
+                "| {name} | {threads} | {} | {per_path:.2} |",
+                spread(&mut rates)
+            );
+        }
+    }
+    println!();
+    println!("| samples per point | furnace RMS relative error | time per point, ms (1 thread) |");
+    println!("|---:|---:|---:|");
+    let exact = 1.0 / 0.3;
+    for n in [16u32, 64, 256, 1024, 4096] {
+        let t0 = Instant::now();
+        let mut sq = 0.0f64;
+        for seed in 0..32u64 {
+            let m = furnace.radiance(Vec3::ZERO, Vec3::Z, n, seed, &s).mean.x;
+            sq += (((m - exact) / exact) as f64).powi(2);
+        }
+        let ms = t0.elapsed().as_secs_f64() * 1e3 / 32.0;
+        println!("| {n} | {:.4} | {ms:.3} |", (sq / 32.0).sqrt());
+    }
+}

@@ -1,0 +1,358 @@
+//! The light baker's core: a CPU path tracer over a level's triangles.
+//!
+//! Owns: Monte Carlo estimates of radiance and irradiance in a static scene of Lambertian
+//! triangles (albedo, emission) under a constant sky, seeded and deterministic, over all cores.
+//! Ray queries are engine-physics's (one obvhs BVH, exact triangle tests), so the renderer
+//! stays free of ray tracing and physics. Must not depend on engine-render (the baker writes
+//! data the renderer reads, never the other way).
+//!
+//! Estimator: paths from the query point, cosine-weighted bounce directions (for a Lambertian
+//! surface the throughput then multiplies by the albedo exactly), emission collected at every
+//! hit, the sky where a ray escapes, Russian roulette after `rr_after` bounces with the survival
+//! probability the throughput's largest channel capped at 0.95 (unbiased; it also ends paths in
+//! a closed box of albedo 1), and a hard limit of `max_bounces` as a guard (its bias is below
+//! 0.95^(max_bounces − rr_after)). What this slice does not do yet (docs/baking.md): next-event
+//! estimation of punctual lights and emitters, lightmaps, probes, the `game bake` command.
+
+mod rng;
+
+use engine_core::math::Vec3;
+use engine_physics::env::{BuildPreset, EnvironmentQueries, SceneGeometry, SceneSlot};
+
+pub use rng::Pcg32;
+
+/// A triangle's surface: diffuse reflectance and emitted radiance (linear RGB).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Surface {
+    /// Each channel in [0, 1].
+    pub albedo: Vec3,
+    /// Radiance leaving the surface (W·sr⁻¹·m⁻² per channel), each channel finite and ≥ 0.
+    pub emission: Vec3,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BakeError {
+    #[error("{triangles} triangles but {surfaces} surfaces (one per triangle)")]
+    SurfaceCount { triangles: usize, surfaces: usize },
+    #[error("triangle {index}: a corner is not finite")]
+    NonFiniteTriangle { index: usize },
+    #[error("triangle {index}: albedo {albedo:?} (each channel in [0, 1])")]
+    Albedo { index: usize, albedo: [f32; 3] },
+    #[error("triangle {index}: emission {emission:?} (each channel finite and at least 0)")]
+    Emission { index: usize, emission: [f32; 3] },
+    #[error("sky radiance {0:?} (each channel finite and at least 0)")]
+    Sky([f32; 3]),
+}
+
+/// How paths are traced.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TraceSettings {
+    /// Bounces before Russian roulette may end a path.
+    pub rr_after: u32,
+    /// A guard: no path goes further.
+    pub max_bounces: u32,
+}
+
+impl Default for TraceSettings {
+    fn default() -> Self {
+        TraceSettings {
+            rr_after: 3,
+            max_bounces: 1024,
+        }
+    }
+}
+
+/// A static scene ready to trace.
+pub struct BakeScene {
+    queries: EnvironmentQueries,
+    slot: SceneSlot,
+    surfaces: Vec<Surface>,
+    sky: Vec3,
+    /// Self-intersection offset along the normal, scaled to the scene's size.
+    epsilon: f32,
+    /// Far enough to leave the scene.
+    far: f32,
+}
+
+/// Rays a call traced (primary and bounce rays).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RayCount(pub u64);
+
+impl BakeScene {
+    /// World-space triangles with one surface each, under a constant `sky` radiance. Degenerate
+    /// triangles are kept out of the BVH (they have no area to hit).
+    pub fn new(
+        triangles: Vec<[Vec3; 3]>,
+        surfaces: Vec<Surface>,
+        sky: Vec3,
+    ) -> Result<BakeScene, BakeError> {
+        if triangles.len() != surfaces.len() {
+            return Err(BakeError::SurfaceCount {
+                triangles: triangles.len(),
+                surfaces: surfaces.len(),
+            });
+        }
+        let channel_ok =
+            |v: Vec3, hi: f32| v.is_finite() && v.min_element() >= 0.0 && v.max_element() <= hi;
+        for (index, (t, s)) in triangles.iter().zip(&surfaces).enumerate() {
+            if !t.iter().all(|c| c.is_finite()) {
+                return Err(BakeError::NonFiniteTriangle { index });
+            }
+            if !channel_ok(s.albedo, 1.0) {
+                return Err(BakeError::Albedo {
+                    index,
+                    albedo: s.albedo.to_array(),
+                });
+            }
+            if !channel_ok(s.emission, f32::MAX) {
+                return Err(BakeError::Emission {
+                    index,
+                    emission: s.emission.to_array(),
+                });
+            }
+        }
+        if !channel_ok(sky, f32::MAX) {
+            return Err(BakeError::Sky(sky.to_array()));
+        }
+        let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
+        for c in triangles.iter().flatten() {
+            lo = lo.min(*c);
+            hi = hi.max(*c);
+        }
+        let size = if triangles.is_empty() {
+            1.0
+        } else {
+            (hi - lo).max_element().max(1e-3)
+        };
+        let mut queries = EnvironmentQueries::new();
+        let slot = queries.add(SceneGeometry::from_triangles(
+            triangles,
+            Vec::new(),
+            BuildPreset::Slow,
+        ));
+        Ok(BakeScene {
+            queries,
+            slot,
+            surfaces,
+            sky,
+            epsilon: size * 1e-5,
+            far: size * 4.0 + lo.abs().max(hi.abs()).max_element() * 4.0,
+        })
+    }
+
+    /// One path's radiance arriving at `origin` from direction `-dir` (what a camera at
+    /// `origin` looking along `dir` sees), and the rays it took.
+    pub fn trace(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        rng: &mut Pcg32,
+        settings: &TraceSettings,
+    ) -> (Vec3, u32) {
+        let Some(mut dir) = dir.try_normalize() else {
+            return (Vec3::ZERO, 0);
+        };
+        let mut origin = origin;
+        let mut throughput = Vec3::ONE;
+        let mut radiance = Vec3::ZERO;
+        let mut rays = 0;
+        for bounce in 0..=settings.max_bounces {
+            rays += 1;
+            let Some(hit) = self.queries.ray_cast(origin, dir, self.far) else {
+                radiance += throughput * self.sky;
+                break;
+            };
+            let index = self
+                .queries
+                .scene(self.slot)
+                .map(|g| g.source(hit.triangle.triangle).index as usize)
+                .unwrap_or(0);
+            let s = self.surfaces[index];
+            radiance += throughput * s.emission;
+            throughput *= s.albedo;
+            if bounce >= settings.rr_after {
+                let survive = throughput.max_element().min(0.95);
+                if survive <= 0.0 || rng.next_f32() >= survive {
+                    break;
+                }
+                throughput /= survive;
+            } else if throughput.max_element() <= 0.0 {
+                break;
+            }
+            // The hit's normal faces where the ray came from: bounce into that side.
+            dir = cosine_sample(hit.normal, rng);
+            origin = hit.point + hit.normal * self.epsilon;
+        }
+        (radiance, rays)
+    }
+
+    /// The mean radiance of `samples` paths from `origin` along `dir` (seed and stream fix the
+    /// numbers), with the sample standard error of that mean, per channel.
+    pub fn radiance(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        samples: u32,
+        seed: u64,
+        settings: &TraceSettings,
+    ) -> Estimate {
+        let mut rng = Pcg32::new(seed, 0);
+        let mut acc = Accumulator::default();
+        for _ in 0..samples {
+            let (l, rays) = self.trace(origin, dir, &mut rng, settings);
+            acc.add(l, rays);
+        }
+        acc.estimate()
+    }
+
+    /// The irradiance on a surface at `p` with unit normal `n`: `π ×` the mean radiance of
+    /// `samples` paths leaving along cosine-distributed directions about `n` (their pdf is
+    /// cos θ / π, so the estimator of ∫ L cos θ dω is π L).
+    pub fn irradiance(
+        &self,
+        p: Vec3,
+        n: Vec3,
+        samples: u32,
+        seed: u64,
+        stream: u64,
+        settings: &TraceSettings,
+    ) -> Estimate {
+        let Some(n) = n.try_normalize() else {
+            return Estimate::default();
+        };
+        let mut rng = Pcg32::new(seed, stream);
+        let mut acc = Accumulator::default();
+        let origin = p + n * self.epsilon;
+        for _ in 0..samples {
+            let d = cosine_sample(n, &mut rng);
+            let (l, rays) = self.trace(origin, d, &mut rng, settings);
+            acc.add(l * std::f32::consts::PI, rays);
+        }
+        acc.estimate()
+    }
+
+    /// [`BakeScene::irradiance`] at many points, split over `threads` threads (0: all cores).
+    /// Point `k` uses stream `k` of `seed`, so the result does not depend on the thread count.
+    pub fn irradiance_many(
+        &self,
+        points: &[(Vec3, Vec3)],
+        samples: u32,
+        seed: u64,
+        threads: usize,
+        settings: &TraceSettings,
+    ) -> Vec<Estimate> {
+        let threads = if threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            threads
+        };
+        let chunk = points.len().div_ceil(threads.max(1)).max(1);
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = points
+                .chunks(chunk)
+                .enumerate()
+                .map(|(c, part)| {
+                    scope.spawn(move || {
+                        part.iter()
+                            .enumerate()
+                            .map(|(i, &(p, n))| {
+                                let k = (c * chunk + i) as u64;
+                                self.irradiance(p, n, samples, seed, k, settings)
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                })
+                .collect();
+            handles
+                .into_iter()
+                .flat_map(|h| h.join().expect("a tracing thread panicked"))
+                .collect()
+        })
+    }
+}
+
+/// A Monte Carlo mean with its standard error.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Estimate {
+    pub mean: Vec3,
+    /// The sample standard deviation over √samples, per channel.
+    pub standard_error: Vec3,
+    pub rays: u64,
+}
+
+#[derive(Default)]
+struct Accumulator {
+    n: u64,
+    sum: [f64; 3],
+    sum_sq: [f64; 3],
+    rays: u64,
+}
+
+impl Accumulator {
+    fn add(&mut self, v: Vec3, rays: u32) {
+        self.n += 1;
+        self.rays += rays as u64;
+        for (k, x) in v.to_array().into_iter().enumerate() {
+            self.sum[k] += x as f64;
+            self.sum_sq[k] += x as f64 * x as f64;
+        }
+    }
+
+    fn estimate(&self) -> Estimate {
+        if self.n == 0 {
+            return Estimate::default();
+        }
+        let n = self.n as f64;
+        let mean = self.sum.map(|s| s / n);
+        let se = std::array::from_fn::<f64, 3, _>(|k| {
+            let var = if self.n > 1 {
+                ((self.sum_sq[k] - n * mean[k] * mean[k]) / (n - 1.0)).max(0.0)
+            } else {
+                0.0
+            };
+            (var / n).sqrt()
+        });
+        Estimate {
+            mean: Vec3::new(mean[0] as f32, mean[1] as f32, mean[2] as f32),
+            standard_error: Vec3::new(se[0] as f32, se[1] as f32, se[2] as f32),
+            rays: self.rays,
+        }
+    }
+}
+
+/// A direction about unit `n` with density cos θ / π (Malley's method: a uniform point on the
+/// unit disc lifted to the hemisphere).
+pub fn cosine_sample(n: Vec3, rng: &mut Pcg32) -> Vec3 {
+    let (u1, u2) = (rng.next_f32(), rng.next_f32());
+    let r = u1.sqrt();
+    let phi = std::f32::consts::TAU * u2;
+    let (x, y) = (r * phi.cos(), r * phi.sin());
+    let z = (1.0 - u1).max(0.0).sqrt();
+    let (t, b) = n.any_orthonormal_pair();
+    (t * x + b * y + n * z).normalize()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cosine_samples_have_the_cosine_moments() {
+        // E[cos θ] = 2/3 and E[cos² θ] = 1/2 under the density cos θ / π.
+        let n = Vec3::new(0.3, -0.5, 0.8).normalize();
+        let mut rng = Pcg32::new(3, 9);
+        let count = 200_000;
+        let (mut m1, mut m2) = (0.0f64, 0.0f64);
+        for _ in 0..count {
+            let d = cosine_sample(n, &mut rng);
+            assert!((d.length() - 1.0).abs() < 1e-5);
+            let c = d.dot(n) as f64;
+            assert!(c >= -1e-6, "{c}");
+            m1 += c;
+            m2 += c * c;
+        }
+        let (m1, m2) = (m1 / count as f64, m2 / count as f64);
+        assert!((m1 - 2.0 / 3.0).abs() < 3e-3, "{m1}");
+        assert!((m2 - 0.5).abs() < 3e-3, "{m2}");
+    }
+}

@@ -11,8 +11,10 @@
 //! hit, the sky where a ray escapes, Russian roulette after `rr_after` bounces with the survival
 //! probability the throughput's largest channel capped at 0.95 (unbiased; it also ends paths in
 //! a closed box of albedo 1), and a hard limit of `max_bounces` as a guard (its bias is below
-//! 0.95^(max_bounces − rr_after)). What this slice does not do yet (docs/baking.md): next-event
-//! estimation of punctual lights and emitters, lightmaps, probes, the `game bake` command.
+//! 0.95^(max_bounces − rr_after)). Punctual lights (sun, point, spot: delta lights no ray can
+//! hit) are added by next-event estimation at every hit and at the query point, with a shadow
+//! ray and the renderer's attenuation (`engine_core::light`). Not yet (docs/baking.md):
+//! sampling emissive triangles directly, lightmaps, probes, the `game bake` command.
 
 mod rng;
 
@@ -20,6 +22,95 @@ use engine_core::math::Vec3;
 use engine_physics::env::{BuildPreset, EnvironmentQueries, SceneGeometry, SceneSlot};
 
 pub use rng::Pcg32;
+
+/// A punctual light, in the renderer's units and conventions (glTF's `KHR_lights_punctual`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Light {
+    /// Illuminance `illuminance` (lux per channel) on a surface facing it, travelling along
+    /// `direction`.
+    Directional { direction: Vec3, illuminance: Vec3 },
+    /// Intensity (candela per channel) at `position`; `range` None for the inverse square
+    /// alone.
+    Point {
+        position: Vec3,
+        intensity: Vec3,
+        range: Option<f32>,
+    },
+    /// A point light restricted to a cone about `direction` (half angles in radians).
+    Spot {
+        position: Vec3,
+        direction: Vec3,
+        intensity: Vec3,
+        range: Option<f32>,
+        inner: f32,
+        outer: f32,
+    },
+}
+
+impl Light {
+    fn check(&self, index: usize) -> Result<(), BakeError> {
+        let bad = |what: &str| {
+            Err(BakeError::Light {
+                index,
+                problem: what.to_string(),
+            })
+        };
+        let colour_ok = |v: Vec3| v.is_finite() && v.min_element() >= 0.0;
+        let range_ok = |r: Option<f32>| r.is_none_or(|r| r.is_finite() && r > 0.0);
+        match *self {
+            Light::Directional {
+                direction,
+                illuminance,
+            } => {
+                if direction.try_normalize().is_none() {
+                    return bad("direction is zero or not finite");
+                }
+                if !colour_ok(illuminance) {
+                    return bad("illuminance must be finite and at least 0");
+                }
+            }
+            Light::Point {
+                position,
+                intensity,
+                range,
+            } => {
+                if !position.is_finite() {
+                    return bad("position is not finite");
+                }
+                if !colour_ok(intensity) {
+                    return bad("intensity must be finite and at least 0");
+                }
+                if !range_ok(range) {
+                    return bad("range must be finite and above 0");
+                }
+            }
+            Light::Spot {
+                position,
+                direction,
+                intensity,
+                range,
+                inner,
+                outer,
+            } => {
+                if !position.is_finite() || direction.try_normalize().is_none() {
+                    return bad("position or direction is not finite (or the direction is zero)");
+                }
+                if !colour_ok(intensity) {
+                    return bad("intensity must be finite and at least 0");
+                }
+                if !range_ok(range) {
+                    return bad("range must be finite and above 0");
+                }
+                if !(0.0..=std::f32::consts::FRAC_PI_2).contains(&outer)
+                    || !(0.0..=outer).contains(&inner)
+                {
+                    return bad("cone angles must satisfy 0 <= inner <= outer <= pi/2");
+                }
+            }
+        }
+        Ok(())
+    }
+}
 
 /// A triangle's surface: diffuse reflectance and emitted radiance (linear RGB).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,6 +133,8 @@ pub enum BakeError {
     Emission { index: usize, emission: [f32; 3] },
     #[error("sky radiance {0:?} (each channel finite and at least 0)")]
     Sky([f32; 3]),
+    #[error("light {index}: {problem}")]
+    Light { index: usize, problem: String },
 }
 
 /// How paths are traced.
@@ -68,6 +161,7 @@ pub struct BakeScene {
     slot: SceneSlot,
     surfaces: Vec<Surface>,
     sky: Vec3,
+    lights: Vec<Light>,
     /// Self-intersection offset along the normal, scaled to the scene's size.
     epsilon: f32,
     /// Far enough to leave the scene.
@@ -135,9 +229,97 @@ impl BakeScene {
             slot,
             surfaces,
             sky,
+            lights: Vec::new(),
             epsilon: size * 1e-5,
             far: size * 4.0 + lo.abs().max(hi.abs()).max_element() * 4.0,
         })
+    }
+
+    /// The scene lit by `lights` too (each checked: a typed error names the first bad one).
+    pub fn with_lights(mut self, lights: Vec<Light>) -> Result<BakeScene, BakeError> {
+        for (i, l) in lights.iter().enumerate() {
+            l.check(i)?;
+        }
+        self.lights = lights;
+        Ok(self)
+    }
+
+    /// The irradiance the punctual lights put on a surface at `p` with unit normal `n`
+    /// (shadow rays included): illuminance × cos for the sun; intensity × cos × the renderer's
+    /// distance attenuation (and spot falloff) for point and spot lights. Exact: no sampling.
+    pub fn direct(&self, p: Vec3, n: Vec3) -> Vec3 {
+        let origin = p + n * self.epsilon;
+        let mut e = Vec3::ZERO;
+        for l in &self.lights {
+            match *l {
+                Light::Directional {
+                    direction,
+                    illuminance,
+                } => {
+                    let wi = -direction.normalize();
+                    let cos = n.dot(wi);
+                    if cos > 0.0 && !self.queries.ray_any(origin, wi, self.far) {
+                        e += illuminance * cos;
+                    }
+                }
+                Light::Point {
+                    position,
+                    intensity,
+                    range,
+                } => e += self.punctual(p, origin, n, position, intensity, range, None),
+                Light::Spot {
+                    position,
+                    direction,
+                    intensity,
+                    range,
+                    inner,
+                    outer,
+                } => {
+                    let cone = (direction.normalize(), inner, outer);
+                    e += self.punctual(p, origin, n, position, intensity, range, Some(cone));
+                }
+            }
+        }
+        e
+    }
+
+    /// A point or spot light's irradiance at `p` (the shadow ray leaves from `origin`, `p`
+    /// lifted off its surface).
+    #[allow(clippy::too_many_arguments)]
+    fn punctual(
+        &self,
+        p: Vec3,
+        origin: Vec3,
+        n: Vec3,
+        position: Vec3,
+        intensity: Vec3,
+        range: Option<f32>,
+        cone: Option<(Vec3, f32, f32)>,
+    ) -> Vec3 {
+        let to = position - p;
+        let d2 = to.length_squared();
+        let Some(wi) = to.try_normalize() else {
+            return Vec3::ZERO;
+        };
+        let cos = n.dot(wi);
+        if cos <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let inv_r2 = range.map_or(0.0, |r| 1.0 / (r * r));
+        let mut a = engine_core::light::distance_attenuation(d2, inv_r2);
+        if let Some((axis, inner, outer)) = cone {
+            let (scale, offset) = engine_core::light::cone_scale_offset(inner, outer);
+            a *= engine_core::light::spot_falloff((-wi).dot(axis), scale, offset);
+        }
+        if a <= 0.0 {
+            return Vec3::ZERO;
+        }
+        let to_light = position - origin;
+        let d = to_light.length();
+        if self.queries.ray_any(origin, to_light / d, d - self.epsilon) {
+            return Vec3::ZERO;
+        }
+        intensity * cos * a
     }
 
     /// One path's radiance arriving at `origin` from direction `-dir` (what a camera at
@@ -169,6 +351,13 @@ impl BakeScene {
                 .unwrap_or(0);
             let s = self.surfaces[index];
             radiance += throughput * s.emission;
+            // The punctual lights' reflected light (Lambertian: albedo / π × irradiance).
+            if !self.lights.is_empty() && s.albedo.max_element() > 0.0 {
+                radiance += throughput
+                    * s.albedo
+                    * std::f32::consts::FRAC_1_PI
+                    * self.direct(hit.point, hit.normal);
+            }
             throughput *= s.albedo;
             if bounce >= settings.rr_after {
                 let survive = throughput.max_element().min(0.95);
@@ -205,9 +394,10 @@ impl BakeScene {
         acc.estimate()
     }
 
-    /// The irradiance on a surface at `p` with unit normal `n`: `π ×` the mean radiance of
-    /// `samples` paths leaving along cosine-distributed directions about `n` (their pdf is
-    /// cos θ / π, so the estimator of ∫ L cos θ dω is π L).
+    /// The irradiance on a surface at `p` with unit normal `n`: the punctual lights' direct
+    /// share ([`BakeScene::direct`], exact) plus `π ×` the mean radiance of `samples` paths
+    /// leaving along cosine-distributed directions about `n` (their pdf is cos θ / π, so the
+    /// estimator of ∫ L cos θ dω is π L).
     pub fn irradiance(
         &self,
         p: Vec3,
@@ -228,7 +418,10 @@ impl BakeScene {
             let (l, rays) = self.trace(origin, d, &mut rng, settings);
             acc.add(l * std::f32::consts::PI, rays);
         }
-        acc.estimate()
+        // The punctual lights' direct share is exact (no variance): added to the mean.
+        let mut e = acc.estimate();
+        e.mean += self.direct(p, n);
+        e
     }
 
     /// [`BakeScene::irradiance`] at many points, split over `threads` threads (0: all cores).

@@ -24,6 +24,7 @@ pub mod gltf;
 pub mod guid;
 pub mod image;
 pub mod level;
+pub mod light;
 pub mod lod;
 pub mod math;
 pub mod procedural;

@@ -11,11 +11,8 @@
 use engine_core::math::{Mat4, Vec3};
 use engine_core::scene::{LightKind, Scene, SceneAsset};
 
-/// Distances below this (metres) count as this: a light on a surface does not divide by zero.
-pub const MIN_DISTANCE: f32 = 0.01;
-
-/// The smallest `cos inner − cos outer` the falloff divides by: equal angles are a hard edge.
-pub const MIN_CONE_WIDTH: f32 = 1e-4;
+// The formulas live in engine-core, shared with the light baker.
+pub use engine_core::light::{distance_attenuation, spot_falloff, MIN_CONE_WIDTH, MIN_DISTANCE};
 
 /// How a light casts shadows (`extras.shadows`; glTF has no shadow flag, and Blender-authored
 /// levels must look right untouched, so lights cast soft shadows unless told otherwise).
@@ -89,9 +86,7 @@ pub struct Cone {
 impl Cone {
     /// `(scale, offset)` with falloff = saturate(cos θ × scale + offset)²: precomputed per light.
     pub fn scale_offset(&self) -> (f32, f32) {
-        let (ci, co) = (self.inner.cos(), self.outer.cos());
-        let scale = 1.0 / (ci - co).max(MIN_CONE_WIDTH);
-        (scale, -co * scale)
+        engine_core::light::cone_scale_offset(self.inner, self.outer)
     }
 }
 
@@ -222,20 +217,6 @@ impl PunctualLight {
             spot: [offset, 0.0, 0.0, 0.0],
         }
     }
-}
-
-/// `1 / max(d², MIN_DISTANCE²) × max(0, 1 − (d² × inv_r2)²)²`.
-pub fn distance_attenuation(d2: f32, inv_r2: f32) -> f32 {
-    let inverse_square = 1.0 / d2.max(MIN_DISTANCE * MIN_DISTANCE);
-    let x = d2 * inv_r2;
-    let fade = (1.0 - x * x).max(0.0);
-    inverse_square * fade * fade
-}
-
-/// `saturate(cos θ × scale + offset)²`.
-pub fn spot_falloff(cos: f32, scale: f32, offset: f32) -> f32 {
-    let t = (cos * scale + offset).clamp(0.0, 1.0);
-    t * t
 }
 
 /// The scene's point and spot lights, in node order, with their shadow settings. Directional

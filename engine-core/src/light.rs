@@ -1,0 +1,37 @@
+//! The attenuation of punctual lights (design §3), shared by the renderer (which evaluates it
+//! per pixel, with the per-light constants precomputed) and the light baker (which must light a
+//! texel exactly as the renderer lights a pixel).
+//!
+//! Distance attenuation: `1 / max(d², MIN_DISTANCE²)` (candela → lux at `d`) times the range fade
+//! `max(0, 1 − (d²/r²)²)²`; no range: the inverse square alone. Spot falloff:
+//! `saturate((cos θ − cos outer) / (cos inner − cos outer))²` with θ the angle from the cone's
+//! axis and glTF's half angles.
+
+/// Distances below this (metres) count as this: a light on a surface does not divide by zero.
+pub const MIN_DISTANCE: f32 = 0.01;
+
+/// The smallest `cos inner − cos outer` the falloff divides by: equal angles are a hard edge.
+pub const MIN_CONE_WIDTH: f32 = 1e-4;
+
+/// `1 / max(d², MIN_DISTANCE²) × max(0, 1 − (d² × inv_r2)²)²` (`inv_r2` = 1 / range², 0 for an
+/// infinite range).
+pub fn distance_attenuation(d2: f32, inv_r2: f32) -> f32 {
+    let inverse_square = 1.0 / d2.max(MIN_DISTANCE * MIN_DISTANCE);
+    let x = d2 * inv_r2;
+    let fade = (1.0 - x * x).max(0.0);
+    inverse_square * fade * fade
+}
+
+/// `(scale, offset)` of a spot cone (half angles `inner`, `outer` in radians) such that the
+/// falloff is `saturate(cos θ × scale + offset)²`.
+pub fn cone_scale_offset(inner: f32, outer: f32) -> (f32, f32) {
+    let (ci, co) = (inner.cos(), outer.cos());
+    let scale = 1.0 / (ci - co).max(MIN_CONE_WIDTH);
+    (scale, -co * scale)
+}
+
+/// `saturate(cos θ × scale + offset)²`.
+pub fn spot_falloff(cos: f32, scale: f32, offset: f32) -> f32 {
+    let t = (cos * scale + offset).clamp(0.0, 1.0);
+    t * t
+}

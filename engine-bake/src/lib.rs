@@ -13,14 +13,18 @@
 //! a closed box of albedo 1), and a hard limit of `max_bounces` as a guard (its bias is below
 //! 0.95^(max_bounces − rr_after)). Punctual lights (sun, point, spot: delta lights no ray can
 //! hit) are added by next-event estimation at every hit and at the query point, with a shadow
-//! ray and the renderer's attenuation (`engine_core::light`). Not yet (docs/baking.md):
-//! sampling emissive triangles directly, lightmaps, probes, the `game bake` command.
+//! ray and the renderer's attenuation (`engine_core::light`). Light probes (`probes`): L2 SH
+//! of the radiance at a point, in a regular grid with trilinear lookup. Not yet
+//! (docs/baking.md): sampling emissive triangles directly, lightmaps, the renderer reading
+//! probes, the `game bake` command.
 
+pub mod probes;
 mod rng;
 
 use engine_core::math::Vec3;
 use engine_physics::env::{BuildPreset, EnvironmentQueries, SceneGeometry, SceneSlot};
 
+pub use probes::{GridSpec, Probe, ProbeGrid};
 pub use rng::Pcg32;
 
 /// A punctual light, in the renderer's units and conventions (glTF's `KHR_lights_punctual`).

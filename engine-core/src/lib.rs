@@ -29,6 +29,7 @@ pub mod lod;
 pub mod math;
 pub mod procedural;
 pub mod scene;
+pub mod sh;
 pub mod streaming;
 pub mod summary;
 

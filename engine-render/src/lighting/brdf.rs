@@ -85,24 +85,10 @@ pub struct AmbientSh {
     pub coefficients: [Vec3; 9],
 }
 
-/// The real SH basis of band ≤ 2 at unit `n`.
-pub fn sh_basis(n: Vec3) -> [f32; 9] {
-    let (x, y, z) = (n.x, n.y, n.z);
-    [
-        0.282_094_8,
-        0.488_602_5 * y,
-        0.488_602_5 * z,
-        0.488_602_5 * x,
-        1.092_548_4 * x * y,
-        1.092_548_4 * y * z,
-        0.315_391_57 * (3.0 * z * z - 1.0),
-        1.092_548_4 * x * z,
-        0.546_274_2 * (x * x - y * y),
-    ]
-}
+// The basis is engine-core's, shared with the light baker's probes.
+pub use engine_core::sh::sh_basis;
 
-/// The cosine lobe's convolution factors Â_l divided by π (Ramamoorthi & Hanrahan 2001).
-const BAND_FACTOR: [f32; 3] = [1.0, 2.0 / 3.0, 0.25];
+use engine_core::sh::BAND_FACTOR;
 
 impl AmbientSh {
     /// A constant ambient radiance.

@@ -20,6 +20,7 @@
 
 pub mod probes;
 mod rng;
+pub mod uv;
 
 use engine_core::math::Vec3;
 use engine_physics::env::{BuildPreset, EnvironmentQueries, SceneGeometry, SceneSlot};

@@ -18,6 +18,7 @@
 //! (docs/baking.md): sampling emissive triangles directly, lightmaps, the renderer reading
 //! probes, the `game bake` command.
 
+pub mod lightmap;
 pub mod probes;
 mod rng;
 pub mod uv;

@@ -1,0 +1,173 @@
+//! Baking a lightmap: the irradiance at every texel a triangle covers, then dilation into the
+//! charts' padding.
+//!
+//! A texel is baked when its centre lies inside one of its chart's triangles (in texel space);
+//! its world point and normal come from that triangle (barycentric position, face normal from
+//! the winding: glTF's counter-clockwise front). A triangle too small to cover any texel
+//! centre has the texel under its centroid baked from its centroid. The
+//! texels a triangle's edge only touches — which bilinear filtering still reads — are then
+//! filled by dilation: each pass gives every unbaked texel of a chart's rectangle the mean of
+//! its baked 8-neighbours, `padding` passes, never across a chart's rectangle (rectangles do not
+//! overlap, so light does not bleed between charts). Each texel traces on its own stream, so
+//! the bytes do not depend on the thread count. The stored value is irradiance (lux); a
+//! surface's outgoing radiance is albedo / π × it, which is the renderer's business.
+
+use engine_core::image::HdrImage;
+use engine_core::math::{UVec2, Vec2, Vec3};
+
+use crate::uv::LightmapLayout;
+use crate::{BakeScene, TraceSettings};
+
+/// A baked atlas: irradiance per texel (RGB), and which texels were baked (not dilated).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lightmap {
+    pub size: UVec2,
+    pub texels: Vec<Vec3>,
+    /// 2: baked from a triangle, 1: filled by dilation, 0: empty.
+    pub state: Vec<u8>,
+}
+
+impl Lightmap {
+    pub fn texel(&self, x: u32, y: u32) -> Vec3 {
+        self.texels[(y * self.size.x + x) as usize]
+    }
+
+    /// As an HDR image (alpha 1 where baked or filled, 0 where empty), for `save_exr`.
+    pub fn to_image(&self) -> HdrImage {
+        HdrImage {
+            width: self.size.x,
+            height: self.size.y,
+            pixels: self
+                .texels
+                .iter()
+                .zip(&self.state)
+                .map(|(t, &s)| [t.x, t.y, t.z, if s > 0 { 1.0 } else { 0.0 }])
+                .collect(),
+        }
+    }
+}
+
+/// The texels whose centres `tri` (texel-space corners) covers, with their barycentric
+/// coordinates.
+fn covered(uv: [Vec2; 3], size: UVec2) -> Vec<(UVec2, Vec3)> {
+    let lo = uv[0].min(uv[1]).min(uv[2]).floor().max(Vec2::ZERO);
+    let hi = uv[0].max(uv[1]).max(uv[2]).ceil().min(size.as_vec2());
+    let area = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]);
+    if area.abs() <= f32::EPSILON {
+        return Vec::new();
+    }
+    let mut out = Vec::new();
+    for y in lo.y as u32..hi.y as u32 {
+        for x in lo.x as u32..hi.x as u32 {
+            let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+            let w0 = (uv[1] - p).perp_dot(uv[2] - p) / area;
+            let w1 = (uv[2] - p).perp_dot(uv[0] - p) / area;
+            let w2 = 1.0 - w0 - w1;
+            if w0 >= 0.0 && w1 >= 0.0 && w2 >= 0.0 {
+                out.push((UVec2::new(x, y), Vec3::new(w0, w1, w2)));
+            }
+        }
+    }
+    out
+}
+
+/// Bakes `layout`'s atlas for `triangles` (the same list the layout and the scene were made
+/// from) with `samples` paths a texel, over `threads` threads (0: all cores).
+pub fn bake(
+    scene: &BakeScene,
+    triangles: &[[Vec3; 3]],
+    layout: &LightmapLayout,
+    samples: u32,
+    seed: u64,
+    threads: usize,
+    settings: &TraceSettings,
+) -> Lightmap {
+    let size = layout.size;
+    let n = size.x as usize * size.y as usize;
+    // Which triangle (and where in it) each texel is baked from: the first that covers it.
+    let mut source: Vec<Option<(usize, Vec3)>> = vec![None; n];
+    for (t, uv) in layout.uv.iter().enumerate() {
+        let Some(uv) = uv else { continue };
+        if t >= triangles.len() {
+            break;
+        }
+        let cover = covered(*uv, size);
+        if cover.is_empty() {
+            // Smaller than a texel's centre: the texel under its centroid stands for it.
+            let c = ((uv[0] + uv[1] + uv[2]) / 3.0)
+                .floor()
+                .clamp(Vec2::ZERO, (size - UVec2::ONE).as_vec2())
+                .as_uvec2();
+            let i = (c.y * size.x + c.x) as usize;
+            source[i].get_or_insert((t, Vec3::splat(1.0 / 3.0)));
+        }
+        for (c, w) in cover {
+            let i = (c.y * size.x + c.x) as usize;
+            source[i].get_or_insert((t, w));
+        }
+    }
+    let points: Vec<(usize, Vec3, Vec3)> = source
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| {
+            let (t, w) = (*s)?;
+            let c = triangles[t];
+            let p = c[0] * w.x + c[1] * w.y + c[2] * w.z;
+            let normal = (c[1] - c[0]).cross(c[2] - c[0]).try_normalize()?;
+            Some((i, p, normal))
+        })
+        .collect();
+    let queries: Vec<(Vec3, Vec3)> = points.iter().map(|&(_, p, n)| (p, n)).collect();
+    // Texel i traces on stream i (irradiance_many uses the point's index: map through it).
+    let estimates = scene.irradiance_many(&queries, samples, seed, threads, settings);
+    let mut texels = vec![Vec3::ZERO; n];
+    let mut state = vec![0u8; n];
+    for ((i, _, _), e) in points.iter().zip(estimates) {
+        texels[*i] = e.mean;
+        state[*i] = 2;
+    }
+    // Dilation, chart by chart, `padding` passes.
+    for chart in &layout.charts {
+        for _ in 0..layout.padding.max(1) {
+            let mut fills = Vec::new();
+            for y in chart.min.y..chart.min.y + chart.size.y {
+                for x in chart.min.x..chart.min.x + chart.size.x {
+                    let i = (y * size.x + x) as usize;
+                    if state[i] != 0 {
+                        continue;
+                    }
+                    let (mut sum, mut count) = (Vec3::ZERO, 0);
+                    for dy in -1i32..=1 {
+                        for dx in -1i32..=1 {
+                            let (nx, ny) = (x as i32 + dx, y as i32 + dy);
+                            let inside = nx >= chart.min.x as i32
+                                && ny >= chart.min.y as i32
+                                && nx < (chart.min.x + chart.size.x) as i32
+                                && ny < (chart.min.y + chart.size.y) as i32;
+                            if !inside || (dx == 0 && dy == 0) {
+                                continue;
+                            }
+                            let j = (ny as u32 * size.x + nx as u32) as usize;
+                            if state[j] != 0 {
+                                sum += texels[j];
+                                count += 1;
+                            }
+                        }
+                    }
+                    if count > 0 {
+                        fills.push((i, sum / count as f32));
+                    }
+                }
+            }
+            for (i, v) in fills {
+                texels[i] = v;
+                state[i] = 1;
+            }
+        }
+    }
+    Lightmap {
+        size,
+        texels,
+        state,
+    }
+}

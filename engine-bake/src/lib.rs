@@ -21,6 +21,7 @@
 pub mod lightmap;
 pub mod probes;
 mod rng;
+pub mod scene;
 pub mod uv;
 
 use engine_core::math::Vec3;

@@ -2,8 +2,12 @@
 //! Rays per second per core in two scenes (the 12-triangle white furnace, a = 0.7; a field of
 //! 400 boxes on a floor under a sky, 4,802 triangles, irradiance at points on the floor), and
 //! the furnace's error against samples per point (RMS over 32 seeds against E / (1 − a)). Median
-//! [min–max] of 5 runs after one warm-up, one thread; then all cores.
+//! [min–max] of 5 runs after one warm-up, one thread; then all cores. Last, the lightmap of
+//! the Blender level (test-assets/blender, 8 texels/m, its sun, point and spot lights) at
+//! 16, 64 and 256 paths a texel: bake time on all cores and the RMS relative error of its
+//! texels against a 4,096-path bake of the same atlas.
 
+use engine_bake::lightmap::{bake_with, Quality};
 use engine_bake::{BakeScene, Surface, TraceSettings};
 use engine_core::math::Vec3;
 use std::time::Instant;
@@ -131,5 +135,63 @@ fn main() {
         }
         let ms = t0.elapsed().as_secs_f64() * 1e3 / 32.0;
         println!("| {n} | {:.4} | {ms:.3} |", (sq / 32.0).sqrt());
+    }
+    level(&s);
+}
+
+fn level(s: &TraceSettings) {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../test-assets/blender/blender_level.gltf");
+    let asset = engine_core::gltf::load_file(&path).expect("the Blender level");
+    let scene = asset.main_scene().expect("a scene");
+    let built = engine_bake::scene::from_scene(&asset, scene, Vec3::ZERO).expect("a bake scene");
+    let layout = engine_bake::uv::generate(&built.triangles, 8.0, 2, 4096).expect("a layout");
+    let run = |samples: u32, seed: u64| {
+        let q = Quality {
+            samples,
+            seed,
+            threads: 0,
+        };
+        let t0 = Instant::now();
+        let map = bake_with(&built.scene, &built.triangles, &layout, q, s, &|_, _| {});
+        (map, t0.elapsed().as_secs_f64())
+    };
+    let (reference, ref_secs) = run(4096, 99);
+    let baked = reference.state.iter().filter(|&&s| s == 2).count();
+    println!();
+    println!(
+        "Blender level: {} triangles, {} charts, {}x{} atlas, {baked} texels baked; \
+         4,096-path reference in {ref_secs:.1} s",
+        built.triangles.len(),
+        layout.charts.len(),
+        layout.size.x,
+        layout.size.y
+    );
+    println!();
+    println!("| paths per texel | bake, s (all cores) | relative error: RMS | median | p99 |");
+    println!("|---:|---:|---:|---:|---:|");
+    for n in [16u32, 64, 256] {
+        let (map, secs) = run(n, 1);
+        let mut rel = Vec::new();
+        for ((a, b), &st) in map
+            .texels
+            .iter()
+            .zip(&reference.texels)
+            .zip(&reference.state)
+        {
+            // Texels the reference sees lit at all (relative error means nothing at 0).
+            if st == 2 && b.x + b.y + b.z > 1e-3 {
+                let r = ((a.x + a.y + a.z) - (b.x + b.y + b.z)) / (b.x + b.y + b.z);
+                rel.push(r.abs() as f64);
+            }
+        }
+        let rms = (rel.iter().map(|r| r * r).sum::<f64>() / rel.len().max(1) as f64).sqrt();
+        rel.sort_by(|a, b| a.total_cmp(b));
+        let at = |q: f64| rel[((rel.len() - 1) as f64 * q) as usize];
+        println!(
+            "| {n} | {secs:.2} | {rms:.4} | {:.4} | {:.4} |",
+            at(0.5),
+            at(0.99)
+        );
     }
 }

@@ -441,6 +441,23 @@ impl BakeScene {
         threads: usize,
         settings: &TraceSettings,
     ) -> Vec<Estimate> {
+        self.irradiance_many_with(points, samples, seed, threads, settings, &|_, _| {})
+    }
+
+    /// [`BakeScene::irradiance_many`], calling `progress(done, total)` after each point (from
+    /// the tracing threads: the callback decides how often to show it).
+    pub fn irradiance_many_with(
+        &self,
+        points: &[(Vec3, Vec3)],
+        samples: u32,
+        seed: u64,
+        threads: usize,
+        settings: &TraceSettings,
+        progress: &(dyn Fn(usize, usize) + Sync),
+    ) -> Vec<Estimate> {
+        let counter = std::sync::atomic::AtomicUsize::new(0);
+        let done = &counter;
+        let total = points.len();
         let threads = if threads == 0 {
             std::thread::available_parallelism().map_or(1, |n| n.get())
         } else {
@@ -457,7 +474,10 @@ impl BakeScene {
                             .enumerate()
                             .map(|(i, &(p, n))| {
                                 let k = (c * chunk + i) as u64;
-                                self.irradiance(p, n, samples, seed, k, settings)
+                                let e = self.irradiance(p, n, samples, seed, k, settings);
+                                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                                progress(d + 1, total);
+                                e
                             })
                             .collect::<Vec<_>>()
                     })

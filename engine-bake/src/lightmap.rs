@@ -82,6 +82,36 @@ pub fn bake(
     threads: usize,
     settings: &TraceSettings,
 ) -> Lightmap {
+    let quality = Quality {
+        samples,
+        seed,
+        threads,
+    };
+    bake_with(scene, triangles, layout, quality, settings, &|_, _| {})
+}
+
+/// How a bake samples: paths per texel, the seed, threads (0: all cores).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quality {
+    pub samples: u32,
+    pub seed: u64,
+    pub threads: usize,
+}
+
+/// [`bake`], calling `progress(texels done, texels to bake)` as texels finish.
+pub fn bake_with(
+    scene: &BakeScene,
+    triangles: &[[Vec3; 3]],
+    layout: &LightmapLayout,
+    quality: Quality,
+    settings: &TraceSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Lightmap {
+    let Quality {
+        samples,
+        seed,
+        threads,
+    } = quality;
     let size = layout.size;
     let n = size.x as usize * size.y as usize;
     // Which triangle (and where in it) each texel is baked from: the first that covers it.
@@ -119,7 +149,8 @@ pub fn bake(
         .collect();
     let queries: Vec<(Vec3, Vec3)> = points.iter().map(|&(_, p, n)| (p, n)).collect();
     // Texel i traces on stream i (irradiance_many uses the point's index: map through it).
-    let estimates = scene.irradiance_many(&queries, samples, seed, threads, settings);
+    let estimates =
+        scene.irradiance_many_with(&queries, samples, seed, threads, settings, progress);
     let mut texels = vec![Vec3::ZERO; n];
     let mut state = vec![0u8; n];
     for ((i, _, _), e) in points.iter().zip(estimates) {

@@ -1,5 +1,6 @@
 //! `game`: the Alone binary. It composes the engine crates and adds little code of its own.
 
+mod bake;
 mod gravity;
 mod ik_demo;
 mod inspect;
@@ -58,6 +59,27 @@ enum Command {
         /// Print JSON (keys documented in docs/inspect.md) instead of text.
         #[arg(long)]
         json: bool,
+    },
+    /// Bake lightmaps for every scene of a glTF/GLB file: 32-bit float OpenEXR atlases of the
+    /// irradiance, beside the file or in --out (docs/baking.md). Nothing reads them yet.
+    Bake {
+        /// The .gltf or .glb file.
+        file: std::path::PathBuf,
+        /// Folder for the .exr files (created if missing; default: the file's folder).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
+        /// Lightmap texels per metre (lowered if the atlas would exceed 4096 texels a side).
+        #[arg(long, default_value_t = 8.0)]
+        density: f32,
+        /// Paths per texel.
+        #[arg(long, default_value_t = 64)]
+        samples: u32,
+        /// The random seed (the same seed gives the same bytes).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The sky's constant radiance, linear RGB.
+        #[arg(long, num_args = 3, default_values_t = [0.0, 0.0, 0.0])]
+        sky: Vec<f32>,
     },
     /// Draw the robot walking over a box edge onto its side (PNG frames and an overview).
     IkDemo {
@@ -333,6 +355,26 @@ fn main() -> ExitCode {
     let _ = ASSET_ROOT.set(cli.asset_root.clone());
     let result = match cli.command {
         Command::Inspect { file, json } => inspect::run(&file, json),
+        Command::Bake {
+            file,
+            out,
+            density,
+            samples,
+            seed,
+            sky,
+        } => bake::run(
+            &file,
+            &bake::Options {
+                out,
+                density,
+                samples,
+                seed,
+                sky: [sky[0], sky[1], sky[2]],
+            },
+        )
+        .map(|files| {
+            eprintln!("wrote {} lightmap(s)", files.len());
+        }),
         Command::IkDemo {
             out,
             seconds,

@@ -8,29 +8,13 @@
 //! texels against a 4,096-path bake of the same atlas.
 
 use engine_bake::lightmap::{bake_with, Quality};
-use engine_bake::{BakeScene, Surface, TraceSettings};
+use engine_bake::{BakeScene, TraceSettings};
 use engine_core::math::Vec3;
 use std::time::Instant;
 
-fn quad(out: &mut Vec<[Vec3; 3]>, c: Vec3, u: Vec3, v: Vec3) {
-    let (a, b, cc, d) = (c - u - v, c + u - v, c + u + v, c - u + v);
-    out.push([a, b, cc]);
-    out.push([a, cc, d]);
-}
-
-fn boxed(out: &mut Vec<[Vec3; 3]>, c: Vec3, h: Vec3) {
-    for axis in 0..3 {
-        for s in [-1.0f32, 1.0] {
-            let mut n = Vec3::ZERO;
-            n[axis] = s * h[axis];
-            let mut u = Vec3::ZERO;
-            u[(axis + 1) % 3] = h[(axis + 1) % 3];
-            let mut v = Vec3::ZERO;
-            v[(axis + 2) % 3] = h[(axis + 2) % 3];
-            quad(out, c + n, u, v);
-        }
-    }
-}
+#[path = "../tests/common/mod.rs"]
+mod common;
+use common::{cuboid, furnace, quad, surfaces};
 
 fn field() -> BakeScene {
     let mut t = Vec::new();
@@ -38,40 +22,12 @@ fn field() -> BakeScene {
     for i in 0..20 {
         for j in 0..20 {
             let c = Vec3::new(i as f32 * 3.0 - 28.5, 0.5, j as f32 * 3.0 - 28.5);
-            boxed(&mut t, c, Vec3::splat(0.5));
+            cuboid(&mut t, c, Vec3::splat(0.5));
         }
     }
     let n = t.len();
-    BakeScene::new(
-        t,
-        vec![
-            Surface {
-                albedo: Vec3::splat(0.6),
-                emission: Vec3::ZERO,
-            };
-            n
-        ],
-        Vec3::new(0.3, 0.5, 1.0),
-    )
-    .expect("a valid scene")
-}
-
-fn furnace(a: f32) -> BakeScene {
-    let mut t = Vec::new();
-    boxed(&mut t, Vec3::ZERO, Vec3::ONE);
-    let n = t.len();
-    BakeScene::new(
-        t,
-        vec![
-            Surface {
-                albedo: Vec3::splat(a),
-                emission: Vec3::ONE,
-            };
-            n
-        ],
-        Vec3::ZERO,
-    )
-    .expect("a valid scene")
+    BakeScene::new(t, surfaces(n, 0.6, Vec3::ZERO), Vec3::new(0.3, 0.5, 1.0))
+        .expect("a valid scene")
 }
 
 fn spread(v: &mut [f64]) -> String {
@@ -84,7 +40,7 @@ fn main() {
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     println!("| scene | threads | Mrays/s | rays per path |");
     println!("|---|---:|---:|---:|");
-    let furnace = furnace(0.7);
+    let furnace = furnace(0.7, Vec3::ONE);
     let field = field();
     let points: Vec<(Vec3, Vec3)> = (0..64)
         .map(|k| {

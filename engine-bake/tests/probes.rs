@@ -3,42 +3,11 @@
 //! linear fields reproduced exactly, continuity along a path, and the same bake on any number
 //! of threads.
 
+mod common;
+
+use common::{furnace, quad};
 use engine_bake::{BakeScene, GridSpec, Pcg32, Probe, ProbeGrid, Surface, TraceSettings};
 use engine_core::math::{UVec3, Vec3};
-
-fn quad(t: &mut Vec<[Vec3; 3]>, c: Vec3, u: Vec3, v: Vec3) {
-    let (a, b, cc, d) = (c - u - v, c + u - v, c + u + v, c - u + v);
-    t.push([a, b, cc]);
-    t.push([a, cc, d]);
-}
-
-fn furnace(albedo: f32, emission: Vec3) -> BakeScene {
-    let mut t = Vec::new();
-    for axis in 0..3 {
-        for s in [-1.0f32, 1.0] {
-            let mut n = Vec3::ZERO;
-            n[axis] = s;
-            let mut u = Vec3::ZERO;
-            u[(axis + 1) % 3] = 1.0;
-            let mut v = Vec3::ZERO;
-            v[(axis + 2) % 3] = 1.0;
-            quad(&mut t, n, u, v);
-        }
-    }
-    let n = t.len();
-    BakeScene::new(
-        t,
-        vec![
-            Surface {
-                albedo: Vec3::splat(albedo),
-                emission
-            };
-            n
-        ],
-        Vec3::ZERO,
-    )
-    .unwrap()
-}
 
 #[test]
 fn a_constant_environment_projects_to_the_first_coefficient_only() {

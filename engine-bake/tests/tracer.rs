@@ -3,50 +3,11 @@
 //! π S on any surface that sees only the sky), the error falling like 1/√samples, bit-exact
 //! determinism, and bad input refused with typed errors.
 
+mod common;
+
+use common::furnace;
 use engine_bake::{BakeError, BakeScene, Surface, TraceSettings};
 use engine_core::math::Vec3;
-
-/// The 12 triangles of the box [-1, 1]³.
-fn cube() -> Vec<[Vec3; 3]> {
-    let mut out = Vec::new();
-    for axis in 0..3 {
-        for sign in [-1.0f32, 1.0] {
-            let corner = |u: f32, v: f32| {
-                let mut p = [0.0; 3];
-                p[axis] = sign;
-                p[(axis + 1) % 3] = u;
-                p[(axis + 2) % 3] = v;
-                Vec3::from_array(p)
-            };
-            let (a, b, c, d) = (
-                corner(-1.0, -1.0),
-                corner(1.0, -1.0),
-                corner(1.0, 1.0),
-                corner(-1.0, 1.0),
-            );
-            out.push([a, b, c]);
-            out.push([a, c, d]);
-        }
-    }
-    out
-}
-
-fn furnace(albedo: f32, emission: Vec3) -> BakeScene {
-    let tris = cube();
-    let n = tris.len();
-    BakeScene::new(
-        tris,
-        vec![
-            Surface {
-                albedo: Vec3::splat(albedo),
-                emission,
-            };
-            n
-        ],
-        Vec3::ZERO,
-    )
-    .unwrap()
-}
 
 const E: Vec3 = Vec3::new(1.0, 0.5, 0.25);
 

@@ -3,29 +3,11 @@
 //! the requested size in the world, planar regions are one chart each, and bad input is a
 //! typed error.
 
+mod common;
+
+use common::{cuboid, quad};
 use engine_bake::uv::{generate, LightmapLayout, UvError};
 use engine_core::math::{Vec2, Vec3};
-
-fn quad(t: &mut Vec<[Vec3; 3]>, c: Vec3, u: Vec3, v: Vec3) {
-    let (a, b, cc, d) = (c - u - v, c + u - v, c + u + v, c - u + v);
-    t.push([a, b, cc]);
-    t.push([a, cc, d]);
-}
-
-/// A box of half extents `h` at `c` (two triangles a face).
-fn cuboid(t: &mut Vec<[Vec3; 3]>, c: Vec3, h: Vec3) {
-    for axis in 0..3 {
-        for s in [-1.0f32, 1.0] {
-            let mut n = Vec3::ZERO;
-            n[axis] = s * h[axis];
-            let mut u = Vec3::ZERO;
-            u[(axis + 1) % 3] = h[(axis + 1) % 3];
-            let mut v = Vec3::ZERO;
-            v[(axis + 2) % 3] = h[(axis + 2) % 3];
-            quad(t, c + n, u, v);
-        }
-    }
-}
 
 /// A level-like soup: a floor split into a 4 x 4 grid of quads, 30 boxes of assorted sizes and a
 /// faceted sphere (a chart per facet).

@@ -11,7 +11,7 @@ use engine_core::scene::{Material, SceneAsset};
 use engine_render::brdf::AmbientSh;
 use engine_render::camera::CameraSetup;
 use engine_render::profile::Pc;
-use engine_render::{FrameSettings, Renderer};
+use engine_render::Renderer;
 use serde_json::json;
 
 const SIZE: u32 = 96;
@@ -42,18 +42,7 @@ fn camera() -> CameraSetup {
 fn render(r: &mut Renderer<'_>, asset: &SceneAsset, time: f32) -> Vec<[f32; 4]> {
     r.lighting.sun = None;
     r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
-    let settings = FrameSettings {
-        width: SIZE,
-        height: SIZE,
-        background: [0.0; 3],
-        read_hdr: true,
-        time,
-        ..Default::default()
-    };
-    r.render(asset, asset.main_scene().unwrap(), &camera(), &settings)
-        .unwrap()
-        .hdr
-        .pixels
+    common::hdr_frame(r, asset, &camera(), SIZE, time).0
 }
 
 /// The formula in f64 at coordinate `c` and time `t` (settled on).

@@ -11,7 +11,7 @@ use engine_core::procedural::{ground, SceneBuilder};
 use engine_core::scene::{Material, SceneAsset};
 use engine_render::camera::CameraSetup;
 use engine_render::profile::Pc;
-use engine_render::{FrameSettings, Renderer};
+use engine_render::Renderer;
 use serde_json::json;
 
 const SIZE: u32 = 96;
@@ -45,18 +45,7 @@ fn camera() -> CameraSetup {
 
 /// The linear HDR pixels of the quad at `time`.
 fn render(r: &mut Renderer<'_>, asset: &SceneAsset, time: f32) -> Vec<[f32; 4]> {
-    let settings = FrameSettings {
-        width: SIZE,
-        height: SIZE,
-        background: [0.0; 3],
-        read_hdr: true,
-        time,
-        ..Default::default()
-    };
-    r.render(asset, asset.main_scene().unwrap(), &camera(), &settings)
-        .unwrap()
-        .hdr
-        .pixels
+    common::hdr_frame(r, asset, &camera(), SIZE, time).0
 }
 
 // The shader's formula, written again (f32, the same operations).

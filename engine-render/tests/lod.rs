@@ -16,7 +16,7 @@ use engine_render::lighting::punctual::{ShadowMode, ShadowSettings};
 use engine_render::material::variant::Keyword;
 use engine_render::post_fx::PostFxSettings;
 use engine_render::profile::{Pc, Profile, Switch};
-use engine_render::{FrameSettings, Renderer};
+use engine_render::Renderer;
 
 const SIZE: u32 = 64;
 const FOV: f32 = 0.8;
@@ -104,18 +104,7 @@ fn frame(
     camera: &CameraSetup,
     time: f32,
 ) -> (Vec<[f32; 4]>, engine_render::FrameStats) {
-    let settings = FrameSettings {
-        width: SIZE,
-        height: SIZE,
-        background: [0.0; 3],
-        read_hdr: true,
-        time,
-        ..Default::default()
-    };
-    let f = r
-        .render(asset, asset.main_scene().unwrap(), camera, &settings)
-        .unwrap();
-    (f.hdr.pixels, f.stats)
+    common::hdr_frame(r, asset, camera, SIZE, time)
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

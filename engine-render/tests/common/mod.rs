@@ -229,3 +229,26 @@ pub fn refused(
         Err(e) => e,
     }
 }
+
+/// A `size`² frame of `asset`'s main scene at shader time `time` on a black background: its
+/// linear HDR pixels and its statistics.
+pub fn hdr_frame(
+    r: &mut engine_render::Renderer<'_>,
+    asset: &engine_core::scene::SceneAsset,
+    camera: &CameraSetup,
+    size: u32,
+    time: f32,
+) -> (Vec<[f32; 4]>, engine_render::FrameStats) {
+    let settings = engine_render::FrameSettings {
+        width: size,
+        height: size,
+        background: [0.0; 3],
+        read_hdr: true,
+        time,
+        ..Default::default()
+    };
+    let f = r
+        .render(asset, asset.main_scene().unwrap(), camera, &settings)
+        .unwrap();
+    (f.hdr.pixels, f.stats)
+}

@@ -18,6 +18,7 @@
 //! (docs/baking.md): sampling emissive triangles directly, lightmaps, the renderer reading
 //! probes, the `game bake` command.
 
+pub mod baked;
 pub mod lightmap;
 pub mod probes;
 mod rng;
@@ -142,6 +143,8 @@ pub enum BakeError {
     Sky([f32; 3]),
     #[error("light {index}: {problem}")]
     Light { index: usize, problem: String },
+    #[error("display-to-physical factor {0} (finite and above 0)")]
+    Scale(f32),
 }
 
 /// How paths are traced.
@@ -169,6 +172,11 @@ pub struct BakeScene {
     surfaces: Vec<Surface>,
     sky: Vec3,
     lights: Vec<Light>,
+    /// Per light: its direct light is drawn in real time (a mixed light), so a texel's
+    /// irradiance leaves it out; its bounced light stays.
+    indirect_only: Vec<bool>,
+    /// Per triangle: its face normal by winding (zero for no area): which side a ray hit.
+    face_normals: Vec<Vec3>,
     /// Self-intersection offset along the normal, scaled to the scene's size.
     epsilon: f32,
     /// Far enough to leave the scene.
@@ -225,6 +233,10 @@ impl BakeScene {
         } else {
             (hi - lo).max_element().max(1e-3)
         };
+        let face_normals = triangles
+            .iter()
+            .map(|t| (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero())
+            .collect();
         let mut queries = EnvironmentQueries::new();
         let slot = queries.add(SceneGeometry::from_triangles(
             triangles,
@@ -237,6 +249,8 @@ impl BakeScene {
             surfaces,
             sky,
             lights: Vec::new(),
+            indirect_only: Vec::new(),
+            face_normals,
             epsilon: size * 1e-5,
             far: size * 4.0 + lo.abs().max(hi.abs()).max_element() * 4.0,
         })
@@ -247,7 +261,38 @@ impl BakeScene {
         for (i, l) in lights.iter().enumerate() {
             l.check(i)?;
         }
+        self.indirect_only = vec![false; lights.len()];
         self.lights = lights;
+        Ok(self)
+    }
+
+    /// Feeds everything that decides a bake's result but the geometry's layout into `h`: each
+    /// triangle's surface, the sky, the lights (every field, exactly) and their modes.
+    pub fn fingerprint(&self, h: &mut baked::Fnv) {
+        for s in &self.surfaces {
+            for v in [s.albedo, s.emission] {
+                v.to_array().iter().for_each(|&x| h.f32(x));
+            }
+        }
+        self.sky.to_array().iter().for_each(|&x| h.f32(x));
+        // Debug prints each f32 so that it reads back to the same bits.
+        h.bytes(format!("{:?}{:?}", self.lights, self.indirect_only).as_bytes());
+    }
+
+    /// Marks the lights whose direct light the renderer draws in real time (mixed lights):
+    /// [`BakeScene::irradiance`] then gives their bounced light only. One flag per light.
+    pub fn with_indirect_only(mut self, flags: Vec<bool>) -> Result<BakeScene, BakeError> {
+        if flags.len() != self.lights.len() {
+            return Err(BakeError::Light {
+                index: flags.len().min(self.lights.len()),
+                problem: format!(
+                    "{} indirect-only flags for {} lights",
+                    flags.len(),
+                    self.lights.len()
+                ),
+            });
+        }
+        self.indirect_only = flags;
         Ok(self)
     }
 
@@ -255,9 +300,17 @@ impl BakeScene {
     /// (shadow rays included): illuminance × cos for the sun; intensity × cos × the renderer's
     /// distance attenuation (and spot falloff) for point and spot lights. Exact: no sampling.
     pub fn direct(&self, p: Vec3, n: Vec3) -> Vec3 {
+        self.direct_of(p, n, false)
+    }
+
+    /// [`BakeScene::direct`] of every light, or (`baked_only`) of those not drawn in real time.
+    fn direct_of(&self, p: Vec3, n: Vec3, baked_only: bool) -> Vec3 {
         let origin = p + n * self.epsilon;
         let mut e = Vec3::ZERO;
-        for l in &self.lights {
+        for (l, &skip) in self.lights.iter().zip(&self.indirect_only) {
+            if baked_only && skip {
+                continue;
+            }
             match *l {
                 Light::Directional {
                     direction,
@@ -288,6 +341,77 @@ impl BakeScene {
             }
         }
         e
+    }
+
+    /// Whether a ray from `origin` along `dir` first meets a triangle's back (its winding's
+    /// normal facing along the ray); false when it escapes.
+    pub fn hits_back_face(&self, origin: Vec3, dir: Vec3) -> bool {
+        let Some(hit) = self.queries.ray_cast(origin, dir, self.far) else {
+            return false;
+        };
+        let index = self
+            .queries
+            .scene(self.slot)
+            .map(|g| g.source(hit.triangle.triangle).index as usize)
+            .unwrap_or(0);
+        self.face_normals
+            .get(index)
+            .is_some_and(|n| n.dot(dir) > 0.0)
+    }
+
+    /// The light arriving at `p` straight from each light whose direct light is baked (not
+    /// the mixed ones): (unit direction towards the light, irradiance on a surface facing it),
+    /// shadow rays included — what a probe adds as a delta lobe.
+    pub fn incident_baked(&self, p: Vec3) -> Vec<(Vec3, Vec3)> {
+        let mut out = Vec::new();
+        for (l, &mixed) in self.lights.iter().zip(&self.indirect_only) {
+            if mixed {
+                continue;
+            }
+            let (wi, e) = match *l {
+                Light::Directional {
+                    direction,
+                    illuminance,
+                } => {
+                    let wi = -direction.normalize();
+                    if self.queries.ray_any(p, wi, self.far) {
+                        continue;
+                    }
+                    (wi, illuminance)
+                }
+                Light::Point {
+                    position,
+                    intensity,
+                    range,
+                } => {
+                    // Facing the light: cos = 1.
+                    let wi = (position - p).normalize_or_zero();
+                    (
+                        wi,
+                        self.punctual(p, p, wi, position, intensity, range, None),
+                    )
+                }
+                Light::Spot {
+                    position,
+                    direction,
+                    intensity,
+                    range,
+                    inner,
+                    outer,
+                } => {
+                    let wi = (position - p).normalize_or_zero();
+                    let cone = Some((direction.normalize(), inner, outer));
+                    (
+                        wi,
+                        self.punctual(p, p, wi, position, intensity, range, cone),
+                    )
+                }
+            };
+            if e.max_element() > 0.0 && wi != Vec3::ZERO {
+                out.push((wi, e));
+            }
+        }
+        out
     }
 
     /// A point or spot light's irradiance at `p` (the shadow ray leaves from `origin`, `p`
@@ -402,7 +526,8 @@ impl BakeScene {
     }
 
     /// The irradiance on a surface at `p` with unit normal `n`: the punctual lights' direct
-    /// share ([`BakeScene::direct`], exact) plus `π ×` the mean radiance of `samples` paths
+    /// share ([`BakeScene::direct`], exact; without the lights marked
+    /// [`BakeScene::with_indirect_only`]) plus `π ×` the mean radiance of `samples` paths
     /// leaving along cosine-distributed directions about `n` (their pdf is cos θ / π, so the
     /// estimator of ∫ L cos θ dω is π L).
     pub fn irradiance(
@@ -425,9 +550,10 @@ impl BakeScene {
             let (l, rays) = self.trace(origin, d, &mut rng, settings);
             acc.add(l * std::f32::consts::PI, rays);
         }
-        // The punctual lights' direct share is exact (no variance): added to the mean.
+        // The punctual lights' direct share is exact (no variance): added to the mean (but
+        // not that of lights the renderer draws in real time).
         let mut e = acc.estimate();
-        e.mean += self.direct(p, n);
+        e.mean += self.direct_of(p, n, true);
         e
     }
 

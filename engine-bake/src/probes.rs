@@ -18,6 +18,17 @@ use crate::{BakeScene, Pcg32, TraceSettings};
 pub struct Probe {
     pub radiance: [Vec3; 9],
     pub standard_error: [Vec3; 9],
+    /// The share of its directions whose first hit is a back face: near 1 inside a wall or
+    /// outside the level's shell, near 0 in open space.
+    pub back_faces: f32,
+}
+
+impl Probe {
+    /// Whether it stands in open space: under a quarter of its directions meet back faces
+    /// (a probe buried in geometry sees nothing but them and would darken what blends it).
+    pub fn valid(&self) -> bool {
+        self.back_faces < 0.25
+    }
 }
 
 /// A direction uniform on the unit sphere.
@@ -31,7 +42,8 @@ pub fn sphere_sample(rng: &mut Pcg32) -> Vec3 {
 impl BakeScene {
     /// The radiance arriving at `p` projected onto L2 SH: `c_i = 4π / N Σ L(ω_k) Y_i(ω_k)` over
     /// `samples` uniform directions (the punctual lights reach it through the surfaces they
-    /// light; a delta light itself has no radiance to project).
+    /// light), plus, for each light whose direct light is baked, its delta lobe projected
+    /// exactly: `E Y_i(ω_light)` (the mixed lights' direct light is drawn in real time).
     pub fn probe(
         &self,
         p: Vec3,
@@ -44,8 +56,10 @@ impl BakeScene {
         let mut sum = [[0.0f64; 3]; 9];
         let mut sum_sq = [[0.0f64; 3]; 9];
         let w = 4.0 * std::f64::consts::PI;
+        let mut backs = 0u32;
         for _ in 0..samples {
             let d = sphere_sample(&mut rng);
+            backs += self.hits_back_face(p, d) as u32;
             let (l, _) = self.trace(p, d, &mut rng, settings);
             for (i, y) in sh_basis(d).into_iter().enumerate() {
                 for (k, x) in (l * y).to_array().into_iter().enumerate() {
@@ -57,10 +71,12 @@ impl BakeScene {
         }
         let n = samples.max(1) as f64;
         let mean = |i: usize| -> [f64; 3] { std::array::from_fn(|k| sum[i][k] / n) };
+        let lobes = self.incident_baked(p);
         Probe {
             radiance: std::array::from_fn(|i| {
                 let m = mean(i);
-                Vec3::new(m[0] as f32, m[1] as f32, m[2] as f32)
+                let exact: Vec3 = lobes.iter().map(|(wi, e)| *e * sh_basis(*wi)[i]).sum();
+                Vec3::new(m[0] as f32, m[1] as f32, m[2] as f32) + exact
             }),
             standard_error: std::array::from_fn(|i| {
                 let m = mean(i);
@@ -73,6 +89,7 @@ impl BakeScene {
                 });
                 Vec3::new(se[0] as f32, se[1] as f32, se[2] as f32)
             }),
+            back_faces: backs as f32 / samples.max(1) as f32,
         }
     }
 }
@@ -163,21 +180,7 @@ impl ProbeGrid {
     /// The probes around `p` and their trilinear weights (8 pairs; weights ≥ 0 summing to 1).
     /// Outside the grid, the nearest face's probes (clamped); a non-finite `p`, the first.
     pub fn weights(&self, p: Vec3) -> [(usize, f32); 8] {
-        let max = (self.counts - UVec3::ONE).as_vec3();
-        let g = ((p - self.origin) / self.spacing).clamp(Vec3::ZERO, max);
-        let g = if g.is_finite() { g } else { Vec3::ZERO };
-        let base = g.floor().min((max - Vec3::ONE).max(Vec3::ZERO));
-        let f = (g - base).clamp(Vec3::ZERO, Vec3::ONE);
-        let b = base.as_uvec3();
-        let index = |c: UVec3| {
-            let c = c.min(self.counts - UVec3::ONE);
-            (c.x + self.counts.x * (c.y + self.counts.y * c.z)) as usize
-        };
-        std::array::from_fn(|k| {
-            let o = UVec3::new(k as u32 & 1, (k as u32 >> 1) & 1, (k as u32 >> 2) & 1);
-            let w = |axis: usize| if o[axis] == 1 { f[axis] } else { 1.0 - f[axis] };
-            (index(b + o), w(0) * w(1) * w(2))
-        })
+        engine_core::scene::SceneProbes::trilinear(self.origin, self.spacing, self.counts, p)
     }
 
     /// The radiance SH at `p`, blended from the surrounding probes.

@@ -8,10 +8,22 @@
 //! surfaces like the others. Lights: a directional light's illuminance is colour × intensity
 //! (lux) along the node's −Z; point and spot lights colour × intensity (candela) at the node,
 //! spots along −Z, with their range — the units and conventions the renderer uses.
+//!
+//! What is baked: the static geometry — every mesh node but crates (`extras.crate`: bodies
+//! that move) and the coarser levels of LOD groups (they stand where level 0 stands; they are
+//! lit by the ambient term when shown), with their subtrees. Lights by their node's
+//! `extras.mode` (engine_core::light::LightMode): realtime ones are left out, mixed ones give
+//! their bounced light only, baked ones their direct light too.
+//!
+//! Units: lights are photometric; emission and the sky are authored display-relative (as the
+//! renderer draws them, docs/rendering.md): `display_to_physical` (the reciprocal of the
+//! level's light exposure) brings them to the lights' units, so the lightmap holds one
+//! quantity that the renderer pre-exposes like a light.
 
 use engine_core::image::srgb_to_linear;
-use engine_core::math::{Vec3, Vec4};
-use engine_core::scene::{LightKind, Scene, SceneAsset};
+use engine_core::light::LightMode;
+use engine_core::math::{Vec2, Vec3, Vec4};
+use engine_core::scene::{LightKind, NodeId, Scene, SceneAsset};
 
 use crate::{BakeError, BakeScene, Light, Surface};
 
@@ -22,6 +34,46 @@ pub struct FromScene {
     pub triangles: Vec<[Vec3; 3]>,
     /// Per triangle: (node, mesh, primitive, triangle index in the primitive).
     pub sources: Vec<(usize, usize, usize, u32)>,
+    /// Per triangle: its group (an index into `groups`).
+    pub group_of: Vec<u32>,
+    /// The groups: (node, primitive index in its mesh), one per drawn primitive.
+    pub groups: Vec<(NodeId, usize)>,
+    /// Per triangle: its corners' TEXCOORD_1, when the primitive has it.
+    pub authored: Vec<Option<[Vec2; 3]>>,
+}
+
+/// How [`from_scene_with`] builds the scene.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SceneOptions {
+    /// Constant sky radiance, display-relative (as the renderer's ambient term).
+    pub sky: Vec3,
+    /// What display-relative quantities (emission, the sky) are multiplied by to be in the
+    /// lights' units: 1 / the level's light exposure (1 without a physical exposure).
+    pub display_to_physical: f32,
+}
+
+/// Which nodes are not static geometry: crates, the coarser levels of LOD groups, and their
+/// subtrees (nodes come parents first).
+pub fn dynamic_nodes(scene: &Scene) -> Vec<bool> {
+    let mut out = vec![false; scene.nodes.len()];
+    for g in &scene.lod_groups {
+        for l in g.levels.iter().skip(1) {
+            if let Some(x) = out.get_mut(l.node) {
+                *x = true;
+            }
+        }
+    }
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let moving = node
+            .extras
+            .as_ref()
+            .is_some_and(|e| e.get("crate").is_some());
+        let inherited = node
+            .parent
+            .is_some_and(|p| out.get(p).copied().unwrap_or(false));
+        out[i] = out[i] || moving || inherited;
+    }
+    out
 }
 
 /// The mean linear RGB of a texture's image (white for a reference that names nothing).
@@ -50,18 +102,87 @@ fn mean_colour(asset: &SceneAsset, texture: usize) -> Vec3 {
     )
 }
 
-/// Builds the bake scene of `scene` under a constant `sky`.
+/// Builds the bake scene of `scene` under a constant `sky` (in the lights' units).
 pub fn from_scene(asset: &SceneAsset, scene: &Scene, sky: Vec3) -> Result<FromScene, BakeError> {
-    let default = engine_core::scene::Material::default();
-    let mut triangles = Vec::new();
-    let mut surfaces = Vec::new();
-    let mut sources = Vec::new();
+    from_scene_with(
+        asset,
+        scene,
+        &SceneOptions {
+            sky,
+            display_to_physical: 1.0,
+        },
+    )
+}
+
+/// The static geometry of a scene in world space, as the baker and the lightmap layout see
+/// it (cheap: no BVH, no materials), per triangle with where it came from.
+#[derive(Debug, Clone, Default)]
+pub struct StaticGeometry {
+    pub triangles: Vec<[Vec3; 3]>,
+    /// Per triangle: (node, mesh, primitive, triangle index in the primitive).
+    pub sources: Vec<(usize, usize, usize, u32)>,
+    /// Per triangle: its group (an index into `groups`).
+    pub group_of: Vec<u32>,
+    /// The groups: (node, primitive index in its mesh), one per drawn primitive.
+    pub groups: Vec<(NodeId, usize)>,
+    /// Per triangle: its corners' TEXCOORD_1, when the primitive has it.
+    pub authored: Vec<Option<[Vec2; 3]>>,
+}
+
+/// The static geometry of `scene` (every mesh node but [`dynamic_nodes`]).
+pub fn static_geometry(asset: &SceneAsset, scene: &Scene) -> StaticGeometry {
+    let dynamic = dynamic_nodes(scene);
+    let mut g = StaticGeometry::default();
     for (ni, node) in scene.nodes.iter().enumerate() {
+        if dynamic[ni] {
+            continue;
+        }
         let Some((mi, mesh)) = node.mesh.and_then(|m| asset.meshes.get(m).map(|x| (m, x))) else {
             continue;
         };
         for (pi, p) in mesh.primitives.iter().enumerate() {
-            let m = p
+            let group = g.groups.len() as u32;
+            g.groups.push((ni, pi));
+            for (j, t) in p.indices.chunks_exact(3).enumerate() {
+                let corner = |i: u32| {
+                    p.positions
+                        .get(i as usize)
+                        .map_or(Vec3::NAN, |v| node.world.transform_point3(*v))
+                };
+                g.triangles.push([corner(t[0]), corner(t[1]), corner(t[2])]);
+                g.sources.push((ni, mi, pi, j as u32));
+                g.group_of.push(group);
+                g.authored.push(p.uv1.as_ref().and_then(|uv| {
+                    Some([
+                        *uv.get(t[0] as usize)?,
+                        *uv.get(t[1] as usize)?,
+                        *uv.get(t[2] as usize)?,
+                    ])
+                }));
+            }
+        }
+    }
+    g
+}
+
+/// Builds the bake scene of `scene` with `options`.
+pub fn from_scene_with(
+    asset: &SceneAsset,
+    scene: &Scene,
+    options: &SceneOptions,
+) -> Result<FromScene, BakeError> {
+    let default = engine_core::scene::Material::default();
+    let k = options.display_to_physical;
+    if !(k.is_finite() && k > 0.0) {
+        return Err(BakeError::Scale(k));
+    }
+    let geometry = static_geometry(asset, scene);
+    // One surface per primitive, reused by its triangles.
+    let mut by_primitive: std::collections::HashMap<(usize, usize), Surface> = Default::default();
+    let mut surfaces = Vec::with_capacity(geometry.triangles.len());
+    for &(_, mi, pi, _) in &geometry.sources {
+        let surface = *by_primitive.entry((mi, pi)).or_insert_with(|| {
+            let m = asset.meshes[mi].primitives[pi]
                 .material
                 .and_then(|m| asset.materials.get(m))
                 .unwrap_or(&default);
@@ -69,27 +190,38 @@ pub fn from_scene(asset: &SceneAsset, scene: &Scene, sky: Vec3) -> Result<FromSc
             let tex = m
                 .base_texture
                 .map_or(Vec3::ONE, |t| mean_colour(asset, t.texture));
-            let surface = Surface {
+            Surface {
                 albedo: (base.truncate() * tex).clamp(Vec3::ZERO, Vec3::ONE),
-                emission: m.emissive.max(Vec3::ZERO),
-            };
-            for (k, t) in p.indices.chunks_exact(3).enumerate() {
-                let corner = |i: u32| {
-                    p.positions
-                        .get(i as usize)
-                        .map_or(Vec3::NAN, |v| node.world.transform_point3(*v))
-                };
-                triangles.push([corner(t[0]), corner(t[1]), corner(t[2])]);
-                surfaces.push(surface);
-                sources.push((ni, mi, pi, k as u32));
+                emission: m.emissive.max(Vec3::ZERO) * k,
             }
-        }
+        });
+        surfaces.push(surface);
     }
+    let StaticGeometry {
+        triangles,
+        sources,
+        group_of,
+        groups,
+        authored,
+    } = geometry;
     let mut lights = Vec::new();
+    let mut indirect_only = Vec::new();
     for node in &scene.nodes {
         let Some(l) = node.light.and_then(|l| asset.lights.get(l)) else {
             continue;
         };
+        let mode =
+            LightMode::from_extras(node.extras.as_ref()).map_err(|problem| BakeError::Light {
+                index: lights.len(),
+                problem: format!(
+                    "node {}: {problem}",
+                    node.name.as_deref().unwrap_or("(unnamed)")
+                ),
+            })?;
+        if mode == LightMode::Realtime {
+            continue;
+        }
+        indirect_only.push(mode == LightMode::Mixed);
         let colour = Vec3::from_array(l.color) * l.intensity;
         let position = node.world.transform_point3(Vec3::ZERO);
         let forward = node
@@ -119,10 +251,15 @@ pub fn from_scene(asset: &SceneAsset, scene: &Scene, sky: Vec3) -> Result<FromSc
             },
         });
     }
-    let scene = BakeScene::new(triangles.clone(), surfaces, sky)?.with_lights(lights)?;
+    let scene = BakeScene::new(triangles.clone(), surfaces, options.sky * k)?
+        .with_lights(lights)?
+        .with_indirect_only(indirect_only)?;
     Ok(FromScene {
         scene,
         triangles,
         sources,
+        group_of,
+        groups,
+        authored,
     })
 }

@@ -8,6 +8,13 @@
 //! padding — an unwrapper that cuts curved surfaces into few charts, as xatlas does, would do
 //! better, and is not built).
 //!
+//! Groups: with [`generate_grouped`], charts never cross from one group (one primitive of one
+//! node) to another, so each drawn primitive's UVs come from its own charts; a group whose
+//! triangles all carry authored lightmap UVs (glTF TEXCOORD_1) is one chart laid out as
+//! authored, scaled to the density by its world area over its UV area, and placed in the atlas
+//! by an affine map (`Chart::uv1_transform`) that the renderer applies to TEXCOORD_1 — the
+//! author's charts must not overlap in UV space (nothing checks that).
+//!
 //! Packing: each chart's rectangle grows by `padding` texels on every side (bilinear filtering
 //! reads one texel beyond a triangle; dilation fills the padding), and the rectangles are
 //! shelf-packed tallest first into an atlas whose width is the power of two that makes it
@@ -16,7 +23,7 @@
 
 use std::collections::HashMap;
 
-use engine_core::math::{UVec2, Vec2, Vec3};
+use engine_core::math::{UVec2, Vec2, Vec3, Vec4};
 
 /// A chart: its triangles and its rectangle in the atlas (texels, padding included).
 #[derive(Debug, Clone, PartialEq)]
@@ -24,6 +31,11 @@ pub struct Chart {
     pub triangles: Vec<u32>,
     pub min: UVec2,
     pub size: UVec2,
+    /// The group its triangles belong to.
+    pub group: u32,
+    /// For a chart laid out from authored TEXCOORD_1: `(scale.x, scale.y, offset.x,
+    /// offset.y)` taking TEXCOORD_1 to the atlas (0..1 over the atlas).
+    pub uv1_transform: Option<Vec4>,
 }
 
 /// An atlas layout.
@@ -49,11 +61,17 @@ pub enum UvError {
     MaxSize(u32),
     #[error("the charts do not fit a {max}² atlas even at {density} texels per metre")]
     DoesNotFit { max: u32, density: f32 },
+    #[error("{triangles} triangles but {groups} group ids and {authored} authored UV entries")]
+    Mismatch {
+        triangles: usize,
+        groups: usize,
+        authored: usize,
+    },
 }
 
-/// A chart in its plane: each triangle's corners in metres (the minimum corner at 0), and the
-/// chart's extent.
-type Planar = (Vec<(u32, [Vec2; 3])>, Vec2);
+/// A chart in its plane: each triangle's corners in metres (the minimum corner at 0), the
+/// chart's extent, and for an authored chart the UV minimum and the metres per UV unit.
+type Planar = (Vec<(u32, [Vec2; 3])>, Vec2, Option<(Vec2, f32)>);
 
 const NORMAL_COS: f32 = 0.999_847_7; // cos 1°
 const PLANE_TOLERANCE: f32 = 1e-3;
@@ -66,6 +84,36 @@ pub fn generate(
     padding: u32,
     max_size: u32,
 ) -> Result<LightmapLayout, UvError> {
+    let groups = vec![0; triangles.len()];
+    let authored = vec![None; triangles.len()];
+    generate_grouped(
+        triangles,
+        &groups,
+        &authored,
+        texels_per_metre,
+        padding,
+        max_size,
+    )
+}
+
+/// [`generate`] with each triangle's group (charts stay within a group) and its authored
+/// lightmap UVs (used for a group when all its triangles with area have finite ones spanning
+/// some area).
+pub fn generate_grouped(
+    triangles: &[[Vec3; 3]],
+    groups: &[u32],
+    authored: &[Option<[Vec2; 3]>],
+    texels_per_metre: f32,
+    padding: u32,
+    max_size: u32,
+) -> Result<LightmapLayout, UvError> {
+    if groups.len() != triangles.len() || authored.len() != triangles.len() {
+        return Err(UvError::Mismatch {
+            triangles: triangles.len(),
+            groups: groups.len(),
+            authored: authored.len(),
+        });
+    }
     if !texels_per_metre.is_finite() || texels_per_metre <= 0.0 {
         return Err(UvError::Density(texels_per_metre));
     }
@@ -77,11 +125,27 @@ pub fn generate(
             return Err(UvError::NonFinite(i));
         }
     }
-    let charts = charts(triangles);
+    let (authored_charts, rest) = authored_groups(triangles, groups, authored);
+    let mut planar: Vec<Planar> = authored_charts
+        .iter()
+        .map(|c| project_authored(triangles, authored, c))
+        .collect();
+    let charts = charts(triangles, groups, &rest);
+    planar.extend(charts.iter().map(|c| project(triangles, c)));
+    let chart_groups: Vec<u32> = planar
+        .iter()
+        .map(|(t, _, _)| groups[t[0].0 as usize])
+        .collect();
     let mut density = texels_per_metre;
-    let planar: Vec<Planar> = charts.iter().map(|c| project(triangles, c)).collect();
     for _ in 0..64 {
-        if let Some(layout) = pack(triangles.len(), &planar, density, padding, max_size) {
+        if let Some(layout) = pack(
+            triangles.len(),
+            &planar,
+            &chart_groups,
+            density,
+            padding,
+            max_size,
+        ) {
             return Ok(layout);
         }
         density *= 0.8;
@@ -92,22 +156,101 @@ pub fn generate(
     })
 }
 
-/// Flood-fills coplanar, edge-connected triangles into charts (triangles with no area are in
-/// none).
-fn charts(triangles: &[[Vec3; 3]]) -> Vec<Vec<u32>> {
-    let normal = |t: &[Vec3; 3]| (t[1] - t[0]).cross(t[2] - t[0]).try_normalize();
-    let normals: Vec<Option<Vec3>> = triangles.iter().map(normal).collect();
-    // Edges by their quantised end points (0.1 mm), either direction.
-    let key = |p: Vec3| (p * 1e4).round().as_ivec3().to_array();
-    let mut edges: HashMap<([i32; 3], [i32; 3]), Vec<u32>> = HashMap::new();
+fn world_normal(t: &[Vec3; 3]) -> Option<Vec3> {
+    (t[1] - t[0]).cross(t[2] - t[0]).try_normalize()
+}
+
+/// The groups laid out from authored UVs (each one chart: its triangles with area), and which
+/// triangles are left for the planar charts.
+fn authored_groups(
+    triangles: &[[Vec3; 3]],
+    groups: &[u32],
+    authored: &[Option<[Vec2; 3]>],
+) -> (Vec<Vec<u32>>, Vec<bool>) {
+    // Per group: its triangles with area, and whether all of those have usable UVs.
+    let mut by_group: std::collections::BTreeMap<u32, (Vec<u32>, bool, f64)> = Default::default();
     for (i, t) in triangles.iter().enumerate() {
-        if normals[i].is_none() {
+        if world_normal(t).is_none() {
+            continue;
+        }
+        let e = by_group.entry(groups[i]).or_insert((Vec::new(), true, 0.0));
+        e.0.push(i as u32);
+        match authored[i] {
+            Some(uv) if uv.iter().all(|c| c.is_finite()) => {
+                e.2 += ((uv[1] - uv[0]).perp_dot(uv[2] - uv[0]) * 0.5).abs() as f64;
+            }
+            _ => e.1 = false,
+        }
+    }
+    let mut rest = vec![true; triangles.len()];
+    let mut out = Vec::new();
+    for (_, (tris, usable, uv_area)) in by_group {
+        if usable && uv_area > 1e-12 {
+            for &t in &tris {
+                rest[t as usize] = false;
+            }
+            out.push(tris);
+        }
+    }
+    (out, rest)
+}
+
+/// An authored group as a chart: its UVs scaled to metres (world area over UV area, square
+/// root), the minimum at 0.
+fn project_authored(
+    triangles: &[[Vec3; 3]],
+    authored: &[Option<[Vec2; 3]>],
+    chart: &[u32],
+) -> Planar {
+    let (mut world, mut uv_area) = (0.0f64, 0.0f64);
+    let (mut lo, mut hi) = (Vec2::splat(f32::MAX), Vec2::splat(f32::MIN));
+    for &i in chart {
+        let t = triangles[i as usize];
+        world += ((t[1] - t[0]).cross(t[2] - t[0]).length() * 0.5) as f64;
+        let uv = authored[i as usize].unwrap_or_default();
+        uv_area += ((uv[1] - uv[0]).perp_dot(uv[2] - uv[0]) * 0.5).abs() as f64;
+        for c in uv {
+            lo = lo.min(c);
+            hi = hi.max(c);
+        }
+    }
+    let metres = (world / uv_area).sqrt() as f32;
+    let pts = chart
+        .iter()
+        .map(|&i| {
+            let uv = authored[i as usize].unwrap_or_default();
+            (i, uv.map(|c| (c - lo) * metres))
+        })
+        .collect();
+    (pts, (hi - lo) * metres, Some((lo, metres)))
+}
+
+/// Flood-fills coplanar, edge-connected triangles of one group into charts (only those `rest`
+/// keeps; triangles with no area are in none).
+fn charts(triangles: &[[Vec3; 3]], groups: &[u32], rest: &[bool]) -> Vec<Vec<u32>> {
+    let normals: Vec<Option<Vec3>> = triangles
+        .iter()
+        .zip(rest)
+        .map(|(t, &r)| world_normal(t).filter(|_| r))
+        .collect();
+    // Edges by their group and quantised end points (0.1 mm), either direction.
+    let key = |p: Vec3| (p * 1e4).round().as_ivec3().to_array();
+    type Edge = (u32, [i32; 3], [i32; 3]);
+    let mut edges: HashMap<Edge, Vec<u32>> = HashMap::new();
+    let edge = |t: usize, k: usize| -> Edge {
+        let (a, b) = (key(triangles[t][k]), key(triangles[t][(k + 1) % 3]));
+        if a <= b {
+            (groups[t], a, b)
+        } else {
+            (groups[t], b, a)
+        }
+    };
+    for (i, n) in normals.iter().enumerate() {
+        if n.is_none() {
             continue;
         }
         for k in 0..3 {
-            let (a, b) = (key(t[k]), key(t[(k + 1) % 3]));
-            let e = if a <= b { (a, b) } else { (b, a) };
-            edges.entry(e).or_default().push(i as u32);
+            edges.entry(edge(i, k)).or_default().push(i as u32);
         }
     }
     let mut chart_of = vec![u32::MAX; triangles.len()];
@@ -124,9 +267,7 @@ fn charts(triangles: &[[Vec3; 3]]) -> Vec<Vec<u32>> {
         let mut stack = vec![seed];
         while let Some(t) = stack.pop() {
             for k in 0..3 {
-                let (a, b) = (key(triangles[t][k]), key(triangles[t][(k + 1) % 3]));
-                let e = if a <= b { (a, b) } else { (b, a) };
-                for &o in edges.get(&e).into_iter().flatten() {
+                for &o in edges.get(&edge(t, k)).into_iter().flatten() {
                     let o = o as usize;
                     if chart_of[o] != u32::MAX {
                         continue;
@@ -178,13 +319,14 @@ fn project(triangles: &[[Vec3; 3]], chart: &[u32]) -> Planar {
             *p -= lo;
         }
     }
-    (pts, hi - lo)
+    (pts, hi - lo, None)
 }
 
 /// Shelf-packs the charts at `density`; None if the atlas would exceed `max_size`.
 fn pack(
     count: usize,
     planar: &[Planar],
+    groups: &[u32],
     density: f32,
     padding: u32,
     max_size: u32,
@@ -192,7 +334,7 @@ fn pack(
     // Each chart's rectangle: its extent in texels (at least one), plus padding both sides.
     let sizes: Vec<UVec2> = planar
         .iter()
-        .map(|(_, e)| {
+        .map(|(_, e, _)| {
             let t = (*e * density).ceil().max(Vec2::ONE).as_uvec2();
             t + UVec2::splat(2 * padding)
         })
@@ -230,15 +372,25 @@ fn pack(
     }
     let mut uv = vec![None; count];
     let mut charts = Vec::with_capacity(planar.len());
-    for (c, (tris, _)) in planar.iter().enumerate() {
+    let atlas = Vec2::new(width as f32, height as f32);
+    for (c, (tris, _, from_uv)) in planar.iter().enumerate() {
         let offset = (mins[c] + UVec2::splat(padding)).as_vec2();
         for (i, corners) in tris {
             uv[*i as usize] = Some(corners.map(|p| offset + p * density));
         }
+        // texel = offset + (uv1 − lo) × metres × density, over the atlas size.
+        let uv1_transform = from_uv.map(|(lo, metres)| {
+            let k = metres * density;
+            let scale = Vec2::splat(k) / atlas;
+            let shift = (offset - lo * k) / atlas;
+            Vec4::new(scale.x, scale.y, shift.x, shift.y)
+        });
         charts.push(Chart {
             triangles: tris.iter().map(|(i, _)| *i).collect(),
             min: mins[c],
             size: sizes[c],
+            group: groups[c],
+            uv1_transform,
         });
     }
     Some(LightmapLayout {

@@ -106,6 +106,7 @@ fn linear_grid() -> (ProbeGrid, impl Fn(Vec3) -> Vec3) {
             for x in 0..counts.x {
                 let at = origin + spacing * Vec3::new(x as f32, y as f32, z as f32);
                 probes.push(Probe {
+                    back_faces: 0.0,
                     radiance: [f(at); 9],
                     standard_error: [Vec3::ZERO; 9],
                 });

@@ -39,7 +39,7 @@ pub fn decode_rgba8(bytes: &[u8], source: &str) -> Result<Image, String> {
 }
 
 /// A linear HDR image: RGBA `f32`, rows top to bottom.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct HdrImage {
     pub width: u32,
     pub height: u32,

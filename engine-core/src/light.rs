@@ -35,3 +35,35 @@ pub fn spot_falloff(cos: f32, scale: f32, offset: f32) -> f32 {
     let t = (cos * scale + offset).clamp(0.0, 1.0);
     t * t
 }
+
+/// How a light's contribution is produced (light node `extras.mode`; docs/baking.md): the
+/// source's Realtime / Mixed / Baked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum LightMode {
+    /// Drawn each frame; the baker leaves it out (no bounced light from it).
+    Realtime,
+    /// Direct light drawn each frame (with real-time shadows); its bounced light baked.
+    #[default]
+    Mixed,
+    /// Direct and bounced light baked: once the scene has a lightmap, it costs nothing at run
+    /// time (until then it is drawn as a real-time light, so an unbaked level is not dark).
+    Baked,
+}
+
+impl LightMode {
+    /// The mode in a light node's `extras` (`"mode": "realtime" | "mixed" | "baked"`; Mixed
+    /// when absent). Anything else is an error saying what is allowed.
+    pub fn from_extras(extras: Option<&serde_json::Value>) -> Result<LightMode, String> {
+        match extras.and_then(|e| e.get("mode")) {
+            None => Ok(LightMode::Mixed),
+            Some(v) => match v.as_str() {
+                Some("realtime") => Ok(LightMode::Realtime),
+                Some("mixed") => Ok(LightMode::Mixed),
+                Some("baked") => Ok(LightMode::Baked),
+                _ => Err(format!(
+                    "mode: {v} is not one of \"realtime\", \"mixed\", \"baked\""
+                )),
+            },
+        }
+    }
+}

@@ -62,6 +62,125 @@ pub struct Scene {
     /// Its LOD groups (`MSFT_lod` or nodes' `extras.lod`), checked: levels of different
     /// groups never share a node.
     pub lod_groups: Vec<crate::lod::LodGroup>,
+    /// Baked light for the scene's static geometry (docs/baking.md), attached after import
+    /// by whoever loads the bake (`engine_bake::baked`); None when the scene has none, and then
+    /// nothing of lightmaps exists on the GPU.
+    pub lightmap: Option<SceneLightmap>,
+    /// Baked light probes for what moves (crates, the robot, LOD levels the bake left out),
+    /// attached with the lightmap; None: dynamic objects get the ambient term.
+    pub probes: Option<SceneProbes>,
+}
+
+/// A regular grid of L2 SH light probes: `counts` along x, y, z, the first at `origin`,
+/// `spacing` apart.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SceneProbes {
+    pub origin: crate::math::Vec3,
+    pub spacing: crate::math::Vec3,
+    pub counts: crate::math::UVec3,
+    /// Per probe (x fastest, then y, then z): the irradiance over π as SH (each radiance
+    /// coefficient times its band's Â_l / π: the renderer's ambient form), photometric.
+    pub coefficients: Vec<[crate::math::Vec3; 9]>,
+    /// Per probe: whether it sees the level from open space (false for a probe buried in a
+    /// wall, which sees back faces: it is left out of the blend).
+    pub valid: Vec<bool>,
+}
+
+impl SceneProbes {
+    /// Whether the grid is usable: counts ≥ 1, finite origin, spacing above 0, one entry per
+    /// probe in both lists, every coefficient finite.
+    pub fn check(&self) -> Result<(), String> {
+        let n = self.counts.x as u64 * self.counts.y as u64 * self.counts.z as u64;
+        if self.counts.min_element() == 0 || !self.origin.is_finite() {
+            return Err(format!(
+                "a grid of {:?} probes at {:?}",
+                self.counts, self.origin
+            ));
+        }
+        if !self.spacing.is_finite() || self.spacing.min_element() <= 0.0 {
+            return Err(format!("probe spacing {:?} (above 0)", self.spacing));
+        }
+        if self.coefficients.len() as u64 != n || self.valid.len() as u64 != n {
+            return Err(format!(
+                "{} coefficient sets and {} validity flags for {n} probes",
+                self.coefficients.len(),
+                self.valid.len()
+            ));
+        }
+        if !self.coefficients.iter().flatten().all(|c| c.is_finite()) {
+            return Err("a probe coefficient is not finite".into());
+        }
+        Ok(())
+    }
+
+    /// The probes around `p` and their trilinear weights (8 pairs; ≥ 0, summing to 1):
+    /// outside the grid the nearest face's probes (clamped); a non-finite `p`, the first.
+    pub fn trilinear(
+        origin: crate::math::Vec3,
+        spacing: crate::math::Vec3,
+        counts: crate::math::UVec3,
+        p: crate::math::Vec3,
+    ) -> [(usize, f32); 8] {
+        use crate::math::{UVec3, Vec3};
+        let counts = counts.max(UVec3::ONE);
+        let max = (counts - UVec3::ONE).as_vec3();
+        let g = ((p - origin) / spacing).clamp(Vec3::ZERO, max);
+        let g = if g.is_finite() { g } else { Vec3::ZERO };
+        let base = g.floor().min((max - Vec3::ONE).max(Vec3::ZERO));
+        let f = (g - base).clamp(Vec3::ZERO, Vec3::ONE);
+        let b = base.as_uvec3();
+        let index = |c: UVec3| {
+            let c = c.min(counts - UVec3::ONE);
+            (c.x + counts.x * (c.y + counts.y * c.z)) as usize
+        };
+        std::array::from_fn(|k| {
+            let o = UVec3::new(k as u32 & 1, (k as u32 >> 1) & 1, (k as u32 >> 2) & 1);
+            let w = |axis: usize| if o[axis] == 1 { f[axis] } else { 1.0 - f[axis] };
+            (index(b + o), w(0) * w(1) * w(2))
+        })
+    }
+
+    /// The SH at `p`: the trilinear blend of the surrounding valid probes (their weights
+    /// renormalised; if none of the eight is valid, all eight as they are).
+    pub fn sample(&self, p: crate::math::Vec3) -> [crate::math::Vec3; 9] {
+        let w = Self::trilinear(self.origin, self.spacing, self.counts, p);
+        let valid = |k: usize| self.valid.get(k).copied().unwrap_or(false);
+        let total: f32 = w.iter().filter(|(k, _)| valid(*k)).map(|(_, x)| x).sum();
+        let mut out = [crate::math::Vec3::ZERO; 9];
+        for (k, x) in w {
+            let x = if total > 1e-6 {
+                if valid(k) {
+                    x / total
+                } else {
+                    0.0
+                }
+            } else {
+                x
+            };
+            if x == 0.0 {
+                continue;
+            }
+            if let Some(c) = self.coefficients.get(k) {
+                for (o, c) in out.iter_mut().zip(c) {
+                    *o += *c * x;
+                }
+            }
+        }
+        out
+    }
+}
+
+/// A scene's lightmap: one atlas of irradiance and, per lightmapped primitive of a node, the
+/// affine map from its TEXCOORD_1 into the atlas.
+#[derive(Debug, Clone, Default)]
+pub struct SceneLightmap {
+    /// Irradiance arriving at each texel's surface point (linear RGB, photometric: lux where
+    /// the level's lights are glTF's), alpha 1 where a texel is covered or dilated, 0 where
+    /// no chart is.
+    pub image: crate::image::HdrImage,
+    /// `(node, primitive index in the node's mesh)` → `(scale.x, scale.y, offset.x,
+    /// offset.y)`: the atlas UV is `uv1 × scale + offset` (0..1 over the atlas, v down).
+    pub transforms: std::collections::BTreeMap<(NodeId, usize), crate::math::Vec4>,
 }
 
 impl Scene {
@@ -464,6 +583,65 @@ pub struct Light {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A 3 × 2 × 2 grid holding an affine field in c0: reproduced exactly inside by the
+    /// trilinear blend; a buried (invalid) probe is left out and the others' weights
+    /// renormalised; with all eight invalid, the plain blend; bad grids refused.
+    #[test]
+    fn probe_blends_reproduce_affine_fields_and_skip_buried_probes() {
+        use crate::math::{UVec3, Vec3};
+        let f = |p: Vec3| 1.0 + 0.5 * p.x - 0.25 * p.y + 2.0 * p.z;
+        let (origin, spacing, counts) = (
+            Vec3::new(-1.0, 0.0, 2.0),
+            Vec3::new(1.0, 2.0, 0.5),
+            UVec3::new(3, 2, 2),
+        );
+        let mut coefficients = Vec::new();
+        for z in 0..2 {
+            for y in 0..2 {
+                for x in 0..3 {
+                    let at = origin + spacing * Vec3::new(x as f32, y as f32, z as f32);
+                    let mut c = [Vec3::ZERO; 9];
+                    c[0] = Vec3::splat(f(at));
+                    coefficients.push(c);
+                }
+            }
+        }
+        let mut g = SceneProbes {
+            origin,
+            spacing,
+            counts,
+            coefficients,
+            valid: vec![true; 12],
+        };
+        assert!(g.check().is_ok());
+        for p in [
+            Vec3::new(-0.5, 1.0, 2.2),
+            Vec3::new(0.7, 0.3, 2.4),
+            Vec3::new(-1.0, 2.0, 2.5),
+        ] {
+            assert!((g.sample(p)[0].x - f(p)).abs() < 1e-5, "{p}");
+        }
+        // Probe 0 (at the origin) buried: a point in its cell blends the seven others, their
+        // weights scaled to sum to one — a constant field stays constant.
+        let p = Vec3::new(-0.75, 0.5, 2.1);
+        for c in &mut g.coefficients {
+            c[0] = Vec3::splat(3.0);
+        }
+        g.coefficients[0][0] = Vec3::splat(-100.0);
+        g.valid[0] = false;
+        assert!((g.sample(p)[0].x - 3.0).abs() < 1e-5);
+        // All eight of a cell invalid: the plain blend (nothing better to do).
+        g.valid = vec![false; 12];
+        let w = SceneProbes::trilinear(origin, spacing, counts, p);
+        let plain: f32 = w.iter().map(|(k, x)| g.coefficients[*k][0].x * x).sum();
+        assert!((g.sample(p)[0].x - plain).abs() < 1e-4);
+        g.valid.pop();
+        assert!(g.check().is_err());
+        g.valid.push(true);
+        g.spacing.y = 0.0;
+        assert!(g.check().is_err());
+    }
 
     #[test]
     fn uv_transform_matches_extension_example() {

@@ -85,6 +85,12 @@ pub struct Loaded<P> {
 /// The caller's work on a parsed scene, run on a worker.
 pub type Prepare<P> = Arc<dyn Fn(&SceneAsset, &Scene) -> Result<P, String> + Send + Sync>;
 
+/// What the caller adds to a parsed file before `prepare`, run on the worker with the file's
+/// path: a game attaches the level's baked light (engine-bake reads `<stem>.bake.json`;
+/// engine-core knows nothing of it). An error fails the load.
+pub type Attach =
+    Arc<dyn Fn(&mut SceneAsset, &std::path::Path) -> Result<(), String> + Send + Sync>;
+
 type Outcome<P> = Result<(Arc<SceneAsset>, P, StageTimes), LevelError>;
 
 struct Job {
@@ -117,6 +123,7 @@ pub struct Streamer<P: Send + 'static> {
     frame: u64,
     timing: Timing,
     prepare: Prepare<P>,
+    attach: Option<Attach>,
     jobs: Option<Sender<Job>>,
     done: Receiver<(usize, u64, Outcome<P>)>,
     done_tx: Sender<(usize, u64, Outcome<P>)>,
@@ -127,7 +134,7 @@ pub struct Streamer<P: Send + 'static> {
     events: Vec<Event>,
 }
 
-fn run_job<P>(job: &Job, prepare: &Prepare<P>) -> Option<Outcome<P>> {
+fn run_job<P>(job: &Job, prepare: &Prepare<P>, attach: Option<&Attach>) -> Option<Outcome<P>> {
     let file = job.path.display().to_string();
     let err = |message: String| LevelError::Load {
         file: file.clone(),
@@ -161,10 +168,15 @@ fn run_job<P>(job: &Job, prepare: &Prepare<P>) -> Option<Outcome<P>> {
             p
         }
     });
-    let asset = match crate::gltf::load_slice(&bytes, base, &identity) {
+    let mut asset = match crate::gltf::load_slice(&bytes, base, &identity) {
         Ok(a) => a,
         Err(e) => return Some(Err(err(e.to_string()))),
     };
+    if let Some(attach) = attach {
+        if let Err(e) = attach(&mut asset, &job.path) {
+            return Some(Err(err(e)));
+        }
+    }
     times.parse_ms = t.elapsed().as_secs_f64() * 1e3;
     if asset.main_scene().is_none() {
         return Some(Err(err("the file has no scene".into())));
@@ -190,6 +202,17 @@ impl<P: Send + 'static> Streamer<P> {
         workers: usize,
         timing: Timing,
     ) -> Streamer<P> {
+        Self::with_attach(manifest, None, prepare, workers, timing)
+    }
+
+    /// [`Streamer::new`] with `attach` run on each parsed file before `prepare`.
+    pub fn with_attach(
+        manifest: LevelManifest,
+        attach: Option<Attach>,
+        prepare: Prepare<P>,
+        workers: usize,
+        timing: Timing,
+    ) -> Streamer<P> {
         let (done_tx, done) = channel();
         let mut s = Streamer {
             slots: manifest
@@ -205,6 +228,7 @@ impl<P: Send + 'static> Streamer<P> {
             frame: 0,
             timing,
             prepare,
+            attach,
             jobs: None,
             done,
             done_tx,
@@ -220,6 +244,7 @@ impl<P: Send + 'static> Streamer<P> {
                 let rx = rx.clone();
                 let done = s.done_tx.clone();
                 let prepare = s.prepare.clone();
+                let attach = s.attach.clone();
                 s.workers.push(std::thread::spawn(move || loop {
                     let job = match rx.lock() {
                         Ok(r) => match r.recv() {
@@ -229,7 +254,7 @@ impl<P: Send + 'static> Streamer<P> {
                         Err(_) => return,
                     };
                     // A cancelled load sends nothing: its scene no longer waits for it.
-                    if let Some(outcome) = run_job(&job, &prepare) {
+                    if let Some(outcome) = run_job(&job, &prepare, attach.as_ref()) {
                         let _ = done.send((job.index, job.generation, outcome));
                     }
                 }));
@@ -346,7 +371,7 @@ impl<P: Send + 'static> Streamer<P> {
         self.frame += 1;
         // Zero workers: run the loads now, in request order.
         while let Some(job) = self.inline.pop_front() {
-            let outcome = run_job(&job, &self.prepare);
+            let outcome = run_job(&job, &self.prepare, self.attach.as_ref());
             if let Some(o) = outcome {
                 let _ = self.done_tx.send((job.index, job.generation, o));
             }

@@ -382,3 +382,55 @@ fn volume_and_reference_messages_in_full() {
         .to_string()
         .ends_with("[0]: nested over 256 levels deep"));
 }
+
+/// The attach hook runs on the loading thread with the scene file's path before `prepare`,
+/// and what it adds is in the asset handed over (a game attaches baked light there); its error
+/// fails that load with the file named.
+#[test]
+fn the_attach_hook_adds_to_each_file_before_prepare() {
+    let m = LevelManifest::load(&stream_level()).unwrap();
+    let attach: engine_core::streaming::Attach = Arc::new(|asset, path| {
+        if path.ends_with("east.gltf") {
+            return Err("no bake for the east".into());
+        }
+        asset.scenes[0].name = Some(format!("attached {}", path.display()));
+        Ok(())
+    });
+    // `prepare` sees the attached name.
+    let prepare: Prepare<bool> = Arc::new(|_, scene| {
+        Ok(scene
+            .name
+            .as_deref()
+            .is_some_and(|n| n.starts_with("attached")))
+    });
+    let mut s = Streamer::with_attach(m, Some(attach), prepare, 1, Timing::Frames(1));
+    s.request_load("hub");
+    s.request_load("east");
+    let mut ready = Vec::new();
+    let mut failed = Vec::new();
+    for _ in 0..50 {
+        for e in s.update() {
+            if let Event::Failed(name) = e {
+                let why = match s.state(&name) {
+                    Some(SceneState::Failed(e)) => e.to_string(),
+                    other => format!("{other:?}"),
+                };
+                failed.push((name, why));
+            }
+        }
+        ready.extend(s.take_ready());
+        if !ready.is_empty() && !failed.is_empty() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert_eq!(ready.len(), 1);
+    assert!(ready[0].payload, "prepare ran before the hook");
+    let name = ready[0].asset.scenes[0].name.clone().unwrap();
+    assert!(name.ends_with("hub.gltf"), "{name}");
+    assert_eq!(failed.len(), 1, "{failed:?}");
+    assert!(
+        failed[0].0 == "east" && failed[0].1.contains("no bake for the east"),
+        "{failed:?}"
+    );
+}

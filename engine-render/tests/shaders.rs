@@ -116,35 +116,45 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     // (LAYERS only with VERTEX_COLOR: its layers are painted by the colours); in two
     // configurations (pc and switch differ in the shadow filter, SHADOW_PCF).
     // Each of those with and without LOD_FADE (LOD cross-fades), but for the nine shaders
-    // without it (error, sky, final, gizmo, equirectangular sky, fog and fog with volumes).
+    // without it (error, sky, final, gizmo, equirectangular sky, fog and fog with volumes);
+    // Lit and the three triplanar kinds each also with LIGHTMAP or PROBES (baked light: one
+    // or the other, never both).
     assert_eq!(
         count,
-        2 * (2 * (1536 + 3072 + 1024 + 24 + 16 + 1 + 256 + 512 + 384) + 9)
+        2 * (2 * (3 * 1536 + 3072 + 1024 + 24 + 16 + 1 + 3 * 256 + 3 * 512 + 3 * 384) + 9)
     );
     assert_eq!(compiles as usize, count);
     println!("{count} variants compiled and validated by naga, {spirv_validated} by spirv-val");
     if val.is_some() {
-        assert!(spirv_validated > count / 2, "{spirv_validated}");
+        // At least every variant without the keywords checked on a subset (over a quarter).
+        assert!(spirv_validated > count / 4, "{spirv_validated}");
     }
 }
 
 /// Whether `spirv-val` checks variant `k` of `shader` too (naga validates every one). All
-/// variants without LOD_FADE; with it, those whose other keywords are at most one, or a
-/// largest requestable set (no requestable variant adds a keyword to it): LOD_FADE's block
-/// (a flat varying at location 15 and a discard at the top of the fragment stage) touches no
-/// other keyword's lines, so its collisions would show with the most varyings and bindings
-/// present, and on its own. This halves the test's time (spirv-val is three quarters of it).
+/// variants without LOD_FADE, LIGHTMAP and PROBES; with one of them, those whose other keywords
+/// are at most one, or a largest requestable set (no requestable variant adds a keyword to it):
+/// LOD_FADE's block (a flat varying at location 15 and a discard at the top of the fragment
+/// stage), LIGHTMAP's (TEXCOORD_1 at location 3, a varying at 16, bindings 14-15 and one term
+/// of the ambient) and PROBES' (a flat varying at 17, set 0 binding 3 and where the SH is read)
+/// touch no other keyword's lines, so their collisions would show with the most varyings and
+/// bindings present, and on their own. This halves the test's time (spirv-val
+/// is three quarters of it).
 fn spirv_checked(
     shader: &engine_render::material::ShaderDesc,
     requestable: &std::collections::HashSet<Keywords>,
     k: Keywords,
 ) -> bool {
     use engine_render::material::variant::Keyword;
-    if !k.has(Keyword::LodFade) {
+    let apart = Keywords::NONE
+        .with(Keyword::LodFade)
+        .with(Keyword::Lightmap)
+        .with(Keyword::Probes);
+    if k.0 & apart.0 == 0 {
         return true;
     }
     let optional = Keywords(shader.keywords.0 & !shader.always.0);
-    let others = Keywords(k.0 & optional.0 & !Keywords::NONE.with(Keyword::LodFade).0);
+    let others = Keywords(k.0 & optional.0 & !apart.0);
     others.iter().count() <= 1
         || !optional
             .iter()

@@ -1,16 +1,21 @@
 //! `game bake`: lightmaps for every scene of a glTF file (docs/baking.md).
 //!
-//! Per scene: the bake scene from the file (triangles, materials, lights), lightmap UVs
-//! generated at `--density` texels per metre, every texel's irradiance with `--samples` paths
-//! plus the exact direct light, dilated into the charts' padding, written as 32-bit float
-//! OpenEXR beside the file (or in `--out`). Progress goes to standard error about twice a
-//! second, with an estimate of the time left.
+//! Per scene: the bake scene from the file (static geometry, materials, lights by their
+//! `extras.mode`), lightmap UVs (the file's TEXCOORD_1 where a primitive has it, generated at
+//! `--density` texels per metre elsewhere), every texel's irradiance with `--samples` paths
+//! plus the exact direct light of baked lights, dilated into the charts' padding, written as
+//! 32-bit float OpenEXR beside the file (or in `--out`) with `<stem>.bake.json`, which the
+//! level's loaders read (`game render`, `game view`). A scene whose inputs did not change
+//! since the last bake (same hash, atlas still there) is skipped unless `--force`. Progress
+//! goes to standard error about twice a second, with an estimate of the time left.
 
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
+use engine_bake::baked::{self, BakeFile, BakedScene};
 use engine_bake::lightmap::{bake_with, Quality};
+use engine_bake::scene::SceneOptions;
 use engine_bake::TraceSettings;
 use engine_core::math::Vec3;
 
@@ -19,15 +24,49 @@ pub struct Options {
     pub density: f32,
     pub samples: u32,
     pub seed: u64,
-    pub sky: [f32; 3],
+    /// Display-relative sky radiance (None: the renderer's ambient term).
+    pub sky: Option<[f32; 3]>,
+    /// Bake every scene even when its inputs did not change.
+    pub force: bool,
+    /// Metres between light probes (0: no probes).
+    pub probe_spacing: f32,
+    /// Directions traced per probe.
+    pub probe_samples: u32,
 }
 
-/// Bakes every scene of `file`; the EXR files written.
-pub fn run(file: &Path, o: &Options) -> Result<Vec<PathBuf>, String> {
+/// The most probes a scene's grid holds (the spacing grows beyond it).
+pub const MAX_PROBES: u64 = 32_768;
+
+/// Padding round each chart, texels (bilinear filtering reads one beyond; one more keeps a
+/// halved atlas, switch's, clear of its neighbours).
+pub const PADDING: u32 = 2;
+/// The largest atlas side.
+pub const MAX_ATLAS: u32 = 4096;
+
+/// What a run did: the atlases written and the scenes skipped as unchanged.
+pub struct Outcome {
+    pub written: Vec<PathBuf>,
+    pub unchanged: Vec<usize>,
+}
+
+/// Bakes every scene of `file`.
+pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
     if !(o.samples >= 1 && o.samples <= 1 << 20) {
         return Err(format!(
             "--samples {}: 1 to 1048576 paths per texel",
             o.samples
+        ));
+    }
+    if !(o.probe_spacing.is_finite() && o.probe_spacing >= 0.0) {
+        return Err(format!(
+            "--probe-spacing {}: metres, 0 for no probes",
+            o.probe_spacing
+        ));
+    }
+    if !(o.probe_samples >= 1 && o.probe_samples <= 1 << 20) {
+        return Err(format!(
+            "--probe-samples {}: 1 to 1048576 directions per probe",
+            o.probe_samples
         ));
     }
     let asset = crate::load_scene_file(file).map_err(|e| format!("{}: {e}", file.display()))?;
@@ -43,17 +82,112 @@ pub fn run(file: &Path, o: &Options) -> Result<Vec<PathBuf>, String> {
     let stem = file
         .file_stem()
         .map_or("scene".into(), |s| s.to_string_lossy().into_owned());
-    let mut written = Vec::new();
+    let bake_path = baked::bake_file_path(&folder.join(format!("{stem}.gltf")));
+    // The previous bake, for incremental runs (an unreadable one is replaced).
+    let previous = match baked::read(&bake_path) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("bake: {e}: baking every scene again");
+            None
+        }
+    };
+    let sky = o.sky.unwrap_or([engine_render::DEFAULT_AMBIENT; 3]);
+    let mut entries = Vec::new();
+    let mut outcome = Outcome {
+        written: Vec::new(),
+        unchanged: Vec::new(),
+    };
     for (k, scene) in asset.scenes.iter().enumerate() {
         let name = scene.name.clone().unwrap_or_else(|| format!("scene {k}"));
-        let built = engine_bake::scene::from_scene(&asset, scene, Vec3::from_array(o.sky))
-            .map_err(|e| format!("{}: {name}: {e}", file.display()))?;
+        let named = |e: String| format!("{}: {name}: {e}", file.display());
+        // The level's exposure: emission and the sky are display-relative, lights photometric.
+        let exposure = engine_render::post_fx::PostFxSettings::from_scene(scene, None)
+            .map_err(|e| named(e.to_string()))?
+            .light_exposure();
+        let options = SceneOptions {
+            sky: Vec3::from_array(sky),
+            display_to_physical: 1.0 / exposure,
+        };
+        let built = engine_bake::scene::from_scene_with(&asset, scene, &options)
+            .map_err(|e| named(e.to_string()))?;
         if built.triangles.is_empty() {
-            eprintln!("bake {name}: no triangles, nothing to bake");
+            eprintln!("bake {name}: no static triangles, nothing to bake");
             continue;
         }
-        let layout = engine_bake::uv::generate(&built.triangles, o.density, 2, 4096)
-            .map_err(|e| format!("{}: {name}: {e}", file.display()))?;
+        let layout = engine_bake::uv::generate_grouped(
+            &built.triangles,
+            &built.group_of,
+            &built.authored,
+            o.density,
+            PADDING,
+            MAX_ATLAS,
+        )
+        .map_err(|e| named(e.to_string()))?;
+        let settings = TraceSettings::default();
+        let layout_hash = baked::layout_hash(&layout);
+        let geometry_hash = baked::geometry_hash(&engine_bake::scene::StaticGeometry {
+            triangles: built.triangles.clone(),
+            sources: built.sources.clone(),
+            group_of: built.group_of.clone(),
+            groups: built.groups.clone(),
+            authored: built.authored.clone(),
+        });
+        let mut inputs = layout_hash;
+        inputs.u64(geometry_hash.0);
+        built.scene.fingerprint(&mut inputs);
+        inputs.f32(options.display_to_physical);
+        inputs.u64(o.samples as u64);
+        inputs.u64(o.seed);
+        inputs.u64(settings.rr_after as u64);
+        inputs.u64(settings.max_bounces as u64);
+        inputs.f32(o.probe_spacing);
+        inputs.u64(o.probe_samples as u64);
+        // Where the probes stand: over the static geometry's bounds.
+        let (lo, hi) = built.triangles.iter().flatten().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(lo, hi), c| (lo.min(*c), hi.max(*c)),
+        );
+        let grid = (o.probe_spacing > 0.0)
+            .then(|| baked::probe_grid_spec(lo, hi, o.probe_spacing, MAX_PROBES))
+            .flatten();
+        let probes_name = format!("{stem}.scene{k}.probes.exr");
+        let atlas_name = format!("{stem}.scene{k}.lightmap.exr");
+        let path = folder.join(&atlas_name);
+        let entry = BakedScene {
+            scene: k,
+            name: scene.name.clone(),
+            lightmap: atlas_name,
+            size: layout.size.to_array(),
+            density: o.density,
+            padding: PADDING,
+            max_size: MAX_ATLAS,
+            layout_hash: layout_hash.hex(),
+            geometry_hash: geometry_hash.hex(),
+            inputs_hash: inputs.hex(),
+            samples: o.samples,
+            seed: o.seed,
+            probes: grid.map(|g| baked::BakedProbes {
+                file: probes_name.clone(),
+                origin: g.origin.to_array(),
+                spacing: g.spacing.to_array(),
+                counts: g.counts.to_array(),
+                samples: o.probe_samples,
+            }),
+        };
+        let probes_there = grid.is_none() || folder.join(&probes_name).is_file();
+        let same = previous
+            .as_ref()
+            .and_then(|p| p.scenes.iter().find(|e| e.scene == k))
+            .is_some_and(|e| *e == entry && path.is_file() && probes_there);
+        if same && !o.force {
+            eprintln!(
+                "bake {name}: unchanged since the last bake ({}), skipped (--force bakes it)",
+                path.display()
+            );
+            outcome.unchanged.push(k);
+            entries.push(entry);
+            continue;
+        }
         let start = Instant::now();
         let last = Mutex::new(start);
         let progress = |done: usize, total: usize| {
@@ -89,10 +223,9 @@ pub fn run(file: &Path, o: &Options) -> Result<Vec<PathBuf>, String> {
             &built.triangles,
             &layout,
             quality,
-            &TraceSettings::default(),
+            &settings,
             &progress,
         );
-        let path = folder.join(format!("{stem}.scene{k}.lightmap.exr"));
         map.to_image()
             .save_exr(&path)
             .map_err(|e| format!("{}: {e}", path.display()))?;
@@ -101,7 +234,82 @@ pub fn run(file: &Path, o: &Options) -> Result<Vec<PathBuf>, String> {
             path.display(),
             start.elapsed().as_secs_f32()
         );
-        written.push(path);
+        outcome.written.push(path);
+        if let Some(spec) = grid {
+            let n = spec.counts.x * spec.counts.y * spec.counts.z;
+            eprintln!(
+                "bake {name}: {n} probes ({}x{}x{}, {:.2} m apart), {} directions each",
+                spec.counts.x, spec.counts.y, spec.counts.z, spec.spacing.x, o.probe_samples
+            );
+            let t = Instant::now();
+            let probes = engine_bake::ProbeGrid::bake(
+                &built.scene,
+                spec,
+                o.probe_samples,
+                o.seed,
+                0,
+                &settings,
+            )
+            .ok_or_else(|| named(format!("a probe grid of {:?}", spec.counts)))?;
+            let (scene_probes, image) = baked::probes_of(&probes);
+            let buried = scene_probes.valid.iter().filter(|v| !**v).count();
+            let file = folder.join(&probes_name);
+            image
+                .save_exr(&file)
+                .map_err(|e| format!("{}: {e}", file.display()))?;
+            eprintln!(
+                "bake {name}: wrote {} in {:.1} s ({buried} probes inside geometry, left out of blends)",
+                file.display(),
+                t.elapsed().as_secs_f32()
+            );
+        }
+        entries.push(entry);
     }
-    Ok(written)
+    baked::write(
+        &bake_path,
+        &BakeFile {
+            format: baked::FORMAT,
+            scenes: entries,
+        },
+    )
+    .map_err(|e| e.to_string())?;
+    eprintln!("bake: wrote {}", bake_path.display());
+    Ok(outcome)
+}
+
+/// The streamer's hook (engine-core `Streamer::with_attach`): each streamed scene file gets
+/// its bake file's lightmaps and probes on the loading thread, notes on standard error.
+pub fn attach_hook() -> engine_core::streaming::Attach {
+    std::sync::Arc::new(|asset, path| {
+        let notes = baked::load(asset, path).map_err(|e| e.to_string())?;
+        for n in notes {
+            eprintln!("{}: scene {}: {}", path.display(), n.scene, n.message);
+        }
+        Ok(())
+    })
+}
+
+/// Attaches the lightmaps of `level`'s bake file (if any) to `asset`, saying on standard
+/// error what it attached and why a scene draws unbaked.
+pub fn attach_baked(
+    asset: &mut engine_core::scene::SceneAsset,
+    level: &Path,
+) -> Result<(), String> {
+    let notes = baked::load(asset, level).map_err(|e| e.to_string())?;
+    for n in notes {
+        eprintln!("{}: scene {}: {}", level.display(), n.scene, n.message);
+    }
+    for (k, s) in asset.scenes.iter().enumerate() {
+        if let Some(lm) = &s.lightmap {
+            eprintln!(
+                "{}: scene {k}: lightmap {}x{}, {} primitives baked, {} light probes",
+                level.display(),
+                lm.image.width,
+                lm.image.height,
+                lm.transforms.len(),
+                s.probes.as_ref().map_or(0, |p| p.coefficients.len())
+            );
+        }
+    }
+    Ok(())
 }

@@ -86,8 +86,9 @@ impl LevelStream {
                 manifest.path.display()
             ));
         }
-        let mut streamer = Streamer::new(
+        let mut streamer = Streamer::with_attach(
             manifest,
+            Some(crate::bake::attach_hook()),
             crate::world::prepare(render),
             workers,
             Timing::Frames(STREAM_STEPS),

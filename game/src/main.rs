@@ -61,7 +61,8 @@ enum Command {
         json: bool,
     },
     /// Bake lightmaps for every scene of a glTF/GLB file: 32-bit float OpenEXR atlases of the
-    /// irradiance, beside the file or in --out (docs/baking.md). Nothing reads them yet.
+    /// irradiance and <stem>.bake.json, beside the file (where `render` and `view` find them)
+    /// or in --out (docs/baking.md). Unchanged scenes are skipped.
     Bake {
         /// The .gltf or .glb file.
         file: std::path::PathBuf,
@@ -77,9 +78,19 @@ enum Command {
         /// The random seed (the same seed gives the same bytes).
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// The sky's constant radiance, linear RGB.
-        #[arg(long, num_args = 3, default_values_t = [0.0, 0.0, 0.0])]
-        sky: Vec<f32>,
+        /// The sky's constant radiance, linear RGB, display-relative like the renderer's
+        /// ambient term (default: that term, 0.1).
+        #[arg(long, num_args = 3)]
+        sky: Option<Vec<f32>>,
+        /// Bake every scene, even those whose inputs did not change since the last bake.
+        #[arg(long)]
+        force: bool,
+        /// Metres between light probes over the static geometry (0: no probes).
+        #[arg(long, default_value_t = 1.0)]
+        probe_spacing: f32,
+        /// Directions traced per light probe.
+        #[arg(long, default_value_t = 256)]
+        probe_samples: u32,
     },
     /// Draw the robot walking over a box edge onto its side (PNG frames and an overview).
     IkDemo {
@@ -362,6 +373,9 @@ fn main() -> ExitCode {
             samples,
             seed,
             sky,
+            force,
+            probe_spacing,
+            probe_samples,
         } => bake::run(
             &file,
             &bake::Options {
@@ -369,11 +383,18 @@ fn main() -> ExitCode {
                 density,
                 samples,
                 seed,
-                sky: [sky[0], sky[1], sky[2]],
+                sky: sky.map(|s| [s[0], s[1], s[2]]),
+                force,
+                probe_spacing,
+                probe_samples,
             },
         )
-        .map(|files| {
-            eprintln!("wrote {} lightmap(s)", files.len());
+        .map(|o| {
+            eprintln!(
+                "wrote {} lightmap(s), {} scene(s) unchanged",
+                o.written.len(),
+                o.unchanged.len()
+            );
         }),
         Command::IkDemo {
             out,

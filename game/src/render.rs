@@ -100,8 +100,10 @@ pub fn save_png(ldr: &engine_render::vk::RgbaImage, path: &Path) -> Result<(), S
 }
 
 /// A scene file that must have a scene to draw.
+/// Its baked lightmaps (`<stem>.bake.json` beside it, from `game bake`) are attached.
 pub fn load_drawable(path: &Path) -> Result<engine_core::scene::SceneAsset, String> {
-    let asset = crate::load_scene_file(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut asset = crate::load_scene_file(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    crate::bake::attach_baked(&mut asset, path)?;
     if asset.main_scene().is_none() {
         return Err(format!("{}: the file has no scene", path.display()));
     }
@@ -231,6 +233,7 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
             "draws": frame.stats.draws,
             "lights": frame.stats.lights,
             "light_refs": frame.stats.light_refs,
+            "probe_draws": frame.stats.probe_draws,
             "lights_by_kind": {
                 "directional": frame.stats.directional_lights,
                 "point": frame.stats.point_lights,

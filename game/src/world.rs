@@ -125,7 +125,13 @@ impl World {
             .filter(|s| s.start)
             .map(|s| s.name.clone())
             .collect();
-        let mut streamer = Streamer::new(manifest, prepare, workers, timing);
+        let mut streamer = Streamer::with_attach(
+            manifest,
+            Some(crate::bake::attach_hook()),
+            prepare,
+            workers,
+            timing,
+        );
         for s in start {
             streamer.request_load(&s);
         }

@@ -1,6 +1,9 @@
-//! `game bake` end to end: a floor and a board under a glTF sun pointing down become an EXR
-//! lightmap whose texels are the sun's 3 lux where lit and 0 in the board's shadow, with
-//! progress on standard error; bad options are refused with a message.
+//! `game bake` end to end: a floor and a board under a glTF sun pointing down (mode "baked")
+//! become an EXR lightmap whose texels are the sun's 3 lux where lit and 0 in the board's
+//! shadow, with progress on standard error and a bake file; a second run skips the unchanged
+//! scene and an edit bakes it again; `game render` draws the level with its lightmap (the lit
+//! floor at albedo × 0.96 × 3 lux / π, the board's shadow dark, the sun not drawn in real
+//! time); bad options are refused with a message.
 
 use std::process::Command;
 
@@ -20,7 +23,8 @@ fn level() -> serde_json::Value {
             {"name": "floor", "mesh": 0},
             {"name": "board", "mesh": 1},
             {"name": "sun", "rotation": [-h, 0.0, 0.0, h],
-             "extensions": {"KHR_lights_punctual": {"light": 0}}}
+             "extensions": {"KHR_lights_punctual": {"light": 0}},
+             "extras": {"mode": "baked"}}
         ],
         "meshes": [
             {"primitives": [{"attributes": {"POSITION": 0}, "indices": 2, "material": 0}]},
@@ -66,11 +70,16 @@ fn bake_writes_a_lightmap_with_the_suns_light_and_the_boards_shadow() {
         "4",
         "--samples",
         "4",
+        "--sky",
+        "0",
+        "0",
+        "0",
     ]);
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(run.status.success(), "{stderr}");
     assert!(stderr.contains("100.0%"), "no progress shown: {stderr}");
     assert!(stderr.contains("wrote 1 lightmap(s)"), "{stderr}");
+    assert!(out.join("yard.bake.json").is_file());
     let exr = out.join("yard.scene0.lightmap.exr");
     let img = engine_core::image::HdrImage::load_exr(&exr).unwrap();
     // Floor 16 x 16 texels at 4/m plus the board's 4 x 4: every baked texel is 3 lux (lit, the
@@ -93,6 +102,153 @@ fn bake_writes_a_lightmap_with_the_suns_light_and_the_boards_shadow() {
     }
     assert!(lit >= 16 * 16 - 4 * 4 + 4 * 4, "{lit} lit texels");
     assert!(dark >= 4 * 4, "{dark} shadowed texels");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// `level()` with a grey floor and board (albedo `a`, rough dielectric) and the sun's mode.
+fn grey_level(a: f64, mode: &str) -> serde_json::Value {
+    let mut doc = level();
+    doc["materials"][0]["pbrMetallicRoughness"] = serde_json::json!({
+        "baseColorFactor": [a, a, a, 1.0], "metallicFactor": 0.0, "roughnessFactor": 1.0
+    });
+    doc["nodes"][2]["extras"]["mode"] = mode.into();
+    // A crate (it moves: not baked, lit by the probes) beside the board.
+    doc["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(serde_json::json!({
+            "name": "crate", "mesh": 1, "translation": [1.2, -0.5, 1.2], "extras": {"crate": {}}
+        }));
+    doc["scenes"][0]["nodes"]
+        .as_array_mut()
+        .unwrap()
+        .push(3.into());
+    doc
+}
+
+fn bake(file: &std::path::Path, extra: &[&str]) -> String {
+    let mut args = vec!["bake", file.to_str().unwrap(), "--density", "4"];
+    args.extend_from_slice(&["--samples", "16", "--sky", "0", "0", "0"]);
+    args.extend_from_slice(extra);
+    let run = game(&args);
+    let stderr = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert!(run.status.success(), "{stderr}");
+    stderr
+}
+
+#[test]
+fn a_second_bake_skips_the_unchanged_scene_and_an_edit_bakes_it_again() {
+    let dir = std::env::temp_dir().join(format!("alone-bake-again-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("yard.gltf");
+    std::fs::write(
+        &file,
+        serde_json::to_vec(&grey_level(0.5, "baked")).unwrap(),
+    )
+    .unwrap();
+    let exr = dir.join("yard.scene0.lightmap.exr");
+    assert!(bake(&file, &[]).contains("wrote 1 lightmap(s), 0 scene(s) unchanged"));
+    let first = std::fs::read(&exr).unwrap();
+    std::fs::write(&exr, b"not touched").unwrap();
+    // Unchanged: skipped, the atlas left as it is.
+    let again = bake(&file, &[]);
+    assert!(
+        again.contains("wrote 0 lightmap(s), 1 scene(s) unchanged"),
+        "{again}"
+    );
+    assert_eq!(std::fs::read(&exr).unwrap(), b"not touched");
+    // --force bakes it; the same seed gives the same bytes.
+    assert!(bake(&file, &["--force"]).contains("wrote 1 lightmap(s)"));
+    assert_eq!(std::fs::read(&exr).unwrap(), first);
+    // Another seed, then a brighter sun: baked again.
+    assert!(bake(&file, &["--seed", "2"]).contains("wrote 1 lightmap(s)"));
+    let mut brighter = grey_level(0.5, "baked");
+    brighter["extensions"]["KHR_lights_punctual"]["lights"][0]["intensity"] = 6.0.into();
+    std::fs::write(&file, serde_json::to_vec(&brighter).unwrap()).unwrap();
+    assert!(bake(&file, &["--seed", "2"]).contains("wrote 1 lightmap(s)"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The linear HDR pixels `game render` writes for `file` (no post effects, its automatic
+/// camera), its standard error and its frame statistics.
+fn render_hdr(
+    file: &std::path::Path,
+    dir: &std::path::Path,
+) -> (Vec<[f32; 4]>, String, serde_json::Value) {
+    let exr = dir.join("frame.exr");
+    let png = dir.join("frame.png");
+    let stats = dir.join("stats.json");
+    let run = game(&[
+        "render",
+        file.to_str().unwrap(),
+        "--size",
+        "64x64",
+        "--validation",
+        "--no-post-fx",
+        "--out",
+        png.to_str().unwrap(),
+        "--exr",
+        exr.to_str().unwrap(),
+        "--stats",
+        stats.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr).into_owned();
+    assert!(run.status.success(), "{stderr}");
+    (
+        engine_core::image::HdrImage::load_exr(&exr).unwrap().pixels,
+        stderr,
+        serde_json::from_slice(&std::fs::read(&stats).unwrap()).unwrap(),
+    )
+}
+
+#[test]
+fn game_render_draws_a_baked_level_with_its_lightmap() {
+    let dir = std::env::temp_dir().join(format!("alone-bake-render-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("yard.gltf");
+    let a = 0.5f32;
+    std::fs::write(
+        &file,
+        serde_json::to_vec(&grey_level(a as f64, "baked")).unwrap(),
+    )
+    .unwrap();
+    bake(&file, &[]);
+    let (baked, stderr, stats) = render_hdr(&file, &dir);
+    assert!(stderr.contains("lightmap"), "{stderr}");
+    // The grid over the yard's static geometry (4 × 1 × 4 m, grown by half a metre on every
+    // side, probes 1 m apart: 5 × 2 × 5) and the crate drawn with it.
+    assert!(stderr.contains("50 light probes"), "{stderr}");
+    assert_eq!(stats["probe_draws"], 1, "{stats}");
+    // Without post effects the exposure is 1: a lit texel (3 lux straight down, plus what the
+    // board's underside bounces) shows albedo × 0.96 × E / π, plus the ambient SH's small
+    // reflection. The most common value is the lit floor.
+    let lit = 0.96 * a * 3.0 / std::f32::consts::PI;
+    let near = |v: f32, lo: f32, hi: f32| v >= lo && v <= hi;
+    let count =
+        |px: &[[f32; 4]], lo: f32, hi: f32| px.iter().filter(|p| near(p[1], lo, hi)).count();
+    // The automatic camera sees the yard from afar: count among the pixels that are not the
+    // background (its constant colour).
+    let background = baked[0][1];
+    let shown = |px: &[[f32; 4]]| px.iter().filter(|p| p[1] != background).count();
+    let lit_pixels = count(&baked, lit, lit * 1.05 + 0.01);
+    assert!(
+        shown(&baked) > 60 && lit_pixels * 10 > shown(&baked) * 6,
+        "{lit_pixels} lit of {} shown",
+        shown(&baked)
+    );
+    // Without the bake file the sun is drawn in real time (the level is not dark unbaked):
+    // the same light plus the ambient term's diffuse share (0.1 × 0.96 × albedo) and the
+    // sun's specular highlight.
+    std::fs::remove_file(dir.join("yard.bake.json")).unwrap();
+    let (unbaked, stderr, stats) = render_hdr(&file, &dir);
+    assert!(!stderr.contains("lightmap"), "{stderr}");
+    assert_eq!(stats["probe_draws"], 0, "{stats}");
+    let lit_unbaked = count(&unbaked, lit + 0.1 * 0.96 * a, (lit + 0.1 * 0.96 * a) * 1.1);
+    assert!(
+        lit_unbaked * 10 > shown(&unbaked) * 6,
+        "{lit_unbaked} lit of {} shown unbaked",
+        shown(&unbaked)
+    );
     std::fs::remove_dir_all(&dir).ok();
 }
 

@@ -5,7 +5,10 @@
 //
 // Keywords (engine-render/src/material/variant.rs): BASE_MAP NORMAL_MAP MASK_MAP EMISSION
 // ALPHA_CLIP VERTEX_COLOR UV1 ADDITIONAL_LIGHTS SHADOWS UNIT_SHADOWS THICKNESS_MAP, and
-// SURFACE_COORDS (a kind's own: the object-space position and TEXCOORD_0 per fragment),
+// LIGHTMAP (a static object with baked light: the scene's atlas at set 1 bindings 14-15, read
+// through TEXCOORD_1 mapped by the draw's record), PROBES (an object lit by the scene's light
+// probes: its own ambient SH, common/lighting.wgsl `sh_at`), SURFACE_COORDS (a kind's own: the
+// object-space position and TEXCOORD_0 per fragment),
 // TRIPLANAR (the triplanar kinds' own: every map projected along three axes, common/
 // triplanar.wgsl; no UVs or tangents in the vertex layout) and LAYERS (the extra colour layers
 // of TriplanarVegetation and TriplanarEnvironment, bindings 8-13, mixed in by the kind's
@@ -46,6 +49,10 @@
 @group(1) @binding(11) var layer2_smp: sampler;
 @group(1) @binding(12) var layer3_tex: texture_2d<f32>;
 @group(1) @binding(13) var layer3_smp: sampler;
+#endif
+#if LIGHTMAP
+@group(1) @binding(14) var lightmap_tex: texture_2d<f32>;
+@group(1) @binding(15) var lightmap_smp: sampler;
 #endif
 #if TRIPLANAR
 #include "common/triplanar.wgsl"
@@ -119,12 +126,18 @@ struct VsIn {
 #if BASE_MAP|NORMAL_MAP|MASK_MAP|THICKNESS_MAP|SURFACE_COORDS
     @location(2) uv0: vec2<f32>,
 #endif
+#ifnot LIGHTMAP
 #if UV1
     @location(3) uv1: vec2<f32>,
+#endif
 #endif
 #if NORMAL_MAP
     @location(4) tangent: vec4<f32>,
 #endif
+#endif
+#if LIGHTMAP
+    // TEXCOORD_1 (also the maps' second set when they read it), projected or not.
+    @location(3) uv1: vec2<f32>,
 #endif
 #if VERTEX_COLOR
     @location(5) color: vec4<f32>,
@@ -176,6 +189,14 @@ struct VsOut {
     // The draw's share of a LOD cross-fade (`lod_fade_clip`).
     @location(15) @interpolate(flat) lod_fade: f32,
 #endif
+#if LIGHTMAP
+    // Where the fragment lies in the scene's lightmap atlas.
+    @location(16) lightmap_uv: vec2<f32>,
+#endif
+#if PROBES
+    // Where the draw's probe SH block starts in the ring (`sh_at`).
+    @location(17) @interpolate(flat) probe: u32,
+#endif
 };
 
 @vertex
@@ -191,6 +212,9 @@ fn vs_main(v: VsIn) -> VsOut {
 #if LOD_FADE
     out.lod_fade = bitcast<f32>(d.material.y);
 #endif
+#if PROBES
+    out.probe = d.material.w;
+#endif
     var uvs = vec4<f32>(0.0);
 #ifnot TRIPLANAR
 #if BASE_MAP|NORMAL_MAP|MASK_MAP|THICKNESS_MAP|SURFACE_COORDS
@@ -199,6 +223,10 @@ fn vs_main(v: VsIn) -> VsOut {
 #if UV1
     uvs = vec4<f32>(uvs.xy, v.uv1);
 #endif
+#endif
+#if LIGHTMAP
+    // The draw's map into the atlas: scale in n0.w, n1.w, offset in n2.w and material.z.
+    out.lightmap_uv = v.uv1 * vec2<f32>(d.n0.w, d.n1.w) + vec2<f32>(d.n2.w, bitcast<f32>(d.material.z));
 #endif
     let m = materials[d.material.x];
 #if TRIPLANAR
@@ -254,6 +282,9 @@ struct ForwardSurface {
 fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
 #if LOD_FADE
     lod_fade_clip(in.clip, in.lod_fade);
+#endif
+#if PROBES
+    probe_at = in.probe;
 #endif
     let m = materials[in.material];
     var base = m.base_color;
@@ -382,12 +413,25 @@ fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
     return colour;
 }
 
+#if LIGHTMAP
+// The baked irradiance at the fragment, pre-exposed: the atlas holds photometric irradiance
+// times frame/prepared.rs `LIGHTMAP_STORAGE_SCALE` (f16's range), `frame.exposure.z` undoes
+// that and applies the lights' exposure. One level, bilinear (the charts are padded).
+fn lightmap_irradiance(in: VsOut) -> vec3<f32> {
+    return textureSampleLevel(lightmap_tex, lightmap_smp, in.lightmap_uv, 0.0).rgb * frame.exposure.z;
+}
+#endif
+
 // The fragment of a Lit surface: ambient, emission and every light (Lit's whole fs_main, and
 // the triplanar kinds').
 fn lit_fragment(in: VsOut, front: bool) -> vec4<f32> {
     let f = forward_surface(in, front);
     let s = f.surface;
     let b = get_brdf(s);
+#if LIGHTMAP
+    let colour = indirect_with(s, b, lightmap_irradiance(in) * 0.31830988) + f.emission + lit_lights(in, s, b);
+#else
     let colour = indirect(s, b) + f.emission + lit_lights(in, s, b);
+#endif
     return vec4<f32>(forward_fog(colour, in.world_pos), s.alpha);
 }

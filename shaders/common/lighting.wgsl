@@ -53,24 +53,47 @@ fn specular_strength(s: Surface, b: Brdf, l: vec3<f32>) -> f32 {
     return r2 / (d * d * max(lh * lh, 0.1) * (b.roughness * 4.0 + 2.0));
 }
 
+#if PROBES
+// The per-draw ring seen as vec4s: a probe-lit draw's SH block (nine coefficients, already
+// blended and pre-exposed on the CPU: frame/renderer.rs) starts at `probe_at`, which the
+// fragment sets from its draw's record before it shades.
+@group(0) @binding(3) var<storage, read> ring_words: array<vec4<f32>>;
+var<private> probe_at: u32;
+#endif
+
+// Ambient SH coefficient i (convolved, over pi): the draw's probe blend with PROBES, else the
+// frame's ambient.
+fn sh_at(i: u32) -> vec3<f32> {
+#if PROBES
+    return ring_words[probe_at + i].xyz;
+#else
+    return frame.sh[i].xyz;
+#endif
+}
+
 fn sh_eval(n: vec3<f32>) -> vec3<f32> {
     let x = n.x;
     let y = n.y;
     let z = n.z;
-    var c = frame.sh[0].xyz * 0.2820948;
-    c += frame.sh[1].xyz * (0.4886025 * y);
-    c += frame.sh[2].xyz * (0.4886025 * z);
-    c += frame.sh[3].xyz * (0.4886025 * x);
-    c += frame.sh[4].xyz * (1.0925484 * x * y);
-    c += frame.sh[5].xyz * (1.0925484 * y * z);
-    c += frame.sh[6].xyz * (0.31539157 * (3.0 * z * z - 1.0));
-    c += frame.sh[7].xyz * (1.0925484 * x * z);
-    c += frame.sh[8].xyz * (0.5462742 * (x * x - y * y));
+    var c = sh_at(0u) * 0.2820948;
+    c += sh_at(1u) * (0.4886025 * y);
+    c += sh_at(2u) * (0.4886025 * z);
+    c += sh_at(3u) * (0.4886025 * x);
+    c += sh_at(4u) * (1.0925484 * x * y);
+    c += sh_at(5u) * (1.0925484 * y * z);
+    c += sh_at(6u) * (0.31539157 * (3.0 * z * z - 1.0));
+    c += sh_at(7u) * (1.0925484 * x * z);
+    c += sh_at(8u) * (0.5462742 * (x * x - y * y));
     return max(c, vec3<f32>(0.0));
 }
 
 fn indirect(s: Surface, b: Brdf) -> vec3<f32> {
-    let gi_diffuse = sh_eval(s.normal);
+    return indirect_with(s, b, sh_eval(s.normal));
+}
+
+// The ambient light of a surface whose diffuse ambient (irradiance over pi) is `gi_diffuse`
+// (a lightmap's texel, or the ambient SH); the reflection still reads the SH.
+fn indirect_with(s: Surface, b: Brdf, gi_diffuse: vec3<f32>) -> vec3<f32> {
     let r = reflect(-s.view, s.normal);
     let gi_specular = sh_eval(r);
     let f = 1.0 - saturate(dot(s.normal, s.view));

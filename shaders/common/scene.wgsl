@@ -20,7 +20,8 @@ struct FrameData {
     // x: the factor of display-relative sources (emission, Unlit colours; the ambient SH and
     // skies have it applied on the CPU): auto exposure's current exposure over the level's
     // reference one, 1 with a fixed exposure. y: the frame's time in seconds
-    // (FrameSettings::time).
+    // (FrameSettings::time). z: what lightmap texels are multiplied by (the lights' exposure
+    // over the atlas's storage scale, common/forward.wgsl `lightmap_irradiance`).
     exposure: vec4<f32>,
     // The frame's fog for transparent materials that fog themselves (common/fog_math.wgsl):
     // rgb colour, w the distance mode; start, end, density, max opacity (0: no fog); the
@@ -34,10 +35,12 @@ struct FrameData {
 
 struct DrawData {
     world: mat4x4<f32>,
+    // The normal matrix's columns; in w, a LIGHTMAP draw's TEXCOORD_1 -> atlas scale x, y and
+    // offset x.
     n0: vec4<f32>,
     n1: vec4<f32>,
     n2: vec4<f32>,
-    // x the material's index
+    // x the material's index, y the LOD fade (f32 bits), z the lightmap offset y (f32 bits)
     material: vec4<u32>,
 };
 

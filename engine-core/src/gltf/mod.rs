@@ -598,6 +598,8 @@ impl<'a> Importer<'a> {
                 roots,
                 extras,
                 lod_groups: Vec::new(),
+                lightmap: None,
+                probes: None,
             };
             out.lod_groups = lod::groups(root, &out, &out_meshes, &local_id, &mut self.warnings)?;
             scenes.push(out);

@@ -63,6 +63,23 @@ pub(crate) struct Item {
     pub light_count: u8,
     /// Its share of a LOD cross-fade (frame/lod.rs; 0: none), in its record.
     pub fade: f32,
+    /// TEXCOORD_1 → the scene's lightmap atlas (scale xy, offset xy) for LIGHTMAP variants.
+    pub lightmap: [f32; 4],
+    /// 1 + its probe SH block in the frame's list (PROBES variants), 0: none.
+    pub probe: u32,
+}
+
+/// The probe grid of the frame's scenes whose box (one spacing beyond its outer probes)
+/// holds `p`: the first such, in world order.
+pub(crate) fn probes_at<'a>(
+    grids: &[&'a engine_core::scene::SceneProbes],
+    p: engine_core::math::Vec3,
+) -> Option<&'a engine_core::scene::SceneProbes> {
+    grids.iter().copied().find(|g| {
+        let lo = g.origin - g.spacing;
+        let hi = g.origin + g.spacing * g.counts.as_vec3();
+        p.cmpge(lo).all() && p.cmple(hi).all()
+    })
 }
 
 /// Appends the visible primitives of `scene` (the renderer's scene slot `slot`) seen by
@@ -81,6 +98,8 @@ pub(crate) fn collect(
     development: bool,
     lights: &[PunctualLight],
     fog: bool,
+    probes: &[&engine_core::scene::SceneProbes],
+    probe_sh: &mut Vec<[engine_core::math::Vec3; 9]>,
     stats: &mut FrameStats,
 ) {
     let frustum = Frustum::from_clip(camera.proj * camera.view);
@@ -152,8 +171,29 @@ pub(crate) fn collect(
             if fog && mg.fog && kinds.get(mg.kind).shader().keywords.has(Keyword::Fog) {
                 key.keywords = key.keywords.with(Keyword::Fog);
             }
-            let cull = cull_mode(key.state.cull, mg.double_sided);
+            // Lightmapped primitives (frame/prepared.rs `lightmapped_prims`): where this node's
+            // TEXCOORD_1 lies in the atlas.
+            let lightmap = if gpu.keywords.has(Keyword::Lightmap) {
+                scene
+                    .lightmap
+                    .as_ref()
+                    .and_then(|l| l.transforms.get(&(ni, pi)))
+                    .map_or([0.0; 4], |t| t.to_array())
+            } else {
+                [0.0; 4]
+            };
             let centre = (lo + hi) * 0.5;
+            // What moves (no lightmap) where a scene has probes: their blend at its centre.
+            let mut probe = 0;
+            let reacts = shader_keywords.has(Keyword::Probes);
+            if reacts && !gpu.keywords.has(Keyword::Lightmap) && centre.is_finite() {
+                if let Some(grid) = probes_at(probes, centre) {
+                    probe_sh.push(grid.sample(centre));
+                    probe = probe_sh.len() as u32;
+                    key.keywords = key.keywords.with(Keyword::Probes);
+                }
+            }
+            let cull = cull_mode(key.state.cull, mg.double_sided);
             items.push(Item {
                 queue: mg.queue,
                 scene: slot,
@@ -167,6 +207,8 @@ pub(crate) fn collect(
                 normal,
                 light_count,
                 fade,
+                lightmap,
+                probe,
             });
             stats.triangles += gpu.index_count as u64 / 3;
         }
@@ -253,9 +295,11 @@ pub(crate) struct Resolved {
 /// Merges consecutive equal draws (same queue, pipeline, mesh, set and state; not
 /// transparent, whose order matters per object) into instanced batches, and writes each
 /// item's ring record.
+/// `probe_first`: the ring record where the frame's probe SH blocks start (two records each).
 pub(crate) fn batch(
     items: &[Item],
     base_instance: u32,
+    probe_first: u32,
     mut resolve: impl FnMut(&Item) -> Resolved,
     geometry: impl Fn(&Item) -> (vk::Buffer, vk::Buffer, u32, u32, i32),
 ) -> (Vec<Batch>, Vec<DrawData>) {
@@ -274,12 +318,24 @@ pub(crate) fn batch(
             }
         };
         let n = item.normal;
+        // The lightmap transform rides in the normal matrix's unused w and material.z.
+        let [sx, sy, ox, oy] = item.lightmap;
         records.push(DrawData {
             world: item.world.to_cols_array(),
-            n0: n.x_axis.extend(0.0).to_array(),
-            n1: n.y_axis.extend(0.0).to_array(),
-            n2: n.z_axis.extend(0.0).to_array(),
-            material: [r.gpu_material, item.fade.to_bits(), 0, 0],
+            n0: n.x_axis.extend(sx).to_array(),
+            n1: n.y_axis.extend(sy).to_array(),
+            n2: n.z_axis.extend(ox).to_array(),
+            // w: where its SH block starts in the ring, in vec4s (PROBES variants).
+            material: [
+                r.gpu_material,
+                item.fade.to_bits(),
+                oy.to_bits(),
+                if item.probe > 0 {
+                    (probe_first + 2 * (item.probe - 1)) * 8
+                } else {
+                    0
+                },
+            ],
         });
         let front = if item.mirrored {
             vk::FrontFace::CLOCKWISE

@@ -41,6 +41,94 @@ pub struct PreparedScene {
     pub(crate) material_content: Vec<u128>,
     /// The forward pipelines its primitives draw with, and their queues.
     pub(crate) pipeline_keys: Vec<(PipelineKey, Queue)>,
+    /// The scene's lightmap atlas (halved as the profile asks), when some draw reads it.
+    pub(crate) lightmap: Option<engine_core::image::HdrImage>,
+}
+
+/// What lightmap texels (photometric irradiance) are stored times on the GPU: RGBA16F holds
+/// up to 65,504, and a sunlit floor under a 100,000-lux sun would not fit; at 1/683 (lux to
+/// W/m² at 555 nm) it holds 44.7 million lux and still resolves 0.04 lux (f16's smallest
+/// normal), 1/683 of which is what a pixel shows at the physical exposure. The shader
+/// multiplies by the lights' exposure over this (`frame.exposure.z`).
+pub const LIGHTMAP_STORAGE_SCALE: f32 = 1.0 / 683.0;
+
+/// The primitives `(mesh, primitive)` of `scene` drawn with its lightmap: those with a
+/// TEXCOORD_1 whose every drawing node has an atlas transform (a mesh also drawn by a node
+/// the bake did not cover is drawn unbaked everywhere; `engine_bake::baked::attach` gives such
+/// nodes meshes of their own).
+pub(crate) fn lightmapped_prims(
+    asset: &SceneAsset,
+    scene: &Scene,
+) -> std::collections::HashSet<(usize, usize)> {
+    let mut out = std::collections::HashSet::new();
+    let Some(lm) = &scene.lightmap else {
+        return out;
+    };
+    let mut refused = std::collections::HashSet::new();
+    for (ni, node) in scene.nodes.iter().enumerate() {
+        let Some(mesh) = node.mesh.and_then(|m| asset.meshes.get(m).map(|x| (m, x))) else {
+            continue;
+        };
+        for (pi, p) in mesh.1.primitives.iter().enumerate() {
+            let ok = p.uv1.is_some() && lm.transforms.get(&(ni, pi)).is_some_and(|t| t.is_finite());
+            if ok {
+                out.insert((mesh.0, pi));
+            } else {
+                refused.insert((mesh.0, pi));
+            }
+        }
+    }
+    out.retain(|k| !refused.contains(k));
+    out
+}
+
+/// Halves a lightmap atlas: each texel the coverage-weighted mean of its 2×2 (alpha is
+/// coverage: texels no chart covers do not darken their neighbours); an odd last row or
+/// column is repeated.
+pub fn halve_lightmap(image: &engine_core::image::HdrImage) -> engine_core::image::HdrImage {
+    let (w, h) = (image.width.max(1), image.height.max(1));
+    let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+    let mut pixels = Vec::with_capacity((nw * nh) as usize);
+    for y in 0..nh {
+        for x in 0..nw {
+            let (mut sum, mut weight) = ([0.0f32; 3], 0.0f32);
+            for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                let sx = (2 * x + dx).min(w - 1);
+                let sy = (2 * y + dy).min(h - 1);
+                let p = image
+                    .pixels
+                    .get((sy * w + sx) as usize)
+                    .copied()
+                    .unwrap_or([0.0; 4]);
+                let a = if p[3].is_finite() {
+                    p[3].clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                if a > 0.0 && p[..3].iter().all(|c| c.is_finite()) {
+                    for c in 0..3 {
+                        sum[c] += p[c] * a;
+                    }
+                    weight += a;
+                }
+            }
+            pixels.push(if weight > 0.0 {
+                [
+                    sum[0] / weight,
+                    sum[1] / weight,
+                    sum[2] / weight,
+                    (weight / 4.0).min(1.0),
+                ]
+            } else {
+                [0.0; 4]
+            });
+        }
+    }
+    engine_core::image::HdrImage {
+        width: nw,
+        height: nh,
+        pixels,
+    }
 }
 
 impl PreparedScene {
@@ -64,6 +152,10 @@ impl PreparedScene {
             .iter()
             .map(|t| t.pixels.len() as u64)
             .sum::<u64>()
+            + self
+                .lightmap
+                .as_ref()
+                .map_or(0, |l| 8 * l.pixels.len() as u64)
     }
 }
 
@@ -90,6 +182,7 @@ pub fn prepare_scene(
         }
     }
     let (materials, blocks) = prepare_materials(asset, &used, kinds)?;
+    let lightmapped = lightmapped_prims(asset, scene);
     // The (material, texture mask) pairs drawn: one descriptor set each, and their textures.
     let default_material = Material::default();
     let mut set_keys: Vec<(usize, u8, [Option<usize>; TEXTURE_SLOTS])> = Vec::new();
@@ -99,7 +192,8 @@ pub fn prepare_scene(
         let mi = Materials::index_of(asset, p);
         let mat = asset.materials.get(mi).unwrap_or(&default_material);
         let kind = kinds.get(materials[mi].kind);
-        let mask = texture_mask(variant_of(&kind.shader(), asset, mat, p));
+        let lit_by_map = lightmapped.contains(&(m, i));
+        let mask = texture_mask(variant_of(&kind.shader(), asset, mat, p, lit_by_map));
         if mask == 0 || set_keys.iter().any(|k| (k.0, k.1) == (mi, mask)) {
             continue;
         }
@@ -153,6 +247,35 @@ pub fn prepare_scene(
             pixels: px,
         });
     }
+    // The atlas, only when some draw reads it (bit 7 of a set's mask), halved as the
+    // profile says.
+    let reads_lightmap = set_keys
+        .iter()
+        .any(|k| k.1 & (1 << crate::material::gpu::LIGHTMAP_SLOT) != 0);
+    let lightmap = match (&scene.lightmap, reads_lightmap) {
+        (Some(lm), true) => {
+            let mut image = lm.image.clone();
+            for _ in 0..config.lightmap_halvings {
+                image = halve_lightmap(&image);
+            }
+            for p in &mut image.pixels {
+                for c in &mut p[..3] {
+                    *c *= LIGHTMAP_STORAGE_SCALE;
+                }
+            }
+            Some(image)
+        }
+        _ => None,
+    };
+    let lightmap_hash = lightmap.as_ref().map_or(0, |l| {
+        let mut h = engine_core::guid::GuidHasher::new();
+        h.update(&l.width.to_le_bytes());
+        h.update(&l.height.to_le_bytes());
+        for p in &l.pixels {
+            h.update(bytemuck::cast_slice(p));
+        }
+        h.finish().0
+    });
     // Material identity for instancing across scenes.
     let texture_hash = |t: usize| -> u128 {
         let mut h = engine_core::guid::GuidHasher::new();
@@ -178,6 +301,10 @@ pub fn prepare_scene(
             for (m, mask, refs) in set_keys.iter().filter(|k| k.0 == mi) {
                 let _ = m;
                 h.update(&[*mask]);
+                // Sets with the lightmap hold this scene's atlas.
+                if *mask & (1 << crate::material::gpu::LIGHTMAP_SLOT) != 0 {
+                    h.update(&lightmap_hash.to_le_bytes());
+                }
                 for r in refs.iter().flatten() {
                     h.update(&texture_hash(*r).to_le_bytes());
                 }
@@ -185,7 +312,7 @@ pub fn prepare_scene(
             h.finish().0
         })
         .collect();
-    let geometry = PreparedGeometry::new(asset, &used, kinds);
+    let geometry = PreparedGeometry::new(asset, &used, kinds, &lightmapped);
     // The pipelines its primitives draw with (so that they can be made before it is drawn).
     let mut pipeline_keys: Vec<(PipelineKey, Queue)> = Vec::new();
     for g in geometry.prims.values() {
@@ -207,5 +334,6 @@ pub fn prepare_scene(
         pipeline_keys,
         geometry,
         lighting: Lighting::from_scene(asset, scene)?,
+        lightmap,
     })
 }

@@ -44,7 +44,7 @@ use crate::post_fx::{
 use crate::profile::{Profile, RenderConfig};
 use crate::vk::background::{PipelineDone, PipelineQueue, PipelineRequest};
 use crate::vk::descriptor::{texture_bindings, SetEntry};
-use crate::vk::image::{upload_hdr, GpuTexture, PoolAlloc};
+use crate::vk::image::{upload_hdr, upload_hdr_as, GpuTexture, PoolAlloc};
 use crate::vk::pipeline::{PipelineDesc, PipelineSpec};
 use crate::vk::readback::{Readback, OUTPUT};
 use crate::vk::swapchain::{Acquired, WindowTarget};
@@ -404,6 +404,15 @@ impl<'a> Renderer<'a> {
                 pixels: tex.pixels,
                 rows_done: 0,
             });
+        }
+        if let Some(image) = &p.lightmap {
+            materials.lightmap = Some(upload_hdr_as(
+                &mut self.t,
+                "lightmap",
+                image,
+                self.config.max_texture_size,
+                vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            )?);
         }
         for (mi, mask, refs) in p.set_keys {
             materials.make_set(&mut self.t, &mut self.layouts, pool, mi, mask, refs)?;
@@ -1599,6 +1608,12 @@ impl<'a> Renderer<'a> {
             })
             .collect();
         let mut items = Vec::new();
+        // The probe grids of the frame's scenes, and each probe-lit draw's blended SH.
+        let grids: Vec<&engine_core::scene::SceneProbes> = world
+            .iter()
+            .filter_map(|w| w.scene.probes.as_ref())
+            .collect();
+        let mut probe_sh = Vec::new();
         for (w, lod) in world.iter().zip(&lods) {
             let Some(s) = self.scene(w.id).filter(|s| s.drawable()) else {
                 continue;
@@ -1617,9 +1632,12 @@ impl<'a> Renderer<'a> {
                 self.development,
                 &self.lights,
                 self.post_settings.fog.is_on(),
+                &grids,
+                &mut probe_sh,
                 &mut stats,
             );
         }
+        stats.probe_draws = probe_sh.len() as u32;
         stats.lights = self.lights.len() as u32;
         {
             let l = &self.lighting;
@@ -1730,8 +1748,10 @@ impl<'a> Renderer<'a> {
         }
         draw_list::sort(&mut items);
         let casters = plan.as_ref().map_or(0, |p| p.casters.len());
-        if (items.len() + casters) as u32 > self.slots.capacity {
-            let capacity = ((items.len() + casters) as u32).next_power_of_two();
+        // The ring per frame: the items' records, the casters', two per probe SH block.
+        let records_needed = (items.len() + casters + 2 * probe_sh.len()) as u32;
+        if records_needed > self.slots.capacity {
+            let capacity = records_needed.next_power_of_two();
             self.slots.grow(&mut self.t, capacity)?;
             for s in self.scenes.iter().flatten() {
                 self.slots.write_set0(&self.t, &s.set0, s.materials.buffer);
@@ -1767,6 +1787,7 @@ impl<'a> Renderer<'a> {
             draw_list::batch(
                 &items,
                 base_instance,
+                base_instance + (items.len() + casters) as u32,
                 |item: &Item| {
                     let s = scene_of(item);
                     let shader = kinds.get(item.key.kind).shader();
@@ -1900,6 +1921,21 @@ impl<'a> Renderer<'a> {
         stats.shadow_atlas_bytes = self.shadows_gpu.as_ref().map_or(0, |g| {
             g.atlas.as_ref().map_or(0, |a| a.bytes()) + g.units.as_ref().map_or(0, |a| a.bytes())
         });
+        // The probe SH blocks after the casters' records (the shadow pass appended those
+        // only when there is a plan: pad to where `batch` placed the blocks), pre-exposed
+        // like the lights; nine vec4s in two records each.
+        if !probe_sh.is_empty() {
+            let first = items.len() + casters;
+            records.resize(first, bytemuck::Zeroable::zeroed());
+            for sh in &probe_sh {
+                let mut block = [[0.0f32; 4]; 16];
+                for (b, c) in block.iter_mut().zip(sh) {
+                    *b = (*c * light_exposure).extend(0.0).to_array();
+                }
+                let pair: [draw_list::DrawData; 2] = bytemuck::cast(block);
+                records.extend_from_slice(&pair);
+            }
+        }
         self.t.reset_pool(transient)?;
         slots::write(
             &mut self.t,
@@ -2301,7 +2337,7 @@ fn frame_data(
         exposure: [
             relative,
             if time.is_finite() { time } else { 0.0 },
-            0.0,
+            light_exposure / super::prepared::LIGHTMAP_STORAGE_SCALE,
             0.0,
         ],
         fog_color,
@@ -2315,9 +2351,9 @@ fn frame_data(
     }
 }
 
-/// Descriptor pool sizes of a frame-global or per-scene pool: the frame uniforms and the two
-/// storage buffers (draws, instances) per frame in flight, plus `images` sampled images and
-/// `samplers` samplers.
+/// Descriptor pool sizes of a frame-global or per-scene pool: the frame uniforms and the three
+/// storage buffers (draws, materials, the draws again as probe SH) per frame in flight, plus
+/// `images` sampled images and `samplers` samplers.
 fn pool_sizes(images: u32, samplers: u32) -> [vk::DescriptorPoolSize; 4] {
     let size = |ty, descriptor_count| vk::DescriptorPoolSize {
         ty,
@@ -2327,7 +2363,7 @@ fn pool_sizes(images: u32, samplers: u32) -> [vk::DescriptorPoolSize; 4] {
         size(vk::DescriptorType::UNIFORM_BUFFER, FRAMES_IN_FLIGHT as u32),
         size(
             vk::DescriptorType::STORAGE_BUFFER,
-            2 * FRAMES_IN_FLIGHT as u32,
+            3 * FRAMES_IN_FLIGHT as u32,
         ),
         size(vk::DescriptorType::SAMPLED_IMAGE, images),
         size(vk::DescriptorType::SAMPLER, samplers),

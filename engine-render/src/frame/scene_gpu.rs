@@ -49,6 +49,7 @@ impl PreparedGeometry {
         asset: &SceneAsset,
         used: &[(usize, usize)],
         kinds: &MaterialRegistry,
+        lightmapped: &std::collections::HashSet<(usize, usize)>,
     ) -> PreparedGeometry {
         let default_material = Material::default();
         let mut prims = HashMap::new();
@@ -60,7 +61,13 @@ impl PreparedGeometry {
                 .get(Materials::index_of(asset, p))
                 .unwrap_or(&default_material);
             let kind = kinds.kind_of(mat).unwrap_or(MaterialRegistry::ERROR);
-            let keywords = variant_of(&kinds.get(kind).shader(), asset, mat, p);
+            let keywords = variant_of(
+                &kinds.get(kind).shader(),
+                asset,
+                mat,
+                p,
+                lightmapped.contains(&(mi, pi)),
+            );
             let layout = VertexLayout::of(keywords);
             let (vertices, indices) = streams.entry(layout).or_default();
             let base = vertices.len() / layout.floats();

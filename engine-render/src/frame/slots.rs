@@ -146,6 +146,12 @@ impl Slots {
                         materials,
                         vk::WHOLE_SIZE,
                     ),
+                    (
+                        3,
+                        vk::DescriptorType::STORAGE_BUFFER,
+                        self.ring,
+                        vk::WHOLE_SIZE,
+                    ),
                 ],
             );
         }

@@ -61,6 +61,8 @@ pub struct FrameStats {
     /// Light-object pairs drawn: the sum over drawn objects of the lights whose range reaches
     /// their box.
     pub light_refs: u32,
+    /// Draws lit by light probes (PROBES variants: each with its own blended SH).
+    pub probe_draws: u32,
     /// Directional lights drawn, point and spot lights given (of `lights`), and those of the
     /// latter whose range reaches no part of the view (culled: no pixel pays for them).
     pub directional_lights: u32,
@@ -216,11 +218,14 @@ pub struct FrameData {
 #[derive(Debug, Clone, Copy, PartialEq, Pod, Zeroable)]
 pub struct DrawData {
     pub world: [f32; 16],
-    /// Columns of the normal matrix.
+    /// Columns of the normal matrix (xyz); in w, a LIGHTMAP draw's TEXCOORD_1 → atlas map:
+    /// scale x, scale y, offset x.
     pub n0: [f32; 4],
     pub n1: [f32; 4],
     pub n2: [f32; 4],
-    /// x: the material's index in the material buffer (y, z, w unused).
+    /// x: the material's index in the material buffer; y: the LOD fade (f32 bits); z: the
+    /// lightmap map's offset y (f32 bits); w: where a PROBES draw's SH block starts in the
+    /// ring, counted in vec4s.
     pub material: [u32; 4],
 }
 

@@ -46,15 +46,19 @@ impl Lighting {
                 continue;
             };
             any_light = true;
+            let label = match &node.name {
+                Some(n) => format!("{n:?} (#{i})"),
+                None => format!("#{i}"),
+            };
+            // A baked sun of a baked scene is in the lightmap.
+            if !punctual::drawn_in_real_time(scene, &label, node.extras.as_ref())? {
+                continue;
+            }
             if suns.len() < MAX_DIRECTIONAL
                 && light.kind == engine_core::scene::LightKind::Directional
             {
                 let dir = node.world.transform_vector3(-Vec3::Z).normalize_or_zero();
                 if dir != Vec3::ZERO {
-                    let label = match &node.name {
-                        Some(n) => format!("{n:?} (#{i})"),
-                        None => format!("#{i}"),
-                    };
                     shadows[suns.len()] = shadow_settings(&label, node.extras.as_ref())?;
                     suns.push(DirectionalLight {
                         direction: dir,

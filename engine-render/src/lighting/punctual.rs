@@ -219,14 +219,39 @@ impl PunctualLight {
     }
 }
 
+/// Whether a light node is drawn in real time: every light but a baked one (`extras.mode`
+/// "baked") of a scene that has its lightmap (docs/baking.md) — that one's light is in the
+/// lightmap and costs nothing at run time. A bad mode is an error naming the node.
+pub fn drawn_in_real_time(
+    scene: &Scene,
+    label: &str,
+    extras: Option<&serde_json::Value>,
+) -> Result<bool, LightError> {
+    let mode = engine_core::light::LightMode::from_extras(extras).map_err(|problem| {
+        LightError::Setting {
+            node: label.to_string(),
+            field: "mode",
+            problem,
+        }
+    })?;
+    Ok(!(mode == engine_core::light::LightMode::Baked && scene.lightmap.is_some()))
+}
+
 /// The scene's point and spot lights, in node order, with their shadow settings. Directional
-/// lights are the sun (`Lighting::from_scene`).
+/// lights are the sun (`Lighting::from_scene`). Baked lights of a baked scene are not there.
 pub fn lights_of(asset: &SceneAsset, scene: &Scene) -> Result<Vec<PunctualLight>, LightError> {
     let mut out = Vec::new();
     for (i, node) in scene.nodes.iter().enumerate() {
         let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
             continue;
         };
+        let label = match &node.name {
+            Some(n) => format!("{n:?} (#{i})"),
+            None => format!("#{i}"),
+        };
+        if !drawn_in_real_time(scene, &label, node.extras.as_ref())? {
+            continue;
+        }
         let cone = match light.kind {
             LightKind::Directional => continue,
             LightKind::Point => None,
@@ -237,10 +262,6 @@ pub fn lights_of(asset: &SceneAsset, scene: &Scene) -> Result<Vec<PunctualLight>
                 inner: inner_cone_angle,
                 outer: outer_cone_angle,
             }),
-        };
-        let label = match &node.name {
-            Some(n) => format!("{n:?} (#{i})"),
-            None => format!("#{i}"),
         };
         let world: Mat4 = node.world;
         let direction = if cone.is_some() {

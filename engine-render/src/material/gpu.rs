@@ -89,12 +89,14 @@ pub(crate) const MATERIAL_BYTES: u64 = std::mem::size_of::<MaterialData>() as u6
 /// The variant of `shader` a primitive with material `m` draws with: the keywords it needs,
 /// masked by those the shader reacts to, plus the shader's `always` ones. `Uv1` comes from
 /// the texture slots the variant keeps: a map the shader never reads (Lit and a thickness map
-/// on TEXCOORD_1) adds no UV1 stream.
+/// on TEXCOORD_1) adds no UV1 stream. `lightmapped`: the scene's lightmap covers every draw of
+/// the primitive (then `Lightmap`, for shaders that read it).
 pub(crate) fn variant_of(
     shader: &ShaderDesc,
     asset: &SceneAsset,
     m: &Material,
     p: &Primitive,
+    lightmapped: bool,
 ) -> Keywords {
     let valid = |r: &Option<engine_core::scene::TextureRef>| {
         r.as_ref()
@@ -127,7 +129,8 @@ pub(crate) fn variant_of(
             .set(Keyword::AlphaClip, m.alpha_mode == AlphaMode::Mask)
             .set(Keyword::VertexColor, p.colors.is_some())
             .set(Keyword::ThicknessMap, thickness.is_some())
-            .set(Keyword::Layers, layers),
+            .set(Keyword::Layers, layers)
+            .set(Keyword::Lightmap, lightmapped && p.uv1.is_some()),
     );
     let kept = [
         (Keyword::BaseMap, base),
@@ -161,10 +164,15 @@ pub(crate) fn slot_refs(m: &Material) -> [Option<engine_core::scene::TextureRef>
     ]
 }
 
-/// Which of the base (bit 0), normal (bit 1), mask (bit 2), thickness (bit 3) maps and the
-/// three layers (bits 4–6, all or none) a variant reads.
+/// The scene's lightmap atlas: set 1's slot after the material's (bindings 14 and 15), in
+/// texture masks as bit 7.
+pub(crate) const LIGHTMAP_SLOT: usize = TEXTURE_SLOTS;
+
+/// Which of the base (bit 0), normal (bit 1), mask (bit 2), thickness (bit 3) maps, the
+/// three layers (bits 4–6, all or none) and the scene's lightmap (bit 7) a variant reads.
 pub(crate) fn texture_mask(k: Keywords) -> u8 {
-    k.has(Keyword::BaseMap) as u8
+    (k.has(Keyword::Lightmap) as u8) << LIGHTMAP_SLOT
+        | k.has(Keyword::BaseMap) as u8
         | (k.has(Keyword::NormalMap) as u8) << 1
         | (k.has(Keyword::MaskMap) as u8) << 2
         | (k.has(Keyword::ThicknessMap) as u8) << 3
@@ -268,10 +276,13 @@ impl Layouts {
                 .descriptor_count(1)
                 .stage_flags(stages)
         };
+        // Binding 3 is the per-draw ring again, read as vec4s by PROBES variants (their SH
+        // blocks follow the frame's records): a descriptor, no memory.
         let frame_set = t.set_layout(&[
             binding(0, vk::DescriptorType::UNIFORM_BUFFER),
             binding(1, vk::DescriptorType::STORAGE_BUFFER),
             binding(2, vk::DescriptorType::STORAGE_BUFFER),
+            binding(3, vk::DescriptorType::STORAGE_BUFFER),
         ])?;
         let set_layouts = [frame_set];
         let frame_layout =
@@ -400,7 +411,7 @@ impl Layouts {
         if let Some(l) = self.by_mask.get(&mask) {
             return Ok(*l);
         }
-        let bindings: Vec<_> = (0..TEXTURE_SLOTS as u32)
+        let bindings: Vec<_> = (0..=LIGHTMAP_SLOT as u32)
             .filter(|i| mask & (1 << i) != 0)
             .flat_map(|i| texture_bindings(2 * i))
             .collect();
@@ -471,6 +482,8 @@ pub(crate) struct Materials {
     reported: u64,
     pub sets: HashMap<(usize, u8), vk::DescriptorSet>,
     pub textures: HashMap<usize, GpuTexture>,
+    /// The scene's lightmap atlas, when some draw reads it.
+    pub lightmap: Option<GpuTexture>,
 }
 
 impl Materials {
@@ -502,6 +515,7 @@ impl Materials {
             reported: 0,
             sets: HashMap::new(),
             textures: HashMap::new(),
+            lightmap: None,
         })
     }
 
@@ -582,6 +596,14 @@ impl Materials {
             ));
             entries.push((b + 1, SetEntry::Sampler(gpu.sampler)));
         }
+        if let Some(gpu) = self.lightmap.filter(|_| mask & (1 << LIGHTMAP_SLOT) != 0) {
+            let b = 2 * LIGHTMAP_SLOT as u32;
+            entries.push((
+                b,
+                SetEntry::Image(gpu.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            ));
+            entries.push((b + 1, SetEntry::Sampler(gpu.sampler)));
+        }
         let (set_layout, _) = layouts.layout_for(t, mask)?;
         let set = t.allocate_set(pool, set_layout.expect("mask is non-zero"))?;
         t.write_set(set, &entries);
@@ -592,7 +614,7 @@ impl Materials {
     /// Frees the buffer and textures (the device is idle: the caller waited).
     pub fn release(self, t: &mut Tracker<'_>) {
         t.release_buffer(self.buffer);
-        for tex in self.textures.into_values() {
+        for tex in self.textures.into_values().chain(self.lightmap) {
             t.release_image(tex.image, tex.view, true);
             t.release_sampler(tex.sampler);
         }
@@ -628,13 +650,13 @@ mod tests {
         b.material(m.clone());
         let asset = b.build();
         let p = &uv_sphere(1.0, 8, 4);
-        let ice = variant_of(&ice::SHADER, &asset, &m, p);
+        let ice = variant_of(&ice::SHADER, &asset, &m, p, false);
         assert!(
             ice.has(Keyword::Uv1) && ice.has(Keyword::ThicknessMap),
             "{ice:?}"
         );
         assert_eq!(texture_mask(ice), 0b1000);
-        let lit = variant_of(&LIT, &asset, &m, p);
+        let lit = variant_of(&LIT, &asset, &m, p, false);
         assert!(
             !lit.has(Keyword::Uv1) && !lit.has(Keyword::ThicknessMap),
             "{lit:?}"
@@ -644,7 +666,7 @@ mod tests {
             base_texture: Some(map),
             ..m
         };
-        let lit = variant_of(&LIT, &asset, &with_base, p);
+        let lit = variant_of(&LIT, &asset, &with_base, p, false);
         assert!(
             lit.has(Keyword::Uv1) && lit.has(Keyword::BaseMap),
             "{lit:?}"

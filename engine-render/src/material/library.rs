@@ -75,7 +75,11 @@ pub mod builtin {
     pub const LIT: ShaderDesc = ShaderDesc {
         file: "shaders/lit.wgsl",
         source: include_str!("../../../shaders/lit.wgsl"),
-        keywords: LIT_KEYWORDS.union(keywords(&[Keyword::Fog])),
+        keywords: LIT_KEYWORDS.union(keywords(&[
+            Keyword::Fog,
+            Keyword::Lightmap,
+            Keyword::Probes,
+        ])),
         axes: &[SHADOW_PCF],
         always: Keywords::NONE,
         requires: &[],
@@ -402,6 +406,8 @@ impl ShaderLibrary {
             .map(move |k| k.union(always))
             // Fog is set on transparent draws only, which are never alpha-tested.
             .filter(|k| !(k.has(Keyword::Fog) && k.has(Keyword::AlphaClip)))
+            // A draw has baked light from its lightmap or from probes, not both.
+            .filter(|k| !(k.has(Keyword::Lightmap) && k.has(Keyword::Probes)))
             .filter(move |k| requires.iter().all(|&(a, b)| !k.has(a) || k.has(b)))
     }
 }

@@ -25,7 +25,8 @@ use super::params::Params;
 use super::variant::{Keyword, Keywords};
 
 /// What every triplanar kind reacts to: Lit's keywords without the UV-bound ones (UV1), the
-/// alpha test and the normal map (the normal-mapped kinds add it).
+/// alpha test and the normal map (the normal-mapped kinds add it); with LIGHTMAP and PROBES
+/// (baked light: level geometry is what these kinds paint).
 const PROJECTED: Keywords = keywords(&[
     Keyword::BaseMap,
     Keyword::MaskMap,
@@ -35,6 +36,8 @@ const PROJECTED: Keywords = keywords(&[
     Keyword::Shadows,
     Keyword::UnitShadows,
     Keyword::LodFade,
+    Keyword::Lightmap,
+    Keyword::Probes,
 ]);
 
 const fn desc(
@@ -317,7 +320,8 @@ mod tests {
             .contains("1 to 3"));
     }
 
-    /// The projection is every variant's, and it removes the UV and tangent streams.
+    /// The projection is every variant's, and it removes the UV and tangent streams (but for
+    /// TEXCOORD_1 in LIGHTMAP variants: the lightmap is not projected).
     #[test]
     fn every_variant_projects_and_reads_no_uvs_or_tangents() {
         use crate::material::vertex::VertexLayout;
@@ -325,7 +329,8 @@ mod tests {
             for k in ShaderLibrary::requestable(&shader) {
                 assert!(k.has(Keyword::Triplanar));
                 let l = VertexLayout::of(k);
-                assert!(!l.uv0 && !l.uv1 && !l.tangent, "{} {k:?}", shader.file);
+                assert!(!l.uv0 && !l.tangent, "{} {k:?}", shader.file);
+                assert_eq!(l.uv1, k.has(Keyword::Lightmap), "{} {k:?}", shader.file);
             }
         }
         assert!(
@@ -391,7 +396,7 @@ mod tests {
             } else {
                 VEGETATION
             };
-            let k = variant_of(&shader, &asset, &m, &p);
+            let k = variant_of(&shader, &asset, &m, &p, false);
             assert_eq!(
                 k.has(Keyword::Layers),
                 layers,

@@ -74,10 +74,21 @@ pub enum Keyword {
     /// `DrawData.material.y` (`lod_fade_clip` in shaders/common/scene.wgsl). Only fading draws
     /// take it: a discard costs early depth tests.
     LodFade = 16,
+    /// The draw's static object has baked light (set per draw from the scene's lightmap, not
+    /// from the material): its diffuse ambient is the lightmap's irradiance, read through
+    /// TEXCOORD_1 (the vertex layout then carries it) mapped into the scene's atlas by the
+    /// draw's record, set 1 bindings 14–15 (`lightmap_irradiance` in
+    /// shaders/common/forward.wgsl).
+    Lightmap = 17,
+    /// The draw's object is lit by the scene's light probes (set per draw, not from the
+    /// material: a draw without a lightmap where a scene of the frame has probes): its ambient
+    /// SH is its own, blended on the CPU at its bounds' centre and stored in the per-draw ring
+    /// (`sh_at` in shaders/common/lighting.wgsl). Never with `Lightmap`.
+    Probes = 18,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 17] = [
+    pub const ALL: [Keyword; 19] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -95,6 +106,8 @@ impl Keyword {
         Keyword::Multisampled,
         Keyword::Fog,
         Keyword::LodFade,
+        Keyword::Lightmap,
+        Keyword::Probes,
     ];
 
     /// The name used in `#if` lines.
@@ -117,6 +130,8 @@ impl Keyword {
             Keyword::Multisampled => "MULTISAMPLED",
             Keyword::Fog => "FOG",
             Keyword::LodFade => "LOD_FADE",
+            Keyword::Lightmap => "LIGHTMAP",
+            Keyword::Probes => "PROBES",
         }
     }
 

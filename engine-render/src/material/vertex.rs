@@ -25,7 +25,8 @@ impl VertexLayout {
                     || k.has(Keyword::MaskMap)
                     || k.has(Keyword::ThicknessMap))
                 || k.has(Keyword::SurfaceCoords),
-            uv1: mapped && k.has(Keyword::Uv1),
+            // A lightmap is read through TEXCOORD_1 whatever the maps are projected with.
+            uv1: mapped && k.has(Keyword::Uv1) || k.has(Keyword::Lightmap),
             tangent: mapped && k.has(Keyword::NormalMap),
             color: k.has(Keyword::VertexColor),
         }

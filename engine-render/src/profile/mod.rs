@@ -114,6 +114,9 @@ pub struct RenderConfig {
     /// Multiplies every LOD group's screen coverage before it selects a level (frame/lod.rs):
     /// below 1 drops detail sooner.
     pub lod_bias: f32,
+    /// Times a scene's lightmap atlas is halved on load (0: as baked), each halving averaging
+    /// 2×2 texels weighted by coverage (docs/baking.md): a quarter of the memory each.
+    pub lightmap_halvings: u32,
 }
 
 impl RenderConfig {
@@ -136,6 +139,12 @@ impl RenderConfig {
         }
         if !self.lod_bias.is_finite() || self.lod_bias <= 0.0 {
             return Err(format!("a LOD bias of {} (above 0)", self.lod_bias));
+        }
+        if self.lightmap_halvings > 4 {
+            return Err(format!(
+                "{} lightmap halvings (0 to 4)",
+                self.lightmap_halvings
+            ));
         }
         if !(1..=4).contains(&s.cascades) {
             return Err(format!("{} shadow cascades (1 to 4)", s.cascades));
@@ -168,6 +177,7 @@ impl Default for RenderConfig {
             post: PostConfig::default(),
             max_msaa: 4,
             lod_bias: 1.0,
+            lightmap_halvings: 0,
         }
     }
 }

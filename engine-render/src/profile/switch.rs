@@ -32,6 +32,8 @@ impl Profile for Switch {
             max_msaa: 2,
             // Half the coverage: each LOD level gives way at half the distance it does on pc.
             lod_bias: 0.5,
+            // Lightmaps at half resolution: a quarter of their memory.
+            lightmap_halvings: 1,
             ..RenderConfig::default()
         }
     }

@@ -42,6 +42,17 @@ pub(crate) fn upload_hdr(
     image: &engine_core::image::HdrImage,
     max_size: u32,
 ) -> Result<GpuTexture, GpuError> {
+    upload_hdr_as(t, "sky", image, max_size, vk::SamplerAddressMode::REPEAT)
+}
+
+/// [`upload_hdr`] under `name`, with `wrap_u` across U (a lightmap atlas: clamped both ways).
+pub(crate) fn upload_hdr_as(
+    t: &mut Tracker<'_>,
+    name: &str,
+    image: &engine_core::image::HdrImage,
+    max_size: u32,
+    wrap_u: vk::SamplerAddressMode,
+) -> Result<GpuTexture, GpuError> {
     let (mut w, mut h) = (image.width, image.height);
     if w == 0 || h == 0 || image.pixels.len() != (w as usize) * (h as usize) {
         return Err(GpuError::Memory(format!(
@@ -74,7 +85,7 @@ pub(crate) fn upload_hdr(
     }
     let format = vk::Format::R16G16B16A16_SFLOAT;
     let (img, view) = t.image_mips(
-        "sky",
+        name,
         format,
         w,
         h,
@@ -97,7 +108,7 @@ pub(crate) fn upload_hdr(
         })
         .collect();
     let (staging, mem) = t.buffer(
-        "sky staging",
+        &format!("{name} staging"),
         bytes.len() as u64,
         vk::BufferUsageFlags::TRANSFER_SRC,
         MemoryLocation::CpuToGpu,
@@ -147,7 +158,7 @@ pub(crate) fn upload_hdr(
         .mag_filter(vk::Filter::LINEAR)
         .min_filter(vk::Filter::LINEAR)
         .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-        .address_mode_u(vk::SamplerAddressMode::REPEAT)
+        .address_mode_u(wrap_u)
         .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
         .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
         .max_lod(0.25);

@@ -1,0 +1,164 @@
+//! Light probes on lavapipe with validation: a moving object in a scene with a probe grid is
+//! shaded by the trilinear blend of the probes at its centre — pixel for pixel the frame that
+//! the same blend gives as the scene's ambient SH (the independent path: the frame constants),
+//! pre-exposed like a light; beside a lightmapped floor the floor takes LIGHTMAP and the object
+//! PROBES; without probes nothing of them exists.
+
+mod common;
+use engine_core::image::HdrImage;
+use engine_core::math::{Mat4, UVec3, Vec3, Vec4};
+use engine_core::procedural::{ground, uv_sphere, SceneBuilder};
+use engine_core::scene::{Material, SceneAsset, SceneLightmap, SceneProbes};
+use engine_render::brdf::AmbientSh;
+use engine_render::material::variant::Keyword;
+use engine_render::post_fx::PostFxSettings;
+use engine_render::profile::Pc;
+use engine_render::Renderer;
+
+const SIZE: u32 = 48;
+
+/// Two probes 2 m apart along x, each with its own directional SH (distinct per channel).
+fn grid() -> SceneProbes {
+    let a = [
+        Vec3::new(1.0, 0.8, 0.6),
+        Vec3::new(0.1, 0.0, 0.2),
+        Vec3::new(0.3, 0.2, 0.1),
+        Vec3::new(-0.2, 0.1, 0.0),
+        Vec3::new(0.05, 0.0, 0.0),
+        Vec3::ZERO,
+        Vec3::new(0.0, 0.05, 0.0),
+        Vec3::ZERO,
+        Vec3::new(0.0, 0.0, 0.05),
+    ];
+    let b = a.map(|c| Vec3::new(c.z, c.x, c.y) * 2.0);
+    SceneProbes {
+        origin: Vec3::new(0.0, 0.0, 0.0),
+        spacing: Vec3::splat(2.0),
+        counts: UVec3::new(2, 1, 1),
+        coefficients: vec![a, b],
+        valid: vec![true, true],
+    }
+}
+
+/// A rough grey sphere at `at` (radius 0.5), lit by nothing but the ambient (the scene has no
+/// lights: the default sun is turned off by the test), with `probes`.
+fn sphere_scene(at: Vec3, probes: Option<SceneProbes>, floor: bool) -> SceneAsset {
+    let mut b = SceneBuilder::new("probed");
+    let m = b.material(Material {
+        base_color: Vec4::new(0.6, 0.6, 0.6, 1.0),
+        roughness: 0.7,
+        ..Default::default()
+    });
+    if floor {
+        let mut p = ground(4.0);
+        p.uv1 = p.uv0.clone();
+        let g = b.mesh(p, Some(m));
+        b.node(Some(g), Mat4::from_translation(Vec3::new(0.0, -0.5, 0.0)));
+    }
+    let s = b.mesh(uv_sphere(0.5, 24, 12), Some(m));
+    b.node(Some(s), Mat4::from_translation(at));
+    let mut asset = b.build();
+    asset.scenes[0].probes = probes;
+    if floor {
+        asset.scenes[0].lightmap = Some(SceneLightmap {
+            image: HdrImage {
+                width: 4,
+                height: 4,
+                pixels: vec![[2.0, 2.0, 2.0, 1.0]; 16],
+            },
+            transforms: [((0, 0), Vec4::new(1.0, 1.0, 0.0, 0.0))]
+                .into_iter()
+                .collect(),
+        });
+    }
+    asset
+}
+
+fn frame(
+    r: &mut Renderer<'_>,
+    asset: &SceneAsset,
+    at: Vec3,
+    ev100: Option<f32>,
+    ambient: [Vec3; 9],
+) -> (Vec<[f32; 4]>, engine_render::FrameStats) {
+    let mut post = PostFxSettings::none();
+    post.exposure.ev100 = ev100;
+    r.set_post_fx(&post);
+    r.lighting.sun = None;
+    r.lighting.ambient = AmbientSh {
+        coefficients: ambient,
+    };
+    let camera = common::look_at(at + Vec3::new(0.3, 0.4, 2.0), at, 0.7);
+    common::hdr_frame(r, asset, &camera, SIZE, 0.0)
+}
+
+fn max_difference(a: &[[f32; 4]], b: &[[f32; 4]]) -> f32 {
+    a.iter()
+        .zip(b)
+        .flat_map(|(p, q)| (0..3).map(move |c| (p[c] - q[c]).abs() / q[c].abs().max(0.05)))
+        .fold(0.0, f32::max)
+}
+
+#[test]
+fn a_moving_object_is_shaded_by_the_probe_blend_at_its_centre() {
+    common::validated(|ctx| {
+        // A quarter of the way from the first probe to the second: 3/4 A + 1/4 B.
+        let at = Vec3::new(0.5, 0.0, 0.0);
+        let g = grid();
+        let blend: [Vec3; 9] =
+            std::array::from_fn(|i| g.coefficients[0][i] * 0.75 + g.coefficients[1][i] * 0.25);
+        for (ev, k) in [(None, 1.0), (Some(9.15f32), 1.0 / (1.2 * 2f32.powf(9.15)))] {
+            let probed = sphere_scene(at, Some(grid()), false);
+            let mut r =
+                Renderer::new(ctx, &Pc, &probed, &probed.scenes[0], Default::default()).unwrap();
+            // The frame's own ambient is something else entirely: the probes must replace it.
+            let (with_probes, stats) = frame(&mut r, &probed, at, ev, [Vec3::splat(5.0); 9]);
+            assert_eq!(stats.probe_draws, 1);
+            assert!(r
+                .variants()
+                .iter()
+                .any(|(f, kw)| f.ends_with("lit.wgsl") && kw.has(Keyword::Probes)));
+            // The reference: no probes, the blend (pre-exposed by k here) as the ambient SH.
+            let plain = sphere_scene(at, None, false);
+            let mut r =
+                Renderer::new(ctx, &Pc, &plain, &plain.scenes[0], Default::default()).unwrap();
+            let (reference, stats) = frame(&mut r, &plain, at, ev, blend.map(|c| c * k));
+            assert_eq!(stats.probe_draws, 0);
+            let lit = reference.iter().filter(|p| p[0] > 1e-4).count();
+            assert!(lit > 300, "the sphere covers {lit} pixels");
+            let d = max_difference(&with_probes, &reference);
+            assert!(d < 4e-3, "largest relative difference {d} at EV100 {ev:?}");
+        }
+    });
+}
+
+#[test]
+fn without_probes_nothing_of_them_exists_and_lightmapped_draws_take_none() {
+    common::validated(|ctx| {
+        let at = Vec3::new(0.5, 0.0, 0.0);
+        // No probes: no PROBES variant, no probe SH block.
+        let plain = sphere_scene(at, None, false);
+        let mut r = Renderer::new(ctx, &Pc, &plain, &plain.scenes[0], Default::default()).unwrap();
+        let (_, stats) = frame(&mut r, &plain, at, None, [Vec3::ZERO; 9]);
+        assert_eq!(stats.probe_draws, 0);
+        assert!(r.variants().iter().all(|(_, k)| !k.has(Keyword::Probes)));
+        // A lightmapped floor under the probed sphere: the floor LIGHTMAP, the sphere PROBES,
+        // no variant with both.
+        let both = sphere_scene(at, Some(grid()), true);
+        let mut r = Renderer::new(ctx, &Pc, &both, &both.scenes[0], Default::default()).unwrap();
+        let (_, stats) = frame(&mut r, &both, at, None, [Vec3::ZERO; 9]);
+        assert_eq!(stats.probe_draws, 1);
+        let v = r.variants();
+        assert!(v.iter().any(|(_, k)| k.has(Keyword::Lightmap)), "{v:?}");
+        assert!(v.iter().any(|(_, k)| k.has(Keyword::Probes)), "{v:?}");
+        assert!(v
+            .iter()
+            .all(|(_, k)| !(k.has(Keyword::Lightmap) && k.has(Keyword::Probes))));
+        // Outside every grid's box (one spacing beyond its probes): the ambient, no block.
+        let far = Vec3::new(9.0, 0.0, 0.0);
+        let away = sphere_scene(far, Some(grid()), false);
+        let mut r = Renderer::new(ctx, &Pc, &away, &away.scenes[0], Default::default()).unwrap();
+        let (_, stats) = frame(&mut r, &away, far, None, [Vec3::ZERO; 9]);
+        assert_eq!(stats.probe_draws, 0);
+    });
+}

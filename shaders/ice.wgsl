@@ -51,9 +51,9 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     var through_sun = frame.light.rgb;
 #if SHADOWS
     if dot(incoming, incoming) > 0.0 {
-        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy);
+        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy, 1.0);
     }
-    through_sun *= sun_shadow(0u, q, in.clip.xy);
+    through_sun *= sun_shadow(0u, q, in.clip.xy, 1.0);
 #endif
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
     var colour = indirect(s, b) + direct + f.emission + transmitted(m, s, l, through_sun, absorbed);
@@ -64,9 +64,9 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
         var through_k = e;
 #if SHADOWS
         if dot(incoming_k, incoming_k) > 0.0 {
-            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy);
+            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy, 1.0);
         }
-        through_k *= sun_shadow(k + 1u, q, in.clip.xy);
+        through_k *= sun_shadow(k + 1u, q, in.clip.xy, 1.0);
 #endif
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
         colour += transmitted(m, s, lk, through_k, absorbed);

@@ -68,6 +68,10 @@ pub struct BakedScene {
     /// The scene's light probes, when baked.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub probes: Option<BakedProbes>,
+    /// The shadow mask (a file name in the same folder, the atlas's size), when the scene has
+    /// mixed directional lights.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shadow_mask: Option<String>,
 }
 
 /// A scene's probe grid: an OpenEXR image 9 texels wide, one row per probe (x fastest, then
@@ -83,6 +87,15 @@ pub struct BakedProbes {
     pub counts: [u32; 3],
     /// Directions traced per probe.
     pub samples: u32,
+}
+
+/// The bounds of `triangles` (min, max); an empty list gives an inverted box, which
+/// [`probe_grid_spec`] refuses.
+pub fn bounds(triangles: &[[Vec3; 3]]) -> (Vec3, Vec3) {
+    triangles.iter().flatten().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(lo, hi), c| (lo.min(*c), hi.max(*c)),
+    )
 }
 
 /// The probe grid over a scene's static geometry bounds `lo`..`hi`: the box grown by half a
@@ -394,6 +407,10 @@ pub fn load(asset: &mut SceneAsset, level: &Path) -> Result<Vec<Note>, BakedErro
             Some(p) => Some(plain_file(&folder, &path, e.scene, &p.file)?),
             None => None,
         };
+        let mask_path = match &e.shadow_mask {
+            Some(m) => Some(plain_file(&folder, &path, e.scene, m)?),
+            None => None,
+        };
         let geometry = crate::scene::static_geometry(asset, &asset.scenes[e.scene]);
         let stale = |message: String| Note {
             scene: e.scene,
@@ -429,6 +446,7 @@ pub fn load(asset: &mut SceneAsset, level: &Path) -> Result<Vec<Note>, BakedErro
             ));
             continue;
         }
+        let image_size = (layout.size.x, layout.size.y);
         let image = match HdrImage::load_exr(&image_path) {
             Ok(i) => i,
             Err(err) => {
@@ -440,6 +458,28 @@ pub fn load(asset: &mut SceneAsset, level: &Path) -> Result<Vec<Note>, BakedErro
             }
         };
         attach(asset, e.scene, &geometry, &layout, image)?;
+        if let Some(file) = mask_path {
+            let size = [image_size.0, image_size.1];
+            match HdrImage::load_exr(&file) {
+                Ok(m) if [m.width, m.height] == size => {
+                    if let Some(lm) = asset.scenes[e.scene].lightmap.as_mut() {
+                        lm.shadow_mask = Some(m);
+                    }
+                }
+                Ok(m) => notes.push(stale(format!(
+                    "{}: a {}x{} shadow mask for a {}x{} atlas; mixed suns cast no shadow beyond the shadow distance",
+                    file.display(),
+                    m.width,
+                    m.height,
+                    size[0],
+                    size[1]
+                ))),
+                Err(err) => notes.push(stale(format!(
+                    "{}: {err}; mixed suns cast no shadow beyond the shadow distance",
+                    file.display()
+                ))),
+            }
+        }
         if let (Some(p), Some(file)) = (&e.probes, probes_path) {
             match HdrImage::load_exr(&file)
                 .map_err(|err| err.to_string())
@@ -523,7 +563,11 @@ pub fn attach(
         asset.scenes[scene].nodes[ni].mesh = Some(id);
     }
     let count = transforms.len();
-    asset.scenes[scene].lightmap = Some(SceneLightmap { image, transforms });
+    asset.scenes[scene].lightmap = Some(SceneLightmap {
+        image,
+        transforms,
+        shadow_mask: None,
+    });
     Ok(count)
 }
 

@@ -343,6 +343,15 @@ impl BakeScene {
         e
     }
 
+    /// Whether a surface point `p` with unit normal `n` sees the open sky along `dir` (the
+    /// shadow ray leaves from `p` lifted off its face, as the direct light's do).
+    pub fn sees_along(&self, p: Vec3, n: Vec3, dir: Vec3) -> bool {
+        let Some(dir) = dir.try_normalize() else {
+            return false;
+        };
+        !self.queries.ray_any(p + n * self.epsilon, dir, self.far)
+    }
+
     /// Whether a ray from `origin` along `dir` first meets a triangle's back (its winding's
     /// normal facing along the ray); false when it escapes.
     pub fn hits_back_face(&self, origin: Vec3, dir: Vec3) -> bool {

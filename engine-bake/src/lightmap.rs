@@ -13,7 +13,7 @@
 //! surface's outgoing radiance is albedo / π × it, which is the renderer's business.
 
 use engine_core::image::HdrImage;
-use engine_core::math::{UVec2, Vec2, Vec3};
+use engine_core::math::{UVec2, Vec2, Vec3, Vec4};
 
 use crate::uv::LightmapLayout;
 use crate::{BakeScene, TraceSettings};
@@ -98,23 +98,12 @@ pub struct Quality {
     pub threads: usize,
 }
 
-/// [`bake`], calling `progress(texels done, texels to bake)` as texels finish.
-pub fn bake_with(
-    scene: &BakeScene,
-    triangles: &[[Vec3; 3]],
-    layout: &LightmapLayout,
-    quality: Quality,
-    settings: &TraceSettings,
-    progress: &(dyn Fn(usize, usize) + Sync),
-) -> Lightmap {
-    let Quality {
-        samples,
-        seed,
-        threads,
-    } = quality;
+/// The texels baked from a triangle: (texel index, world point, face normal) — the first
+/// triangle covering the texel's centre, or for a triangle too small to cover any centre the
+/// texel under its centroid.
+pub fn texel_points(triangles: &[[Vec3; 3]], layout: &LightmapLayout) -> Vec<(usize, Vec3, Vec3)> {
     let size = layout.size;
     let n = size.x as usize * size.y as usize;
-    // Which triangle (and where in it) each texel is baked from: the first that covers it.
     let mut source: Vec<Option<(usize, Vec3)>> = vec![None; n];
     for (t, uv) in layout.uv.iter().enumerate() {
         let Some(uv) = uv else { continue };
@@ -136,7 +125,7 @@ pub fn bake_with(
             source[i].get_or_insert((t, w));
         }
     }
-    let points: Vec<(usize, Vec3, Vec3)> = source
+    source
         .iter()
         .enumerate()
         .filter_map(|(i, s)| {
@@ -146,18 +135,16 @@ pub fn bake_with(
             let normal = (c[1] - c[0]).cross(c[2] - c[0]).try_normalize()?;
             Some((i, p, normal))
         })
-        .collect();
-    let queries: Vec<(Vec3, Vec3)> = points.iter().map(|&(_, p, n)| (p, n)).collect();
-    // Texel i traces on stream i (irradiance_many uses the point's index: map through it).
-    let estimates =
-        scene.irradiance_many_with(&queries, samples, seed, threads, settings, progress);
-    let mut texels = vec![Vec3::ZERO; n];
-    let mut state = vec![0u8; n];
-    for ((i, _, _), e) in points.iter().zip(estimates) {
-        texels[*i] = e.mean;
-        state[*i] = 2;
-    }
-    // Dilation, chart by chart, `padding` passes.
+        .collect()
+}
+
+/// Dilation, chart by chart, `padding` passes (at least one): every empty texel of a chart's
+/// rectangle takes the mean of its baked or filled 8-neighbours inside the rectangle.
+pub fn dilate<T>(layout: &LightmapLayout, texels: &mut [T], state: &mut [u8])
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f32, Output = T> + Default,
+{
+    let size = layout.size;
     for chart in &layout.charts {
         for _ in 0..layout.padding.max(1) {
             let mut fills = Vec::new();
@@ -167,7 +154,7 @@ pub fn bake_with(
                     if state[i] != 0 {
                         continue;
                     }
-                    let (mut sum, mut count) = (Vec3::ZERO, 0);
+                    let (mut sum, mut count) = (T::default(), 0);
                     for dy in -1i32..=1 {
                         for dx in -1i32..=1 {
                             let (nx, ny) = (x as i32 + dx, y as i32 + dy);
@@ -180,13 +167,13 @@ pub fn bake_with(
                             }
                             let j = (ny as u32 * size.x + nx as u32) as usize;
                             if state[j] != 0 {
-                                sum += texels[j];
+                                sum = sum + texels[j];
                                 count += 1;
                             }
                         }
                     }
                     if count > 0 {
-                        fills.push((i, sum / count as f32));
+                        fills.push((i, sum * (1.0 / count as f32)));
                     }
                 }
             }
@@ -196,6 +183,76 @@ pub fn bake_with(
             }
         }
     }
+}
+
+/// A shadow mask: per texel, for each direction of `suns` (up to three, the red, green and
+/// blue channels in order: where each mixed directional light's light travels), 1 where the
+/// texel's point sees the sky along it and 0 where the static geometry occludes it — one
+/// shadow ray from the texel's point lifted off its face; unused channels 1; alpha 1 where
+/// baked or dilated, as the lightmap (the same dilation). The renderer draws mixed suns' shadows in real time within the shadow
+/// distance and with this beyond it.
+pub fn bake_shadow_mask(
+    scene: &BakeScene,
+    triangles: &[[Vec3; 3]],
+    layout: &LightmapLayout,
+    suns: &[Vec3],
+) -> HdrImage {
+    let size = layout.size;
+    let n = size.x as usize * size.y as usize;
+    let mut texels = vec![Vec4::ONE; n];
+    let mut state = vec![0u8; n];
+    for (i, p, normal) in texel_points(triangles, layout) {
+        let mut v = Vec4::ONE;
+        for (c, d) in suns.iter().take(3).enumerate() {
+            v[c] = scene.sees_along(p, normal, -*d) as u32 as f32;
+        }
+        texels[i] = v;
+        state[i] = 2;
+    }
+    dilate(layout, &mut texels, &mut state);
+    HdrImage {
+        width: size.x,
+        height: size.y,
+        pixels: texels
+            .iter()
+            .zip(&state)
+            .map(|(t, &s)| {
+                let mut px = t.to_array();
+                px[3] = if s > 0 { 1.0 } else { 0.0 };
+                px
+            })
+            .collect(),
+    }
+}
+
+/// [`bake`], calling `progress(texels done, texels to bake)` as texels finish.
+pub fn bake_with(
+    scene: &BakeScene,
+    triangles: &[[Vec3; 3]],
+    layout: &LightmapLayout,
+    quality: Quality,
+    settings: &TraceSettings,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Lightmap {
+    let Quality {
+        samples,
+        seed,
+        threads,
+    } = quality;
+    let size = layout.size;
+    let n = size.x as usize * size.y as usize;
+    let points = texel_points(triangles, layout);
+    let queries: Vec<(Vec3, Vec3)> = points.iter().map(|&(_, p, n)| (p, n)).collect();
+    // Texel i traces on stream i (irradiance_many uses the point's index: map through it).
+    let estimates =
+        scene.irradiance_many_with(&queries, samples, seed, threads, settings, progress);
+    let mut texels = vec![Vec3::ZERO; n];
+    let mut state = vec![0u8; n];
+    for ((i, _, _), e) in points.iter().zip(estimates) {
+        texels[*i] = e.mean;
+        state[*i] = 2;
+    }
+    dilate(layout, &mut texels, &mut state);
     Lightmap {
         size,
         texels,

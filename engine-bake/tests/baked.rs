@@ -264,6 +264,7 @@ fn the_bake_file_catches_stale_geometry_and_foreign_paths() {
         samples: 1,
         seed: 1,
         probes: None,
+        shadow_mask: None,
     };
     let write = |e: &BakedScene| {
         baked::write(
@@ -407,4 +408,32 @@ fn probes_add_baked_lights_exactly_and_know_when_they_are_buried() {
         "{}",
         under.back_faces
     );
+}
+
+#[test]
+fn the_probe_grid_covers_the_static_bounds_within_its_budget() {
+    use engine_bake::baked::probe_grid_spec;
+    // A 4 × 0 × 2 m floor, 1 m apart: grown to 5 × 1 × 3, so 5 × 2 × 3 probes centred on it,
+    // a layer half a metre above and one below.
+    let g = probe_grid_spec(
+        Vec3::new(-2.0, 0.0, -1.0),
+        Vec3::new(2.0, 0.0, 1.0),
+        1.0,
+        1000,
+    )
+    .unwrap();
+    assert_eq!(g.counts.to_array(), [5, 2, 3]);
+    assert_eq!(g.spacing, Vec3::ONE);
+    assert_eq!(g.origin, Vec3::new(-2.0, -0.5, -1.0));
+    // A 100 m cube at 1 m would be 101³: the spacing grows until at most 5,000 remain, and the
+    // grid still spans the box.
+    let big = probe_grid_spec(Vec3::ZERO, Vec3::splat(100.0), 1.0, 5000).unwrap();
+    let n = big.counts.x * big.counts.y * big.counts.z;
+    assert!(n <= 5000 && n > 1000, "{n}");
+    let far = big.origin + big.spacing * (big.counts - engine_core::math::UVec3::ONE).as_vec3();
+    assert!(big.origin.max_element() <= 0.0 && far.min_element() >= 100.0);
+    // Nothing to cover, or no spacing: none.
+    assert!(probe_grid_spec(Vec3::ONE, Vec3::ZERO, 1.0, 100).is_none());
+    assert!(probe_grid_spec(Vec3::ZERO, Vec3::ONE, 0.0, 100).is_none());
+    assert!(probe_grid_spec(Vec3::ZERO, Vec3::splat(f32::NAN), 1.0, 100).is_none());
 }

@@ -67,3 +67,25 @@ impl LightMode {
         }
     }
 }
+
+/// The shadow-mask channels of a scene's mixed directional lights (docs/baking.md, "Shadow
+/// mask"): in node order, the first three directional lights whose mode is mixed get channels
+/// 0 to 2 (red, green, blue; alpha is the atlas's coverage) — the baker bakes their occlusion
+/// into those channels and the renderer reads them for the same lights. Pairs of (node
+/// index, channel).
+pub fn mask_channels(
+    asset: &crate::scene::SceneAsset,
+    scene: &crate::scene::Scene,
+) -> Vec<(crate::scene::NodeId, u8)> {
+    let mut out = Vec::new();
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
+            continue;
+        };
+        let mixed = LightMode::from_extras(node.extras.as_ref()) == Ok(LightMode::Mixed);
+        if light.kind == crate::scene::LightKind::Directional && mixed && out.len() < 3 {
+            out.push((i, out.len() as u8));
+        }
+    }
+    out
+}

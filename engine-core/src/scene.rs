@@ -181,6 +181,11 @@ pub struct SceneLightmap {
     /// `(node, primitive index in the node's mesh)` → `(scale.x, scale.y, offset.x,
     /// offset.y)`: the atlas UV is `uv1 × scale + offset` (0..1 over the atlas, v down).
     pub transforms: std::collections::BTreeMap<(NodeId, usize), crate::math::Vec4>,
+    /// The shadow mask, the atlas's size: per texel, channel c (red, green, blue) is how much
+    /// of the mixed directional light with mask channel c (`light::mask_channels`) reaches it
+    /// past the static geometry (1 lit, 0 occluded), alpha the coverage; None when no
+    /// directional light is mixed.
+    pub shadow_mask: Option<crate::image::HdrImage>,
 }
 
 impl Scene {

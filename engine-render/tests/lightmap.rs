@@ -74,6 +74,7 @@ fn floor(transform: Option<Vec4>) -> SceneAsset {
         asset.scenes[0].lightmap = Some(SceneLightmap {
             image: atlas(),
             transforms: [((0, 0), t)].into_iter().collect(),
+            shadow_mask: None,
         });
     }
     asset
@@ -213,5 +214,117 @@ fn switch_loads_the_atlas_at_half_resolution() {
         // RGBA16F: 8 bytes a texel; 64 × 16 on pc, 32 × 8 on switch.
         assert_eq!(pc, 8 * 64 * 16);
         assert_eq!(switch, 8 * 32 * 8);
+    });
+}
+
+/// A 40 m lightmapped floor seen along its length from 1.5 m up, a shadowed sun shining
+/// down at a slant, and nothing to cast a shadow; the floor's shadow mask (`occluded`)
+/// says the sun is blocked everywhere. Returns the HDR frame and each pixel's depth along the
+/// view (None off the floor).
+fn masked_floor(
+    ctx: &engine_render::vk::GpuContext,
+    mask: Option<f32>,
+    mode: &str,
+) -> (Vec<[f32; 4]>, Vec<Option<f32>>) {
+    let mut b = SceneBuilder::new("masked");
+    let m = b.material(Material {
+        base_color: Vec4::new(ALBEDO, ALBEDO, ALBEDO, 1.0),
+        metallic: 0.0,
+        roughness: 1.0,
+        ..Default::default()
+    });
+    let mut p = ground(40.0);
+    p.uv1 = p.uv0.clone();
+    let g = b.mesh(p, Some(m));
+    b.node(Some(g), Mat4::IDENTITY);
+    b.node(None, Mat4::from_rotation_x(-0.9));
+    let mut asset = b.build();
+    asset.lights.push(Light {
+        name: None,
+        kind: LightKind::Directional,
+        color: [1.0; 3],
+        intensity: 2.0,
+        range: None,
+    });
+    let sun = &mut asset.scenes[0].nodes[1];
+    sun.light = Some(0);
+    sun.extras = Some(serde_json::json!({ "mode": mode }));
+    let pixels = vec![[0.1, 0.1, 0.1, 1.0]; 64];
+    asset.scenes[0].lightmap = Some(SceneLightmap {
+        image: HdrImage {
+            width: 8,
+            height: 8,
+            pixels,
+        },
+        transforms: [((0, 0), Vec4::new(1.0, 1.0, 0.0, 0.0))]
+            .into_iter()
+            .collect(),
+        shadow_mask: mask.map(|o| HdrImage {
+            width: 8,
+            height: 8,
+            pixels: vec![[o, 1.0, 1.0, 1.0]; 64],
+        }),
+    });
+    let mut r = Renderer::new(ctx, &Pc, &asset, &asset.scenes[0], Default::default()).unwrap();
+    r.shadow_cascades.distance = 8.0;
+    r.shadow_cascades.distance_fade = 0.1;
+    let mut post = PostFxSettings::none();
+    post.exposure.ev100 = None;
+    r.set_post_fx(&post);
+    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+    let eye = Vec3::new(0.0, 1.5, 15.0);
+    let cam = CameraSetup {
+        view: engine_core::math::camera::rh::view::look_at_mat4(
+            eye,
+            Vec3::new(0.0, 0.0, 0.0),
+            Vec3::Y,
+        ),
+        proj: CameraSetup::vulkan_perspective(FOV, 1.0, 0.1, 100.0),
+        position: eye,
+    };
+    let (hdr, _) = common::hdr_frame(&mut r, &asset, &cam, SIZE, 0.0);
+    let forward = (Vec3::ZERO - eye).normalize();
+    let depth = (0..SIZE * SIZE)
+        .map(|i| {
+            let (o, d) = common::pixel_ray(&cam, i % SIZE, i / SIZE, SIZE, SIZE);
+            if d.y >= -1e-4 {
+                return None;
+            }
+            let hit = o + d * (-o.y / d.y);
+            (hit.x.abs() < 19.0 && hit.z.abs() < 19.0).then(|| (hit - eye).dot(forward))
+        })
+        .collect();
+    (hdr, depth)
+}
+
+#[test]
+fn a_mixed_suns_shadow_mask_takes_over_beyond_the_shadow_distance() {
+    common::validated(|ctx| {
+        // Shadow distance 8 m, fading over its last tenth (7.2 to 8 m).
+        let (masked, depth) = masked_floor(ctx, Some(0.0), "mixed");
+        let (unmasked, _) = masked_floor(ctx, None, "mixed");
+        // The reference without the sun: the same lightmap alone (a baked sun is not drawn).
+        let (dark, _) = masked_floor(ctx, Some(0.0), "baked");
+        let (mut near, mut far) = (0, 0);
+        for (i, d) in depth.iter().enumerate() {
+            let Some(d) = *d else { continue };
+            let (a, b, c) = (masked[i][1], unmasked[i][1], dark[i][1]);
+            if d < 7.0 {
+                // Within the distance: real-time shadows (nothing casts), the mask unread.
+                assert!((a - b).abs() <= 1e-3 * b, "depth {d}: {a} against {b}");
+                assert!(a > c * 2.0, "depth {d}: lit {a}, unlit {c}");
+                near += 1;
+            } else if d > 8.5 {
+                // Beyond: the mask's occlusion, so the sun's light is gone ...
+                assert!(
+                    (a - c).abs() <= 1e-3 * c + 1e-5,
+                    "depth {d}: {a} against {c}"
+                );
+                // ... where without a mask nothing shadows it.
+                assert!(b > c * 2.0, "depth {d}: {b} against {c}");
+                far += 1;
+            }
+        }
+        assert!(near > 100 && far > 100, "{near} near, {far} far pixels");
     });
 }

@@ -69,6 +69,7 @@ fn sphere_scene(at: Vec3, probes: Option<SceneProbes>, floor: bool) -> SceneAsse
             transforms: [((0, 0), Vec4::new(1.0, 1.0, 0.0, 0.0))]
                 .into_iter()
                 .collect(),
+            shadow_mask: None,
         });
     }
     asset

@@ -79,10 +79,7 @@ fn prepared(mode: &str) -> (SceneAsset, f64) {
         &settings,
         &|_, _| {},
     );
-    let (lo, hi) = built.triangles.iter().flatten().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(lo, hi), c| (lo.min(*c), hi.max(*c)),
-    );
+    let (lo, hi) = engine_bake::baked::bounds(&built.triangles);
     let spec = engine_bake::baked::probe_grid_spec(lo, hi, 1.0, 32_768).expect("a grid");
     let grid =
         engine_bake::ProbeGrid::bake(&built.scene, spec, 256, 1, 0, &settings).expect("probes");

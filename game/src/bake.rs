@@ -143,14 +143,22 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
         inputs.f32(o.probe_spacing);
         inputs.u64(o.probe_samples as u64);
         // Where the probes stand: over the static geometry's bounds.
-        let (lo, hi) = built.triangles.iter().flatten().fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(lo, hi), c| (lo.min(*c), hi.max(*c)),
-        );
+        let (lo, hi) = engine_bake::baked::bounds(&built.triangles);
         let grid = (o.probe_spacing > 0.0)
             .then(|| baked::probe_grid_spec(lo, hi, o.probe_spacing, MAX_PROBES))
             .flatten();
         let probes_name = format!("{stem}.scene{k}.probes.exr");
+        // The mixed suns' occlusion, one channel each (engine_core::light::mask_channels).
+        let suns: Vec<Vec3> = engine_core::light::mask_channels(&asset, scene)
+            .iter()
+            .map(|(n, _)| {
+                scene.nodes[*n]
+                    .world
+                    .transform_vector3(Vec3::NEG_Z)
+                    .normalize_or_zero()
+            })
+            .collect();
+        let mask_name = format!("{stem}.scene{k}.shadowmask.exr");
         let atlas_name = format!("{stem}.scene{k}.lightmap.exr");
         let path = folder.join(&atlas_name);
         let entry = BakedScene {
@@ -173,8 +181,10 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
                 counts: g.counts.to_array(),
                 samples: o.probe_samples,
             }),
+            shadow_mask: (!suns.is_empty()).then(|| mask_name.clone()),
         };
-        let probes_there = grid.is_none() || folder.join(&probes_name).is_file();
+        let probes_there = (grid.is_none() || folder.join(&probes_name).is_file())
+            && (suns.is_empty() || folder.join(&mask_name).is_file());
         let same = previous
             .as_ref()
             .and_then(|p| p.scenes.iter().find(|e| e.scene == k))
@@ -235,6 +245,22 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
             start.elapsed().as_secs_f32()
         );
         outcome.written.push(path);
+        if !suns.is_empty() {
+            let mask = engine_bake::lightmap::bake_shadow_mask(
+                &built.scene,
+                &built.triangles,
+                &layout,
+                &suns,
+            );
+            let file = folder.join(&mask_name);
+            mask.save_exr(&file)
+                .map_err(|e| format!("{}: {e}", file.display()))?;
+            eprintln!(
+                "bake {name}: wrote {} ({} mixed sun(s))",
+                file.display(),
+                suns.len()
+            );
+        }
         if let Some(spec) = grid {
             let n = spec.counts.x * spec.counts.y * spec.counts.z;
             eprintln!(

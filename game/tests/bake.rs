@@ -266,3 +266,58 @@ fn bad_bake_options_are_refused_with_a_message() {
     assert!(String::from_utf8_lossy(&run.stderr).contains("--samples 0"));
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn a_mixed_sun_gets_a_shadow_mask_with_the_boards_shadow() {
+    let dir = std::env::temp_dir().join(format!("alone-bake-mask-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("yard.gltf");
+    std::fs::write(
+        &file,
+        serde_json::to_vec(&grey_level(0.5, "mixed")).unwrap(),
+    )
+    .unwrap();
+    let said = bake(&file, &[]);
+    assert!(said.contains("1 mixed sun(s)"), "{said}");
+    let listed: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("yard.bake.json")).unwrap()).unwrap();
+    assert_eq!(
+        listed["scenes"][0]["shadow_mask"],
+        "yard.scene0.shadowmask.exr"
+    );
+    let mask =
+        engine_core::image::HdrImage::load_exr(dir.join("yard.scene0.shadowmask.exr")).unwrap();
+    // Floor 16 × 16 texels at 4/m and the board's 4 × 4: the sun straight down sees every
+    // texel but the 4 × 4 under the board (dilated edges hold means); green and blue (no
+    // second or third mixed sun) are 1.
+    let (mut open, mut shadowed) = (0, 0);
+    for p in mask.pixels.iter().filter(|p| p[3] > 0.0) {
+        assert!(p[1] == 1.0 && p[2] == 1.0, "{p:?}");
+        if p[0] == 1.0 {
+            open += 1;
+        } else if p[0] == 0.0 {
+            shadowed += 1;
+        }
+    }
+    assert!(open >= 16 * 16 - 4 * 4 + 4 * 4, "{open}");
+    assert!(shadowed >= 4 * 4, "{shadowed}");
+    // Loading the level attaches it with the atlas (same size).
+    let mut asset = engine_core::gltf::load_file(&file).unwrap();
+    assert!(engine_bake::baked::load(&mut asset, &file)
+        .unwrap()
+        .is_empty());
+    let lm = asset.scenes[0].lightmap.as_ref().unwrap();
+    let m = lm.shadow_mask.as_ref().unwrap();
+    assert_eq!((m.width, m.height), (lm.image.width, lm.image.height));
+    // Baked suns need no mask: none written, none listed.
+    std::fs::write(
+        &file,
+        serde_json::to_vec(&grey_level(0.5, "baked")).unwrap(),
+    )
+    .unwrap();
+    bake(&file, &[]);
+    let listed: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("yard.bake.json")).unwrap()).unwrap();
+    assert!(listed["scenes"][0].get("shadow_mask").is_none(), "{listed}");
+    std::fs::remove_dir_all(&dir).ok();
+}

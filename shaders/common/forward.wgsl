@@ -53,6 +53,9 @@
 #if LIGHTMAP
 @group(1) @binding(14) var lightmap_tex: texture_2d<f32>;
 @group(1) @binding(15) var lightmap_smp: sampler;
+// The shadow mask (the atlas itself when the bake has none: `has_mask` is then 0).
+@group(1) @binding(16) var shadowmask_tex: texture_2d<f32>;
+@group(1) @binding(17) var shadowmask_smp: sampler;
 #endif
 #if TRIPLANAR
 #include "common/triplanar.wgsl"
@@ -190,8 +193,10 @@ struct VsOut {
     @location(15) @interpolate(flat) lod_fade: f32,
 #endif
 #if LIGHTMAP
-    // Where the fragment lies in the scene's lightmap atlas.
+    // Where the fragment lies in the scene's lightmap atlas, and whether the scene has a
+    // shadow mask.
     @location(16) lightmap_uv: vec2<f32>,
+    @location(18) @interpolate(flat) has_mask: u32,
 #endif
 #if PROBES
     // Where the draw's probe SH block starts in the ring (`sh_at`).
@@ -227,6 +232,7 @@ fn vs_main(v: VsIn) -> VsOut {
 #if LIGHTMAP
     // The draw's map into the atlas: scale in n0.w, n1.w, offset in n2.w and material.z.
     out.lightmap_uv = v.uv1 * vec2<f32>(d.n0.w, d.n1.w) + vec2<f32>(d.n2.w, bitcast<f32>(d.material.z));
+    out.has_mask = d.material.w;
 #endif
     let m = materials[d.material.x];
 #if TRIPLANAR
@@ -361,6 +367,22 @@ fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
     return out;
 }
 
+#if SHADOWS
+// The shadow mask's occlusion of directional light k at a lightmapped fragment (its channel
+// is `shadow.suns[k].w`, 1 + channel, 0 for a light the bake has no channel for); 1 where
+// there is none.
+fn baked_occlusion(in: VsOut, k: u32) -> f32 {
+#if LIGHTMAP
+    let channel = shadow.suns[k].w;
+    if in.has_mask != 0u && channel > 0u {
+        let m = textureSampleLevel(shadowmask_tex, shadowmask_smp, in.lightmap_uv, 0.0);
+        return m[min(channel - 1u, 2u)];
+    }
+#endif
+    return 1.0;
+}
+#endif
+
 // The direct light of every light on a Lit surface: the sun (shadowed with SHADOWS), the other
 // directional lights, and with ADDITIONAL_LIGHTS the point and spot lights of the pixel's
 // cluster (shadowed with UNIT_SHADOWS).
@@ -370,7 +392,7 @@ fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
 #if SHADOWS
     // (Surfaces facing away get no direct light: their shadow is not looked up.)
     if dot(incoming, incoming) > 0.0 {
-        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy);
+        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy, baked_occlusion(in, 0u));
     }
 #endif
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
@@ -381,7 +403,7 @@ fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
         var incoming_k = saturate(dot(s.normal, lk)) * frame.more_suns[2u * k + 1u].rgb;
 #if SHADOWS
         if dot(incoming_k, incoming_k) > 0.0 {
-            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy);
+            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy, baked_occlusion(in, k + 1u));
         }
 #endif
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;

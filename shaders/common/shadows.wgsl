@@ -162,16 +162,20 @@ fn dither_threshold(frag: vec2<f32>) -> f32 {
 }
 
 // How much of directional light `k` reaches `p` (1: all of it), at pixel `frag`.
-fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>) -> f32 {
+// How much of directional light k reaches p: its cascades' shadow within the shadow
+// distance, fading over the last part of it to `baked` (the shadow mask's occlusion of a
+// lightmapped static surface; 1 for everything else: no shadow beyond the distance).
+fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>, baked: f32) -> f32 {
     let info = shadow.suns[k];
+    let s = shadow.strength[k];
     if info.y == 0u {
-        return 1.0;
+        return 1.0 - s * (1.0 - baked);
     }
     // Fade out over the last part of the shadow distance (depth along the view direction).
     let depth = dot(p - shadow.origin.xyz, shadow.view.xyz);
     let fade = saturate((1.0 - depth * shadow.atlas.z) * shadow.atlas.w);
     if fade <= 0.0 {
-        return 1.0;
+        return 1.0 - s * (1.0 - baked);
     }
     // The first cascade whose sphere holds p.
     var i = info.y;
@@ -187,7 +191,7 @@ fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>) -> f32 {
         }
     }
     if i == info.y {
-        return 1.0;
+        return 1.0 - s * (1.0 - mix(baked, 1.0, fade));
     }
     // The band at the sphere's edge where it meets the next cascade.
     let f = shadow.view.w;
@@ -206,5 +210,5 @@ fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>) -> f32 {
             lit = mix(lit, cascade_shadow(info.x + i + 1u, p, hard), w);
         }
     }
-    return 1.0 - shadow.strength[k] * fade * (1.0 - lit);
+    return 1.0 - s * (1.0 - mix(baked, lit, fade));
 }

@@ -67,6 +67,8 @@ pub(crate) struct Item {
     pub lightmap: [f32; 4],
     /// 1 + its probe SH block in the frame's list (PROBES variants), 0: none.
     pub probe: u32,
+    /// A LIGHTMAP draw whose scene has a shadow mask.
+    pub mask: bool,
 }
 
 /// The probe grid of the frame's scenes whose box (one spacing beyond its outer probes)
@@ -209,6 +211,11 @@ pub(crate) fn collect(
                 fade,
                 lightmap,
                 probe,
+                mask: gpu.keywords.has(Keyword::Lightmap)
+                    && scene
+                        .lightmap
+                        .as_ref()
+                        .is_some_and(|l| l.shadow_mask.is_some()),
             });
             stats.triangles += gpu.index_count as u64 / 3;
         }
@@ -330,10 +337,11 @@ pub(crate) fn batch(
                 r.gpu_material,
                 item.fade.to_bits(),
                 oy.to_bits(),
+                // (LIGHTMAP draws, never PROBES ones: 1 when their scene has a shadow mask.)
                 if item.probe > 0 {
                     (probe_first + 2 * (item.probe - 1)) * 8
                 } else {
-                    0
+                    item.mask as u32
                 },
             ],
         });

@@ -43,6 +43,8 @@ pub struct PreparedScene {
     pub(crate) pipeline_keys: Vec<(PipelineKey, Queue)>,
     /// The scene's lightmap atlas (halved as the profile asks), when some draw reads it.
     pub(crate) lightmap: Option<engine_core::image::HdrImage>,
+    /// Its shadow mask (halved alike), when the bake has one.
+    pub(crate) shadow_mask: Option<engine_core::image::HdrImage>,
 }
 
 /// What lightmap texels (photometric irradiance) are stored times on the GPU: RGBA16F holds
@@ -154,8 +156,10 @@ impl PreparedScene {
             .sum::<u64>()
             + self
                 .lightmap
-                .as_ref()
-                .map_or(0, |l| 8 * l.pixels.len() as u64)
+                .iter()
+                .chain(&self.shadow_mask)
+                .map(|l| 8 * l.pixels.len() as u64)
+                .sum::<u64>()
     }
 }
 
@@ -267,11 +271,25 @@ pub fn prepare_scene(
         }
         _ => None,
     };
+    let shadow_mask = match (&scene.lightmap, &lightmap) {
+        (Some(lm), Some(_)) => lm.shadow_mask.as_ref().map(|m| {
+            let mut image = m.clone();
+            for _ in 0..config.lightmap_halvings {
+                image = halve_lightmap(&image);
+            }
+            image
+        }),
+        _ => None,
+    };
     let lightmap_hash = lightmap.as_ref().map_or(0, |l| {
         let mut h = engine_core::guid::GuidHasher::new();
         h.update(&l.width.to_le_bytes());
         h.update(&l.height.to_le_bytes());
-        for p in &l.pixels {
+        for p in l
+            .pixels
+            .iter()
+            .chain(shadow_mask.iter().flat_map(|m| &m.pixels))
+        {
             h.update(bytemuck::cast_slice(p));
         }
         h.finish().0
@@ -335,5 +353,51 @@ pub fn prepare_scene(
         geometry,
         lighting: Lighting::from_scene(asset, scene)?,
         lightmap,
+        shadow_mask,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::halve_lightmap;
+    use engine_core::image::HdrImage;
+
+    /// A 3 × 2 atlas halves to 1 × 1: its first 2 × 2 block, one texel of which is not finite
+    /// (counted as empty), averages the other three at coverage ¾ — an empty texel does not
+    /// darken the mean; a block with nothing covered stays empty; a row of three halves to one.
+    #[test]
+    fn halving_weights_texels_by_coverage() {
+        let img = HdrImage {
+            width: 3,
+            height: 2,
+            pixels: vec![
+                [1.0, 2.0, 3.0, 1.0],
+                [3.0, 2.0, 1.0, 1.0],
+                [9.0, 9.0, 9.0, 0.0],
+                [5.0, 5.0, 5.0, 1.0],
+                [f32::NAN, 0.0, 0.0, 1.0],
+                [7.0, 7.0, 7.0, 0.0],
+            ],
+        };
+        let h = halve_lightmap(&img);
+        assert_eq!((h.width, h.height), (1, 1));
+        assert_eq!(h.pixels[0], [3.0, 3.0, 3.0, 0.75]);
+        let empty = HdrImage {
+            width: 2,
+            height: 2,
+            pixels: vec![[4.0, 4.0, 4.0, 0.0]; 4],
+        };
+        assert_eq!(halve_lightmap(&empty).pixels[0], [0.0; 4]);
+        // Odd width 3 → 1 texel; height 1 stays 1.
+        let row = HdrImage {
+            width: 3,
+            height: 1,
+            pixels: vec![[2.0, 2.0, 2.0, 1.0]; 3],
+        };
+        let h = halve_lightmap(&row);
+        assert_eq!(
+            (h.width, h.height, h.pixels[0]),
+            (1, 1, [2.0, 2.0, 2.0, 1.0])
+        );
+    }
 }

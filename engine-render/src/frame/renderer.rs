@@ -34,7 +34,7 @@ use crate::graph::{self, pool::Pool, FrameGraph, ImageDesc, Prior, Use};
 use crate::lighting::punctual::{PunctualLight, ShadowMode, MAX_LIGHTS};
 use crate::lighting::shadow_units::{importance, ShadowUnits, UnitRequest};
 use crate::lighting::Lighting;
-use crate::material::gpu::{texture_mask, Layouts, MaterialEditError, Materials};
+use crate::material::gpu::{texture_mask, Layouts, MaterialEditError, Materials, LIGHTMAP_SLOT};
 use crate::material::library::{builtin, ShaderDesc, ShaderLibrary};
 use crate::material::vertex::VertexLayout;
 use crate::material::{Blend, Keyword, Keywords, MaterialRegistry, Queue, VertexInputs};
@@ -353,6 +353,7 @@ impl<'a> Renderer<'a> {
                 ambient: crate::lighting::brdf::AmbientSh::constant(Vec3::splat(
                     crate::lighting::DEFAULT_AMBIENT,
                 )),
+                mask_channels: [0; crate::lighting::MAX_DIRECTIONAL],
             },
             gizmos: Default::default(),
             lights: Vec::new(),
@@ -382,7 +383,7 @@ impl<'a> Renderer<'a> {
         let images = p
             .set_keys
             .iter()
-            .map(|k| k.1.count_ones())
+            .map(|k| k.1.count_ones() + (k.1 >> LIGHTMAP_SLOT & 1) as u32)
             .sum::<u32>()
             .max(1);
         let pool = self.t.descriptor_pool(
@@ -409,6 +410,15 @@ impl<'a> Renderer<'a> {
             materials.lightmap = Some(upload_hdr_as(
                 &mut self.t,
                 "lightmap",
+                image,
+                self.config.max_texture_size,
+                vk::SamplerAddressMode::CLAMP_TO_EDGE,
+            )?);
+        }
+        if let Some(image) = &p.shadow_mask {
+            materials.shadow_mask = Some(upload_hdr_as(
+                &mut self.t,
+                "shadow mask",
                 image,
                 self.config.max_texture_size,
                 vk::SamplerAddressMode::CLAMP_TO_EDGE,
@@ -1660,7 +1670,14 @@ impl<'a> Renderer<'a> {
         }
         // Shadows: planned when a shadowed light shines on a drawn receiver. An atlas no
         // frame has used since every frame in flight finished is freed.
-        let plan = self.plan_shadows(world, &lods, camera, &mut items)?;
+        let mut plan = self.plan_shadows(world, &lods, camera, &mut items)?;
+        // Which shadow-mask channel each directional light's baked occlusion is in (read by
+        // lightmapped draws beyond the shadow distance).
+        if let Some(p) = plan.as_mut() {
+            for (s, c) in p.data.suns.iter_mut().zip(self.lighting.mask_channels) {
+                s[3] = c;
+            }
+        }
         let used = [
             plan.as_ref().is_some_and(|p| p.sun.is_some()),
             plan.as_ref().is_some_and(|p| p.units.is_some()),

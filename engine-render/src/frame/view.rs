@@ -225,7 +225,7 @@ pub struct DrawData {
     pub n2: [f32; 4],
     /// x: the material's index in the material buffer; y: the LOD fade (f32 bits); z: the
     /// lightmap map's offset y (f32 bits); w: where a PROBES draw's SH block starts in the
-    /// ring, counted in vec4s.
+    /// ring, counted in vec4s, or for a LIGHTMAP draw 1 when its scene has a shadow mask.
     pub material: [u32; 4],
 }
 

@@ -26,6 +26,10 @@ pub struct Lighting {
     /// The directional lights' shadow settings: `[0]` the sun's, `[k + 1]` `more_suns[k]`'s.
     pub shadows: [ShadowSettings; MAX_DIRECTIONAL],
     pub ambient: AmbientSh,
+    /// The directional lights' shadow-mask channels, in the same order: 1 + the channel of a
+    /// mixed sun (`engine_core::light::mask_channels`), 0 for none. Lightmapped draws of a
+    /// scene with a shadow mask read it beyond the shadow distance (docs/baking.md).
+    pub mask_channels: [u32; MAX_DIRECTIONAL],
 }
 
 /// The ambient radiance of scenes that do not say (issue "Vulkan render foundation").
@@ -41,6 +45,8 @@ impl Lighting {
         let mut any_light = false;
         let mut suns: Vec<DirectionalLight> = Vec::new();
         let mut shadows = [ShadowSettings::none(); MAX_DIRECTIONAL];
+        let channels = engine_core::light::mask_channels(asset, scene);
+        let mut mask_channels = [0u32; MAX_DIRECTIONAL];
         for (i, node) in scene.nodes.iter().enumerate() {
             let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
                 continue;
@@ -60,6 +66,10 @@ impl Lighting {
                 let dir = node.world.transform_vector3(-Vec3::Z).normalize_or_zero();
                 if dir != Vec3::ZERO {
                     shadows[suns.len()] = shadow_settings(&label, node.extras.as_ref())?;
+                    mask_channels[suns.len()] = channels
+                        .iter()
+                        .find(|(n, _)| *n == i)
+                        .map_or(0, |(_, c)| *c as u32 + 1);
                     suns.push(DirectionalLight {
                         direction: dir,
                         color: Vec3::from(light.color),
@@ -81,6 +91,7 @@ impl Lighting {
             more_suns,
             shadows,
             ambient: AmbientSh::constant(Vec3::splat(DEFAULT_AMBIENT)),
+            mask_channels,
         })
     }
 }

@@ -164,8 +164,9 @@ pub(crate) fn slot_refs(m: &Material) -> [Option<engine_core::scene::TextureRef>
     ]
 }
 
-/// The scene's lightmap atlas: set 1's slot after the material's (bindings 14 and 15), in
-/// texture masks as bit 7.
+/// The scene's lightmap atlas: set 1's slot after the material's (bindings 14 and 15, its
+/// shadow mask 16 and 17 — the atlas again when the bake has none), in texture masks as
+/// bit 7.
 pub(crate) const LIGHTMAP_SLOT: usize = TEXTURE_SLOTS;
 
 /// Which of the base (bit 0), normal (bit 1), mask (bit 2), thickness (bit 3) maps, the
@@ -411,10 +412,13 @@ impl Layouts {
         if let Some(l) = self.by_mask.get(&mask) {
             return Ok(*l);
         }
-        let bindings: Vec<_> = (0..=LIGHTMAP_SLOT as u32)
+        let mut bindings: Vec<_> = (0..=LIGHTMAP_SLOT as u32)
             .filter(|i| mask & (1 << i) != 0)
             .flat_map(|i| texture_bindings(2 * i))
             .collect();
+        if mask & (1 << LIGHTMAP_SLOT) != 0 {
+            bindings.extend(texture_bindings(2 * LIGHTMAP_SLOT as u32 + 2));
+        }
         let set_layout = t.set_layout(&bindings)?;
         let set_layouts = [self.frame_set, set_layout];
         let layout =
@@ -484,6 +488,8 @@ pub(crate) struct Materials {
     pub textures: HashMap<usize, GpuTexture>,
     /// The scene's lightmap atlas, when some draw reads it.
     pub lightmap: Option<GpuTexture>,
+    /// Its shadow mask, when the bake has one.
+    pub shadow_mask: Option<GpuTexture>,
 }
 
 impl Materials {
@@ -516,6 +522,7 @@ impl Materials {
             sets: HashMap::new(),
             textures: HashMap::new(),
             lightmap: None,
+            shadow_mask: None,
         })
     }
 
@@ -603,6 +610,13 @@ impl Materials {
                 SetEntry::Image(gpu.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
             ));
             entries.push((b + 1, SetEntry::Sampler(gpu.sampler)));
+            // Without a mask the atlas stands in (never read: the draws say they have none).
+            let m = self.shadow_mask.unwrap_or(gpu);
+            entries.push((
+                b + 2,
+                SetEntry::Image(m.view, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL),
+            ));
+            entries.push((b + 3, SetEntry::Sampler(m.sampler)));
         }
         let (set_layout, _) = layouts.layout_for(t, mask)?;
         let set = t.allocate_set(pool, set_layout.expect("mask is non-zero"))?;
@@ -614,7 +628,12 @@ impl Materials {
     /// Frees the buffer and textures (the device is idle: the caller waited).
     pub fn release(self, t: &mut Tracker<'_>) {
         t.release_buffer(self.buffer);
-        for tex in self.textures.into_values().chain(self.lightmap) {
+        for tex in self
+            .textures
+            .into_values()
+            .chain(self.lightmap)
+            .chain(self.shadow_mask)
+        {
             t.release_image(tex.image, tex.view, true);
             t.release_sampler(tex.sampler);
         }

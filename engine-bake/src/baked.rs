@@ -131,22 +131,30 @@ pub fn probe_grid_spec(
     None
 }
 
-/// A baked grid as the renderer's probes (irradiance over π) and as the file's image.
-pub fn probes_of(grid: &crate::ProbeGrid) -> (SceneProbes, HdrImage) {
+/// A baked grid as the renderer's probes (irradiance over π) and as the file's image: 9
+/// texels a row (the coefficients, alpha the validity), a tenth holding the occlusion of the
+/// mask channels (rgb) when `occlusion` has one entry per probe.
+pub fn probes_of(grid: &crate::ProbeGrid, occlusion: &[[f32; 3]]) -> (SceneProbes, HdrImage) {
     let coefficients: Vec<[Vec3; 9]> = grid
         .probes
         .iter()
         .map(|p| engine_core::sh::irradiance_over_pi(&p.radiance))
         .collect();
     let valid: Vec<bool> = grid.probes.iter().map(|p| p.valid()).collect();
-    let mut pixels = Vec::with_capacity(9 * coefficients.len());
-    for (c, &v) in coefficients.iter().zip(&valid) {
+    let with_occlusion = !occlusion.is_empty() && occlusion.len() == coefficients.len();
+    let width = if with_occlusion { 10 } else { 9 };
+    let mut pixels = Vec::with_capacity(width * coefficients.len());
+    for (k, (c, &v)) in coefficients.iter().zip(&valid).enumerate() {
         for x in c {
             pixels.push([x.x, x.y, x.z, if v { 1.0 } else { 0.0 }]);
         }
+        if with_occlusion {
+            let o = occlusion[k];
+            pixels.push([o[0], o[1], o[2], 1.0]);
+        }
     }
     let image = HdrImage {
-        width: 9,
+        width: width as u32,
         height: coefficients.len() as u32,
         pixels,
     };
@@ -157,37 +165,73 @@ pub fn probes_of(grid: &crate::ProbeGrid) -> (SceneProbes, HdrImage) {
             counts: grid.counts,
             coefficients,
             valid,
+            occlusion: if with_occlusion {
+                occlusion.to_vec()
+            } else {
+                Vec::new()
+            },
         },
         image,
     )
 }
 
-/// The probes an entry and its image describe (the image must be 9 × the probe count).
+/// The occlusion probes of `grid`: per probe, for each mixed sun direction (up to three: the
+/// mask channels), 1 where one ray from the probe along the light's way back escapes the
+/// static geometry, 0 where it is blocked; unused channels 1.
+pub fn probe_occlusion(
+    scene: &crate::BakeScene,
+    grid: &crate::ProbeGrid,
+    suns: &[Vec3],
+) -> Vec<[f32; 3]> {
+    let (nx, ny) = (grid.counts.x as usize, grid.counts.y as usize);
+    (0..grid.probes.len())
+        .map(|k| {
+            let c = UVec3::new(
+                (k % nx) as u32,
+                ((k / nx) % ny) as u32,
+                (k / (nx * ny)) as u32,
+            );
+            let p = grid.origin + grid.spacing * c.as_vec3();
+            let mut o = [1.0f32; 3];
+            for (slot, d) in o.iter_mut().zip(suns) {
+                let back = -*d;
+                *slot = scene.sees_along(p, back.normalize_or_zero(), back) as u32 as f32;
+            }
+            o
+        })
+        .collect()
+}
+
+/// The probes an entry and its image describe (the image must be 9 × the probe count, or 10
+/// with occlusion).
 pub fn probes_from(e: &BakedProbes, image: &HdrImage) -> Result<SceneProbes, String> {
     let counts = UVec3::from_array(e.counts);
     let n = counts.x as u64 * counts.y as u64 * counts.z as u64;
-    if image.width != 9 || image.height as u64 != n || image.pixels.len() as u64 != 9 * n {
+    let w = image.width as u64;
+    if !(w == 9 || w == 10) || image.height as u64 != n || image.pixels.len() as u64 != w * n {
         return Err(format!(
-            "a {}x{} probe image for {n} probes (9 x {n})",
+            "a {}x{} probe image for {n} probes (9 or 10 x {n})",
             image.width, image.height
         ));
     }
-    let coefficients = image
-        .pixels
-        .chunks_exact(9)
+    let rows = image.pixels.chunks_exact(w as usize);
+    let coefficients = rows
+        .clone()
         .map(|row| std::array::from_fn(|i| Vec3::new(row[i][0], row[i][1], row[i][2])))
         .collect();
-    let valid = image
-        .pixels
-        .chunks_exact(9)
-        .map(|row| row[0][3] > 0.5)
-        .collect();
+    let valid = rows.clone().map(|row| row[0][3] > 0.5).collect();
+    let occlusion = if w == 10 {
+        rows.map(|row| [row[9][0], row[9][1], row[9][2]]).collect()
+    } else {
+        Vec::new()
+    };
     let p = SceneProbes {
         origin: Vec3::from_array(e.origin),
         spacing: Vec3::from_array(e.spacing),
         counts,
         coefficients,
         valid,
+        occlusion,
     };
     p.check()?;
     Ok(p)

@@ -7,16 +7,17 @@
 //! data the renderer reads, never the other way).
 //!
 //! Estimator: paths from the query point, cosine-weighted bounce directions (for a Lambertian
-//! surface the throughput then multiplies by the albedo exactly), emission collected at every
-//! hit, the sky where a ray escapes, Russian roulette after `rr_after` bounces with the survival
+//! surface the throughput then multiplies by the albedo exactly), emissive triangles sampled
+//! at every diffuse vertex and collected at every hit, the two weighted by multiple importance
+//! sampling (power heuristic), the sky where a ray escapes, Russian roulette after `rr_after` bounces with the survival
 //! probability the throughput's largest channel capped at 0.95 (unbiased; it also ends paths in
 //! a closed box of albedo 1), and a hard limit of `max_bounces` as a guard (its bias is below
 //! 0.95^(max_bounces − rr_after)). Punctual lights (sun, point, spot: delta lights no ray can
 //! hit) are added by next-event estimation at every hit and at the query point, with a shadow
 //! ray and the renderer's attenuation (`engine_core::light`). Light probes (`probes`): L2 SH
-//! of the radiance at a point, in a regular grid with trilinear lookup. Not yet
-//! (docs/baking.md): sampling emissive triangles directly, lightmaps, the renderer reading
-//! probes, the `game bake` command.
+//! of the radiance at a point, in a regular grid with trilinear lookup. Lightmaps
+//! (`lightmap`, `uv`), the shadow mask, and the bake files beside a level (`baked`); the scene
+//! from glTF (`scene`). Not yet (docs/baking.md): albedo from textures per texel, denoising.
 
 pub mod baked;
 pub mod lightmap;
@@ -154,6 +155,11 @@ pub struct TraceSettings {
     pub rr_after: u32,
     /// A guard: no path goes further.
     pub max_bounces: u32,
+    /// Next-event estimation of emissive triangles: at every diffuse vertex one emitter point
+    /// is sampled (by power) and its light added behind a shadow ray, and a bounce that then
+    /// hits an emitter does not add its emission again. Off: emitters are found only by
+    /// hitting them (unbiased too, far noisier for small bright ones).
+    pub emitter_sampling: bool,
 }
 
 impl Default for TraceSettings {
@@ -161,8 +167,19 @@ impl Default for TraceSettings {
         TraceSettings {
             rr_after: 3,
             max_bounces: 1024,
+            emitter_sampling: true,
         }
     }
+}
+
+/// An emissive triangle, for next-event estimation.
+#[derive(Debug, Clone, Copy)]
+struct Emitter {
+    corners: [Vec3; 3],
+    /// Unit normal by winding (emission leaves both faces, as a hit counts it).
+    normal: Vec3,
+    area: f32,
+    emission: Vec3,
 }
 
 /// A static scene ready to trace.
@@ -177,6 +194,12 @@ pub struct BakeScene {
     indirect_only: Vec<bool>,
     /// Per triangle: its face normal by winding (zero for no area): which side a ray hit.
     face_normals: Vec<Vec3>,
+    /// The emissive triangles and the running sum of their power (area × mean emission),
+    /// for choosing one in proportion to it.
+    emitters: Vec<Emitter>,
+    emitter_cdf: Vec<f32>,
+    /// Per triangle: its index in `emitters` (u32::MAX: it does not emit).
+    emitter_of: Vec<u32>,
     /// Self-intersection offset along the normal, scaled to the scene's size.
     epsilon: f32,
     /// Far enough to leave the scene.
@@ -237,6 +260,26 @@ impl BakeScene {
             .iter()
             .map(|t| (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero())
             .collect();
+        let mut emitters = Vec::new();
+        let mut emitter_cdf = Vec::new();
+        let mut emitter_of = vec![u32::MAX; triangles.len()];
+        let mut total = 0.0f32;
+        for (i, (t, s)) in triangles.iter().zip(&surfaces).enumerate() {
+            let cross = (t[1] - t[0]).cross(t[2] - t[0]);
+            let area = cross.length() * 0.5;
+            let power = area * s.emission.element_sum() / 3.0;
+            if power > 0.0 && power.is_finite() {
+                emitter_of[i] = emitters.len() as u32;
+                total += power;
+                emitters.push(Emitter {
+                    corners: *t,
+                    normal: cross / (2.0 * area),
+                    area,
+                    emission: s.emission,
+                });
+                emitter_cdf.push(total);
+            }
+        }
         let mut queries = EnvironmentQueries::new();
         let slot = queries.add(SceneGeometry::from_triangles(
             triangles,
@@ -251,6 +294,9 @@ impl BakeScene {
             lights: Vec::new(),
             indirect_only: Vec::new(),
             face_normals,
+            emitters,
+            emitter_cdf,
+            emitter_of,
             epsilon: size * 1e-5,
             far: size * 4.0 + lo.abs().max(hi.abs()).max_element() * 4.0,
         })
@@ -462,6 +508,66 @@ impl BakeScene {
         intensity * cos * a
     }
 
+    /// One sample of the irradiance the emissive triangles put on a surface at `p` with unit
+    /// normal `n` (next-event estimation): an emitter chosen in proportion to its power, a
+    /// uniform point on it, its radiance × cos at both ends / d² over the pdf, behind a shadow
+    /// ray, weighted by the power heuristic against the cosine-sampled bounce that could have
+    /// found the same point (multiple importance sampling: the bounce adds the other share
+    /// when it hits an emitter, so nothing is counted twice, and neither a distant small
+    /// emitter nor a near large one makes fireflies). Zero without emitters.
+    pub fn emitter_sample(&self, p: Vec3, n: Vec3, rng: &mut Pcg32) -> Vec3 {
+        let Some(&total) = self.emitter_cdf.last() else {
+            return Vec3::ZERO;
+        };
+        let u = rng.next_f32() * total;
+        let k = self
+            .emitter_cdf
+            .partition_point(|&c| c <= u)
+            .min(self.emitters.len() - 1);
+        let e = &self.emitters[k];
+        // A uniform point on the triangle (the square-root warp).
+        let (r1, r2) = (rng.next_f32().sqrt(), rng.next_f32());
+        let y =
+            e.corners[0] * (1.0 - r1) + e.corners[1] * (r1 * (1.0 - r2)) + e.corners[2] * (r1 * r2);
+        let to = y - p;
+        let d2 = to.length_squared();
+        if d2 <= 1e-12 {
+            return Vec3::ZERO;
+        }
+        let d = d2.sqrt();
+        let wi = to / d;
+        let cos_x = n.dot(wi);
+        let cos_y = e.normal.dot(wi).abs();
+        if cos_x <= 0.0 || cos_y <= 1e-6 {
+            return Vec3::ZERO;
+        }
+        let origin = p + n * self.epsilon;
+        // Stop short of the emitter itself (its own triangle would count as a blocker).
+        let reach = (y - origin).length() * (1.0 - 1e-4) - self.epsilon;
+        if reach > 0.0
+            && self
+                .queries
+                .ray_any(origin, (y - origin).normalize(), reach)
+        {
+            return Vec3::ZERO;
+        }
+        // Both strategies' densities in solid angle at wi.
+        let light = self.emitter_pdf(k, d2, cos_y);
+        let bounce = cos_x * std::f32::consts::FRAC_1_PI;
+        let w = light * light / (light * light + bounce * bounce);
+        // E-estimate: L cos_x / pdf (pdf = light), times the MIS weight.
+        e.emission * (w * cos_x / light)
+    }
+
+    /// Emitter `k`'s emitter-sampling density in solid angle for a point `d2` away seen at
+    /// `cos_y` on the emitter: the chance of choosing it × d² / (its area × cos_y).
+    fn emitter_pdf(&self, k: usize, d2: f32, cos_y: f32) -> f32 {
+        let total = self.emitter_cdf.last().copied().unwrap_or(1.0);
+        let chosen =
+            (self.emitter_cdf[k] - if k > 0 { self.emitter_cdf[k - 1] } else { 0.0 }) / total;
+        chosen * d2 / (self.emitters[k].area * cos_y.max(1e-6))
+    }
+
     /// One path's radiance arriving at `origin` from direction `-dir` (what a camera at
     /// `origin` looking along `dir` sees), and the rays it took.
     pub fn trace(
@@ -471,6 +577,21 @@ impl BakeScene {
         rng: &mut Pcg32,
         settings: &TraceSettings,
     ) -> (Vec3, u32) {
+        self.trace_from(origin, dir, rng, settings, None)
+    }
+
+    /// [`BakeScene::trace`]; `sampled_at`: the normal of the surface at `origin` when the
+    /// caller sampled the emitters there and `dir` was cosine-distributed about it (the first
+    /// hit's emission then takes the bounce's MIS share; None: all of it, as a camera sees).
+    fn trace_from(
+        &self,
+        origin: Vec3,
+        dir: Vec3,
+        rng: &mut Pcg32,
+        settings: &TraceSettings,
+        sampled_at: Option<Vec3>,
+    ) -> (Vec3, u32) {
+        let nee = settings.emitter_sampling && !self.emitters.is_empty();
         let Some(mut dir) = dir.try_normalize() else {
             return (Vec3::ZERO, 0);
         };
@@ -478,6 +599,8 @@ impl BakeScene {
         let mut throughput = Vec3::ONE;
         let mut radiance = Vec3::ZERO;
         let mut rays = 0;
+        // The normal the current ray was cosine-sampled about, where emitters were sampled.
+        let mut from = if nee { sampled_at } else { None };
         for bounce in 0..=settings.max_bounces {
             rays += 1;
             let Some(hit) = self.queries.ray_cast(origin, dir, self.far) else {
@@ -490,13 +613,31 @@ impl BakeScene {
                 .map(|g| g.source(hit.triangle.triangle).index as usize)
                 .unwrap_or(0);
             let s = self.surfaces[index];
-            radiance += throughput * s.emission;
-            // The punctual lights' reflected light (Lambertian: albedo / π × irradiance).
-            if !self.lights.is_empty() && s.albedo.max_element() > 0.0 {
-                radiance += throughput
-                    * s.albedo
-                    * std::f32::consts::FRAC_1_PI
-                    * self.direct(hit.point, hit.normal);
+            if s.emission.max_element() > 0.0 {
+                // The bounce's MIS share where the vertex before sampled the emitters too.
+                let w = match (from, self.emitter_of.get(index).copied()) {
+                    (Some(n), Some(k)) if k != u32::MAX => {
+                        let bounce_pdf = n.dot(dir).max(0.0) * std::f32::consts::FRAC_1_PI;
+                        let d2 = (hit.point - origin).length_squared();
+                        let cos_y = self.emitters[k as usize].normal.dot(dir).abs();
+                        let light = self.emitter_pdf(k as usize, d2, cos_y);
+                        bounce_pdf * bounce_pdf / (bounce_pdf * bounce_pdf + light * light)
+                    }
+                    _ => 1.0,
+                };
+                radiance += throughput * s.emission * w;
+            }
+            // The punctual lights' and (sampled) emitters' reflected light (Lambertian:
+            // albedo / π × irradiance).
+            if s.albedo.max_element() > 0.0 {
+                let mut e = Vec3::ZERO;
+                if !self.lights.is_empty() {
+                    e += self.direct(hit.point, hit.normal);
+                }
+                if nee {
+                    e += self.emitter_sample(hit.point, hit.normal, rng);
+                }
+                radiance += throughput * s.albedo * std::f32::consts::FRAC_1_PI * e;
             }
             throughput *= s.albedo;
             if bounce >= settings.rr_after {
@@ -511,6 +652,7 @@ impl BakeScene {
             // The hit's normal faces where the ray came from: bounce into that side.
             dir = cosine_sample(hit.normal, rng);
             origin = hit.point + hit.normal * self.epsilon;
+            from = nee.then_some(hit.normal);
         }
         (radiance, rays)
     }
@@ -538,7 +680,8 @@ impl BakeScene {
     /// share ([`BakeScene::direct`], exact; without the lights marked
     /// [`BakeScene::with_indirect_only`]) plus `π ×` the mean radiance of `samples` paths
     /// leaving along cosine-distributed directions about `n` (their pdf is cos θ / π, so the
-    /// estimator of ∫ L cos θ dω is π L).
+    /// estimator of ∫ L cos θ dω is π L), with one emitter sample per path at `p` (MIS with
+    /// the paths' first hits, [`BakeScene::emitter_sample`]).
     pub fn irradiance(
         &self,
         p: Vec3,
@@ -556,8 +699,15 @@ impl BakeScene {
         let origin = p + n * self.epsilon;
         for _ in 0..samples {
             let d = cosine_sample(n, &mut rng);
-            let (l, rays) = self.trace(origin, d, &mut rng, settings);
-            acc.add(l * std::f32::consts::PI, rays);
+            // With emitter sampling, the emitters' direct light is one emitter sample here plus
+            // the path's first hit, each with its MIS share.
+            let nee = settings.emitter_sampling && !self.emitters.is_empty();
+            let (l, rays) = self.trace_from(origin, d, &mut rng, settings, nee.then_some(n));
+            let mut v = l * std::f32::consts::PI;
+            if nee {
+                v += self.emitter_sample(p, n, &mut rng);
+            }
+            acc.add(v, rays);
         }
         // The punctual lights' direct share is exact (no variance): added to the mean (but
         // not that of lights the renderer draws in real time).

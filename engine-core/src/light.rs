@@ -45,8 +45,9 @@ pub enum LightMode {
     /// Direct light drawn each frame (with real-time shadows); its bounced light baked.
     #[default]
     Mixed,
-    /// Direct and bounced light baked: once the scene has a lightmap, it costs nothing at run
-    /// time (until then it is drawn as a real-time light, so an unbaked level is not dark).
+    /// Direct and bounced light baked: once the scene has baked light (a lightmap or probes),
+    /// it costs nothing at run time (until then it is drawn as a real-time light, so an
+    /// unbaked level is not dark).
     Baked,
 }
 

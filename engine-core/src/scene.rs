@@ -84,6 +84,11 @@ pub struct SceneProbes {
     /// Per probe: whether it sees the level from open space (false for a probe buried in a
     /// wall, which sees back faces: it is left out of the blend).
     pub valid: Vec<bool>,
+    /// Occlusion probes: per probe, how much of each mixed sun with a shadow-mask channel
+    /// (`light::mask_channels`: r, g, b) reaches it past the static geometry (1 lit, 0
+    /// occluded) — what moves takes its shadows from these beyond the shadow distance. Empty:
+    /// none baked (everything reaches).
+    pub occlusion: Vec<[f32; 3]>,
 }
 
 impl SceneProbes {
@@ -99,6 +104,20 @@ impl SceneProbes {
         }
         if !self.spacing.is_finite() || self.spacing.min_element() <= 0.0 {
             return Err(format!("probe spacing {:?} (above 0)", self.spacing));
+        }
+        if !self.occlusion.is_empty() && self.occlusion.len() as u64 != n {
+            return Err(format!(
+                "{} occlusion entries for {n} probes",
+                self.occlusion.len()
+            ));
+        }
+        if !self
+            .occlusion
+            .iter()
+            .flatten()
+            .all(|o| (0.0..=1.0).contains(o))
+        {
+            return Err("a probe's occlusion is outside [0, 1]".into());
         }
         if self.coefficients.len() as u64 != n || self.valid.len() as u64 != n {
             return Err(format!(
@@ -140,14 +159,13 @@ impl SceneProbes {
         })
     }
 
-    /// The SH at `p`: the trilinear blend of the surrounding valid probes (their weights
-    /// renormalised; if none of the eight is valid, all eight as they are).
-    pub fn sample(&self, p: crate::math::Vec3) -> [crate::math::Vec3; 9] {
+    /// The weights of the blend at `p`: the trilinear ones of the surrounding valid probes,
+    /// renormalised (if none of the eight is valid, all eight as they are).
+    pub fn blend(&self, p: crate::math::Vec3) -> [(usize, f32); 8] {
         let w = Self::trilinear(self.origin, self.spacing, self.counts, p);
         let valid = |k: usize| self.valid.get(k).copied().unwrap_or(false);
         let total: f32 = w.iter().filter(|(k, _)| valid(*k)).map(|(_, x)| x).sum();
-        let mut out = [crate::math::Vec3::ZERO; 9];
-        for (k, x) in w {
+        w.map(|(k, x)| {
             let x = if total > 1e-6 {
                 if valid(k) {
                     x / total
@@ -157,12 +175,37 @@ impl SceneProbes {
             } else {
                 x
             };
+            (k, x)
+        })
+    }
+
+    /// The SH at `p` ([`SceneProbes::blend`] of the coefficients).
+    pub fn sample(&self, p: crate::math::Vec3) -> [crate::math::Vec3; 9] {
+        let mut out = [crate::math::Vec3::ZERO; 9];
+        for (k, x) in self.blend(p) {
             if x == 0.0 {
                 continue;
             }
             if let Some(c) = self.coefficients.get(k) {
                 for (o, c) in out.iter_mut().zip(c) {
                     *o += *c * x;
+                }
+            }
+        }
+        out
+    }
+
+    /// The occlusion of the three mask channels at `p` (the same blend; 1 without occlusion
+    /// probes).
+    pub fn sample_occlusion(&self, p: crate::math::Vec3) -> [f32; 3] {
+        if self.occlusion.is_empty() {
+            return [1.0; 3];
+        }
+        let mut out = [0.0f32; 3];
+        for (k, x) in self.blend(p) {
+            if let Some(o) = self.occlusion.get(k) {
+                for c in 0..3 {
+                    out[c] += o[c] * x;
                 }
             }
         }
@@ -618,6 +661,7 @@ mod tests {
             counts,
             coefficients,
             valid: vec![true; 12],
+            occlusion: Vec::new(),
         };
         assert!(g.check().is_ok());
         for p in [

@@ -37,6 +37,7 @@ fn grid() -> SceneProbes {
         counts: UVec3::new(2, 1, 1),
         coefficients: vec![a, b],
         valid: vec![true, true],
+        occlusion: Vec::new(),
     }
 }
 
@@ -161,5 +162,85 @@ fn without_probes_nothing_of_them_exists_and_lightmapped_draws_take_none() {
         let mut r = Renderer::new(ctx, &Pc, &away, &away.scenes[0], Default::default()).unwrap();
         let (_, stats) = frame(&mut r, &away, far, None, [Vec3::ZERO; 9]);
         assert_eq!(stats.probe_draws, 0);
+    });
+}
+
+/// A sphere lit by a mixed, shadowed sun and by probes whose occlusion for the sun's mask
+/// channel is `occluded` (None: no occlusion probes), at `depth` metres in front of the
+/// camera, over a floor reaching the camera (so that the frame has real-time shadows to
+/// plan); shadow distance 5 m. The sun's `mode` as given. Returns the HDR pixels whose eye
+/// ray passes through the sphere's inner 90 %.
+fn occluded_sphere(
+    ctx: &engine_render::vk::GpuContext,
+    depth: f32,
+    occluded: Option<f32>,
+    mode: &str,
+) -> Vec<[f32; 4]> {
+    let at = Vec3::new(0.0, 0.0, -depth);
+    let mut probes = grid();
+    probes.origin = at - Vec3::new(1.0, 0.0, 0.0);
+    probes.coefficients = vec![[Vec3::ZERO; 9]; 2];
+    probes.occlusion = occluded.map_or(Vec::new(), |o| vec![[o, 1.0, 1.0]; 2]);
+    let mut b = SceneBuilder::new("occluded");
+    let m = b.material(Material {
+        base_color: Vec4::new(0.6, 0.6, 0.6, 1.0),
+        metallic: 0.0,
+        roughness: 0.7,
+        ..Default::default()
+    });
+    let s = b.mesh(uv_sphere(0.5, 24, 12), Some(m));
+    b.node(Some(s), Mat4::from_translation(at));
+    let f = b.mesh(ground(40.0), Some(m));
+    b.node(Some(f), Mat4::from_translation(Vec3::new(0.0, -0.5, -10.0)));
+    let sun = b.node(None, Mat4::from_rotation_x(-0.8));
+    let mut asset = b.build();
+    asset.scenes[0].probes = Some(probes);
+    asset.lights.push(engine_core::scene::Light {
+        name: None,
+        kind: engine_core::scene::LightKind::Directional,
+        color: [1.0; 3],
+        intensity: 2.0,
+        range: None,
+    });
+    let node = &mut asset.scenes[0].nodes[sun];
+    node.light = Some(0);
+    node.extras = Some(serde_json::json!({ "mode": mode }));
+    let mut r = Renderer::new(ctx, &Pc, &asset, &asset.scenes[0], Default::default()).unwrap();
+    r.shadow_cascades.distance = 5.0;
+    r.shadow_cascades.distance_fade = 0.1;
+    r.set_post_fx(&PostFxSettings::none());
+    r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+    let camera = common::look_at(Vec3::new(0.0, 0.3, 0.0), at, 0.5);
+    let hdr = common::hdr_frame(&mut r, &asset, &camera, SIZE, 0.0).0;
+    (0..SIZE * SIZE)
+        .filter(|&i| {
+            let (o, d) = common::pixel_ray(&camera, i % SIZE, i / SIZE, SIZE, SIZE);
+            let t = (at - o).dot(d);
+            (o + d * t - at).length() < 0.45
+        })
+        .map(|i| hdr[i as usize])
+        .collect()
+}
+
+#[test]
+fn occlusion_probes_shadow_what_moves_beyond_the_shadow_distance() {
+    common::validated(|ctx| {
+        // 12 m away, beyond the 5 m shadow distance: the probes' occlusion 0 takes the sun
+        // away (as if it were not drawn: the baked sun), none leaves it lit.
+        let occluded = occluded_sphere(ctx, 12.0, Some(0.0), "mixed");
+        let bare = occluded_sphere(ctx, 12.0, None, "mixed");
+        let sunless = occluded_sphere(ctx, 12.0, Some(0.0), "baked");
+        assert!(occluded.len() > 30, "{} sphere pixels", occluded.len());
+        let lit = bare.iter().filter(|p| p[1] > 1e-3).count();
+        assert!(lit > 10, "{lit} sunlit pixels");
+        let d = max_difference(&occluded, &sunless);
+        assert!(d < 1e-3, "occluded against sunless: {d}");
+        assert!(max_difference(&bare, &sunless) > 0.5);
+        // 3 m away, inside the distance: real-time shadows, the probes' occlusion unread.
+        let near = occluded_sphere(ctx, 3.0, Some(0.0), "mixed");
+        let near_bare = occluded_sphere(ctx, 3.0, None, "mixed");
+        let d = max_difference(&near, &near_bare);
+        assert!(d < 1e-3, "inside the distance: {d}");
+        assert!(near_bare.iter().filter(|p| p[1] > 1e-3).count() > 10);
     });
 }

@@ -84,7 +84,7 @@ fn prepared(mode: &str) -> (SceneAsset, f64) {
     let grid =
         engine_bake::ProbeGrid::bake(&built.scene, spec, 256, 1, 0, &settings).expect("probes");
     engine_bake::baked::attach(&mut asset, 0, &geometry, &layout, map.to_image()).expect("attach");
-    asset.scenes[0].probes = Some(engine_bake::baked::probes_of(&grid).0);
+    asset.scenes[0].probes = Some(engine_bake::baked::probes_of(&grid, &[]).0);
     (asset, start.elapsed().as_secs_f64())
 }
 

@@ -277,7 +277,14 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
                 &settings,
             )
             .ok_or_else(|| named(format!("a probe grid of {:?}", spec.counts)))?;
-            let (scene_probes, image) = baked::probes_of(&probes);
+            // Occlusion probes for the mixed suns of the shadow mask (what moves takes its
+            // shadows from them beyond the shadow distance).
+            let occlusion = if suns.is_empty() {
+                Vec::new()
+            } else {
+                baked::probe_occlusion(&built.scene, &probes, &suns)
+            };
+            let (scene_probes, image) = baked::probes_of(&probes, &occlusion);
             let buried = scene_probes.valid.iter().filter(|v| !**v).count();
             let file = folder.join(&probes_name);
             image

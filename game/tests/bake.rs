@@ -309,6 +309,28 @@ fn a_mixed_sun_gets_a_shadow_mask_with_the_boards_shadow() {
     let lm = asset.scenes[0].lightmap.as_ref().unwrap();
     let m = lm.shadow_mask.as_ref().unwrap();
     assert_eq!((m.width, m.height), (lm.image.width, lm.image.height));
+    // Occlusion probes: 5 × 2 × 5 probes 1 m apart from (−2, 0, −2), the layers at y = 0 and
+    // 1 (the floor's and the board's planes, ±½ m: the grid is centred on the bounds). The
+    // sun shines straight down; the board covers x, z in [−0.5, 0.5] at y = 1: exactly the
+    // lower layer's probe under its centre is occluded (the one above is level with the
+    // board's plane, at its centre, and its ray starts above it).
+    let p = asset.scenes[0].probes.as_ref().unwrap();
+    assert_eq!(p.occlusion.len(), 50);
+    let blocked: Vec<usize> = (0..50).filter(|&k| p.occlusion[k][0] == 0.0).collect();
+    let at = |k: usize| {
+        let c =
+            engine_core::math::UVec3::new((k % 5) as u32, ((k / 5) % 2) as u32, (k / 10) as u32);
+        p.origin + p.spacing * c.as_vec3()
+    };
+    assert!(!blocked.is_empty(), "no probe in the board's shadow");
+    for &k in &blocked {
+        let q = at(k);
+        assert!(
+            q.x.abs() <= 0.5 && q.z.abs() <= 0.5 && q.y < 1.0,
+            "probe {k} at {q}"
+        );
+    }
+    assert!(p.occlusion.iter().all(|o| o[1] == 1.0 && o[2] == 1.0));
     // Baked suns need no mask: none written, none listed.
     std::fs::write(
         &file,

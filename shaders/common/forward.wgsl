@@ -368,15 +368,21 @@ fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
 }
 
 #if SHADOWS
-// The shadow mask's occlusion of directional light k at a lightmapped fragment (its channel
-// is `shadow.suns[k].w`, 1 + channel, 0 for a light the bake has no channel for); 1 where
-// there is none.
+// The baked occlusion of directional light k (its mask channel is `shadow.suns[k].w`,
+// 1 + channel, 0 for a light the bake has no channel for): the shadow mask at a lightmapped
+// fragment, the occlusion probes' blend (the w of the draw's SH block) at a probe-lit one;
+// 1 where there is none.
 fn baked_occlusion(in: VsOut, k: u32) -> f32 {
-#if LIGHTMAP
     let channel = shadow.suns[k].w;
+#if LIGHTMAP
     if in.has_mask != 0u && channel > 0u {
         let m = textureSampleLevel(shadowmask_tex, shadowmask_smp, in.lightmap_uv, 0.0);
         return m[min(channel - 1u, 2u)];
+    }
+#endif
+#if PROBES
+    if channel > 0u {
+        return ring_words[probe_at + min(channel - 1u, 2u)].w;
     }
 #endif
     return 1.0;

@@ -71,6 +71,10 @@ pub(crate) struct Item {
     pub mask: bool,
 }
 
+/// A probe-lit draw's blend: its SH (irradiance over π, photometric) and the occlusion of
+/// the three shadow-mask channels (occlusion probes; 1 without).
+pub(crate) type ProbeBlend = ([engine_core::math::Vec3; 9], [f32; 3]);
+
 /// The probe grid of the frame's scenes whose box (one spacing beyond its outer probes)
 /// holds `p`: the first such, in world order.
 pub(crate) fn probes_at<'a>(
@@ -101,7 +105,7 @@ pub(crate) fn collect(
     lights: &[PunctualLight],
     fog: bool,
     probes: &[&engine_core::scene::SceneProbes],
-    probe_sh: &mut Vec<[engine_core::math::Vec3; 9]>,
+    probe_sh: &mut Vec<ProbeBlend>,
     stats: &mut FrameStats,
 ) {
     let frustum = Frustum::from_clip(camera.proj * camera.view);
@@ -190,7 +194,7 @@ pub(crate) fn collect(
             let reacts = shader_keywords.has(Keyword::Probes);
             if reacts && !gpu.keywords.has(Keyword::Lightmap) && centre.is_finite() {
                 if let Some(grid) = probes_at(probes, centre) {
-                    probe_sh.push(grid.sample(centre));
+                    probe_sh.push((grid.sample(centre), grid.sample_occlusion(centre)));
                     probe = probe_sh.len() as u32;
                     key.keywords = key.keywords.with(Keyword::Probes);
                 }

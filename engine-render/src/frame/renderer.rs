@@ -1940,14 +1940,18 @@ impl<'a> Renderer<'a> {
         });
         // The probe SH blocks after the casters' records (the shadow pass appended those
         // only when there is a plan: pad to where `batch` placed the blocks), pre-exposed
-        // like the lights; nine vec4s in two records each.
+        // like the lights; nine vec4s in two records each, the first three w components the
+        // mask channels' occlusion.
         if !probe_sh.is_empty() {
             let first = items.len() + casters;
             records.resize(first, bytemuck::Zeroable::zeroed());
-            for sh in &probe_sh {
+            for (sh, occlusion) in &probe_sh {
                 let mut block = [[0.0f32; 4]; 16];
                 for (b, c) in block.iter_mut().zip(sh) {
                     *b = (*c * light_exposure).extend(0.0).to_array();
+                }
+                for (b, o) in block.iter_mut().zip(occlusion) {
+                    b[3] = *o;
                 }
                 let pair: [draw_list::DrawData; 2] = bytemuck::cast(block);
                 records.extend_from_slice(&pair);

@@ -220,7 +220,7 @@ impl PunctualLight {
 }
 
 /// Whether a light node is drawn in real time: every light but a baked one (`extras.mode`
-/// "baked") of a scene that has its lightmap (docs/baking.md) — that one's light is in the
+/// "baked") of a scene that has baked light (a lightmap or probes: docs/baking.md) — that one's light is in the
 /// lightmap and costs nothing at run time. A bad mode is an error naming the node.
 pub fn drawn_in_real_time(
     scene: &Scene,
@@ -234,7 +234,8 @@ pub fn drawn_in_real_time(
             problem,
         }
     })?;
-    Ok(!(mode == engine_core::light::LightMode::Baked && scene.lightmap.is_some()))
+    let baked = scene.lightmap.is_some() || scene.probes.is_some();
+    Ok(!(mode == engine_core::light::LightMode::Baked && baked))
 }
 
 /// The scene's point and spot lights, in node order, with their shadow settings. Directional

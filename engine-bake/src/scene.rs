@@ -15,6 +15,10 @@
 //! `extras.mode` (engine_core::light::LightMode): realtime ones are left out, mixed ones give
 //! their bounced light only, baked ones their direct light too.
 //!
+//! Generators (`extras.generator`) switch their glow at run time, so their emission is not
+//! baked (the lightmap would keep the glow of a generator switched off); they still block and
+//! reflect light.
+//!
 //! Units: lights are photometric; emission and the sky are authored display-relative (as the
 //! renderer draws them, docs/rendering.md): `display_to_physical` (the reciprocal of the
 //! level's light exposure) brings them to the lights' units, so the lightmap holds one
@@ -177,11 +181,26 @@ pub fn from_scene_with(
         return Err(BakeError::Scale(k));
     }
     let geometry = static_geometry(asset, scene);
-    // One surface per primitive, reused by its triangles.
-    let mut by_primitive: std::collections::HashMap<(usize, usize), Surface> = Default::default();
+    // Generators (`extras.generator`, with their subtrees) switch their glow at run time:
+    // their emission is not baked (they still block and reflect light).
+    let mut switching = vec![false; scene.nodes.len()];
+    for (i, node) in scene.nodes.iter().enumerate() {
+        let own = node
+            .extras
+            .as_ref()
+            .is_some_and(|e| e.get("generator").is_some());
+        let inherited = node
+            .parent
+            .is_some_and(|p| switching.get(p).copied().unwrap_or(false));
+        switching[i] = own || inherited;
+    }
+    // One surface per primitive (and whether its node switches), reused by its triangles.
+    let mut by_primitive: std::collections::HashMap<(usize, usize, bool), Surface> =
+        Default::default();
     let mut surfaces = Vec::with_capacity(geometry.triangles.len());
-    for &(_, mi, pi, _) in &geometry.sources {
-        let surface = *by_primitive.entry((mi, pi)).or_insert_with(|| {
+    for &(ni, mi, pi, _) in &geometry.sources {
+        let switches = switching[ni];
+        let surface = *by_primitive.entry((mi, pi, switches)).or_insert_with(|| {
             let m = asset.meshes[mi].primitives[pi]
                 .material
                 .and_then(|m| asset.materials.get(m))
@@ -192,7 +211,11 @@ pub fn from_scene_with(
                 .map_or(Vec3::ONE, |t| mean_colour(asset, t.texture));
             Surface {
                 albedo: (base.truncate() * tex).clamp(Vec3::ZERO, Vec3::ONE),
-                emission: m.emissive.max(Vec3::ZERO) * k,
+                emission: if switches {
+                    Vec3::ZERO
+                } else {
+                    m.emissive.max(Vec3::ZERO) * k
+                },
             }
         });
         surfaces.push(surface);

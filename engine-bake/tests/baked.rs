@@ -437,3 +437,38 @@ fn the_probe_grid_covers_the_static_bounds_within_its_budget() {
     assert!(probe_grid_spec(Vec3::ZERO, Vec3::ONE, 0.0, 100).is_none());
     assert!(probe_grid_spec(Vec3::ZERO, Vec3::splat(f32::NAN), 1.0, 100).is_none());
 }
+
+#[test]
+fn a_generators_glow_is_not_baked() {
+    // The first floor glows; the sun is real time (not baked): the glow is the only light.
+    let glowing = |generator: bool| {
+        let mut asset = level("realtime");
+        asset.materials.push(Material {
+            base_color: Vec4::new(0.5, 0.5, 0.5, 1.0),
+            emissive: Vec3::splat(2.0),
+            ..Default::default()
+        });
+        let m = asset.materials.len() - 1;
+        let mesh = asset.scenes[0].nodes[0].mesh.unwrap();
+        asset.meshes[mesh].primitives[0].material = Some(m);
+        if generator {
+            asset.scenes[0].nodes[0].extras = Some(serde_json::json!({"generator": {}}));
+        }
+        let built = from_scene(&asset, &asset.scenes[0], Vec3::ZERO).unwrap();
+        // Half a metre above the glowing floor, facing it.
+        built
+            .scene
+            .irradiance(
+                Vec3::new(-1.0, 0.5, 0.0),
+                Vec3::NEG_Y,
+                64,
+                1,
+                0,
+                &Default::default(),
+            )
+            .mean
+    };
+    assert!(glowing(false).x > 1.0, "{}", glowing(false));
+    // A generator switches its glow at run time: nothing of it is baked.
+    assert_eq!(glowing(true), Vec3::ZERO);
+}

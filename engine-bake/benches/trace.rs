@@ -3,9 +3,11 @@
 //! 400 boxes on a floor under a sky, 4,802 triangles, irradiance at points on the floor), and
 //! the furnace's error against samples per point (RMS over 32 seeds against E / (1 − a)). Median
 //! [min–max] of 5 runs after one warm-up, one thread; then all cores. Last, the lightmap of
-//! the Blender level (test-assets/blender, 8 texels/m, its sun, point and spot lights) at
-//! 16, 64 and 256 paths a texel: bake time on all cores and the RMS relative error of its
-//! texels against a 4,096-path bake of the same atlas.
+//! the Blender level (test-assets/blender, 8 texels/m, its sun, point and spot lights baked,
+//! its emissive generator sampled) at 16, 64 and 256 paths a texel, raw and denoised: bake
+//! time on all cores and the relative error of its texels against a raw 4,096-path bake of the
+//! same atlas. "Rays" count primary and bounce rays, not shadow rays (each vertex also casts
+//! one per light and one to a sampled emitter).
 
 use engine_bake::lightmap::{bake_with, Quality};
 use engine_bake::{BakeScene, TraceSettings};
@@ -98,21 +100,31 @@ fn main() {
 fn level(s: &TraceSettings) {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../test-assets/blender/blender_level.gltf");
-    let asset = engine_core::gltf::load_file(&path).expect("the Blender level");
+    let mut asset = engine_core::gltf::load_file(&path).expect("the Blender level");
+    // Every light baked (direct and bounced light in the texels, as the error table has
+    // always measured; the level's default, mixed, would bake bounced light only).
+    for node in &mut asset.scenes[0].nodes {
+        if node.light.is_some() {
+            let mut extras = node.extras.clone().unwrap_or_else(|| serde_json::json!({}));
+            extras["mode"] = "baked".into();
+            node.extras = Some(extras);
+        }
+    }
     let scene = asset.main_scene().expect("a scene");
     let built = engine_bake::scene::from_scene(&asset, scene, Vec3::ZERO).expect("a bake scene");
     let layout = engine_bake::uv::generate(&built.triangles, 8.0, 2, 4096).expect("a layout");
-    let run = |samples: u32, seed: u64| {
+    let run = |samples: u32, seed: u64, denoise: bool| {
         let q = Quality {
             samples,
             seed,
             threads: 0,
+            denoise,
         };
         let t0 = Instant::now();
         let map = bake_with(&built.scene, &built.triangles, &layout, q, s, &|_, _| {});
         (map, t0.elapsed().as_secs_f64())
     };
-    let (reference, ref_secs) = run(4096, 99);
+    let (reference, ref_secs) = run(4096, 99, false);
     let baked = reference.state.iter().filter(|&&s| s == 2).count();
     println!();
     println!(
@@ -124,10 +136,15 @@ fn level(s: &TraceSettings) {
         layout.size.y
     );
     println!();
-    println!("| paths per texel | bake, s (all cores) | relative error: RMS | median | p99 |");
-    println!("|---:|---:|---:|---:|---:|");
-    for n in [16u32, 64, 256] {
-        let (map, secs) = run(n, 1);
+    println!(
+        "| paths per texel | denoised | bake, s (all cores) | relative error: RMS | median | p99 |"
+    );
+    println!("|---:|---|---:|---:|---:|---:|");
+    for (n, denoise) in [16u32, 64, 256]
+        .into_iter()
+        .flat_map(|n| [(n, false), (n, true)])
+    {
+        let (map, secs) = run(n, 1, denoise);
         let mut rel = Vec::new();
         for ((a, b), &st) in map
             .texels
@@ -145,7 +162,8 @@ fn level(s: &TraceSettings) {
         rel.sort_by(|a, b| a.total_cmp(b));
         let at = |q: f64| rel[((rel.len() - 1) as f64 * q) as usize];
         println!(
-            "| {n} | {secs:.2} | {rms:.4} | {:.4} | {:.4} |",
+            "| {n} | {} | {secs:.2} | {rms:.4} | {:.4} | {:.4} |",
+            if denoise { "yes" } else { "no" },
             at(0.5),
             at(0.99)
         );

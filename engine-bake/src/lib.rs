@@ -17,7 +17,8 @@
 //! ray and the renderer's attenuation (`engine_core::light`). Light probes (`probes`): L2 SH
 //! of the radiance at a point, in a regular grid with trilinear lookup. Lightmaps
 //! (`lightmap`, `uv`), the shadow mask, and the bake files beside a level (`baked`); the scene
-//! from glTF (`scene`). Not yet (docs/baking.md): albedo from textures per texel, denoising.
+//! from glTF (`scene`), a variance-guided denoiser (`lightmap::denoise`). Not yet
+//! (docs/baking.md): albedo from textures per texel.
 
 pub mod baked;
 pub mod lightmap;

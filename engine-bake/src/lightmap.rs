@@ -86,16 +86,19 @@ pub fn bake(
         samples,
         seed,
         threads,
+        denoise: false,
     };
     bake_with(scene, triangles, layout, quality, settings, &|_, _| {})
 }
 
-/// How a bake samples: paths per texel, the seed, threads (0: all cores).
+/// How a bake samples: paths per texel, the seed, threads (0: all cores), and whether the
+/// baked texels are denoised before dilation ([`denoise`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Quality {
     pub samples: u32,
     pub seed: u64,
     pub threads: usize,
+    pub denoise: bool,
 }
 
 /// The texels baked from a triangle: (texel index, world point, face normal) — the first
@@ -185,6 +188,81 @@ where
     }
 }
 
+/// Texels apart (at most) a denoised texel averages over, each way.
+pub const DENOISE_RADIUS: i32 = 3;
+
+/// A joint bilateral filter over the baked texels of each chart, guided by what the bake
+/// knows of every texel: each becomes the weighted mean of the baked texels of its own chart
+/// within [`DENOISE_RADIUS`], the weight a spatial Gaussian (σ = 1.5 texels) × 0 unless the
+/// two face alike (normals within 25°) × a range term exp(−|Δ|² / (2 · 2² · (σ_i² + σ_j²)))
+/// per channel, σ the texels' standard errors: two texels whose values differ by more than
+/// their noise explains (a shadow's edge — the direct light is exact, so an edge has no
+/// noise to hide in) barely mix, two within it average. Fireflies — a texel far above its
+/// neighbours with a large standard error of its own — are pulled towards them: the range
+/// term compares with both errors. Unbiased where the irradiance is locally constant; a
+/// gentle blur of gradients elsewhere (within 3 texels).
+pub fn denoise(
+    layout: &LightmapLayout,
+    texels: &[Vec3],
+    state: &[u8],
+    error: &[Vec3],
+    normals: &[Vec3],
+) -> Vec<Vec3> {
+    let size = layout.size;
+    let mut out = texels.to_vec();
+    let r = DENOISE_RADIUS;
+    for chart in &layout.charts {
+        let (x0, y0) = (chart.min.x as i32, chart.min.y as i32);
+        let (x1, y1) = (x0 + chart.size.x as i32, y0 + chart.size.y as i32);
+        for y in y0..y1 {
+            for x in x0..x1 {
+                let i = (y as u32 * size.x + x as u32) as usize;
+                if state[i] != 2 {
+                    continue;
+                }
+                let (vi, si, ni) = (texels[i], error[i], normals[i]);
+                let (mut sum, mut weight) = (Vec3::ZERO, Vec3::ZERO);
+                for ny in (y - r).max(y0)..(y + r + 1).min(y1) {
+                    for nx in (x - r).max(x0)..(x + r + 1).min(x1) {
+                        let j = (ny as u32 * size.x + nx as u32) as usize;
+                        if state[j] != 2 || normals[j].dot(ni) < 0.906 {
+                            continue;
+                        }
+                        let d2 = ((nx - x).pow(2) + (ny - y).pow(2)) as f32;
+                        let spatial = (-d2 / (2.0 * 1.5 * 1.5)).exp();
+                        let vj = texels[j];
+                        let sj = error[j];
+                        let w = Vec3::from_array(std::array::from_fn(|c| {
+                            let var = si[c] * si[c] + sj[c] * sj[c];
+                            let diff = vi[c] - vj[c];
+                            if var <= 0.0 {
+                                // Exact texels (no noise): only equal values mix.
+                                if diff.abs() <= 1e-6 * vi[c].abs().max(1e-6) {
+                                    spatial
+                                } else {
+                                    0.0
+                                }
+                            } else {
+                                spatial * (-(diff * diff) / (2.0 * 4.0 * var)).exp()
+                            }
+                        }));
+                        sum += vj * w;
+                        weight += w;
+                    }
+                }
+                out[i] = Vec3::from_array(std::array::from_fn(|c| {
+                    if weight[c] > 0.0 {
+                        sum[c] / weight[c]
+                    } else {
+                        vi[c]
+                    }
+                }));
+            }
+        }
+    }
+    out
+}
+
 /// A shadow mask: per texel, for each direction of `suns` (up to three, the red, green and
 /// blue channels in order: where each mixed directional light's light travels), 1 where the
 /// texel's point sees the sky along it and 0 where the static geometry occludes it — one
@@ -238,6 +316,7 @@ pub fn bake_with(
         samples,
         seed,
         threads,
+        denoise: filter,
     } = quality;
     let size = layout.size;
     let n = size.x as usize * size.y as usize;
@@ -248,9 +327,16 @@ pub fn bake_with(
         scene.irradiance_many_with(&queries, samples, seed, threads, settings, progress);
     let mut texels = vec![Vec3::ZERO; n];
     let mut state = vec![0u8; n];
-    for ((i, _, _), e) in points.iter().zip(estimates) {
+    let mut error = vec![Vec3::ZERO; n];
+    let mut normals = vec![Vec3::ZERO; n];
+    for ((i, _, normal), e) in points.iter().zip(estimates) {
         texels[*i] = e.mean;
+        error[*i] = e.standard_error;
+        normals[*i] = *normal;
         state[*i] = 2;
+    }
+    if filter {
+        texels = denoise(layout, &texels, &state, &error, &normals);
     }
     dilate(layout, &mut texels, &mut state);
     Lightmap {

@@ -173,3 +173,94 @@ fn the_same_bytes_on_any_thread_count_and_through_exr() {
     assert_eq!(back, one.to_image());
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// A grey 4 m floor under a sun straight down, a 1 m board 1 m up shadowing its middle, and a
+/// grey sky: the floor's texels hold the exact direct light (E or 0: a sharp edge) plus noisy
+/// light from the sky and the board's underside. Denoising at 16 paths comes closer to a
+/// 1,024-path reference than the raw 16-path bake (RMS over the floor's texels below 0.6×),
+/// and does not blur the shadow's edge: no more texels than raw are off by over a quarter of
+/// the lit-to-shadow contrast.
+#[test]
+fn denoising_cuts_the_noise_and_keeps_the_shadow_edge() {
+    use engine_bake::lightmap::{bake_with, Quality};
+    let mut t = Vec::new();
+    up_quad(&mut t, Vec3::ZERO, 2.0);
+    up_quad(&mut t, Vec3::Y, 0.5);
+    let grey = vec![
+        Surface {
+            albedo: Vec3::splat(0.5),
+            emission: Vec3::ZERO,
+        };
+        t.len()
+    ];
+    let e = 3.0;
+    let scene = BakeScene::new(t.clone(), grey, Vec3::splat(0.3))
+        .unwrap()
+        .with_lights(vec![Light::Directional {
+            direction: Vec3::NEG_Y,
+            illuminance: Vec3::splat(e),
+        }])
+        .unwrap();
+    let layout = generate(&t, 4.0, 2, 256).unwrap();
+    let run = |samples, denoise| {
+        let q = Quality {
+            samples,
+            seed: 5,
+            threads: 0,
+            denoise,
+        };
+        bake_with(
+            &scene,
+            &t,
+            &layout,
+            q,
+            &TraceSettings::default(),
+            &|_, _| {},
+        )
+    };
+    let reference = run(1024, false);
+    let (raw, smooth) = (run(16, false), run(16, true));
+    // The floor's baked texels (its chart: the larger one).
+    let floor = layout.charts.iter().max_by_key(|c| c.size.x).unwrap();
+    let texels: Vec<usize> = (floor.min.y..floor.min.y + floor.size.y)
+        .flat_map(|y| (floor.min.x..floor.min.x + floor.size.x).map(move |x| (y, x)))
+        .map(|(y, x)| (y * layout.size.x + x) as usize)
+        .filter(|&i| reference.state[i] == 2)
+        .collect();
+    assert_eq!(texels.len(), 16 * 16);
+    let rms = |m: &Lightmap| {
+        let s: f32 = texels
+            .iter()
+            .map(|&i| (m.texels[i].x - reference.texels[i].x).powi(2))
+            .sum();
+        (s / texels.len() as f32).sqrt()
+    };
+    let off = |m: &Lightmap| {
+        texels
+            .iter()
+            .filter(|&&i| (m.texels[i].x - reference.texels[i].x).abs() > 0.25 * e)
+            .count()
+    };
+    let (r_raw, r_smooth) = (rms(&raw), rms(&smooth));
+    eprintln!(
+        "RMS {r_smooth} denoised, {r_raw} raw; off {} and {}",
+        off(&smooth),
+        off(&raw)
+    );
+    assert!(
+        r_smooth < 0.6 * r_raw,
+        "RMS {r_smooth} denoised, {r_raw} raw"
+    );
+    assert!(
+        off(&smooth) <= off(&raw),
+        "{} off denoised, {} raw",
+        off(&smooth),
+        off(&raw)
+    );
+    // The shadow is still there: the darkest floor texel is in it, under the ambient light.
+    let darkest = texels
+        .iter()
+        .map(|&i| smooth.texels[i].x)
+        .fold(f32::MAX, f32::min);
+    assert!(darkest < 0.5 * e, "{darkest}");
+}

@@ -69,6 +69,7 @@ fn prepared(mode: &str) -> (SceneAsset, f64) {
         samples: 256,
         seed: 1,
         threads: 0,
+        denoise: true,
     };
     let settings = TraceSettings::default();
     let map = bake_with(

@@ -32,6 +32,8 @@ pub struct Options {
     pub probe_spacing: f32,
     /// Directions traced per probe.
     pub probe_samples: u32,
+    /// Keep the lightmap's Monte Carlo noise (no bilateral filter).
+    pub no_denoise: bool,
 }
 
 /// The most probes a scene's grid holds (the spacing grows beyond it).
@@ -141,6 +143,7 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
         inputs.u64(settings.rr_after as u64);
         inputs.u64(settings.max_bounces as u64);
         inputs.f32(o.probe_spacing);
+        inputs.u64(o.no_denoise as u64);
         inputs.u64(o.probe_samples as u64);
         // Where the probes stand: over the static geometry's bounds.
         let (lo, hi) = engine_bake::baked::bounds(&built.triangles);
@@ -227,6 +230,7 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
             samples: o.samples,
             seed: o.seed,
             threads: 0,
+            denoise: !o.no_denoise,
         };
         let map = bake_with(
             &built.scene,

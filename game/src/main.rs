@@ -91,6 +91,9 @@ enum Command {
         /// Directions traced per light probe.
         #[arg(long, default_value_t = 256)]
         probe_samples: u32,
+        /// Keep the lightmap's Monte Carlo noise (no bilateral denoising).
+        #[arg(long)]
+        no_denoise: bool,
     },
     /// Draw the robot walking over a box edge onto its side (PNG frames and an overview).
     IkDemo {
@@ -376,6 +379,7 @@ fn main() -> ExitCode {
             force,
             probe_spacing,
             probe_samples,
+            no_denoise,
         } => bake::run(
             &file,
             &bake::Options {
@@ -387,6 +391,7 @@ fn main() -> ExitCode {
                 force,
                 probe_spacing,
                 probe_samples,
+                no_denoise,
             },
         )
         .map(|o| {

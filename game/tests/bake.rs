@@ -343,3 +343,24 @@ fn a_mixed_sun_gets_a_shadow_mask_with_the_boards_shadow() {
     assert!(listed["scenes"][0].get("shadow_mask").is_none(), "{listed}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Level 1 ships baked (`game bake levels/level1/entry.gltf`, `hall.gltf`): its bake files
+/// match its geometry (a note here means the level changed: bake it again).
+#[test]
+fn level_1s_committed_bake_is_current() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../levels/level1");
+    for (name, probes, mask) in [("entry", true, true), ("hall", true, false)] {
+        let file = dir.join(format!("{name}.gltf"));
+        let mut asset = engine_core::gltf::load_file(&file).unwrap();
+        let notes = engine_bake::baked::load(&mut asset, &file).unwrap();
+        assert!(notes.is_empty(), "{name}: {notes:?}");
+        let s = &asset.scenes[0];
+        let lm = s
+            .lightmap
+            .as_ref()
+            .unwrap_or_else(|| panic!("{name}: no lightmap"));
+        assert!(!lm.transforms.is_empty());
+        assert_eq!(s.probes.is_some(), probes, "{name}");
+        assert_eq!(lm.shadow_mask.is_some(), mask, "{name}");
+    }
+}

@@ -17,8 +17,8 @@
 //! ray and the renderer's attenuation (`engine_core::light`). Light probes (`probes`): L2 SH
 //! of the radiance at a point, in a regular grid with trilinear lookup. Lightmaps
 //! (`lightmap`, `uv`), the shadow mask, and the bake files beside a level (`baked`); the scene
-//! from glTF (`scene`), a variance-guided denoiser (`lightmap::denoise`). Not yet
-//! (docs/baking.md): albedo from textures per texel.
+//! from glTF (`scene`, with textured albedo read at each hit), a variance-guided denoiser
+//! (`lightmap::denoise`).
 
 pub mod baked;
 pub mod lightmap;
@@ -122,6 +122,44 @@ impl Light {
     }
 }
 
+/// A texture's linear colours, rows top to bottom, sampled bilinearly and repeating: what a
+/// textured surface's albedo reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AlbedoMap {
+    pub width: u32,
+    pub height: u32,
+    pub texels: Vec<Vec3>,
+}
+
+impl AlbedoMap {
+    /// The bilinear sample at `uv` (glTF's convention: (0, 0) the top-left corner), wrapping.
+    pub fn sample(&self, uv: engine_core::math::Vec2) -> Vec3 {
+        let (w, h) = (self.width.max(1) as i64, self.height.max(1) as i64);
+        if self.texels.len() as i64 != w * h || !uv.is_finite() {
+            return Vec3::ONE;
+        }
+        let x = uv.x as f64 * w as f64 - 0.5;
+        let y = uv.y as f64 * h as f64 - 0.5;
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+        let at = |i: i64, j: i64| self.texels[(j.rem_euclid(h) * w + i.rem_euclid(w)) as usize];
+        let (i, j) = (x0 as i64, y0 as i64);
+        let top = at(i, j) * (1.0 - fx) + at(i + 1, j) * fx;
+        let bottom = at(i, j + 1) * (1.0 - fx) + at(i + 1, j + 1) * fx;
+        top * (1.0 - fy) + bottom * fy
+    }
+}
+
+/// A triangle whose albedo is a texture's: `factor` × the map at the hit's UV (its corners'
+/// `uv`, interpolated by the hit's barycentric coordinates in `corners`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TexturedAlbedo {
+    pub map: u32,
+    pub factor: Vec3,
+    pub corners: [Vec3; 3],
+    pub uv: [engine_core::math::Vec2; 3],
+}
+
 /// A triangle's surface: diffuse reflectance and emitted radiance (linear RGB).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Surface {
@@ -201,6 +239,9 @@ pub struct BakeScene {
     emitter_cdf: Vec<f32>,
     /// Per triangle: its index in `emitters` (u32::MAX: it does not emit).
     emitter_of: Vec<u32>,
+    /// Albedo textures, and per triangle (empty: none) its textured albedo.
+    albedo_maps: Vec<AlbedoMap>,
+    textured: Vec<Option<TexturedAlbedo>>,
     /// Self-intersection offset along the normal, scaled to the scene's size.
     epsilon: f32,
     /// Far enough to leave the scene.
@@ -298,6 +339,8 @@ impl BakeScene {
             emitters,
             emitter_cdf,
             emitter_of,
+            albedo_maps: Vec::new(),
+            textured: Vec::new(),
             epsilon: size * 1e-5,
             far: size * 4.0 + lo.abs().max(hi.abs()).max_element() * 4.0,
         })
@@ -313,6 +356,57 @@ impl BakeScene {
         Ok(self)
     }
 
+    /// The scene with textured albedo: `maps` and, per triangle, its [`TexturedAlbedo`] or
+    /// None (its surface's albedo then stands). A hit on a textured triangle reflects
+    /// `factor × map(uv)` (clamped to [0, 1]) instead of the surface's albedo.
+    pub fn with_albedo_maps(
+        mut self,
+        maps: Vec<AlbedoMap>,
+        textured: Vec<Option<TexturedAlbedo>>,
+    ) -> Result<BakeScene, BakeError> {
+        if textured.len() != self.surfaces.len() {
+            return Err(BakeError::SurfaceCount {
+                triangles: self.surfaces.len(),
+                surfaces: textured.len(),
+            });
+        }
+        for (index, t) in textured.iter().enumerate() {
+            let Some(t) = t else { continue };
+            let bad = t.map as usize >= maps.len()
+                || !t.factor.is_finite()
+                || t.factor.min_element() < 0.0
+                || !t.uv.iter().all(|c| c.is_finite());
+            if bad {
+                return Err(BakeError::Albedo {
+                    index,
+                    albedo: t.factor.to_array(),
+                });
+            }
+        }
+        self.albedo_maps = maps;
+        self.textured = textured;
+        Ok(self)
+    }
+
+    /// The albedo at a hit on triangle `index` at `p`.
+    fn albedo_at(&self, index: usize, p: Vec3) -> Vec3 {
+        let Some(Some(t)) = self.textured.get(index) else {
+            return self.surfaces[index].albedo;
+        };
+        let [a, b, c] = t.corners;
+        let (v0, v1, v2) = (b - a, c - a, p - a);
+        let (d00, d01, d11) = (v0.dot(v0), v0.dot(v1), v1.dot(v1));
+        let (d20, d21) = (v2.dot(v0), v2.dot(v1));
+        let den = d00 * d11 - d01 * d01;
+        if den.abs() <= f32::EPSILON * d00.max(d11).max(1e-30) {
+            return self.surfaces[index].albedo;
+        }
+        let w1 = (d11 * d20 - d01 * d21) / den;
+        let w2 = (d00 * d21 - d01 * d20) / den;
+        let uv = t.uv[0] * (1.0 - w1 - w2) + t.uv[1] * w1 + t.uv[2] * w2;
+        (t.factor * self.albedo_maps[t.map as usize].sample(uv)).clamp(Vec3::ZERO, Vec3::ONE)
+    }
+
     /// Feeds everything that decides a bake's result but the geometry's layout into `h`: each
     /// triangle's surface, the sky, the lights (every field, exactly) and their modes.
     pub fn fingerprint(&self, h: &mut baked::Fnv) {
@@ -324,6 +418,13 @@ impl BakeScene {
         self.sky.to_array().iter().for_each(|&x| h.f32(x));
         // Debug prints each f32 so that it reads back to the same bits.
         h.bytes(format!("{:?}{:?}", self.lights, self.indirect_only).as_bytes());
+        for m in &self.albedo_maps {
+            h.u64(((m.width as u64) << 32) | m.height as u64);
+            m.texels
+                .iter()
+                .for_each(|t| t.to_array().iter().for_each(|&x| h.f32(x)));
+        }
+        h.bytes(format!("{:?}", self.textured).as_bytes());
     }
 
     /// Marks the lights whose direct light the renderer draws in real time (mixed lights):
@@ -613,7 +714,10 @@ impl BakeScene {
                 .scene(self.slot)
                 .map(|g| g.source(hit.triangle.triangle).index as usize)
                 .unwrap_or(0);
-            let s = self.surfaces[index];
+            let mut s = self.surfaces[index];
+            if !self.textured.is_empty() {
+                s.albedo = self.albedo_at(index, hit.point);
+            }
             if s.emission.max_element() > 0.0 {
                 // The bounce's MIS share where the vertex before sampled the emitters too.
                 let w = match (from, self.emitter_of.get(index).copied()) {

@@ -1,9 +1,9 @@
 //! A bake scene from an imported glTF scene: every mesh instance's triangles in world space,
 //! a surface per triangle from its material, the scene's `KHR_lights_punctual` lights.
 //!
-//! Albedo: the base colour factor times the base colour texture's mean linear colour (a
-//! texture's detail is finer than a lightmap texel, and bounced light averages it anyway; a
-//! per-texel lookup through TEXCOORD_0 would be exact, and is not built). Emission: the
+//! Albedo: the base colour factor times the base colour texture at the hit (bilinear,
+//! repeating, through the map's TEXCOORD set and KHR_texture_transform: `TexturedAlbedo`);
+//! the texture's mean stands in for primitives without the UV set. Emission: the
 //! material's linear emission (factor × strength). Unlit and transparent materials are
 //! surfaces like the others. Lights: a directional light's illuminance is colour × intensity
 //! (lux) along the node's −Z; point and spot lights colour × intensity (candela) at the node,
@@ -27,9 +27,9 @@
 use engine_core::image::srgb_to_linear;
 use engine_core::light::LightMode;
 use engine_core::math::{Vec2, Vec3, Vec4};
-use engine_core::scene::{LightKind, NodeId, Scene, SceneAsset};
+use engine_core::scene::{ColorSpace, LightKind, NodeId, Scene, SceneAsset};
 
-use crate::{BakeError, BakeScene, Light, Surface};
+use crate::{AlbedoMap, BakeError, BakeScene, Light, Surface, TexturedAlbedo};
 
 /// What `from_scene` built: the scene and, per triangle, where it came from.
 pub struct FromScene {
@@ -104,6 +104,35 @@ fn mean_colour(asset: &SceneAsset, texture: usize) -> Vec3 {
         (sum[1] / n as f64) as f32,
         (sum[2] / n as f64) as f32,
     )
+}
+
+/// A texture's image as linear colours (sRGB decoded for colour textures).
+fn albedo_map(image: &engine_core::scene::Image, space: ColorSpace) -> AlbedoMap {
+    let n = image.width as usize * image.height as usize;
+    if image.pixels.len() != 4 * n || n == 0 {
+        return AlbedoMap {
+            width: 1,
+            height: 1,
+            texels: vec![Vec3::ONE],
+        };
+    }
+    let decode = |c: u8| {
+        let v = c as f32 / 255.0;
+        if space == ColorSpace::Srgb {
+            srgb_to_linear(v)
+        } else {
+            v
+        }
+    };
+    AlbedoMap {
+        width: image.width,
+        height: image.height,
+        texels: image
+            .pixels
+            .chunks_exact(4)
+            .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])))
+            .collect(),
+    }
 }
 
 /// Builds the bake scene of `scene` under a constant `sky` (in the lights' units).
@@ -220,6 +249,43 @@ pub fn from_scene_with(
         });
         surfaces.push(surface);
     }
+    // Textured albedo: each base map once, linear; per triangle its corners' UVs (the map's
+    // set, its KHR_texture_transform applied).
+    let mut maps: Vec<AlbedoMap> = Vec::new();
+    let mut map_of: std::collections::HashMap<usize, u32> = Default::default();
+    let mut textured = Vec::with_capacity(geometry.triangles.len());
+    for (t, &(_, mi, pi, j)) in geometry.sources.iter().enumerate() {
+        let p = &asset.meshes[mi].primitives[pi];
+        let m = p
+            .material
+            .and_then(|m| asset.materials.get(m))
+            .unwrap_or(&default);
+        let entry = m.base_texture.and_then(|r| {
+            let uvs = if r.tex_coord == 1 {
+                p.uv1.as_ref()
+            } else {
+                p.uv0.as_ref()
+            }?;
+            let tex = asset.textures.get(r.texture)?;
+            let image = asset.images.get(tex.image)?;
+            let corner = |k: usize| -> Option<Vec2> {
+                let v = *p.indices.get(3 * j as usize + k)? as usize;
+                Some(r.transform.apply(*uvs.get(v)?))
+            };
+            let uv = [corner(0)?, corner(1)?, corner(2)?];
+            let map = *map_of.entry(r.texture).or_insert_with(|| {
+                maps.push(albedo_map(image, tex.color_space));
+                maps.len() as u32 - 1
+            });
+            Some(TexturedAlbedo {
+                map,
+                factor: m.base_color.truncate().max(Vec3::ZERO),
+                corners: geometry.triangles[t],
+                uv,
+            })
+        });
+        textured.push(entry);
+    }
     let StaticGeometry {
         triangles,
         sources,
@@ -274,9 +340,12 @@ pub fn from_scene_with(
             },
         });
     }
-    let scene = BakeScene::new(triangles.clone(), surfaces, options.sky * k)?
+    let mut scene = BakeScene::new(triangles.clone(), surfaces, options.sky * k)?
         .with_lights(lights)?
         .with_indirect_only(indirect_only)?;
+    if textured.iter().any(Option::is_some) {
+        scene = scene.with_albedo_maps(maps, textured)?;
+    }
     Ok(FromScene {
         scene,
         triangles,

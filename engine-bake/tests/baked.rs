@@ -472,3 +472,54 @@ fn a_generators_glow_is_not_baked() {
     // A generator switches its glow at run time: nothing of it is baked.
     assert_eq!(glowing(true), Vec3::ZERO);
 }
+
+#[test]
+fn bounced_light_takes_the_textures_colour_where_it_lands() {
+    // A 2 m floor whose base map is red on its left half and green on its right (16 × 1,
+    // sRGB), under an open sky of radiance 1: a point 2 cm above each half, facing down, sees
+    // its own half's colour (the texture's mean would give both the same yellow).
+    let mut b = SceneBuilder::new("painted");
+    let mut pixels = Vec::new();
+    for x in 0..16 {
+        pixels.extend_from_slice(if x < 8 {
+            &[255, 0, 0, 255]
+        } else {
+            &[0, 255, 0, 255]
+        });
+    }
+    let tex = b.texture(
+        engine_core::scene::Image {
+            source: "halves".into(),
+            width: 16,
+            height: 1,
+            pixels,
+        },
+        engine_core::scene::TextureUse::BaseColor,
+    );
+    let m = b.material(Material {
+        base_color: Vec4::ONE,
+        base_texture: Some(tex),
+        ..Default::default()
+    });
+    let g = b.mesh(ground(2.0), Some(m));
+    b.node(Some(g), Mat4::IDENTITY);
+    let asset = b.build();
+    let built = from_scene(&asset, &asset.scenes[0], Vec3::ONE).unwrap();
+    let at = |x: f32| {
+        built
+            .scene
+            .irradiance(
+                Vec3::new(x, 0.02, 0.0),
+                Vec3::NEG_Y,
+                256,
+                1,
+                0,
+                &Default::default(),
+            )
+            .mean
+    };
+    let (left, right) = (at(-0.5), at(0.5));
+    assert!(left.x > 5.0 * left.y && left.x > 2.0, "{left}");
+    assert!(right.y > 5.0 * right.x && right.y > 2.0, "{right}");
+    assert!(left.z < 0.1 && right.z < 0.1, "{left} {right}");
+}

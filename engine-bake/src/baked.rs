@@ -331,18 +331,28 @@ pub fn layout_hash(layout: &LightmapLayout) -> Fnv {
 /// The hash of a scene's static geometry: every triangle's world corners, group and authored
 /// TEXCOORD_1, and the groups (a node moved, a mesh edited, a UV set changed all differ).
 pub fn geometry_hash(g: &StaticGeometry) -> Fnv {
+    geometry_hash_of(&g.triangles, &g.group_of, &g.groups, &g.authored)
+}
+
+/// [`geometry_hash`] of the parts (what `scene::FromScene` holds, without copying them).
+pub fn geometry_hash_of(
+    triangles: &[[Vec3; 3]],
+    group_of: &[u32],
+    groups: &[(engine_core::scene::NodeId, usize)],
+    authored: &[Option<[Vec2; 3]>],
+) -> Fnv {
     let mut h = Fnv::default();
-    for (t, &grp) in g.triangles.iter().zip(&g.group_of) {
+    for (t, &grp) in triangles.iter().zip(group_of) {
         h.u64(grp as u64);
         t.iter().flat_map(|c| c.to_array()).for_each(|x| h.f32(x));
     }
-    for a in &g.authored {
+    for a in authored {
         match a {
             None => h.u64(u64::MAX),
             Some(c) => c.iter().flat_map(|p| p.to_array()).for_each(|x| h.f32(x)),
         }
     }
-    for &(n, p) in &g.groups {
+    for &(n, p) in groups {
         h.u64(n as u64);
         h.u64(p as u64);
     }
@@ -455,6 +465,30 @@ pub fn load(asset: &mut SceneAsset, level: &Path) -> Result<Vec<Note>, BakedErro
             Some(m) => Some(plain_file(&folder, &path, e.scene, m)?),
             None => None,
         };
+        // What the entry asks the layout generator for is held to the atlas budget before
+        // anything is generated (a bake file is input like any other).
+        let sane = e.density.is_finite()
+            && e.density > 0.0
+            && e.density <= 10_000.0
+            && e.padding <= 64
+            && (16..=engine_core::image::MAX_DIMENSION).contains(&e.max_size)
+            && e.size[0] <= e.max_size
+            && e.size[1] <= e.max_size;
+        if !sane {
+            return Err(BakedError::Parse {
+                path: path.display().to_string(),
+                message: format!(
+                    "scene {}: density {}, padding {}, atlas {:?} within {} (density in (0, \
+                     10000], padding at most 64, atlas sides within 16..={})",
+                    e.scene,
+                    e.density,
+                    e.padding,
+                    e.size,
+                    e.max_size,
+                    engine_core::image::MAX_DIMENSION
+                ),
+            });
+        }
         let geometry = crate::scene::static_geometry(asset, &asset.scenes[e.scene]);
         let stale = |message: String| Note {
             scene: e.scene,

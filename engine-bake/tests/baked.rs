@@ -349,6 +349,25 @@ fn the_bake_file_catches_stale_geometry_and_foreign_paths() {
         let e = baked::load(&mut a, &level_path).unwrap_err();
         assert!(e.to_string().contains("file name"), "{e}");
     }
+    // Layout inputs beyond the atlas budget are refused before a layout is made.
+    for bad in [
+        BakedScene {
+            max_size: 1 << 30,
+            ..entry.clone()
+        },
+        BakedScene {
+            density: -1.0,
+            ..entry.clone()
+        },
+        BakedScene {
+            padding: 1000,
+            ..entry.clone()
+        },
+    ] {
+        write(&bad);
+        let e = baked::load(&mut level("baked"), &level_path).unwrap_err();
+        assert!(e.to_string().contains("atlas sides within"), "{e}");
+    }
     // A scene the level does not have, an unknown field, another format: errors.
     write(&BakedScene {
         scene: 3,

@@ -127,13 +127,12 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
         .map_err(|e| named(e.to_string()))?;
         let settings = TraceSettings::default();
         let layout_hash = baked::layout_hash(&layout);
-        let geometry_hash = baked::geometry_hash(&engine_bake::scene::StaticGeometry {
-            triangles: built.triangles.clone(),
-            sources: built.sources.clone(),
-            group_of: built.group_of.clone(),
-            groups: built.groups.clone(),
-            authored: built.authored.clone(),
-        });
+        let geometry_hash = baked::geometry_hash_of(
+            &built.triangles,
+            &built.group_of,
+            &built.groups,
+            &built.authored,
+        );
         let mut inputs = layout_hash;
         inputs.u64(geometry_hash.0);
         built.scene.fingerprint(&mut inputs);

@@ -90,7 +90,7 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
         var through = radiance;
 #if UNIT_SHADOWS
         if li.spot.y > 0.0 {
-            let hard = li.color.w > 0.5;
+            let hard = (u32(li.color.w) & 1u) != 0u;
             let first = u32(li.spot.y) - 1u;
             let count = u32(li.spot.z);
             if nl > 0.0 {

@@ -133,8 +133,8 @@ pub fn probe_grid_spec(
 
 /// A baked grid as the renderer's probes (irradiance over π) and as the file's image: 9
 /// texels a row (the coefficients, alpha the validity), a tenth holding the occlusion of the
-/// mask channels (rgb) when `occlusion` has one entry per probe.
-pub fn probes_of(grid: &crate::ProbeGrid, occlusion: &[[f32; 3]]) -> (SceneProbes, HdrImage) {
+/// four mask channels (rgba) when `occlusion` has one entry per probe.
+pub fn probes_of(grid: &crate::ProbeGrid, occlusion: &[[f32; 4]]) -> (SceneProbes, HdrImage) {
     let coefficients: Vec<[Vec3; 9]> = grid
         .probes
         .iter()
@@ -150,7 +150,7 @@ pub fn probes_of(grid: &crate::ProbeGrid, occlusion: &[[f32; 3]]) -> (SceneProbe
         }
         if with_occlusion {
             let o = occlusion[k];
-            pixels.push([o[0], o[1], o[2], 1.0]);
+            pixels.push(o);
         }
     }
     let image = HdrImage {
@@ -175,14 +175,15 @@ pub fn probes_of(grid: &crate::ProbeGrid, occlusion: &[[f32; 3]]) -> (SceneProbe
     )
 }
 
-/// The occlusion probes of `grid`: per probe, for each mixed sun direction (up to three: the
-/// mask channels), 1 where one ray from the probe along the light's way back escapes the
-/// static geometry, 0 where it is blocked; unused channels 1.
+/// The occlusion probes of `grid`: per probe and mask channel, 1 where one ray from the probe
+/// to the channel's light that reaches it (`BakeScene::mask_visibility`, the mask's rule)
+/// escapes the static geometry, 0 where it is blocked; 1 where no light of the channel
+/// reaches the probe.
 pub fn probe_occlusion(
     scene: &crate::BakeScene,
     grid: &crate::ProbeGrid,
-    suns: &[Vec3],
-) -> Vec<[f32; 3]> {
+    lights: &[crate::MaskLight],
+) -> Vec<[f32; 4]> {
     let (nx, ny) = (grid.counts.x as usize, grid.counts.y as usize);
     (0..grid.probes.len())
         .map(|k| {
@@ -192,10 +193,17 @@ pub fn probe_occlusion(
                 (k / (nx * ny)) as u32,
             );
             let p = grid.origin + grid.spacing * c.as_vec3();
-            let mut o = [1.0f32; 3];
-            for (slot, d) in o.iter_mut().zip(suns) {
-                let back = -*d;
-                *slot = scene.sees_along(p, back.normalize_or_zero(), back) as u32 as f32;
+            let mut o = [1.0f32; 4];
+            for light in lights {
+                // The ray leaves the probe towards the light (no face to lift it off).
+                let towards = match light.source {
+                    crate::MaskSource::Directional { direction } => -direction,
+                    crate::MaskSource::Local { position, .. } => position - p,
+                };
+                let slot = &mut o[(light.channel as usize).min(3)];
+                if let Some(seen) = scene.mask_visibility(p, towards.normalize_or_zero(), light) {
+                    *slot = slot.min(seen as u32 as f32);
+                }
             }
             o
         })
@@ -221,7 +229,7 @@ pub fn probes_from(e: &BakedProbes, image: &HdrImage) -> Result<SceneProbes, Str
         .collect();
     let valid = rows.clone().map(|row| row[0][3] > 0.5).collect();
     let occlusion = if w == 10 {
-        rows.map(|row| [row[9][0], row[9][1], row[9][2]]).collect()
+        rows.map(|row| row[9]).collect()
     } else {
         Vec::new()
     };

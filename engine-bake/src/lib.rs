@@ -33,6 +33,25 @@ use engine_physics::env::{BuildPreset, EnvironmentQueries, SceneGeometry, SceneS
 pub use probes::{GridSpec, Probe, ProbeGrid};
 pub use rng::Pcg32;
 
+/// A light of the shadow mask (`engine_core::light::mask_channels`): the channel it owns and
+/// where its light comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MaskLight {
+    /// 0 red, 1 green, 2 blue, 3 alpha.
+    pub channel: u8,
+    pub source: MaskSource,
+}
+
+/// Where a mask light's light comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MaskSource {
+    /// A directional light travelling along `direction`.
+    Directional { direction: Vec3 },
+    /// A point or spot light at `position` reaching `range` metres (None: everywhere). A
+    /// spot light's cone is not looked at: outside it the light is 0 whatever the mask says.
+    Local { position: Vec3, range: Option<f32> },
+}
+
 /// A punctual light, in the renderer's units and conventions (glTF's `KHR_lights_punctual`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Light {
@@ -498,6 +517,38 @@ impl BakeScene {
             return false;
         };
         !self.queries.ray_any(p + n * self.epsilon, dir, self.far)
+    }
+
+    /// Whether a surface point `p` with unit normal `n` sees the point `target` (the shadow ray
+    /// leaves from `p` lifted off its face and stops just short of `target`, as a point
+    /// light's does).
+    pub fn sees_point(&self, p: Vec3, n: Vec3, target: Vec3) -> bool {
+        let origin = p + n * self.epsilon;
+        let to = target - origin;
+        let d = to.length();
+        if !d.is_finite() {
+            return false;
+        }
+        if d <= self.epsilon {
+            return true;
+        }
+        !self.queries.ray_any(origin, to / d, d - self.epsilon)
+    }
+
+    /// Whether `light` reaches a surface point `p` (unit normal `n`) past the geometry: None
+    /// where the light does not reach at all (beyond its range), else whether its shadow ray
+    /// gets through — a shadow-mask texel's or an occlusion probe's value.
+    pub fn mask_visibility(&self, p: Vec3, n: Vec3, light: &MaskLight) -> Option<bool> {
+        match light.source {
+            MaskSource::Directional { direction } => Some(self.sees_along(p, n, -direction)),
+            MaskSource::Local { position, range } => {
+                let d = p.distance(position);
+                if range.is_some_and(|r| d.is_nan() || d >= r) {
+                    return None;
+                }
+                Some(self.sees_point(p, n, position))
+            }
+        }
     }
 
     /// Whether a ray from `origin` along `dir` first meets a triangle's back (its winding's

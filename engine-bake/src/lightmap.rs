@@ -16,7 +16,7 @@ use engine_core::image::HdrImage;
 use engine_core::math::{UVec2, Vec2, Vec3, Vec4};
 
 use crate::uv::LightmapLayout;
-use crate::{BakeScene, TraceSettings};
+use crate::{BakeScene, MaskLight, TraceSettings};
 
 /// A baked atlas: irradiance per texel (RGB), and which texels were baked (not dilated).
 #[derive(Debug, Clone, PartialEq)]
@@ -263,17 +263,18 @@ pub fn denoise(
     out
 }
 
-/// A shadow mask: per texel, for each direction of `suns` (up to three, the red, green and
-/// blue channels in order: where each mixed directional light's light travels), 1 where the
-/// texel's point sees the sky along it and 0 where the static geometry occludes it — one
-/// shadow ray from the texel's point lifted off its face; unused channels 1; alpha 1 where
-/// baked or dilated, as the lightmap (the same dilation). The renderer draws mixed suns' shadows in real time within the shadow
-/// distance and with this beyond it.
+/// A shadow mask: per texel, for each light of `lights` that reaches the texel's point, 1 in
+/// the light's channel where the point sees the light past the static geometry and 0 where
+/// the geometry occludes it — one shadow ray from the texel's point lifted off its face
+/// (`BakeScene::mask_visibility`); 1 where no light of a channel reaches. Texels outside
+/// every chart are dilated from their neighbours as the lightmap's are (no alpha coverage:
+/// all four channels are lights'; the coverage is the atlas's alpha). The renderer reads it
+/// for the lights' static shadows (docs/baking.md, "Shadow mask").
 pub fn bake_shadow_mask(
     scene: &BakeScene,
     triangles: &[[Vec3; 3]],
     layout: &LightmapLayout,
-    suns: &[Vec3],
+    lights: &[MaskLight],
 ) -> HdrImage {
     let size = layout.size;
     let n = size.x as usize * size.y as usize;
@@ -281,8 +282,11 @@ pub fn bake_shadow_mask(
     let mut state = vec![0u8; n];
     for (i, p, normal) in texel_points(triangles, layout) {
         let mut v = Vec4::ONE;
-        for (c, d) in suns.iter().take(3).enumerate() {
-            v[c] = scene.sees_along(p, normal, -*d) as u32 as f32;
+        for light in lights {
+            let c = (light.channel as usize).min(3);
+            if let Some(seen) = scene.mask_visibility(p, normal, light) {
+                v[c] = v[c].min(seen as u32 as f32);
+            }
         }
         texels[i] = v;
         state[i] = 2;
@@ -291,15 +295,7 @@ pub fn bake_shadow_mask(
     HdrImage {
         width: size.x,
         height: size.y,
-        pixels: texels
-            .iter()
-            .zip(&state)
-            .map(|(t, &s)| {
-                let mut px = t.to_array();
-                px[3] = if s > 0 { 1.0 } else { 0.0 };
-                px
-            })
-            .collect(),
+        pixels: texels.iter().map(|t| t.to_array()).collect(),
     }
 }
 

@@ -198,6 +198,32 @@ pub fn static_geometry(asset: &SceneAsset, scene: &Scene) -> StaticGeometry {
     g
 }
 
+/// The lights of `scene`'s shadow mask, each with its channel
+/// (`engine_core::light::mask_channels`, the rule the renderer reads the mask with): a
+/// directional light along its node's −Z, a point or spot light at its node with its range.
+pub fn mask_lights(asset: &SceneAsset, scene: &Scene) -> Vec<crate::MaskLight> {
+    engine_core::light::mask_channels(asset, scene)
+        .into_iter()
+        .filter_map(|(n, channel)| {
+            let node = scene.nodes.get(n)?;
+            let light = asset.lights.get(node.light?)?;
+            let source = match light.kind {
+                LightKind::Directional => crate::MaskSource::Directional {
+                    direction: node
+                        .world
+                        .transform_vector3(Vec3::NEG_Z)
+                        .normalize_or_zero(),
+                },
+                _ => crate::MaskSource::Local {
+                    position: node.world.w_axis.truncate(),
+                    range: light.range.filter(|r| r.is_finite()),
+                },
+            };
+            Some(crate::MaskLight { channel, source })
+        })
+        .collect()
+}
+
 /// Builds the bake scene of `scene` with `options`.
 pub fn from_scene_with(
     asset: &SceneAsset,

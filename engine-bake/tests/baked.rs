@@ -542,3 +542,58 @@ fn bounced_light_takes_the_textures_colour_where_it_lands() {
     assert!(right.y > 5.0 * right.x && right.y > 2.0, "{right}");
     assert!(left.z < 0.1 && right.z < 0.1, "{left} {right}");
 }
+
+/// Occlusion probes and the mask's rule for a point light (`mask_visibility`): above the
+/// floor a probe sees a light above it (1), under the floor it does not (0), and beyond the
+/// light's range it keeps 1 whatever lies between; a sun sharing no channel keeps its own.
+#[test]
+fn occlusion_probes_see_point_lights_within_their_range_only() {
+    let asset = level("mixed");
+    let built = from_scene(&asset, &asset.scenes[0], Vec3::ZERO).unwrap();
+    let point = engine_bake::MaskLight {
+        channel: 3,
+        source: engine_bake::MaskSource::Local {
+            position: Vec3::new(-1.0, 2.0, 0.0),
+            range: Some(3.0),
+        },
+    };
+    let sun = engine_bake::MaskLight {
+        channel: 0,
+        source: engine_bake::MaskSource::Directional {
+            direction: Vec3::NEG_Y,
+        },
+    };
+    // Probes at x = −1, y = −0.5 and 0.5, z = 0 (under and over the first floor), and far
+    // out at x = −1, y = −0.5, z = 4: 4.7 m from the light, beyond its range.
+    let probe = || built.scene.probe(Vec3::ZERO, 1, 1, 0, &Default::default());
+    let grid = |origin: Vec3, counts: engine_core::math::UVec3| engine_bake::ProbeGrid {
+        origin,
+        spacing: Vec3::ONE,
+        counts,
+        probes: (0..counts.x * counts.y * counts.z)
+            .map(|_| probe())
+            .collect(),
+    };
+    let near = grid(
+        Vec3::new(-1.0, -0.5, 0.0),
+        engine_core::math::UVec3::new(1, 2, 1),
+    );
+    let o = baked::probe_occlusion(&built.scene, &near, &[point, sun]);
+    assert_eq!(o, vec![[0.0, 1.0, 1.0, 0.0], [1.0, 1.0, 1.0, 1.0]]);
+    let far = grid(Vec3::new(-1.0, -0.5, 4.0), engine_core::math::UVec3::ONE);
+    let o = baked::probe_occlusion(&built.scene, &far, &[point]);
+    assert_eq!(
+        o,
+        vec![[1.0; 4]],
+        "beyond the range the point light has no say"
+    );
+    // The same rule at a floor point, facing up and facing down.
+    let p = Vec3::new(-1.0, 0.0, 0.0);
+    assert_eq!(built.scene.mask_visibility(p, Vec3::Y, &point), Some(true));
+    assert_eq!(
+        built.scene.mask_visibility(p, Vec3::NEG_Y, &point),
+        Some(false)
+    );
+    let out = Vec3::new(-1.0, 0.0, 3.5);
+    assert_eq!(built.scene.mask_visibility(out, Vec3::Y, &point), None);
+}

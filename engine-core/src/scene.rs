@@ -84,11 +84,12 @@ pub struct SceneProbes {
     /// Per probe: whether it sees the level from open space (false for a probe buried in a
     /// wall, which sees back faces: it is left out of the blend).
     pub valid: Vec<bool>,
-    /// Occlusion probes: per probe, how much of each mixed sun with a shadow-mask channel
-    /// (`light::mask_channels`: r, g, b) reaches it past the static geometry (1 lit, 0
-    /// occluded) — what moves takes its shadows from these beyond the shadow distance. Empty:
-    /// none baked (everything reaches).
-    pub occlusion: Vec<[f32; 3]>,
+    /// Occlusion probes: per probe and shadow-mask channel (`light::mask_channels`: r, g,
+    /// b, a), how much of that channel's mixed light reaches it past the static geometry (1
+    /// lit, 0 occluded; 1 where no light of the channel reaches) — what moves takes its
+    /// static shadows from these (beyond the shadow distance, or everywhere in Always mode).
+    /// Empty: none baked (everything reaches).
+    pub occlusion: Vec<[f32; 4]>,
 }
 
 impl SceneProbes {
@@ -195,16 +196,16 @@ impl SceneProbes {
         out
     }
 
-    /// The occlusion of the three mask channels at `p` (the same blend; 1 without occlusion
+    /// The occlusion of the four mask channels at `p` (the same blend; 1 without occlusion
     /// probes).
-    pub fn sample_occlusion(&self, p: crate::math::Vec3) -> [f32; 3] {
+    pub fn sample_occlusion(&self, p: crate::math::Vec3) -> [f32; 4] {
         if self.occlusion.is_empty() {
-            return [1.0; 3];
+            return [1.0; 4];
         }
-        let mut out = [0.0f32; 3];
+        let mut out = [0.0f32; 4];
         for (k, x) in self.blend(p) {
             if let Some(o) = self.occlusion.get(k) {
-                for c in 0..3 {
+                for c in 0..4 {
                     out[c] += o[c] * x;
                 }
             }
@@ -224,10 +225,11 @@ pub struct SceneLightmap {
     /// `(node, primitive index in the node's mesh)` → `(scale.x, scale.y, offset.x,
     /// offset.y)`: the atlas UV is `uv1 × scale + offset` (0..1 over the atlas, v down).
     pub transforms: std::collections::BTreeMap<(NodeId, usize), crate::math::Vec4>,
-    /// The shadow mask, the atlas's size: per texel, channel c (red, green, blue) is how much
-    /// of the mixed directional light with mask channel c (`light::mask_channels`) reaches it
-    /// past the static geometry (1 lit, 0 occluded), alpha the coverage; None when no
-    /// directional light is mixed.
+    /// The shadow mask, the atlas's size: per texel, channel c (red, green, blue, alpha) is
+    /// how much of the mixed light with mask channel c (`light::mask_channels`) that reaches
+    /// the texel gets there past the static geometry (1 lit, 0 occluded; 1 where no light of
+    /// the channel reaches); the coverage is the atlas's alpha. None when no light has a
+    /// channel.
     pub shadow_mask: Option<crate::image::HdrImage>,
 }
 

@@ -47,6 +47,7 @@ fn lights(n: usize) -> Vec<PunctualLight> {
                     outer: 0.7,
                 }),
                 shadows: ShadowSettings::default(),
+                mask: None,
             }
         })
         .collect()

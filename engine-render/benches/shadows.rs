@@ -105,6 +105,7 @@ fn run_case(case: &str) {
             range: Some(range),
             cone: None,
             shadows,
+            mask: None,
         })
         .collect();
     let first = r.render(&asset, scene, &camera, &settings).expect("frame");

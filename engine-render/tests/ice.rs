@@ -203,6 +203,7 @@ fn a_slab_lit_from_behind_transmits_the_formula_for_the_sun_and_a_point_light() 
             range: Some(4.0),
             cone: None,
             shadows: ShadowSettings::none(),
+            mask: None,
         };
         let (ice, lit) = (
             lit_by(ctx, &ice_asset, None, None, vec![point.clone()]),
@@ -458,6 +459,7 @@ fn golden_of_an_ice_scene() {
             range: Some(2.0),
             cone: None,
             shadows: ShadowSettings::none(),
+            mask: None,
         }];
         let camera = common::look_at(Vec3::new(0.3, 1.1, 3.2), Vec3::new(0.0, 0.45, 0.0), 0.8);
         let rgb = common::picture(&mut r, &asset, &camera, size, [0.05, 0.06, 0.08], 0.0);

@@ -25,6 +25,7 @@ fn point(position: Vec3, intensity: f32, range: f32) -> PunctualLight {
         range: Some(range),
         cone: None,
         shadows: ShadowSettings::default(),
+        mask: None,
     }
 }
 

@@ -180,7 +180,7 @@ fn occluded_sphere(
     let mut probes = grid();
     probes.origin = at - Vec3::new(1.0, 0.0, 0.0);
     probes.coefficients = vec![[Vec3::ZERO; 9]; 2];
-    probes.occlusion = occluded.map_or(Vec::new(), |o| vec![[o, 1.0, 1.0]; 2]);
+    probes.occlusion = occluded.map_or(Vec::new(), |o| vec![[o, 1.0, 1.0, 1.0]; 2]);
     let mut b = SceneBuilder::new("occluded");
     let m = b.material(Material {
         base_color: Vec4::new(0.6, 0.6, 0.6, 1.0),

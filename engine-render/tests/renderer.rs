@@ -705,7 +705,7 @@ fn test_lighting() -> engine_render::Lighting {
         shadows: [engine_render::lighting::punctual::ShadowSettings::none();
             engine_render::lighting::MAX_DIRECTIONAL],
         ambient: AmbientSh::constant(Vec3::new(0.2, 0.25, 0.3)),
-        mask_channels: [0; engine_render::lighting::MAX_DIRECTIONAL],
+        masks: [None; engine_render::lighting::MAX_DIRECTIONAL],
     }
 }
 

@@ -783,6 +783,7 @@ fn spot_and_point_shadows_match_the_ray_cast_and_cube_faces_do_not_seam() {
                 outer: 0.8,
             }),
             shadows: ShadowSettings::default(),
+            mask: None,
         };
         let point = PunctualLight {
             cone: None,
@@ -933,6 +934,7 @@ fn the_switch_profile_draws_fewer_smaller_cascades_and_units_with_the_same_16() 
                 range: Some(10.0),
                 cone: None,
                 shadows: ShadowSettings::default(),
+                mask: None,
             }];
             let f = r.render(&asset, scene, &camera, &settings).unwrap();
             assert_eq!(f.stats.cascades, cfg.cascades, "{}", profile.name());

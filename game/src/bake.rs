@@ -150,16 +150,10 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
             .then(|| baked::probe_grid_spec(lo, hi, o.probe_spacing, MAX_PROBES))
             .flatten();
         let probes_name = format!("{stem}.scene{k}.probes.exr");
-        // The mixed suns' occlusion, one channel each (engine_core::light::mask_channels).
-        let suns: Vec<Vec3> = engine_core::light::mask_channels(&asset, scene)
-            .iter()
-            .map(|(n, _)| {
-                scene.nodes[*n]
-                    .world
-                    .transform_vector3(Vec3::NEG_Z)
-                    .normalize_or_zero()
-            })
-            .collect();
+        // The mixed lights of the shadow mask, each with its channel; what they are decides
+        // the mask (and the probes' occlusion).
+        let mask_lights = engine_bake::scene::mask_lights(&asset, scene);
+        inputs.bytes(format!("{mask_lights:?}").as_bytes());
         let mask_name = format!("{stem}.scene{k}.shadowmask.exr");
         let atlas_name = format!("{stem}.scene{k}.lightmap.exr");
         let path = folder.join(&atlas_name);
@@ -183,10 +177,10 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
                 counts: g.counts.to_array(),
                 samples: o.probe_samples,
             }),
-            shadow_mask: (!suns.is_empty()).then(|| mask_name.clone()),
+            shadow_mask: (!mask_lights.is_empty()).then(|| mask_name.clone()),
         };
         let probes_there = (grid.is_none() || folder.join(&probes_name).is_file())
-            && (suns.is_empty() || folder.join(&mask_name).is_file());
+            && (mask_lights.is_empty() || folder.join(&mask_name).is_file());
         let same = previous
             .as_ref()
             .and_then(|p| p.scenes.iter().find(|e| e.scene == k))
@@ -248,20 +242,20 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
             start.elapsed().as_secs_f32()
         );
         outcome.written.push(path);
-        if !suns.is_empty() {
+        if !mask_lights.is_empty() {
             let mask = engine_bake::lightmap::bake_shadow_mask(
                 &built.scene,
                 &built.triangles,
                 &layout,
-                &suns,
+                &mask_lights,
             );
             let file = folder.join(&mask_name);
             mask.save_exr(&file)
                 .map_err(|e| format!("{}: {e}", file.display()))?;
             eprintln!(
-                "bake {name}: wrote {} ({} mixed sun(s))",
+                "bake {name}: wrote {} ({} mixed light(s) in its channels)",
                 file.display(),
-                suns.len()
+                mask_lights.len()
             );
         }
         if let Some(spec) = grid {
@@ -280,12 +274,12 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
                 &settings,
             )
             .ok_or_else(|| named(format!("a probe grid of {:?}", spec.counts)))?;
-            // Occlusion probes for the mixed suns of the shadow mask (what moves takes its
-            // shadows from them beyond the shadow distance).
-            let occlusion = if suns.is_empty() {
+            // Occlusion probes for the mixed lights of the shadow mask (what moves takes its
+            // static shadows from them where the mask's lights use it).
+            let occlusion = if mask_lights.is_empty() {
                 Vec::new()
             } else {
-                baked::probe_occlusion(&built.scene, &probes, &suns)
+                baked::probe_occlusion(&built.scene, &probes, &mask_lights)
             };
             let (scene_probes, image) = baked::probes_of(&probes, &occlusion);
             let buried = scene_probes.valid.iter().filter(|v| !**v).count();

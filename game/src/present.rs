@@ -156,8 +156,9 @@ impl Presenter {
             }
             .map_err(|e| format!("{name}: {e}"))?;
             if !self.lit {
-                let lighting = engine_render::lighting::Lighting::from_scene(&asset, &scene)
+                let mut lighting = engine_render::lighting::Lighting::from_scene(&asset, &scene)
                     .map_err(|e| format!("{name}: {e}"))?;
+                lighting.set_mask_scene(id);
                 renderer.lighting = lighting;
                 let post = crate::render::post_fx_settings(&scene, None, None)?;
                 renderer.set_post_fx(&post);
@@ -191,7 +192,18 @@ impl Presenter {
                 lamps,
             });
         }
-        renderer.lights = level.scenes.iter().flat_map(|s| s.lights.clone()).collect();
+        // Each scene's lights, their shadow masks marked as that scene's bake.
+        renderer.lights = level
+            .scenes
+            .iter()
+            .flat_map(|s| {
+                let mut lights = s.lights.clone();
+                if let Some(d) = self.drawn.iter().find(|d| d.name == s.name) {
+                    engine_render::lighting::punctual::set_mask_scene(&mut lights, d.id);
+                }
+                lights
+            })
+            .collect();
         Ok(())
     }
 

@@ -163,15 +163,18 @@ impl World {
         for loaded in self.streamer.take_ready() {
             let p = loaded.payload;
             let upload_bytes = p.render.as_ref().map_or(0, |r| r.upload_bytes());
+            let mut lights = p.lights;
             let render = match (renderer.as_deref_mut(), p.render) {
                 (Some(r), Some(prepared)) => {
                     // Its lights first, so that the lit variants it needs are made in the
                     // background with the rest (the union is set again below).
-                    r.lights.extend(p.lights.iter().cloned());
-                    Some(
-                        r.add_prepared(prepared, true)
-                            .map_err(|e| format!("{}: {e}", loaded.name))?,
-                    )
+                    r.lights.extend(lights.iter().cloned());
+                    let id = r
+                        .add_prepared(prepared, true)
+                        .map_err(|e| format!("{}: {e}", loaded.name))?;
+                    // Their shadow masks are this scene's bake.
+                    engine_render::lighting::punctual::set_mask_scene(&mut lights, id);
+                    Some(id)
                 }
                 _ => None,
             };
@@ -189,7 +192,7 @@ impl World {
                 render,
                 gravity: p.gravity,
                 volumes: p.volumes,
-                lights: p.lights,
+                lights,
                 times: loaded.times,
                 bvh_ms: p.bvh_ms,
                 render_prep_ms: p.render_prep_ms,

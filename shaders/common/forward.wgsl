@@ -367,25 +367,65 @@ fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
     return out;
 }
 
-#if SHADOWS
-// The baked occlusion of directional light k (its mask channel is `shadow.suns[k].w`,
-// 1 + channel, 0 for a light the bake has no channel for): the shadow mask at a lightmapped
-// fragment, the occlusion probes' blend (the w of the draw's SH block) at a probe-lit one;
-// 1 where there is none.
-fn baked_occlusion(in: VsOut, k: u32) -> f32 {
-    let channel = shadow.suns[k].w;
+// The static shadow of the light whose shadow-mask code is `code` (frame/renderer.rs
+// `LightMask::code`: bits 0-2 1 + its channel, bit 3 Always mode, bits 4.. 1 + the slot of
+// the scene baked with it, 0 any): x how much of it the static geometry lets through (the
+// shadow mask at a lightmapped fragment, the occlusion probes' blend — the draw's SH block's
+// w components — at a probe-lit one), y 1 where the fragment has that, 0 where it has
+// nothing baked for the light (x is then 1).
+fn mask_occlusion(in: VsOut, code: u32) -> vec2<f32> {
+    let channel = code & 7u;
+    let owner = code >> 4u;
+    if channel == 0u {
+        return vec2<f32>(1.0, 0.0);
+    }
 #if LIGHTMAP
-    if in.has_mask != 0u && channel > 0u {
+    if in.has_mask != 0u && (owner == 0u || owner == in.has_mask) {
         let m = textureSampleLevel(shadowmask_tex, shadowmask_smp, in.lightmap_uv, 0.0);
-        return m[min(channel - 1u, 2u)];
+        return vec2<f32>(m[min(channel - 1u, 3u)], 1.0);
     }
 #endif
 #if PROBES
-    if channel > 0u {
-        return ring_words[probe_at + min(channel - 1u, 2u)].w;
+    let grid = u32(ring_words[probe_at + 4u].w);
+    if owner == 0u || owner == grid {
+        return vec2<f32>(ring_words[probe_at + min(channel - 1u, 3u)].w, 1.0);
     }
 #endif
-    return 1.0;
+    return vec2<f32>(1.0, 0.0);
+}
+
+#if SHADOWS
+// The baked occlusion of directional light k (its mask code is `shadow.suns[k].w`); 1 where
+// there is none.
+fn baked_occlusion(in: VsOut, k: u32) -> f32 {
+    return mask_occlusion(in, shadow.suns[k].w).x;
+}
+#endif
+
+#if ADDITIONAL_LIGHTS
+// How much of point or spot light `li` reaches the fragment past shadows: its shadow units'
+// (UNIT_SHADOWS, when it holds units this frame) and its shadow mask's. With both: Distance
+// mode, the units within the shadow distance fading to the mask beyond; Always mode, the
+// units (which draw only what moves) within the distance and the mask everywhere, the
+// darker of the two. A light with a mask and no units: the mask; with neither: 1.
+fn punctual_shadow(in: VsOut, li: LightData) -> f32 {
+    let flags = u32(li.color.w);
+    let code = flags >> 1u;
+    let baked = mask_occlusion(in, code);
+    var lit = baked.x;
+#if UNIT_SHADOWS
+    if li.spot.y > 0.0 {
+        let rt = unit_shadow(u32(li.spot.y) - 1u, u32(li.spot.z), (flags & 1u) != 0u, li.position.xyz, in.world_pos);
+        if baked.y == 0.0 {
+            lit = rt;
+        } else if (code & 8u) != 0u {
+            lit = min(baked.x, mix(1.0, rt, shadow_fade(in.world_pos)));
+        } else {
+            lit = mix(baked.x, rt, shadow_fade(in.world_pos));
+        }
+    }
+#endif
+    return 1.0 - li.spot.w * (1.0 - lit);
 }
 #endif
 
@@ -428,13 +468,7 @@ fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
             continue;
         }
         let li = lights[index];
-        var radiance = li.color.rgb * light_attenuation(li, to);
-#if UNIT_SHADOWS
-        if li.spot.y > 0.0 {
-            let lit = unit_shadow(u32(li.spot.y) - 1u, u32(li.spot.z), li.color.w > 0.5, position.xyz, in.world_pos);
-            radiance *= 1.0 - li.spot.w * (1.0 - lit);
-        }
-#endif
+        let radiance = li.color.rgb * light_attenuation(li, to) * punctual_shadow(in, li);
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * radiance;
     }
 #endif

@@ -161,19 +161,26 @@ fn dither_threshold(frag: vec2<f32>) -> f32 {
     return fract(52.9829189 * fract(dot(floor(frag), vec2<f32>(0.06711056, 0.00583715))));
 }
 
-// How much of directional light `k` reaches `p` (1: all of it), at pixel `frag`.
-// How much of directional light k reaches p: its cascades' shadow within the shadow
-// distance, fading over the last part of it to `baked` (the shadow mask's occlusion of a
-// lightmapped static surface; 1 for everything else: no shadow beyond the distance).
+// 1 within the shadow distance, falling to 0 over its last part (depth along the view
+// direction of the camera the shadows were planned for).
+fn shadow_fade(p: vec3<f32>) -> f32 {
+    let depth = dot(p - shadow.origin.xyz, shadow.view.xyz);
+    return saturate((1.0 - depth * shadow.atlas.z) * shadow.atlas.w);
+}
+
+// How much of directional light k reaches p (1: all of it), at pixel `frag`: its cascades'
+// shadow within the shadow distance, fading over the last part of it to `baked` (the shadow
+// mask's occlusion of a lightmapped static surface, the occlusion probes' of a probe-lit one;
+// 1 for everything else: no shadow beyond the distance). In the mask's Always mode (bit 3 of
+// its mask code, `suns[k].w`) the cascades draw only what moves and the result is the darker
+// of them and `baked` at every distance.
 fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>, baked: f32) -> f32 {
     let info = shadow.suns[k];
     let s = shadow.strength[k];
     if info.y == 0u {
         return 1.0 - s * (1.0 - baked);
     }
-    // Fade out over the last part of the shadow distance (depth along the view direction).
-    let depth = dot(p - shadow.origin.xyz, shadow.view.xyz);
-    let fade = saturate((1.0 - depth * shadow.atlas.z) * shadow.atlas.w);
+    let fade = shadow_fade(p);
     if fade <= 0.0 {
         return 1.0 - s * (1.0 - baked);
     }
@@ -191,6 +198,9 @@ fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>, baked: f32) -> f32 {
         }
     }
     if i == info.y {
+        if (info.w & 8u) != 0u {
+            return 1.0 - s * (1.0 - baked);
+        }
         return 1.0 - s * (1.0 - mix(baked, 1.0, fade));
     }
     // The band at the sphere's edge where it meets the next cascade.
@@ -209,6 +219,9 @@ fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>, baked: f32) -> f32 {
         if shadow.mode.x == 1u && w > 0.0 {
             lit = mix(lit, cascade_shadow(info.x + i + 1u, p, hard), w);
         }
+    }
+    if (info.w & 8u) != 0u {
+        return 1.0 - s * (1.0 - min(baked, mix(1.0, lit, fade)));
     }
     return 1.0 - s * (1.0 - mix(baked, lit, fade));
 }

@@ -67,21 +67,23 @@ pub(crate) struct Item {
     pub lightmap: [f32; 4],
     /// 1 + its probe SH block in the frame's list (PROBES variants), 0: none.
     pub probe: u32,
-    /// A LIGHTMAP draw whose scene has a shadow mask.
-    pub mask: bool,
+    /// A LIGHTMAP draw whose scene has a shadow mask: 1 + its scene's slot (the mask's
+    /// owner, matched against the lights' `LightMask::scene`); 0 none.
+    pub mask: u32,
 }
 
-/// A probe-lit draw's blend: its SH (irradiance over π, photometric) and the occlusion of
-/// the three shadow-mask channels (occlusion probes; 1 without).
-pub(crate) type ProbeBlend = ([engine_core::math::Vec3; 9], [f32; 3]);
+/// A probe-lit draw's blend: its SH (irradiance over π, photometric), the occlusion of the
+/// four shadow-mask channels (occlusion probes; 1 without) and the slot of the scene whose
+/// grid it came from.
+pub(crate) type ProbeBlend = ([engine_core::math::Vec3; 9], [f32; 4], u32);
 
-/// The probe grid of the frame's scenes whose box (one spacing beyond its outer probes)
-/// holds `p`: the first such, in world order.
+/// The probe grid of the frame's scenes (each with its scene's slot) whose box (one spacing
+/// beyond its outer probes) holds `p`: the first such, in world order.
 pub(crate) fn probes_at<'a>(
-    grids: &[&'a engine_core::scene::SceneProbes],
+    grids: &[(u32, &'a engine_core::scene::SceneProbes)],
     p: engine_core::math::Vec3,
-) -> Option<&'a engine_core::scene::SceneProbes> {
-    grids.iter().copied().find(|g| {
+) -> Option<(u32, &'a engine_core::scene::SceneProbes)> {
+    grids.iter().copied().find(|(_, g)| {
         let lo = g.origin - g.spacing;
         let hi = g.origin + g.spacing * g.counts.as_vec3();
         p.cmpge(lo).all() && p.cmple(hi).all()
@@ -104,7 +106,7 @@ pub(crate) fn collect(
     development: bool,
     lights: &[PunctualLight],
     fog: bool,
-    probes: &[&engine_core::scene::SceneProbes],
+    probes: &[(u32, &engine_core::scene::SceneProbes)],
     probe_sh: &mut Vec<ProbeBlend>,
     stats: &mut FrameStats,
 ) {
@@ -193,8 +195,8 @@ pub(crate) fn collect(
             let mut probe = 0;
             let reacts = shader_keywords.has(Keyword::Probes);
             if reacts && !gpu.keywords.has(Keyword::Lightmap) && centre.is_finite() {
-                if let Some(grid) = probes_at(probes, centre) {
-                    probe_sh.push((grid.sample(centre), grid.sample_occlusion(centre)));
+                if let Some((owner, grid)) = probes_at(probes, centre) {
+                    probe_sh.push((grid.sample(centre), grid.sample_occlusion(centre), owner));
                     probe = probe_sh.len() as u32;
                     key.keywords = key.keywords.with(Keyword::Probes);
                 }
@@ -215,11 +217,16 @@ pub(crate) fn collect(
                 fade,
                 lightmap,
                 probe,
-                mask: gpu.keywords.has(Keyword::Lightmap)
+                mask: if gpu.keywords.has(Keyword::Lightmap)
                     && scene
                         .lightmap
                         .as_ref()
-                        .is_some_and(|l| l.shadow_mask.is_some()),
+                        .is_some_and(|l| l.shadow_mask.is_some())
+                {
+                    slot + 1
+                } else {
+                    0
+                },
             });
             stats.triangles += gpu.index_count as u64 / 3;
         }
@@ -341,11 +348,11 @@ pub(crate) fn batch(
                 r.gpu_material,
                 item.fade.to_bits(),
                 oy.to_bits(),
-                // (LIGHTMAP draws, never PROBES ones: 1 when their scene has a shadow mask.)
+                // (LIGHTMAP draws, never PROBES ones: their `mask`.)
                 if item.probe > 0 {
                     (probe_first + 2 * (item.probe - 1)) * 8
                 } else {
-                    item.mask as u32
+                    item.mask
                 },
             ],
         });

@@ -88,41 +88,70 @@ pub(crate) fn lightmapped_prims(
 /// coverage: texels no chart covers do not darken their neighbours); an odd last row or
 /// column is repeated.
 pub fn halve_lightmap(image: &engine_core::image::HdrImage) -> engine_core::image::HdrImage {
+    halve(image, image, false)
+}
+
+/// Halves a shadow mask beside its atlas `coverage` (the atlas at the mask's resolution):
+/// all four channels are lights', each the mean of its 2×2 weighted by the atlas's coverage
+/// (the plain mean where none is covered).
+pub fn halve_mask(
+    mask: &engine_core::image::HdrImage,
+    coverage: &engine_core::image::HdrImage,
+) -> engine_core::image::HdrImage {
+    halve(mask, coverage, true)
+}
+
+/// `halve_lightmap` (`mask` false: rgb weighted by alpha, alpha the new coverage) or
+/// `halve_mask` (`mask` true: rgba weighted by `coverage`'s alpha).
+fn halve(
+    image: &engine_core::image::HdrImage,
+    coverage: &engine_core::image::HdrImage,
+    mask: bool,
+) -> engine_core::image::HdrImage {
     let (w, h) = (image.width.max(1), image.height.max(1));
     let (nw, nh) = ((w / 2).max(1), (h / 2).max(1));
+    let channels = if mask { 4 } else { 3 };
+    let same_size = coverage.width == image.width && coverage.height == image.height;
     let mut pixels = Vec::with_capacity((nw * nh) as usize);
     for y in 0..nh {
         for x in 0..nw {
-            let (mut sum, mut weight) = ([0.0f32; 3], 0.0f32);
+            let (mut sum, mut weight) = ([0.0f32; 4], 0.0f32);
+            let (mut plain, mut count) = ([0.0f32; 4], 0.0f32);
             for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
                 let sx = (2 * x + dx).min(w - 1);
                 let sy = (2 * y + dy).min(h - 1);
-                let p = image
-                    .pixels
-                    .get((sy * w + sx) as usize)
-                    .copied()
-                    .unwrap_or([0.0; 4]);
-                let a = if p[3].is_finite() {
-                    p[3].clamp(0.0, 1.0)
+                let at = (sy * w + sx) as usize;
+                let p = image.pixels.get(at).copied().unwrap_or([0.0; 4]);
+                let c = if same_size {
+                    coverage.pixels.get(at).map_or(0.0, |q| q[3])
+                } else {
+                    1.0
+                };
+                let a = if c.is_finite() {
+                    c.clamp(0.0, 1.0)
                 } else {
                     0.0
                 };
-                if a > 0.0 && p[..3].iter().all(|c| c.is_finite()) {
-                    for c in 0..3 {
+                if p[..channels].iter().all(|c| c.is_finite()) {
+                    for c in 0..channels {
                         sum[c] += p[c] * a;
+                        plain[c] += p[c];
                     }
                     weight += a;
+                    count += 1.0;
                 }
             }
-            pixels.push(if weight > 0.0 {
-                [
+            pixels.push(match (mask, weight > 0.0) {
+                (false, true) => [
                     sum[0] / weight,
                     sum[1] / weight,
                     sum[2] / weight,
                     (weight / 4.0).min(1.0),
-                ]
-            } else {
-                [0.0; 4]
+                ],
+                (false, false) => [0.0; 4],
+                (true, true) => sum.map(|v| v / weight),
+                (true, false) if count > 0.0 => plain.map(|v| v / count),
+                (true, false) => [1.0; 4],
             });
         }
     }
@@ -256,10 +285,13 @@ pub fn prepare_scene(
     let reads_lightmap = set_keys
         .iter()
         .any(|k| k.1 & (1 << crate::material::gpu::LIGHTMAP_SLOT) != 0);
-    let lightmap = match (&scene.lightmap, reads_lightmap) {
+    // The atlas and its shadow mask, halved together (the mask by the atlas's coverage).
+    let (lightmap, shadow_mask) = match (&scene.lightmap, reads_lightmap) {
         (Some(lm), true) => {
             let mut image = lm.image.clone();
+            let mut mask = lm.shadow_mask.clone();
             for _ in 0..config.lightmap_halvings {
+                mask = mask.map(|m| halve_mask(&m, &image));
                 image = halve_lightmap(&image);
             }
             for p in &mut image.pixels {
@@ -267,19 +299,9 @@ pub fn prepare_scene(
                     *c *= LIGHTMAP_STORAGE_SCALE;
                 }
             }
-            Some(image)
+            (Some(image), mask)
         }
-        _ => None,
-    };
-    let shadow_mask = match (&scene.lightmap, &lightmap) {
-        (Some(lm), Some(_)) => lm.shadow_mask.as_ref().map(|m| {
-            let mut image = m.clone();
-            for _ in 0..config.lightmap_halvings {
-                image = halve_lightmap(&image);
-            }
-            image
-        }),
-        _ => None,
+        _ => (None, None),
     };
     let lightmap_hash = lightmap.as_ref().map_or(0, |l| {
         let mut h = engine_core::guid::GuidHasher::new();
@@ -359,8 +381,53 @@ pub fn prepare_scene(
 
 #[cfg(test)]
 mod tests {
-    use super::halve_lightmap;
+    use super::{halve_lightmap, halve_mask};
     use engine_core::image::HdrImage;
+
+    /// A 4 × 2 mask halves to 2 × 1 by the atlas's coverage: all four channels (alpha is a
+    /// light's, not coverage) are the covered texels' mean; a block the atlas leaves
+    /// uncovered takes the plain mean (the baker dilated into it).
+    #[test]
+    fn a_mask_halves_by_the_atlas_coverage_in_all_four_channels() {
+        let mask = HdrImage {
+            width: 4,
+            height: 2,
+            pixels: vec![
+                [0.0, 1.0, 0.0, 1.0],
+                [1.0, 1.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0],
+                [1.0, 1.0, 1.0, 1.0],
+                [0.0, 0.0, 1.0, 1.0],
+                [1.0, 0.0, 0.0, 0.0],
+                [1.0, 1.0, 1.0, 1.0],
+                [1.0, 1.0, 1.0, 1.0],
+            ],
+        };
+        let cover = |a: f32| [5.0, 5.0, 5.0, a];
+        let atlas = HdrImage {
+            width: 4,
+            height: 2,
+            pixels: vec![
+                cover(1.0),
+                cover(0.0),
+                cover(0.0),
+                cover(0.0),
+                cover(1.0),
+                cover(1.0),
+                cover(0.0),
+                cover(0.0),
+            ],
+        };
+        let h = halve_mask(&mask, &atlas);
+        assert_eq!((h.width, h.height), (2, 1));
+        // Covered: texels 0, 4, 5 → (0 + 0 + 1, 1 + 0 + 0, 0 + 1 + 0, 1 + 1 + 0) / 3.
+        let third = 1.0 / 3.0;
+        for (got, want) in h.pixels[0].iter().zip([third, third, third, 2.0 * third]) {
+            assert!((got - want).abs() < 1e-6, "{:?}", h.pixels[0]);
+        }
+        // Uncovered: the plain mean of texels 2, 3, 6, 7.
+        assert_eq!(h.pixels[1], [0.75; 4]);
+    }
 
     /// A 3 × 2 atlas halves to 1 × 1: its first 2 × 2 block, one texel of which is not finite
     /// (counted as empty), averages the other three at coverage ¾ — an empty texel does not

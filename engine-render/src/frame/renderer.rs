@@ -31,7 +31,7 @@ use super::view::{
 };
 use crate::camera::CameraSetup;
 use crate::graph::{self, pool::Pool, FrameGraph, ImageDesc, Prior, Use};
-use crate::lighting::punctual::{PunctualLight, ShadowMode, MAX_LIGHTS};
+use crate::lighting::punctual::{PunctualLight, MAX_LIGHTS};
 use crate::lighting::shadow_units::{importance, ShadowUnits, UnitRequest};
 use crate::lighting::Lighting;
 use crate::material::gpu::{texture_mask, Layouts, MaterialEditError, Materials, LIGHTMAP_SLOT};
@@ -353,7 +353,7 @@ impl<'a> Renderer<'a> {
                 ambient: crate::lighting::brdf::AmbientSh::constant(Vec3::splat(
                     crate::lighting::DEFAULT_AMBIENT,
                 )),
-                mask_channels: [0; crate::lighting::MAX_DIRECTIONAL],
+                masks: [None; crate::lighting::MAX_DIRECTIONAL],
             },
             gizmos: Default::default(),
             lights: Vec::new(),
@@ -704,6 +704,7 @@ impl<'a> Renderer<'a> {
         );
         for (slot, sun, settings) in all {
             let Some(sun) = sun else { continue };
+            let omit = shadow_plan::Omit::of(l.masks[slot]);
             let index = if slot == 0 {
                 0
             } else {
@@ -716,6 +717,7 @@ impl<'a> Renderer<'a> {
                     index,
                     to_light,
                     settings,
+                    omit,
                 });
             }
         }
@@ -1388,6 +1390,14 @@ impl<'a> Renderer<'a> {
         } else {
             None
         };
+        // The shadow distance's fade, for the units' lights' shadow masks too.
+        if sun.is_none() {
+            shadow_plan::distance_data(
+                &mut data,
+                self.shadow_camera.as_ref().unwrap_or(camera),
+                &self.shadow_cascades,
+            );
+        }
         if sun.is_none() && units.is_none() {
             return Ok(None);
         }
@@ -1619,9 +1629,9 @@ impl<'a> Renderer<'a> {
             .collect();
         let mut items = Vec::new();
         // The probe grids of the frame's scenes, and each probe-lit draw's blended SH.
-        let grids: Vec<&engine_core::scene::SceneProbes> = world
+        let grids: Vec<(u32, &engine_core::scene::SceneProbes)> = world
             .iter()
-            .filter_map(|w| w.scene.probes.as_ref())
+            .filter_map(|w| Some((w.id.0, w.scene.probes.as_ref()?)))
             .collect();
         let mut probe_sh = Vec::new();
         for (w, lod) in world.iter().zip(&lods) {
@@ -1671,11 +1681,15 @@ impl<'a> Renderer<'a> {
         // Shadows: planned when a shadowed light shines on a drawn receiver. An atlas no
         // frame has used since every frame in flight finished is freed.
         let mut plan = self.plan_shadows(world, &lods, camera, &mut items)?;
-        // Which shadow-mask channel each directional light's baked occlusion is in (read by
-        // lightmapped draws beyond the shadow distance).
+        // Where each directional light's baked occlusion is (its shadow-mask code, read by
+        // lightmapped and probe-lit draws), with its strength (also for a masked light that got
+        // no cascade).
         if let Some(p) = plan.as_mut() {
-            for (s, c) in p.data.suns.iter_mut().zip(self.lighting.mask_channels) {
-                s[3] = c;
+            for (k, m) in self.lighting.masks.iter().enumerate() {
+                if let Some(m) = m {
+                    p.data.suns[k][3] = m.code();
+                    p.data.strength[k] = self.lighting.shadows[k].strength.clamp(0.0, 1.0);
+                }
             }
         }
         let used = [
@@ -1728,11 +1742,8 @@ impl<'a> Renderer<'a> {
                 .collect();
             if let Some(u) = plan.as_ref().and_then(|p| p.units.as_ref()) {
                 for &(li, first, count) in &u.lights {
-                    let l = &self.lights[li];
                     data[li].spot[1] = first as f32 + 1.0;
                     data[li].spot[2] = count as f32;
-                    data[li].spot[3] = l.shadows.strength.clamp(0.0, 1.0);
-                    data[li].color[3] = (l.shadows.mode == ShadowMode::Hard) as u32 as f32;
                 }
             }
             let tiles = crate::lighting::tiles::light_tiles(
@@ -1940,12 +1951,12 @@ impl<'a> Renderer<'a> {
         });
         // The probe SH blocks after the casters' records (the shadow pass appended those
         // only when there is a plan: pad to where `batch` placed the blocks), pre-exposed
-        // like the lights; nine vec4s in two records each, the first three w components the
-        // mask channels' occlusion.
+        // like the lights; nine vec4s in two records each, the first four w components the
+        // mask channels' occlusion, the fifth 1 + the slot of the scene whose grid it is.
         if !probe_sh.is_empty() {
             let first = items.len() + casters;
             records.resize(first, bytemuck::Zeroable::zeroed());
-            for (sh, occlusion) in &probe_sh {
+            for (sh, occlusion, owner) in &probe_sh {
                 let mut block = [[0.0f32; 4]; 16];
                 for (b, c) in block.iter_mut().zip(sh) {
                     *b = (*c * light_exposure).extend(0.0).to_array();
@@ -1953,6 +1964,7 @@ impl<'a> Renderer<'a> {
                 for (b, o) in block.iter_mut().zip(occlusion) {
                     b[3] = *o;
                 }
+                block[4][3] = (*owner + 1) as f32;
                 let pair: [draw_list::DrawData; 2] = bytemuck::cast(block);
                 records.extend_from_slice(&pair);
             }

@@ -45,6 +45,40 @@ pub(crate) struct Caster {
     pub radius: f32,
     /// Its share of a LOD cross-fade (0: none), as the view's draw of it has.
     pub fade: f32,
+    /// Static geometry whose shadows are in its scene's shadow mask (a lightmapped primitive
+    /// of a scene with a mask): lights in the mask's Always mode leave it out (`Omit`).
+    pub baked: bool,
+}
+
+/// Which casters a light's shadow maps leave out: none, or in the shadow mask's Always mode
+/// the baked ones (`Caster::baked`) of the scene whose mask holds the light (`Some(slot)`),
+/// or of any scene (`None`) — their shadows come from the mask.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub(crate) enum Omit {
+    #[default]
+    Nothing,
+    Baked(Option<u32>),
+}
+
+impl Omit {
+    /// The omission of a light with shadow mask `mask`.
+    pub fn of(mask: Option<crate::lighting::LightMask>) -> Omit {
+        match mask {
+            Some(m) if m.mode == engine_core::light::MaskMode::Always => {
+                Omit::Baked(m.scene.map(|s| s.0))
+            }
+            _ => Omit::Nothing,
+        }
+    }
+
+    /// Whether the light's shadow maps draw `c`.
+    pub fn keeps(&self, c: &Caster) -> bool {
+        match *self {
+            Omit::Nothing => true,
+            Omit::Baked(None) => !c.baked,
+            Omit::Baked(Some(s)) => !(c.baked && c.scene == s),
+        }
+    }
 }
 
 impl Caster {
@@ -74,6 +108,7 @@ pub(crate) fn collect_casters(
     kinds: &MaterialRegistry,
 ) {
     let default_material = engine_core::scene::Material::default();
+    let masked = scene.lightmap.as_ref().filter(|l| l.shadow_mask.is_some());
     for (ni, node) in scene.nodes.iter().enumerate() {
         let level = lod.get(ni).copied().unwrap_or(NodeLod::Draw);
         // The casters of the view's LOD levels only (the caster shader dithers as the view).
@@ -135,6 +170,7 @@ pub(crate) fn collect_casters(
                 center: (lo + hi) * 0.5,
                 radius: (hi - lo).length() * 0.5,
                 fade,
+                baked: masked.is_some_and(|l| l.transforms.contains_key(&(ni, pi))),
             });
         }
     }
@@ -147,6 +183,8 @@ pub(crate) struct ShadowedSun {
     pub index: usize,
     pub to_light: Vec3,
     pub settings: ShadowSettings,
+    /// The casters its cascades leave out.
+    pub omit: Omit,
 }
 
 /// One tile to draw this frame.
@@ -231,20 +269,9 @@ pub(crate) fn plan(
     let tiles = all.len() as u32;
     let (cols, rows) = atlas_grid(tiles);
     let (w, h) = (cols * input.tile, rows * input.tile);
-    let forward = input
-        .camera
-        .view
-        .inverse()
-        .transform_vector3(-Vec3::Z)
-        .normalize_or_zero();
-    data.atlas = [
-        1.0 / w as f32,
-        1.0 / h as f32,
-        1.0 / s.distance,
-        1.0 / s.distance_fade.max(1e-4),
-    ];
-    data.view = forward.extend(s.cascade_fade.clamp(0.0, 1.0)).to_array();
-    data.origin = input.camera.position.extend(1.0).to_array();
+    data.atlas[0] = 1.0 / w as f32;
+    data.atlas[1] = 1.0 / h as f32;
+    distance_data(data, input.camera, s);
     data.mode = [s.blend.code(), 0, 0, 0];
     let mut draws = Vec::new();
     let mut holds = Vec::with_capacity(tiles as usize);
@@ -276,7 +303,7 @@ pub(crate) fn plan(
         let inside: Vec<u32> = casters
             .iter()
             .enumerate()
-            .filter(|(_, k)| casts_into(c, k.center, k.radius))
+            .filter(|(_, k)| sun.omit.keeps(k) && casts_into(c, k.center, k.radius))
             .map(|(j, _)| j as u32)
             .collect();
         let id = tile_identity(&push, (input.tile, w * h), casters, &inside);
@@ -301,6 +328,20 @@ pub(crate) fn plan(
         tiles,
         reused,
     })
+}
+
+/// Writes what the shaders' shadow-distance fade reads (`shadow_fade`): 1 / the shadow
+/// distance, 1 / its fade, the camera's forward direction (w the cascade fade) and position.
+pub(crate) fn distance_data(data: &mut ShadowData, camera: &CameraSetup, s: &CascadeSettings) {
+    let forward = camera
+        .view
+        .inverse()
+        .transform_vector3(-Vec3::Z)
+        .normalize_or_zero();
+    data.atlas[2] = 1.0 / s.distance;
+    data.atlas[3] = 1.0 / s.distance_fade.max(1e-4);
+    data.view = forward.extend(s.cascade_fade.clamp(0.0, 1.0)).to_array();
+    data.origin = camera.position.extend(1.0).to_array();
 }
 
 /// Sorts the frame's casters into ring order: equal geometry adjacent, so that a tile's
@@ -478,12 +519,13 @@ pub(crate) fn plan_units(
                 ],
             };
             let frustum = Frustum::from_clip(*vp);
+            let omit = Omit::of(light.mask);
             let inside: Vec<u32> = casters
                 .iter()
                 .enumerate()
                 .filter(|(_, c)| {
                     let r = Vec3::splat(c.radius);
-                    frustum.intersects_box(c.center - r, c.center + r)
+                    omit.keeps(c) && frustum.intersects_box(c.center - r, c.center + r)
                 })
                 .map(|(j, _)| j as u32)
                 .collect();
@@ -566,6 +608,7 @@ mod tests {
             center,
             radius: 0.9,
             fade: 0.0,
+            baked: false,
         }
     }
 
@@ -574,6 +617,7 @@ mod tests {
             index: 0,
             to_light: Vec3::new(0.3, 1.0, 0.1).normalize(),
             settings: ShadowSettings::default(),
+            omit: Omit::Nothing,
         }
     }
 
@@ -644,6 +688,7 @@ mod tests {
             range: Some(8.0),
             cone: None,
             shadows: ShadowSettings::default(),
+            mask: None,
         };
         let (faces, tan) = unit_projections(&light, 512, 5).unwrap();
         assert_eq!(faces.len(), 6);

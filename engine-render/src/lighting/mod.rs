@@ -8,6 +8,7 @@ pub mod punctual;
 pub mod shadow_units;
 pub mod tiles;
 
+use engine_core::light::MaskMode;
 use engine_core::math::Vec3;
 use engine_core::scene::{Scene, SceneAsset};
 
@@ -26,16 +27,84 @@ pub struct Lighting {
     /// The directional lights' shadow settings: `[0]` the sun's, `[k + 1]` `more_suns[k]`'s.
     pub shadows: [ShadowSettings; MAX_DIRECTIONAL],
     pub ambient: AmbientSh,
-    /// The directional lights' shadow-mask channels, in the same order: 1 + the channel of a
-    /// mixed sun (`engine_core::light::mask_channels`), 0 for none. Lightmapped draws of a
-    /// scene with a shadow mask read it beyond the shadow distance (docs/baking.md).
-    pub mask_channels: [u32; MAX_DIRECTIONAL],
+    /// The directional lights' places in the scene's shadow mask, in the same order (`[0]`
+    /// the sun's): set for a mixed light with a channel of a scene that has baked occlusion
+    /// (a shadow mask or occlusion probes; docs/baking.md "Shadow mask").
+    pub masks: [Option<LightMask>; MAX_DIRECTIONAL],
+}
+
+/// A mixed light's place in its scene's shadow mask (docs/baking.md, "Shadow mask"): its
+/// channel (`engine_core::light::mask_channels`), how the baked shadows combine with the
+/// real-time ones, and the scene whose bake holds them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LightMask {
+    /// 0 red, 1 green, 2 blue, 3 alpha.
+    pub channel: u8,
+    pub mode: MaskMode,
+    /// The renderer's slot of the scene the light was baked with: only that scene's mask and
+    /// occlusion probes are read for it, and in Always mode only that scene's static casters
+    /// leave its shadow maps. None (what `lights_of` and `Lighting::from_scene` give): any
+    /// scene's — right for a renderer of one scene; a program drawing several baked scenes
+    /// sets it to each light's own scene (the game does).
+    pub scene: Option<crate::SceneId>,
+}
+
+impl LightMask {
+    /// How the shaders read it (`mask_occlusion` in shaders/common/forward.wgsl): bits 0–2
+    /// 1 + the channel, bit 3 Always mode, bits 4.. 1 + the scene's slot (0: any scene).
+    pub fn code(&self) -> u32 {
+        let owner = self.scene.map_or(0, |s| s.0 + 1);
+        (self.channel.min(3) as u32 + 1)
+            | (((self.mode == MaskMode::Always) as u32) << 3)
+            | (owner << 4)
+    }
+
+    /// The mask of the light at node `node` of `scene`, if it has a channel and the scene
+    /// baked occlusion for it; a bad `extras.shadow_mask` is an error naming the node.
+    pub fn of(
+        channels: &[(usize, u8)],
+        scene: &Scene,
+        node: usize,
+        label: &str,
+    ) -> Result<Option<LightMask>, LightError> {
+        let extras = scene.nodes.get(node).and_then(|n| n.extras.as_ref());
+        let mode = MaskMode::from_extras(extras).map_err(|problem| LightError::Setting {
+            node: label.to_string(),
+            field: "shadow_mask",
+            problem,
+        })?;
+        let baked = scene
+            .lightmap
+            .as_ref()
+            .is_some_and(|l| l.shadow_mask.is_some())
+            || scene
+                .probes
+                .as_ref()
+                .is_some_and(|p| !p.occlusion.is_empty());
+        Ok(channels
+            .iter()
+            .find(|(n, _)| *n == node)
+            .filter(|_| baked)
+            .map(|&(_, channel)| LightMask {
+                channel,
+                mode,
+                scene: None,
+            }))
+    }
 }
 
 /// The ambient radiance of scenes that do not say (issue "Vulkan render foundation").
 pub const DEFAULT_AMBIENT: f32 = 0.1;
 
 impl Lighting {
+    /// Marks the directional lights' shadow masks as the scene's at the renderer's slot `id`
+    /// (the scene this lighting came from; `LightMask::scene`).
+    pub fn set_mask_scene(&mut self, id: crate::SceneId) {
+        for m in self.masks.iter_mut().flatten() {
+            m.scene = Some(id);
+        }
+    }
+
     /// The scene's first four directional lights (each shining along its node's -Z, with the
     /// shadow settings of its node's extras: soft shadows unless they say otherwise), else
     /// the default sun, which casts no shadow; ambient 0.1 either way (glTF has no ambient).
@@ -46,7 +115,7 @@ impl Lighting {
         let mut suns: Vec<DirectionalLight> = Vec::new();
         let mut shadows = [ShadowSettings::none(); MAX_DIRECTIONAL];
         let channels = engine_core::light::mask_channels(asset, scene);
-        let mut mask_channels = [0u32; MAX_DIRECTIONAL];
+        let mut masks = [None; MAX_DIRECTIONAL];
         for (i, node) in scene.nodes.iter().enumerate() {
             let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
                 continue;
@@ -66,10 +135,7 @@ impl Lighting {
                 let dir = node.world.transform_vector3(-Vec3::Z).normalize_or_zero();
                 if dir != Vec3::ZERO {
                     shadows[suns.len()] = shadow_settings(&label, node.extras.as_ref())?;
-                    mask_channels[suns.len()] = channels
-                        .iter()
-                        .find(|(n, _)| *n == i)
-                        .map_or(0, |(_, c)| *c as u32 + 1);
+                    masks[suns.len()] = LightMask::of(&channels, scene, i, &label)?;
                     suns.push(DirectionalLight {
                         direction: dir,
                         color: Vec3::from(light.color),
@@ -91,7 +157,7 @@ impl Lighting {
             more_suns,
             shadows,
             ambient: AmbientSh::constant(Vec3::splat(DEFAULT_AMBIENT)),
-            mask_channels,
+            masks,
         })
     }
 }

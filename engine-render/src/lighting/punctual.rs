@@ -106,6 +106,8 @@ pub struct PunctualLight {
     pub range: Option<f32>,
     pub cone: Option<Cone>,
     pub shadows: ShadowSettings,
+    /// Its place in its scene's shadow mask (a mixed light of a baked scene; `LightMask::of`).
+    pub mask: Option<super::LightMask>,
 }
 
 impl PunctualLight {
@@ -190,13 +192,14 @@ pub const MAX_LIGHTS: usize = 256;
 pub struct LightData {
     /// xyz position, w 1 / range² (0: infinite range).
     pub position: [f32; 4],
-    /// rgb colour × candela / π, w 1 for hard shadows.
+    /// rgb colour × candela / π, w (an integer) bit 0 hard shadows, bits 1.. its shadow-mask
+    /// code (`LightMask::code`; 0: none).
     pub color: [f32; 4],
     /// xyz where a spot shines, w the falloff's scale (0 for a point light).
     pub direction: [f32; 4],
     /// x the falloff's offset (1 for a point light: full strength everywhere); y 1 + its first
-    /// shadow unit (0: unshadowed this frame), z its unit count, w its shadow strength (the
-    /// renderer fills y..w for the lights that got units).
+    /// shadow unit (0: no unit this frame), z its unit count (the renderer fills y and z for
+    /// the lights that got units), w its shadow strength (for its units and its mask).
     pub spot: [f32; 4],
 }
 
@@ -210,11 +213,13 @@ impl PunctualLight {
         };
         let c = self.color.max(Vec3::ZERO) * (i / std::f32::consts::PI);
         let (scale, offset) = self.cone.map_or((0.0, 1.0), |c| c.scale_offset());
+        let hard = (self.shadows.mode == ShadowMode::Hard) as u32;
+        let mask = self.mask.map_or(0, |m| m.code());
         LightData {
             position: self.position.extend(self.inv_range2()).to_array(),
-            color: c.extend(0.0).to_array(),
+            color: c.extend((hard | mask << 1) as f32).to_array(),
             direction: self.direction.extend(scale).to_array(),
-            spot: [offset, 0.0, 0.0, 0.0],
+            spot: [offset, 0.0, 0.0, self.shadows.strength.clamp(0.0, 1.0)],
         }
     }
 }
@@ -242,6 +247,7 @@ pub fn drawn_in_real_time(
 /// lights are the sun (`Lighting::from_scene`). Baked lights of a baked scene are not there.
 pub fn lights_of(asset: &SceneAsset, scene: &Scene) -> Result<Vec<PunctualLight>, LightError> {
     let mut out = Vec::new();
+    let channels = engine_core::light::mask_channels(asset, scene);
     for (i, node) in scene.nodes.iter().enumerate() {
         let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
             continue;
@@ -279,9 +285,18 @@ pub fn lights_of(asset: &SceneAsset, scene: &Scene) -> Result<Vec<PunctualLight>
             range: light.range,
             cone,
             shadows: shadow_settings(&label, node.extras.as_ref())?,
+            mask: super::LightMask::of(&channels, scene, i, &label)?,
         });
     }
     Ok(out)
+}
+
+/// Marks `lights` (one scene's, from `lights_of`) as that scene's, the renderer's slot `id`:
+/// their shadow masks are then read only on its draws (`LightMask::scene`).
+pub fn set_mask_scene(lights: &mut [PunctualLight], id: crate::SceneId) {
+    for m in lights.iter_mut().filter_map(|l| l.mask.as_mut()) {
+        m.scene = Some(id);
+    }
 }
 
 /// Reads `shadows`, `shadow_strength`, `depth_bias`, `normal_bias`, `near_plane` from a light
@@ -382,6 +397,7 @@ mod tests {
                 outer: 0.6,
             }),
             shadows: ShadowSettings::default(),
+            mask: None,
         }
     }
 

@@ -237,6 +237,7 @@ mod tests {
             range,
             cone: None,
             shadows: Default::default(),
+            mask: None,
         };
         let i = |l: PunctualLight| importance(&l, Vec3::ZERO, &frustum);
         assert!(i(light(-5.0, 10.0, Some(3.0))) > i(light(-10.0, 10.0, Some(3.0))));

@@ -235,6 +235,7 @@ mod tests {
                     range: Some(if k == 39 { 20.0 } else { 1.0 + (k % 3) as f32 }),
                     cone: None,
                     shadows: ShadowSettings::default(),
+                    mask: None,
                 }
             })
             .map(|mut l| {
@@ -324,6 +325,7 @@ mod tests {
                 range: None,
                 cone: None,
                 shadows: ShadowSettings::default(),
+                mask: None,
             })
             .collect();
         let t = light_tiles(&many, view, proj, 1, 1);

@@ -244,3 +244,111 @@ fn occlusion_probes_shadow_what_moves_beyond_the_shadow_distance() {
         assert!(near_bare.iter().filter(|p| p[1] > 1e-3).count() > 10);
     });
 }
+
+/// Four probes 2 m apart along x (x = 0 to 6) whose SH is affine in x: `A + x / 6 × B`.
+fn line_grid(a: [Vec3; 9], b: [Vec3; 9]) -> SceneProbes {
+    SceneProbes {
+        origin: Vec3::ZERO,
+        spacing: Vec3::splat(2.0),
+        counts: UVec3::new(4, 1, 1),
+        coefficients: (0..4)
+            .map(|k| std::array::from_fn(|i| a[i] + b[i] * (2.0 * k as f32 / 6.0)))
+            .collect(),
+        valid: vec![true; 4],
+        occlusion: Vec::new(),
+    }
+}
+
+/// A 6 m bar along x (x in [0, 6], 0.4 m tall and 2 m deep) with `probes`, its node's
+/// `extras` as given.
+fn bar_scene(probes: Option<SceneProbes>, extras: Option<serde_json::Value>) -> SceneAsset {
+    let mut b = SceneBuilder::new("bar");
+    let m = b.material(Material {
+        base_color: Vec4::new(0.6, 0.6, 0.6, 1.0),
+        roughness: 0.7,
+        ..Default::default()
+    });
+    let bar = b.mesh(
+        engine_core::procedural::cuboid(Vec3::new(3.0, 0.2, 1.0)),
+        Some(m),
+    );
+    let n = b.node(Some(bar), Mat4::from_translation(Vec3::new(3.0, 0.0, 0.0)));
+    let mut asset = b.build();
+    asset.scenes[0].nodes[n].extras = extras;
+    asset.scenes[0].probes = probes;
+    asset
+}
+
+/// A probe volume over a long moving bar: every pixel of its top face shows the probes'
+/// light where the pixel is — the affine field's value at the fragment's x, which a volume's
+/// cells and their trilinear blend reproduce exactly. The reference is independent of the
+/// probe path: by linearity, `P(A) + x / 6 × (P(A + B) − P(A))` with P the frame whose
+/// ambient SH (the frame constants) is the argument. Without a volume the bar shows its
+/// centre's blend everywhere (planted: far off at its ends); only the node that asks pays.
+#[test]
+fn a_probe_volume_lights_a_long_object_where_each_fragment_is() {
+    common::validated(|ctx| {
+        let g = grid();
+        let (a, b) = (g.coefficients[0], g.coefficients[1].map(|c| c * 2.0));
+        let camera = common::look_at(Vec3::new(3.0, 6.0, 1.5), Vec3::new(3.0, 0.0, 0.0), 1.05);
+        let size = 64;
+        let shoot = |asset: &SceneAsset, ambient: [Vec3; 9]| {
+            let mut r =
+                Renderer::new(ctx, &Pc, asset, &asset.scenes[0], Default::default()).unwrap();
+            r.set_post_fx(&PostFxSettings::none());
+            r.lighting.sun = None;
+            r.lighting.ambient = AmbientSh {
+                coefficients: ambient,
+            };
+            let (px, stats) = common::hdr_frame(&mut r, asset, &camera, size, 0.0);
+            let volume_variant = r
+                .variants()
+                .iter()
+                .any(|(_, k)| k.has(Keyword::ProbeVolume));
+            (px, stats, volume_variant)
+        };
+        let resolution = serde_json::json!({"probe_volume": {"resolution": [4, 2, 2]}});
+        let (volume, stats, made) = shoot(
+            &bar_scene(Some(line_grid(a, b)), Some(resolution)),
+            [Vec3::splat(5.0); 9],
+        );
+        assert_eq!((stats.probe_draws, stats.probe_volume_cells), (1, 16));
+        assert!(made);
+        let (single, stats, made) = shoot(
+            &bar_scene(Some(line_grid(a, b)), None),
+            [Vec3::splat(5.0); 9],
+        );
+        assert_eq!((stats.probe_draws, stats.probe_volume_cells), (1, 0));
+        assert!(!made, "a PROBE_VOLUME variant without a volume");
+        let (p_a, ..) = shoot(&bar_scene(None, None), a);
+        let ab: [Vec3; 9] = std::array::from_fn(|i| a[i] + b[i]);
+        let (p_ab, ..) = shoot(&bar_scene(None, None), ab);
+        // The top face's pixels (y = 0.2), 0.2 m clear of its edges.
+        let (mut worst, mut worst_single, mut n) = (0.0f32, 0.0f32, 0);
+        for i in 0..(size * size) as usize {
+            let (o, d) = common::pixel_ray(&camera, i as u32 % size, i as u32 / size, size, size);
+            if d.y >= 0.0 {
+                continue;
+            }
+            let hit = o + d * ((0.2 - o.y) / d.y);
+            if !(0.2..5.8).contains(&hit.x) || hit.z.abs() > 0.8 {
+                continue;
+            }
+            n += 1;
+            let t = hit.x / 6.0;
+            for c in 0..3 {
+                let want = p_a[i][c] + t * (p_ab[i][c] - p_a[i][c]);
+                let rel = |got: f32| (got - want).abs() / want.abs().max(1e-3);
+                worst = worst.max(rel(volume[i][c]));
+                worst_single = worst_single.max(rel(single[i][c]));
+            }
+        }
+        assert!(n > 400, "{n} pixels of the top face");
+        eprintln!("volume: largest relative error {worst}; one blend: {worst_single}");
+        assert!(worst < 5e-3, "largest relative error {worst}");
+        assert!(
+            worst_single > 0.2,
+            "one blend at the centre is {worst_single} off"
+        );
+    });
+}

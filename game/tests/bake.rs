@@ -278,7 +278,7 @@ fn a_mixed_sun_gets_a_shadow_mask_with_the_boards_shadow() {
     )
     .unwrap();
     let said = bake(&file, &[]);
-    assert!(said.contains("1 mixed sun(s)"), "{said}");
+    assert!(said.contains("1 mixed light(s)"), "{said}");
     let listed: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("yard.bake.json")).unwrap()).unwrap();
     assert_eq!(
@@ -288,11 +288,19 @@ fn a_mixed_sun_gets_a_shadow_mask_with_the_boards_shadow() {
     let mask =
         engine_core::image::HdrImage::load_exr(dir.join("yard.scene0.shadowmask.exr")).unwrap();
     // Floor 16 × 16 texels at 4/m and the board's 4 × 4: the sun straight down sees every
-    // texel but the 4 × 4 under the board (dilated edges hold means); green and blue (no
-    // second or third mixed sun) are 1.
+    // texel but the 4 × 4 under the board (dilated edges hold means); green, blue and alpha
+    // (no other mixed light) are 1. The coverage is the atlas's alpha.
+    let atlas =
+        engine_core::image::HdrImage::load_exr(dir.join("yard.scene0.lightmap.exr")).unwrap();
+    assert_eq!(atlas.pixels.len(), mask.pixels.len());
     let (mut open, mut shadowed) = (0, 0);
-    for p in mask.pixels.iter().filter(|p| p[3] > 0.0) {
-        assert!(p[1] == 1.0 && p[2] == 1.0, "{p:?}");
+    for (p, _) in mask
+        .pixels
+        .iter()
+        .zip(&atlas.pixels)
+        .filter(|(_, a)| a[3] > 0.0)
+    {
+        assert!(p[1] == 1.0 && p[2] == 1.0 && p[3] == 1.0, "{p:?}");
         if p[0] == 1.0 {
             open += 1;
         } else if p[0] == 0.0 {

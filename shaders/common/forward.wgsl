@@ -290,7 +290,7 @@ fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
     lod_fade_clip(in.clip, in.lod_fade);
 #endif
 #if PROBES
-    probe_at = in.probe;
+    load_probes(in.probe, in.world_pos);
 #endif
     let m = materials[in.material];
     var base = m.base_color;
@@ -386,9 +386,9 @@ fn mask_occlusion(in: VsOut, code: u32) -> vec2<f32> {
     }
 #endif
 #if PROBES
-    let grid = u32(ring_words[probe_at + 4u].w);
+    let grid = u32(probe_sh[4].w);
     if owner == 0u || owner == grid {
-        return vec2<f32>(ring_words[probe_at + min(channel - 1u, 3u)].w, 1.0);
+        return vec2<f32>(probe_sh[min(channel - 1u, 3u)].w, 1.0);
     }
 #endif
     return vec2<f32>(1.0, 0.0);

@@ -54,18 +54,52 @@ fn specular_strength(s: Surface, b: Brdf, l: vec3<f32>) -> f32 {
 }
 
 #if PROBES
-// The per-draw ring seen as vec4s: a probe-lit draw's SH block (nine coefficients, already
-// blended and pre-exposed on the CPU: frame/renderer.rs) starts at `probe_at`, which the
-// fragment sets from its draw's record before it shades.
+// The per-draw ring seen as vec4s: a probe-lit draw's probe block (frame/draw_list.rs
+// `ProbeBlock::write`: pre-exposed on the CPU) starts where its record says.
 @group(0) @binding(3) var<storage, read> ring_words: array<vec4<f32>>;
-var<private> probe_at: u32;
+// The fragment's probe light, loaded before it shades: xyz the nine SH coefficients, w of the
+// first four the mask channels' occlusion, of the fifth 1 + the slot of the grid's scene.
+var<private> probe_sh: array<vec4<f32>, 9>;
+
+// Loads the probe light of a fragment at `p` whose block starts at vec4 `at`: the block's
+// blend, or (PROBE_VOLUME) the trilinear blend of the eight volume cells around `p`, clamped
+// to the volume's box (lighting/probe_volume.rs `Volume::blend` is the same on the CPU).
+fn load_probes(at: u32, p: vec3<f32>) {
+#if PROBE_VOLUME
+    let h0 = ring_words[at];
+    let h1 = ring_words[at + 1u];
+    let dims = vec3<u32>(u32(h0.w), u32(h1.w), u32(ring_words[at + 2u].w));
+    let c = clamp(p * h0.xyz + h1.xyz, vec3<f32>(0.0), vec3<f32>(dims - 1u));
+    let base = min(vec3<u32>(floor(c)), max(dims, vec3<u32>(2u)) - 2u);
+    let f = c - vec3<f32>(base);
+    for (var i = 0u; i < 9u; i++) {
+        probe_sh[i] = vec4<f32>(0.0);
+    }
+    for (var corner = 0u; corner < 8u; corner++) {
+        let o = vec3<u32>(corner & 1u, (corner >> 1u) & 1u, (corner >> 2u) & 1u);
+        let cell = min(base + o, dims - 1u);
+        let w3 = select(1.0 - f, f, o == vec3<u32>(1u));
+        let w = w3.x * w3.y * w3.z;
+        let first = at + 3u + 9u * (cell.x + dims.x * (cell.y + dims.y * cell.z));
+        for (var i = 0u; i < 9u; i++) {
+            probe_sh[i] += w * ring_words[first + i];
+        }
+    }
+    // The owner is the same in every cell: undo the blend's rounding.
+    probe_sh[4].w = round(probe_sh[4].w);
+#else
+    for (var i = 0u; i < 9u; i++) {
+        probe_sh[i] = ring_words[at + i];
+    }
+#endif
+}
 #endif
 
-// Ambient SH coefficient i (convolved, over pi): the draw's probe blend with PROBES, else the
+// Ambient SH coefficient i (convolved, over pi): the draw's probe light with PROBES, else the
 // frame's ambient.
 fn sh_at(i: u32) -> vec3<f32> {
 #if PROBES
-    return ring_words[probe_at + i].xyz;
+    return probe_sh[i].xyz;
 #else
     return frame.sh[i].xyz;
 #endif

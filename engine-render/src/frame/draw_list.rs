@@ -65,17 +65,91 @@ pub(crate) struct Item {
     pub fade: f32,
     /// TEXCOORD_1 → the scene's lightmap atlas (scale xy, offset xy) for LIGHTMAP variants.
     pub lightmap: [f32; 4],
-    /// 1 + its probe SH block in the frame's list (PROBES variants), 0: none.
+    /// 1 + the record (from the frame's first probe record) where its probe block starts
+    /// (PROBES variants), 0: none.
     pub probe: u32,
     /// A LIGHTMAP draw whose scene has a shadow mask: 1 + its scene's slot (the mask's
     /// owner, matched against the lights' `LightMask::scene`); 0 none.
     pub mask: u32,
 }
 
-/// A probe-lit draw's blend: its SH (irradiance over π, photometric), the occlusion of the
-/// four shadow-mask channels (occlusion probes; 1 without) and the slot of the scene whose
-/// grid it came from.
-pub(crate) type ProbeBlend = ([engine_core::math::Vec3; 9], [f32; 4], u32);
+/// A probe-lit draw's light: one blend at its centre, or a probe volume's cells
+/// (`lighting::probe_volume`), and the slot of the scene whose grid it came from.
+pub(crate) struct ProbeBlock {
+    pub light: ProbeLight,
+    pub owner: u32,
+}
+
+/// What a probe block holds.
+pub(crate) enum ProbeLight {
+    /// The SH (irradiance over π, photometric) and the four mask channels' occlusion.
+    Blend([engine_core::math::Vec3; 9], [f32; 4]),
+    Volume(crate::lighting::probe_volume::Volume),
+}
+
+impl ProbeBlock {
+    /// Its vec4s in the ring (shaders/common/lighting.wgsl `load_probes`), the coefficients
+    /// times `exposure`, padded to whole records: a blend is nine vec4s (xyz a coefficient,
+    /// the first four w the mask channels' occlusion, the fifth 1 + the owner's slot); a
+    /// volume three header vec4s (xyz scale, offset, 0; w the cell counts) and a blend's nine
+    /// per cell, x fastest.
+    pub fn write(&self, exposure: f32, out: &mut Vec<[f32; 4]>) {
+        let start = out.len();
+        let cell = |out: &mut Vec<[f32; 4]>, sh: &[engine_core::math::Vec3; 9], o: &[f32; 4]| {
+            let first = out.len();
+            out.extend(sh.iter().map(|c| (*c * exposure).extend(0.0).to_array()));
+            for (v, o) in out[first..].iter_mut().zip(o) {
+                v[3] = *o;
+            }
+            out[first + 4][3] = (self.owner + 1) as f32;
+        };
+        match &self.light {
+            ProbeLight::Blend(sh, o) => cell(out, sh, o),
+            ProbeLight::Volume(v) => {
+                let n = v.cells.as_vec3();
+                out.push(v.scale.extend(n.x).to_array());
+                out.push(v.offset.extend(n.y).to_array());
+                out.push([0.0, 0.0, 0.0, n.z]);
+                for (sh, o) in &v.sh {
+                    cell(out, sh, o);
+                }
+            }
+        }
+        let records = (out.len() - start).div_ceil(8);
+        out.resize(start + records * 8, [0.0; 4]);
+    }
+
+    /// How many ring records it takes.
+    pub fn records(&self) -> u32 {
+        let vec4s = match &self.light {
+            ProbeLight::Blend(..) => 9,
+            ProbeLight::Volume(v) => 3 + 9 * v.sh.len(),
+        };
+        vec4s.div_ceil(8) as u32
+    }
+}
+
+/// The frame's probe blocks and the records they take.
+#[derive(Default)]
+pub(crate) struct ProbeBlocks {
+    pub blocks: Vec<ProbeBlock>,
+    pub records: u32,
+    /// Cells of the frame's probe volumes.
+    pub volume_cells: u32,
+}
+
+impl ProbeBlocks {
+    /// Adds a block: 1 + its first record.
+    fn push(&mut self, b: ProbeBlock) -> u32 {
+        let at = self.records + 1;
+        self.records += b.records();
+        if let ProbeLight::Volume(v) = &b.light {
+            self.volume_cells += v.sh.len() as u32;
+        }
+        self.blocks.push(b);
+        at
+    }
+}
 
 /// The probe grid of the frame's scenes (each with its scene's slot) whose box (one spacing
 /// beyond its outer probes) holds `p`: the first such, in world order.
@@ -107,7 +181,7 @@ pub(crate) fn collect(
     lights: &[PunctualLight],
     fog: bool,
     probes: &[(u32, &engine_core::scene::SceneProbes)],
-    probe_sh: &mut Vec<ProbeBlend>,
+    probe_blocks: &mut ProbeBlocks,
     stats: &mut FrameStats,
 ) {
     let frustum = Frustum::from_clip(camera.proj * camera.view);
@@ -196,8 +270,25 @@ pub(crate) fn collect(
             let reacts = shader_keywords.has(Keyword::Probes);
             if reacts && !gpu.keywords.has(Keyword::Lightmap) && centre.is_finite() {
                 if let Some((owner, grid)) = probes_at(probes, centre) {
-                    probe_sh.push((grid.sample(centre), grid.sample_occlusion(centre), owner));
-                    probe = probe_sh.len() as u32;
+                    // A probe volume where the node asks for one (checked when the scene was
+                    // prepared) and the kind draws it; else the blend at the centre.
+                    let volume = crate::lighting::probe_volume::of_node("", node.extras.as_ref())
+                        .ok()
+                        .flatten()
+                        .filter(|_| shader_keywords.has(Keyword::ProbeVolume));
+                    let light = match volume {
+                        Some(res) => {
+                            key.keywords = key.keywords.with(Keyword::ProbeVolume);
+                            let cells = res.cells(hi - lo, grid.spacing);
+                            ProbeLight::Volume(crate::lighting::probe_volume::Volume::sample(
+                                grid, lo, hi, cells,
+                            ))
+                        }
+                        None => {
+                            ProbeLight::Blend(grid.sample(centre), grid.sample_occlusion(centre))
+                        }
+                    };
+                    probe = probe_blocks.push(ProbeBlock { light, owner });
                     key.keywords = key.keywords.with(Keyword::Probes);
                 }
             }
@@ -313,7 +404,7 @@ pub(crate) struct Resolved {
 /// Merges consecutive equal draws (same queue, pipeline, mesh, set and state; not
 /// transparent, whose order matters per object) into instanced batches, and writes each
 /// item's ring record.
-/// `probe_first`: the ring record where the frame's probe SH blocks start (two records each).
+/// `probe_first`: the ring record where the frame's probe blocks start.
 pub(crate) fn batch(
     items: &[Item],
     base_instance: u32,
@@ -350,7 +441,7 @@ pub(crate) fn batch(
                 oy.to_bits(),
                 // (LIGHTMAP draws, never PROBES ones: their `mask`.)
                 if item.probe > 0 {
-                    (probe_first + 2 * (item.probe - 1)) * 8
+                    (probe_first + item.probe - 1) * 8
                 } else {
                     item.mask
                 },

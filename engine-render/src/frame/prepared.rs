@@ -200,6 +200,8 @@ pub fn prepare_scene(
     config: &RenderConfig,
     kinds: &MaterialRegistry,
 ) -> Result<PreparedScene, GpuError> {
+    // Probe volumes asked for in the nodes' extras: the frames read only valid ones.
+    crate::lighting::probe_volume::check_scene(scene)?;
     // Which meshes the scene draws.
     let mut used: Vec<(usize, usize)> = Vec::new();
     let mut seen = std::collections::HashSet::new();

@@ -1633,7 +1633,7 @@ impl<'a> Renderer<'a> {
             .iter()
             .filter_map(|w| Some((w.id.0, w.scene.probes.as_ref()?)))
             .collect();
-        let mut probe_sh = Vec::new();
+        let mut probe_blocks = draw_list::ProbeBlocks::default();
         for (w, lod) in world.iter().zip(&lods) {
             let Some(s) = self.scene(w.id).filter(|s| s.drawable()) else {
                 continue;
@@ -1653,11 +1653,12 @@ impl<'a> Renderer<'a> {
                 &self.lights,
                 self.post_settings.fog.is_on(),
                 &grids,
-                &mut probe_sh,
+                &mut probe_blocks,
                 &mut stats,
             );
         }
-        stats.probe_draws = probe_sh.len() as u32;
+        stats.probe_draws = probe_blocks.blocks.len() as u32;
+        stats.probe_volume_cells = probe_blocks.volume_cells;
         stats.lights = self.lights.len() as u32;
         {
             let l = &self.lighting;
@@ -1777,7 +1778,7 @@ impl<'a> Renderer<'a> {
         draw_list::sort(&mut items);
         let casters = plan.as_ref().map_or(0, |p| p.casters.len());
         // The ring per frame: the items' records, the casters', two per probe SH block.
-        let records_needed = (items.len() + casters + 2 * probe_sh.len()) as u32;
+        let records_needed = (items.len() + casters) as u32 + probe_blocks.records;
         if records_needed > self.slots.capacity {
             let capacity = records_needed.next_power_of_two();
             self.slots.grow(&mut self.t, capacity)?;
@@ -1949,25 +1950,19 @@ impl<'a> Renderer<'a> {
         stats.shadow_atlas_bytes = self.shadows_gpu.as_ref().map_or(0, |g| {
             g.atlas.as_ref().map_or(0, |a| a.bytes()) + g.units.as_ref().map_or(0, |a| a.bytes())
         });
-        // The probe SH blocks after the casters' records (the shadow pass appended those
-        // only when there is a plan: pad to where `batch` placed the blocks), pre-exposed
-        // like the lights; nine vec4s in two records each, the first four w components the
-        // mask channels' occlusion, the fifth 1 + the slot of the scene whose grid it is.
-        if !probe_sh.is_empty() {
+        // The probe blocks after the casters' records (the shadow pass appended those only
+        // when there is a plan: pad to where `batch` placed the blocks), pre-exposed like the
+        // lights (`ProbeBlock::write` says their layout).
+        if !probe_blocks.blocks.is_empty() {
             let first = items.len() + casters;
             records.resize(first, bytemuck::Zeroable::zeroed());
-            for (sh, occlusion, owner) in &probe_sh {
-                let mut block = [[0.0f32; 4]; 16];
-                for (b, c) in block.iter_mut().zip(sh) {
-                    *b = (*c * light_exposure).extend(0.0).to_array();
-                }
-                for (b, o) in block.iter_mut().zip(occlusion) {
-                    b[3] = *o;
-                }
-                block[4][3] = (*owner + 1) as f32;
-                let pair: [draw_list::DrawData; 2] = bytemuck::cast(block);
-                records.extend_from_slice(&pair);
+            let mut words = Vec::with_capacity(probe_blocks.records as usize * 8);
+            for b in &probe_blocks.blocks {
+                b.write(light_exposure, &mut words);
             }
+            records.extend_from_slice(bytemuck::cast_slice::<[f32; 4], draw_list::DrawData>(
+                &words,
+            ));
         }
         self.t.reset_pool(transient)?;
         slots::write(

@@ -63,6 +63,9 @@ pub struct FrameStats {
     pub light_refs: u32,
     /// Draws lit by light probes (PROBES variants: each with its own blended SH).
     pub probe_draws: u32,
+    /// SH cells of the probe volumes among them (PROBE_VOLUME variants), blended on the CPU
+    /// this frame.
+    pub probe_volume_cells: u32,
     /// Directional lights drawn, point and spot lights given (of `lights`), and those of the
     /// latter whose range reaches no part of the view (culled: no pixel pays for them).
     pub directional_lights: u32,

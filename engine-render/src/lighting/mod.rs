@@ -4,6 +4,7 @@
 
 pub mod brdf;
 pub mod cascades;
+pub mod probe_volume;
 pub mod punctual;
 pub mod shadow_units;
 pub mod tiles;

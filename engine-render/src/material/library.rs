@@ -79,6 +79,7 @@ pub mod builtin {
             Keyword::Fog,
             Keyword::Lightmap,
             Keyword::Probes,
+            Keyword::ProbeVolume,
         ])),
         axes: &[SHADOW_PCF],
         always: Keywords::NONE,
@@ -408,6 +409,8 @@ impl ShaderLibrary {
             .filter(|k| !(k.has(Keyword::Fog) && k.has(Keyword::AlphaClip)))
             // A draw has baked light from its lightmap or from probes, not both.
             .filter(|k| !(k.has(Keyword::Lightmap) && k.has(Keyword::Probes)))
+            // A probe volume is a kind of probe light.
+            .filter(|k| !k.has(Keyword::ProbeVolume) || k.has(Keyword::Probes))
             .filter(move |k| requires.iter().all(|&(a, b)| !k.has(a) || k.has(b)))
     }
 }

@@ -85,10 +85,14 @@ pub enum Keyword {
     /// SH is its own, blended on the CPU at its bounds' centre and stored in the per-draw ring
     /// (`sh_at` in shaders/common/lighting.wgsl). Never with `Lightmap`.
     Probes = 18,
+    /// The draw's object asks for a probe volume (node `extras.probe_volume`; with `Probes`):
+    /// its probe block is a 3D grid of SH cells over its bounds and each fragment blends the
+    /// eight around it (`load_probes` in shaders/common/lighting.wgsl).
+    ProbeVolume = 19,
 }
 
 impl Keyword {
-    pub const ALL: [Keyword; 19] = [
+    pub const ALL: [Keyword; 20] = [
         Keyword::BaseMap,
         Keyword::NormalMap,
         Keyword::MaskMap,
@@ -108,6 +112,7 @@ impl Keyword {
         Keyword::LodFade,
         Keyword::Lightmap,
         Keyword::Probes,
+        Keyword::ProbeVolume,
     ];
 
     /// The name used in `#if` lines.
@@ -132,6 +137,7 @@ impl Keyword {
             Keyword::LodFade => "LOD_FADE",
             Keyword::Lightmap => "LIGHTMAP",
             Keyword::Probes => "PROBES",
+            Keyword::ProbeVolume => "PROBE_VOLUME",
         }
     }
 

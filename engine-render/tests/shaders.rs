@@ -118,10 +118,10 @@ fn every_variant_of_every_shader_compiles_and_validates() {
     // Each of those with and without LOD_FADE (LOD cross-fades), but for the nine shaders
     // without it (error, sky, final, gizmo, equirectangular sky, fog and fog with volumes);
     // Lit and the three triplanar kinds each also with LIGHTMAP or PROBES (baked light: one
-    // or the other, never both).
+    // or the other, never both), Lit also with PROBES and PROBE_VOLUME.
     assert_eq!(
         count,
-        2 * (2 * (3 * 1536 + 3072 + 1024 + 24 + 16 + 1 + 3 * 256 + 3 * 512 + 3 * 384) + 9)
+        2 * (2 * (4 * 1536 + 3072 + 1024 + 24 + 16 + 1 + 3 * 256 + 3 * 512 + 3 * 384) + 9)
     );
     assert_eq!(compiles as usize, count);
     println!("{count} variants compiled and validated by naga, {spirv_validated} by spirv-val");
@@ -132,7 +132,8 @@ fn every_variant_of_every_shader_compiles_and_validates() {
 }
 
 /// Whether `spirv-val` checks variant `k` of `shader` too (naga validates every one). All
-/// variants without LOD_FADE, LIGHTMAP and PROBES; with one of them, those whose other keywords
+/// variants without LOD_FADE, LIGHTMAP, PROBES and PROBE_VOLUME; with one of them (PROBES and
+/// PROBE_VOLUME count as one block: the volume only changes how the SH is loaded), those whose other keywords
 /// are at most one, or a largest requestable set (no requestable variant adds a keyword to it):
 /// LOD_FADE's block (a flat varying at location 15 and a discard at the top of the fragment
 /// stage), LIGHTMAP's (TEXCOORD_1 at location 3, a varying at 16, bindings 14-15 and one term
@@ -149,7 +150,8 @@ fn spirv_checked(
     let apart = Keywords::NONE
         .with(Keyword::LodFade)
         .with(Keyword::Lightmap)
-        .with(Keyword::Probes);
+        .with(Keyword::Probes)
+        .with(Keyword::ProbeVolume);
     if k.0 & apart.0 == 0 {
         return true;
     }

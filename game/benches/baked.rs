@@ -1,13 +1,15 @@
 //! Baked light against real-time light, speed and error: `cargo bench -p game --bench baked`.
 //! The Blender level (test-assets/blender: a sun, a point and a spot light, shadowed) at
-//! 640×360 from its camera, three ways: every light real time and unbaked (the ambient SH
-//! only); every light mixed with a lightmap and probes (real-time direct light and shadows,
-//! baked bounced light); every light baked (the lightmap and probes carry it all: no light, no
-//! shadow map at run time). Baked at 8 texels/m with 256 paths a texel, probes 1 m apart with
+//! 640×360 from its camera, four ways: every light real time and unbaked (the ambient SH
+//! only); every light mixed with a lightmap, shadow mask and probes (real-time direct light and
+//! shadows, baked bounced light), in the mask's Distance mode and in its Always mode (static
+//! shadows from the mask, shadow maps drawing only what moves: nothing here); every light
+//! baked (the lightmap and probes carry it all: no light, no shadow map at run time). Baked at 8 texels/m with 256 paths a texel, probes 1 m apart with
 //! 256 directions. GPU ms of the frame (timestamps) and CPU ms, median [min–max] of 15 frames
 //! after 3 warm-up frames, three invocations; the error: mean and 99th-percentile FLIP of the
-//! fully baked frame against the mixed one (the same bounced light: what differs is the
-//! direct light and its shadows at lightmap resolution instead of per pixel). Level default
+//! fully baked frame and of Always mode against the mixed (Distance) one (the same bounced
+//! light: what differs is the direct light, or the static shadows, at lightmap resolution
+//! instead of per pixel). Level default
 //! post effects (AgX, bloom, FXAA); validation off; the device the loader picks.
 
 use std::path::Path;
@@ -32,13 +34,15 @@ fn level() -> SceneAsset {
     engine_core::gltf::load_file(&path).expect("the Blender level")
 }
 
-/// The level with every light's `extras.mode` set to `mode`, baked when not "realtime".
-fn prepared(mode: &str) -> (SceneAsset, f64) {
+/// The level with every light's `extras.mode` set to `mode` (and `extras.shadow_mask` to
+/// `mask`), baked when not "realtime": lightmap, shadow mask, probes with occlusion.
+fn prepared(mode: &str, mask: &str) -> (SceneAsset, f64) {
     let mut asset = level();
     for node in &mut asset.scenes[0].nodes {
         if node.light.is_some() {
             let mut extras = node.extras.clone().unwrap_or_else(|| serde_json::json!({}));
             extras["mode"] = mode.into();
+            extras["shadow_mask"] = mask.into();
             node.extras = Some(extras);
         }
     }
@@ -84,8 +88,21 @@ fn prepared(mode: &str) -> (SceneAsset, f64) {
     let spec = engine_bake::baked::probe_grid_spec(lo, hi, 1.0, 32_768).expect("a grid");
     let grid =
         engine_bake::ProbeGrid::bake(&built.scene, spec, 256, 1, 0, &settings).expect("probes");
+    let lights = engine_bake::scene::mask_lights(&asset, scene);
+    let shadow_mask = (!lights.is_empty()).then(|| {
+        engine_bake::lightmap::bake_shadow_mask(&built.scene, &built.triangles, &layout, &lights)
+    });
+    let occlusion = engine_bake::baked::probe_occlusion(&built.scene, &grid, &lights);
     engine_bake::baked::attach(&mut asset, 0, &geometry, &layout, map.to_image()).expect("attach");
-    asset.scenes[0].probes = Some(engine_bake::baked::probes_of(&grid, &[]).0);
+    if let Some(lm) = asset.scenes[0].lightmap.as_mut() {
+        lm.shadow_mask = shadow_mask;
+    }
+    let occlusion = if lights.is_empty() {
+        Vec::new()
+    } else {
+        occlusion
+    };
+    asset.scenes[0].probes = Some(engine_bake::baked::probes_of(&grid, &occlusion).0);
     (asset, start.elapsed().as_secs_f64())
 }
 
@@ -95,6 +112,7 @@ struct Run {
     rgb: Vec<u8>,
     lights: u32,
     casters: u32,
+    caster_draws: u32,
 }
 
 fn run(ctx: &GpuContext, asset: &SceneAsset) -> Run {
@@ -113,6 +131,7 @@ fn run(ctx: &GpuContext, asset: &SceneAsset) -> Run {
         rgb: Vec::new(),
         lights: 0,
         casters: 0,
+        caster_draws: 0,
     };
     for k in 0..18 {
         let f = r.render(asset, scene, &camera, &settings).expect("frame");
@@ -123,6 +142,7 @@ fn run(ctx: &GpuContext, asset: &SceneAsset) -> Run {
         out.rgb = f.ldr.rgb();
         out.lights = f.stats.directional_lights + f.stats.point_lights + f.stats.spot_lights;
         out.casters = f.stats.shadow_casters;
+        out.caster_draws = f.stats.shadow_draws;
     }
     out
 }
@@ -151,36 +171,42 @@ fn flip(a: &[u8], b: &[u8]) -> (f32, f32) {
 fn main() {
     let ctx = GpuContext::new(&ContextOptions::default()).expect("a Vulkan device");
     println!("Device: {}\n", ctx.device_name);
-    let cases: Vec<(&str, SceneAsset, f64)> = ["realtime", "mixed", "baked"]
-        .into_iter()
-        .map(|m| {
-            let (a, t) = prepared(m);
-            (m, a, t)
-        })
-        .collect();
+    let cases: Vec<(&str, SceneAsset, f64)> = [
+        ("realtime", "realtime", "distance"),
+        ("mixed", "mixed", "distance"),
+        ("mixed, Always", "mixed", "always"),
+        ("baked", "baked", "distance"),
+    ]
+    .into_iter()
+    .map(|(name, m, mask)| {
+        let (a, t) = prepared(m, mask);
+        (name, a, t)
+    })
+    .collect();
     for (m, _, t) in &cases {
         if *t > 0.0 {
             println!("bake ({m} lights): lightmap and probes in {t:.1} s");
         }
     }
     println!();
-    println!("| lights | invocation | frame, GPU ms | CPU ms | real-time lights | shadow casters | FLIP mean / p99 vs mixed |");
-    println!("|---|---:|---:|---:|---:|---:|---:|");
+    println!("| lights | invocation | frame, GPU ms | CPU ms | real-time lights | shadow casters | caster draws | FLIP mean / p99 vs mixed |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     for inv in 1..=3 {
         let runs: Vec<Run> = cases.iter().map(|(_, a, _)| run(&ctx, a)).collect();
         for ((m, _, _), r) in cases.iter().zip(&runs) {
-            let err = if *m == "baked" {
+            let err = if *m == "baked" || *m == "mixed, Always" {
                 let (mean, p99) = flip(&r.rgb, &runs[1].rgb);
                 format!("{mean:.4} / {p99:.3}")
             } else {
                 "—".into()
             };
             println!(
-                "| {m} | {inv} | {} | {} | {} | {} | {err} |",
+                "| {m} | {inv} | {} | {} | {} | {} | {} | {err} |",
                 spread(&r.gpu, 2),
                 spread(&r.cpu, 2),
                 r.lights,
-                r.casters
+                r.casters,
+                r.caster_draws
             );
         }
     }

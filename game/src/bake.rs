@@ -2,7 +2,7 @@
 //!
 //! Per scene: the bake scene from the file (static geometry, materials, lights by their
 //! `extras.mode`), lightmap UVs (the file's TEXCOORD_1 where a primitive has it, generated at
-//! `--density` texels per metre elsewhere), every texel's irradiance with `--samples` paths
+//! `--density` texels per metre elsewhere, or the scene's `extras.lightmap_density`), every texel's irradiance with `--samples` paths
 //! plus the exact direct light of baked lights, dilated into the charts' padding, written as
 //! 32-bit float OpenEXR beside the file (or in `--out`) with `<stem>.bake.json`, which the
 //! level's loaders read (`game render`, `game view`). A scene whose inputs did not change
@@ -116,11 +116,24 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
             eprintln!("bake {name}: no static triangles, nothing to bake");
             continue;
         }
+        // The scene's own texel density (`extras.lightmap_density`), else `--density`.
+        let density = match scene
+            .extras
+            .as_ref()
+            .and_then(|e| e.get("lightmap_density"))
+        {
+            None => o.density,
+            Some(v) => v.as_f64().map(|d| d as f32).ok_or_else(|| {
+                named(format!(
+                    "extras.lightmap_density: {v} is not a number of texels per metre"
+                ))
+            })?,
+        };
         let layout = engine_bake::uv::generate_grouped(
             &built.triangles,
             &built.group_of,
             &built.authored,
-            o.density,
+            density,
             PADDING,
             MAX_ATLAS,
         )
@@ -162,7 +175,7 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
             name: scene.name.clone(),
             lightmap: atlas_name,
             size: layout.size.to_array(),
-            density: o.density,
+            density,
             padding: PADDING,
             max_size: MAX_ATLAS,
             layout_hash: layout_hash.hex(),

@@ -372,3 +372,31 @@ fn level_1s_committed_bake_is_current() {
         assert_eq!(lm.shadow_mask.is_some(), mask, "{name}");
     }
 }
+
+/// A scene's `extras.lightmap_density` overrides `--density` for it: the 4 m floor and the
+/// 1 m board at 2 texels per metre are (4·2)² + (1·2)² = 68 texels (272 at the command's 4);
+/// a value that is not a number is refused naming the scene's key.
+#[test]
+fn a_scene_sets_its_own_texel_density() {
+    let dir = std::env::temp_dir().join(format!("alone-bake-density-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("yard.gltf");
+    let mut doc = grey_level(0.5, "mixed");
+    doc["scenes"][0]["extras"] = serde_json::json!({"lightmap_density": 2.0});
+    std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let said = bake(&file, &[]);
+    assert!(
+        said.contains("at 2.00 texels/m") && said.contains("of 68 texels"),
+        "{said}"
+    );
+    let listed: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("yard.bake.json")).unwrap()).unwrap();
+    assert_eq!(listed["scenes"][0]["density"], 2.0);
+    doc["scenes"][0]["extras"] = serde_json::json!({"lightmap_density": "dense"});
+    std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let run = game(&["bake", file.to_str().unwrap()]);
+    assert!(!run.status.success());
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(stderr.contains("extras.lightmap_density"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -527,15 +527,17 @@ fn point_and_spot_lights_take_their_static_shadows_from_the_mask() {
         engine_render::lighting::punctual::set_mask_scene(l, other);
     });
     assert_eq!(foreign, unmasked, "another scene's mask was read");
-    // Distance mode beyond the shadow distance (2 m: everything here lies beyond): the mask.
+    // Distance mode beyond the shadow distance (2 m: everything here lies beyond): the mask;
+    // the lights' ranges lie wholly beyond it, so they ask for no shadow unit at all.
     let (beyond, stats) = render(2.0, &|_, _, _| {});
-    assert_eq!(
-        stats.shadow_units_used, 7,
-        "a point light's 6 units and a spot's 1"
-    );
+    assert_eq!(stats.shadow_units_used, 0, "units no pixel reads");
     check("Distance mode beyond the distance", &beyond, false);
     // Distance mode within it: the units, every caster (the crate's shadow too).
     let (within, distance_stats) = render(100.0, &|_, _, _| {});
+    assert_eq!(
+        distance_stats.shadow_units_used, 7,
+        "a point light's 6 units and a spot's 1"
+    );
     check("Distance mode within the distance", &within, true);
     // Always mode: the units draw only the crate (the static casters come from the mask);
     // the frame keeps every shadow, the crate's included.

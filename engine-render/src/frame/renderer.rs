@@ -1308,6 +1308,11 @@ impl<'a> Renderer<'a> {
             .enumerate()
             .filter(|_| lit_receiver)
             .filter(|(_, l)| l.shadows.casts() && l.units() > 0)
+            // A masked light wholly beyond the shadow distance takes its shadows from the mask.
+            .filter(|(_, l)| {
+                let c = self.shadow_camera.as_ref().unwrap_or(camera);
+                !shadow_plan::wholly_beyond(l, c, &self.shadow_cascades)
+            })
             .map(|(i, l)| UnitRequest {
                 light: light_key(i, l),
                 units: l.units(),

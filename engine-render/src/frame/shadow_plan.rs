@@ -344,6 +344,28 @@ pub(crate) fn distance_data(data: &mut ShadowData, camera: &CameraSetup, s: &Cas
     data.origin = camera.position.extend(1.0).to_array();
 }
 
+/// Whether a point or spot light's shadow units would be read by no pixel: its shadow mask is
+/// in Distance mode (it shadows beyond the shadow distance) and its whole range lies beyond
+/// the shadow distance of `camera` (depth along the view). Such a light asks for no unit.
+pub(crate) fn wholly_beyond(
+    light: &PunctualLight,
+    camera: &CameraSetup,
+    s: &CascadeSettings,
+) -> bool {
+    let distance_mode = light
+        .mask
+        .is_some_and(|m| m.mode == engine_core::light::MaskMode::Distance);
+    let Some(r) = light.reach() else {
+        return false;
+    };
+    let forward = camera
+        .view
+        .inverse()
+        .transform_vector3(-Vec3::Z)
+        .normalize_or_zero();
+    distance_mode && (light.position - camera.position).dot(forward) - r > s.distance
+}
+
 /// Sorts the frame's casters into ring order: equal geometry adjacent, so that a tile's
 /// casters merge into instanced draws; then by transform, so that the order (and what a tile
 /// is found to hold) does not depend on the order the scenes listed them in.

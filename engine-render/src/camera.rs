@@ -103,6 +103,18 @@ pub enum CameraError {
 }
 
 impl CameraSetup {
+    /// The eye ray through the centre of pixel (x, y) of a `w` × `h` frame (row 0 at the top,
+    /// as frames are read back): its origin on the near plane and its unit direction.
+    pub fn pixel_ray(&self, x: u32, y: u32, w: u32, h: u32) -> (Vec3, Vec3) {
+        let inv = (self.proj * self.view).inverse();
+        let nx = (x as f32 + 0.5) / w.max(1) as f32 * 2.0 - 1.0;
+        let ny = (y as f32 + 0.5) / h.max(1) as f32 * 2.0 - 1.0;
+        let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
+        let e = inv * Vec4::new(nx, ny, 1.0, 1.0);
+        let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
+        (o, (e - o).normalize_or_zero())
+    }
+
     /// The `index`-th camera node of `scene` (in node order), with `aspect` used when the
     /// camera does not fix one. The node's world transform places it (its scale is removed:
     /// glTF cameras look along their -Z with +Y up).

@@ -142,7 +142,10 @@ fn run(ctx: &GpuContext, asset: &SceneAsset) -> Run {
         out.rgb = f.ldr.rgb();
         out.lights = f.stats.directional_lights + f.stats.point_lights + f.stats.spot_lights;
         out.casters = f.stats.shadow_casters;
-        out.caster_draws = f.stats.shadow_draws;
+        if k == 0 {
+            // The first frame draws every tile (later ones keep what did not change).
+            out.caster_draws = f.stats.shadow_draws;
+        }
     }
     out
 }
@@ -189,7 +192,7 @@ fn main() {
         }
     }
     println!();
-    println!("| lights | invocation | frame, GPU ms | CPU ms | real-time lights | shadow casters | caster draws | FLIP mean / p99 vs mixed |");
+    println!("| lights | invocation | frame, GPU ms | CPU ms | real-time lights | shadow casters | caster draws (first frame) | FLIP mean / p99 vs mixed |");
     println!("|---|---:|---:|---:|---:|---:|---:|---:|");
     for inv in 1..=3 {
         let runs: Vec<Run> = cases.iter().map(|(_, a, _)| run(&ctx, a)).collect();

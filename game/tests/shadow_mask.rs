@@ -135,17 +135,10 @@ fn mean_where(
     x: (f32, f32),
     depth: (f32, f32),
 ) -> (f32, usize) {
-    let inv = (camera.proj * camera.view).inverse();
     let forward = (Vec3::new(-1.0, 0.0, 0.0) - camera.position).normalize();
     let (mut sum, mut n) = (0.0, 0);
     for i in 0..SIZE * SIZE {
-        let (u, v) = (i % SIZE, i / SIZE);
-        let nx = (u as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0;
-        let ny = (v as f32 + 0.5) / SIZE as f32 * 2.0 - 1.0;
-        let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
-        let b = inv * Vec4::new(nx, ny, 1.0, 1.0);
-        let (o, e) = (a.truncate() / a.w, b.truncate() / b.w);
-        let d = (e - o).normalize();
+        let (o, d) = camera.pixel_ray(i % SIZE, i / SIZE, SIZE, SIZE);
         if d.y >= -1e-4 {
             continue;
         }
@@ -363,16 +356,9 @@ fn sees(q: Vec3, light: Vec3, boxes: &[(Vec3, Vec3)]) -> bool {
 
 /// Per pixel showing the floor: the floor point (None where a box is in front or the sky).
 fn floor_points(camera: &CameraSetup) -> Vec<Option<Vec3>> {
-    let inv = (camera.proj * camera.view).inverse();
     (0..PX * PX)
         .map(|i| {
-            let (u, v) = (i % PX, i / PX);
-            let nx = (u as f32 + 0.5) / PX as f32 * 2.0 - 1.0;
-            let ny = (v as f32 + 0.5) / PX as f32 * 2.0 - 1.0;
-            let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
-            let b = inv * Vec4::new(nx, ny, 1.0, 1.0);
-            let (o, e) = (a.truncate() / a.w, b.truncate() / b.w);
-            let d = (e - o).normalize();
+            let (o, d) = camera.pixel_ray(i % PX, i / PX, PX, PX);
             if d.y >= -1e-4 {
                 return None;
             }

@@ -1782,7 +1782,7 @@ impl<'a> Renderer<'a> {
         }
         draw_list::sort(&mut items);
         let casters = plan.as_ref().map_or(0, |p| p.casters.len());
-        // The ring per frame: the items' records, the casters', two per probe SH block.
+        // The ring per frame: the items' records, the casters', the probe blocks'.
         let records_needed = (items.len() + casters) as u32 + probe_blocks.records;
         if records_needed > self.slots.capacity {
             let capacity = records_needed.next_power_of_two();

@@ -29,13 +29,7 @@ pub fn validated(f: impl FnOnce(&GpuContext)) {
 /// The eye ray through the centre of pixel (x, y) of a `w` × `h` frame: its origin on the
 /// near plane and its unit direction.
 pub fn pixel_ray(camera: &CameraSetup, x: u32, y: u32, w: u32, h: u32) -> (Vec3, Vec3) {
-    let inv = (camera.proj * camera.view).inverse();
-    let nx = (x as f32 + 0.5) / w as f32 * 2.0 - 1.0;
-    let ny = (y as f32 + 0.5) / h as f32 * 2.0 - 1.0;
-    let a = inv * Vec4::new(nx, ny, 0.0, 1.0);
-    let e = inv * Vec4::new(nx, ny, 1.0, 1.0);
-    let (o, e) = (a.truncate() / a.w, e.truncate() / e.w);
-    (o, (e - o).normalize())
+    camera.pixel_ray(x, y, w, h)
 }
 
 /// The mean NVIDIA FLIP error between two `size` × `size` RGB8 images.

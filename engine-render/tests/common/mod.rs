@@ -2,7 +2,7 @@
 
 #![allow(dead_code)]
 
-use engine_core::math::{Vec3, Vec4};
+use engine_core::math::Vec3;
 use engine_render::camera::CameraSetup;
 use engine_render::vk::{ContextOptions, GpuContext};
 

@@ -84,6 +84,7 @@ fn main() {
     println!("| samples per point | furnace RMS relative error | time per point, ms (1 thread) |");
     println!("|---:|---:|---:|");
     let exact = 1.0 / 0.3;
+    let mut furnace_rms = Vec::new();
     for n in [16u32, 64, 256, 1024, 4096] {
         let t0 = Instant::now();
         let mut sq = 0.0f64;
@@ -93,11 +94,101 @@ fn main() {
         }
         let ms = t0.elapsed().as_secs_f64() * 1e3 / 32.0;
         println!("| {n} | {:.4} | {ms:.3} |", (sq / 32.0).sqrt());
+        furnace_rms.push((n as f64, (sq / 32.0).sqrt()));
     }
-    level(&s);
+    let level = level(&s);
+    let series = [
+        ("furnace RMS", "#000000", furnace_rms),
+        ("level median, raw", "#1f77b4", level[0].clone()),
+        ("level median, denoised", "#2ca02c", level[1].clone()),
+        ("level p99, raw", "#ff7f0e", level[2].clone()),
+        ("level p99, denoised", "#d62728", level[3].clone()),
+    ];
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/bake-error.svg");
+    if std::fs::write(&path, svg(&series)).is_ok() {
+        println!();
+        println!("plot: {}", path.display());
+    }
 }
 
-fn level(s: &TraceSettings) {
+/// A log-log plot of relative error against paths per point, one polyline per series, with a
+/// 1/√N line through the first series' first point.
+fn svg(series: &[(&str, &str, Vec<(f64, f64)>)]) -> String {
+    let (w, h, m) = (640.0, 420.0, 64.0);
+    let (x0, x1) = (16f64.log10(), 4096f64.log10());
+    let (y0, y1) = (-4.0f64, 0.0f64);
+    let x = |v: f64| m + (v.log10() - x0) / (x1 - x0) * (w - 2.0 * m);
+    let y = |v: f64| h - m - (v.max(1e-4).log10() - y0) / (y1 - y0) * (h - 2.0 * m);
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    s += &format!(
+        "<line x1=\"{m}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/><line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{}\" stroke=\"black\"/>\n",
+        h - m,
+        w - m,
+        h - m,
+        h - m
+    );
+    s += &format!(
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">paths per point (log)</text>\n",
+        w / 2.0,
+        h - 22.0
+    );
+    s += &format!(
+        "<text x=\"16\" y=\"{}\" transform=\"rotate(-90 16 {})\" text-anchor=\"middle\">relative error (log)</text>\n",
+        h / 2.0,
+        h / 2.0
+    );
+    for n in [16.0, 64.0, 256.0, 1024.0, 4096.0] {
+        s += &format!(
+            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{n}</text>\n",
+            x(n),
+            h - m + 15.0
+        );
+    }
+    for e in [1e-4, 1e-3, 1e-2, 1e-1, 1.0] {
+        s += &format!(
+            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{e}</text>\n",
+            m - 5.0,
+            y(e) + 4.0
+        );
+    }
+    if let Some(&(n, e)) = series.first().and_then(|s| s.2.first()) {
+        let at = |k: f64| e * (n / k).sqrt();
+        s += &format!(
+            "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>\n",
+            x(16.0),
+            y(at(16.0)),
+            x(4096.0),
+            y(at(4096.0))
+        );
+    }
+    for (k, (name, colour, points)) in series.iter().enumerate() {
+        let line: Vec<String> = points
+            .iter()
+            .map(|&(n, e)| format!("{:.1},{:.1}", x(n), y(e)))
+            .collect();
+        s += &format!(
+            "<polyline points=\"{}\" fill=\"none\" stroke=\"{colour}\" stroke-width=\"2\"/>\n",
+            line.join(" ")
+        );
+        s += &format!(
+            "<text x=\"{}\" y=\"{}\" fill=\"{colour}\">{name}</text>\n",
+            w - m - 150.0,
+            m + 14.0 * k as f64
+        );
+    }
+    s += &format!(
+        "<text x=\"{}\" y=\"{}\" fill=\"#999\">1/√N</text>\n",
+        w - m - 150.0,
+        m + 14.0 * series.len() as f64
+    );
+    s + "</svg>\n"
+}
+
+/// The Blender level's table; returns its median and p99 error against paths per texel, raw
+/// and denoised: `[median raw, median denoised, p99 raw, p99 denoised]`.
+fn level(s: &TraceSettings) -> [Vec<(f64, f64)>; 4] {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../test-assets/blender/blender_level.gltf");
     let mut asset = engine_core::gltf::load_file(&path).expect("the Blender level");
@@ -140,6 +231,7 @@ fn level(s: &TraceSettings) {
         "| paths per texel | denoised | bake, s (all cores) | relative error: RMS | median | p99 |"
     );
     println!("|---:|---|---:|---:|---:|---:|");
+    let mut out: [Vec<(f64, f64)>; 4] = Default::default();
     for (n, denoise) in [16u32, 64, 256]
         .into_iter()
         .flat_map(|n| [(n, false), (n, true)])
@@ -167,5 +259,8 @@ fn level(s: &TraceSettings) {
             at(0.5),
             at(0.99)
         );
+        out[denoise as usize].push((n as f64, at(0.5)));
+        out[2 + denoise as usize].push((n as f64, at(0.99)));
     }
+    out
 }

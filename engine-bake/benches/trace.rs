@@ -111,9 +111,12 @@ fn main() {
     }
 }
 
+/// One line of the plot: its name, its colour and its (paths, error) points.
+type Series<'a> = (&'a str, &'a str, Vec<(f64, f64)>);
+
 /// A log-log plot of relative error against paths per point, one polyline per series, with a
 /// 1/√N line through the first series' first point.
-fn svg(series: &[(&str, &str, Vec<(f64, f64)>)]) -> String {
+fn svg(series: &[Series<'_>]) -> String {
     let (w, h, m) = (640.0, 420.0, 64.0);
     let (x0, x1) = (16f64.log10(), 4096f64.log10());
     let (y0, y1) = (-4.0f64, 0.0f64);

@@ -33,6 +33,9 @@ use engine_physics::env::{BuildPreset, EnvironmentQueries, SceneGeometry, SceneS
 pub use probes::{GridSpec, Probe, ProbeGrid};
 pub use rng::Pcg32;
 
+/// The most cut-out surfaces one ray passes through (a stack of grates); past them it stops.
+pub const MAX_CUTOUT_LAYERS: usize = 64;
+
 /// A light of the shadow mask (`engine_core::light::mask_channels`): the channel it owns and
 /// where its light comes from.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -148,24 +151,43 @@ pub struct AlbedoMap {
     pub width: u32,
     pub height: u32,
     pub texels: Vec<Vec3>,
+    /// The texture's alpha, one per texel (empty: opaque), read by cut-out triangles.
+    pub alpha: Vec<f32>,
+}
+
+/// The bilinear sample of a `w` × `h` image at `uv` (glTF's convention: (0, 0) the top-left
+/// corner), wrapping; `none` where the image is not that size or `uv` not finite.
+fn bilinear<T>(texels: &[T], w: u32, h: u32, uv: engine_core::math::Vec2, none: T) -> T
+where
+    T: Copy + std::ops::Mul<f32, Output = T> + std::ops::Add<Output = T>,
+{
+    let (w, h) = (w.max(1) as i64, h.max(1) as i64);
+    if texels.len() as i64 != w * h || !uv.is_finite() {
+        return none;
+    }
+    let x = uv.x as f64 * w as f64 - 0.5;
+    let y = uv.y as f64 * h as f64 - 0.5;
+    let (x0, y0) = (x.floor(), y.floor());
+    let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+    let at = |i: i64, j: i64| texels[(j.rem_euclid(h) * w + i.rem_euclid(w)) as usize];
+    let (i, j) = (x0 as i64, y0 as i64);
+    let top = at(i, j) * (1.0 - fx) + at(i + 1, j) * fx;
+    let bottom = at(i, j + 1) * (1.0 - fx) + at(i + 1, j + 1) * fx;
+    top * (1.0 - fy) + bottom * fy
 }
 
 impl AlbedoMap {
-    /// The bilinear sample at `uv` (glTF's convention: (0, 0) the top-left corner), wrapping.
+    /// The bilinear colour at `uv` (glTF's convention: (0, 0) the top-left corner), wrapping.
     pub fn sample(&self, uv: engine_core::math::Vec2) -> Vec3 {
-        let (w, h) = (self.width.max(1) as i64, self.height.max(1) as i64);
-        if self.texels.len() as i64 != w * h || !uv.is_finite() {
-            return Vec3::ONE;
+        bilinear(&self.texels, self.width, self.height, uv, Vec3::ONE)
+    }
+
+    /// The bilinear alpha at `uv` (1 for an opaque map).
+    pub fn sample_alpha(&self, uv: engine_core::math::Vec2) -> f32 {
+        if self.alpha.is_empty() {
+            return 1.0;
         }
-        let x = uv.x as f64 * w as f64 - 0.5;
-        let y = uv.y as f64 * h as f64 - 0.5;
-        let (x0, y0) = (x.floor(), y.floor());
-        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
-        let at = |i: i64, j: i64| self.texels[(j.rem_euclid(h) * w + i.rem_euclid(w)) as usize];
-        let (i, j) = (x0 as i64, y0 as i64);
-        let top = at(i, j) * (1.0 - fx) + at(i + 1, j) * fx;
-        let bottom = at(i, j + 1) * (1.0 - fx) + at(i + 1, j + 1) * fx;
-        top * (1.0 - fy) + bottom * fy
+        bilinear(&self.alpha, self.width, self.height, uv, 1.0)
     }
 }
 
@@ -177,6 +199,10 @@ pub struct TexturedAlbedo {
     pub factor: Vec3,
     pub corners: [Vec3; 3],
     pub uv: [engine_core::math::Vec2; 3],
+    /// A cut-out (glTF alpha mode MASK): the alpha cutoff and the base colour factor's alpha;
+    /// where `alpha factor × the map's alpha` is below the cutoff the surface is not there
+    /// (rays pass, as the renderer discards the fragment). None: opaque.
+    pub cutout: Option<(f32, f32)>,
 }
 
 /// A triangle's surface: diffuse reflectance and emitted radiance (linear RGB).
@@ -261,6 +287,8 @@ pub struct BakeScene {
     /// Albedo textures, and per triangle (empty: none) its textured albedo.
     albedo_maps: Vec<AlbedoMap>,
     textured: Vec<Option<TexturedAlbedo>>,
+    /// Whether a triangle is a cut-out (rays then test the alpha at each hit).
+    cutouts: bool,
     /// Self-intersection offset along the normal, scaled to the scene's size.
     epsilon: f32,
     /// Far enough to leave the scene.
@@ -360,6 +388,7 @@ impl BakeScene {
             emitter_of,
             albedo_maps: Vec::new(),
             textured: Vec::new(),
+            cutouts: false,
             epsilon: size * 1e-5,
             far: size * 4.0 + lo.abs().max(hi.abs()).max_element() * 4.0,
         })
@@ -394,7 +423,9 @@ impl BakeScene {
             let bad = t.map as usize >= maps.len()
                 || !t.factor.is_finite()
                 || t.factor.min_element() < 0.0
-                || !t.uv.iter().all(|c| c.is_finite());
+                || !t.uv.iter().all(|c| c.is_finite())
+                || t.cutout
+                    .is_some_and(|(c, a)| !c.is_finite() || !a.is_finite());
             if bad {
                 return Err(BakeError::Albedo {
                     index,
@@ -402,9 +433,76 @@ impl BakeScene {
                 });
             }
         }
+        self.cutouts = textured.iter().flatten().any(|t| t.cutout.is_some());
         self.albedo_maps = maps;
         self.textured = textured;
         Ok(self)
+    }
+
+    /// The first surface a ray from `origin` along unit `dir` meets within `far`: cut-out
+    /// texels it crosses are not there (at most `MAX_CUTOUT_LAYERS` of them; beyond, the ray
+    /// counts as blocked by the last).
+    fn cast(&self, origin: Vec3, dir: Vec3, far: f32) -> Option<engine_physics::env::RayHit> {
+        let hit = self.queries.ray_cast(origin, dir, far)?;
+        if !self.cutouts {
+            return Some(hit);
+        }
+        let mut hit = hit;
+        let mut travelled = 0.0;
+        for _ in 0..MAX_CUTOUT_LAYERS {
+            if !self.cut_out_at(self.triangle_of(&hit), hit.point) {
+                return Some(hit);
+            }
+            travelled += hit.t + self.epsilon;
+            let from = hit.point + dir * self.epsilon;
+            hit = self.queries.ray_cast(from, dir, far - travelled)?;
+        }
+        Some(hit)
+    }
+
+    /// Whether a ray from `origin` along unit `dir` meets a surface within `far`.
+    fn blocked(&self, origin: Vec3, dir: Vec3, far: f32) -> bool {
+        if self.cutouts {
+            self.cast(origin, dir, far).is_some()
+        } else {
+            self.queries.ray_any(origin, dir, far)
+        }
+    }
+
+    /// The source triangle a hit is on.
+    fn triangle_of(&self, hit: &engine_physics::env::RayHit) -> usize {
+        self.queries
+            .scene(self.slot)
+            .map(|g| g.source(hit.triangle.triangle).index as usize)
+            .unwrap_or(0)
+    }
+
+    /// The texture coordinates at `p` on textured triangle `t` (None: degenerate).
+    fn uv_at(t: &TexturedAlbedo, p: Vec3) -> Option<engine_core::math::Vec2> {
+        let [a, b, c] = t.corners;
+        let (v0, v1, v2) = (b - a, c - a, p - a);
+        let (d00, d01, d11) = (v0.dot(v0), v0.dot(v1), v1.dot(v1));
+        let (d20, d21) = (v2.dot(v0), v2.dot(v1));
+        let den = d00 * d11 - d01 * d01;
+        if den.abs() <= f32::EPSILON * d00.max(d11).max(1e-30) {
+            return None;
+        }
+        let w1 = (d11 * d20 - d01 * d21) / den;
+        let w2 = (d00 * d21 - d01 * d20) / den;
+        Some(t.uv[0] * (1.0 - w1 - w2) + t.uv[1] * w1 + t.uv[2] * w2)
+    }
+
+    /// Whether triangle `index` is cut out at `p` (its alpha below its cutoff there).
+    fn cut_out_at(&self, index: usize, p: Vec3) -> bool {
+        let Some(Some(t)) = self.textured.get(index) else {
+            return false;
+        };
+        let Some((cutoff, factor)) = t.cutout else {
+            return false;
+        };
+        let alpha =
+            Self::uv_at(t, p).map_or(1.0, |uv| self.albedo_maps[t.map as usize].sample_alpha(uv));
+        factor * alpha < cutoff
     }
 
     /// The albedo at a hit on triangle `index` at `p`.
@@ -412,17 +510,9 @@ impl BakeScene {
         let Some(Some(t)) = self.textured.get(index) else {
             return self.surfaces[index].albedo;
         };
-        let [a, b, c] = t.corners;
-        let (v0, v1, v2) = (b - a, c - a, p - a);
-        let (d00, d01, d11) = (v0.dot(v0), v0.dot(v1), v1.dot(v1));
-        let (d20, d21) = (v2.dot(v0), v2.dot(v1));
-        let den = d00 * d11 - d01 * d01;
-        if den.abs() <= f32::EPSILON * d00.max(d11).max(1e-30) {
+        let Some(uv) = Self::uv_at(t, p) else {
             return self.surfaces[index].albedo;
-        }
-        let w1 = (d11 * d20 - d01 * d21) / den;
-        let w2 = (d00 * d21 - d01 * d20) / den;
-        let uv = t.uv[0] * (1.0 - w1 - w2) + t.uv[1] * w1 + t.uv[2] * w2;
+        };
         (t.factor * self.albedo_maps[t.map as usize].sample(uv)).clamp(Vec3::ZERO, Vec3::ONE)
     }
 
@@ -442,6 +532,8 @@ impl BakeScene {
             m.texels
                 .iter()
                 .for_each(|t| t.to_array().iter().for_each(|&x| h.f32(x)));
+            h.u64(m.alpha.len() as u64);
+            m.alpha.iter().for_each(|&x| h.f32(x));
         }
         h.bytes(format!("{:?}", self.textured).as_bytes());
     }
@@ -485,7 +577,7 @@ impl BakeScene {
                 } => {
                     let wi = -direction.normalize();
                     let cos = n.dot(wi);
-                    if cos > 0.0 && !self.queries.ray_any(origin, wi, self.far) {
+                    if cos > 0.0 && !self.blocked(origin, wi, self.far) {
                         e += illuminance * cos;
                     }
                 }
@@ -516,7 +608,7 @@ impl BakeScene {
         let Some(dir) = dir.try_normalize() else {
             return false;
         };
-        !self.queries.ray_any(p + n * self.epsilon, dir, self.far)
+        !self.blocked(p + n * self.epsilon, dir, self.far)
     }
 
     /// Whether a surface point `p` with unit normal `n` sees the point `target` (the shadow ray
@@ -532,7 +624,7 @@ impl BakeScene {
         if d <= self.epsilon {
             return true;
         }
-        !self.queries.ray_any(origin, to / d, d - self.epsilon)
+        !self.blocked(origin, to / d, d - self.epsilon)
     }
 
     /// Whether `light` reaches a surface point `p` (unit normal `n`) past the geometry: None
@@ -554,16 +646,11 @@ impl BakeScene {
     /// Whether a ray from `origin` along `dir` first meets a triangle's back (its winding's
     /// normal facing along the ray); false when it escapes.
     pub fn hits_back_face(&self, origin: Vec3, dir: Vec3) -> bool {
-        let Some(hit) = self.queries.ray_cast(origin, dir, self.far) else {
+        let Some(hit) = self.cast(origin, dir, self.far) else {
             return false;
         };
-        let index = self
-            .queries
-            .scene(self.slot)
-            .map(|g| g.source(hit.triangle.triangle).index as usize)
-            .unwrap_or(0);
         self.face_normals
-            .get(index)
+            .get(self.triangle_of(&hit))
             .is_some_and(|n| n.dot(dir) > 0.0)
     }
 
@@ -582,7 +669,7 @@ impl BakeScene {
                     illuminance,
                 } => {
                     let wi = -direction.normalize();
-                    if self.queries.ray_any(p, wi, self.far) {
+                    if self.blocked(p, wi, self.far) {
                         continue;
                     }
                     (wi, illuminance)
@@ -655,7 +742,7 @@ impl BakeScene {
         }
         let to_light = position - origin;
         let d = to_light.length();
-        if self.queries.ray_any(origin, to_light / d, d - self.epsilon) {
+        if self.blocked(origin, to_light / d, d - self.epsilon) {
             return Vec3::ZERO;
         }
         intensity * cos * a
@@ -756,15 +843,11 @@ impl BakeScene {
         let mut from = if nee { sampled_at } else { None };
         for bounce in 0..=settings.max_bounces {
             rays += 1;
-            let Some(hit) = self.queries.ray_cast(origin, dir, self.far) else {
+            let Some(hit) = self.cast(origin, dir, self.far) else {
                 radiance += throughput * self.sky;
                 break;
             };
-            let index = self
-                .queries
-                .scene(self.slot)
-                .map(|g| g.source(hit.triangle.triangle).index as usize)
-                .unwrap_or(0);
+            let index = self.triangle_of(&hit);
             let mut s = self.surfaces[index];
             if !self.textured.is_empty() {
                 s.albedo = self.albedo_at(index, hit.point);

@@ -3,9 +3,10 @@
 //!
 //! Albedo: the base colour factor times the base colour texture at the hit (bilinear,
 //! repeating, through the map's TEXCOORD set and KHR_texture_transform: `TexturedAlbedo`);
-//! the texture's mean stands in for primitives without the UV set. Emission: the
-//! material's linear emission (factor × strength). Unlit and transparent materials are
-//! surfaces like the others. Lights: a directional light's illuminance is colour × intensity
+//! the texture's mean stands in for primitives without the UV set. Cut-outs (alpha mode MASK)
+//! let rays through where their alpha is under the cutoff. Emission: the material's linear
+//! emission (factor × strength). Unlit and transparent (blended) materials are surfaces like
+//! the others. Lights: a directional light's illuminance is colour × intensity
 //! (lux) along the node's −Z; point and spot lights colour × intensity (candela) at the node,
 //! spots along −Z, with their range — the units and conventions the renderer uses.
 //!
@@ -106,15 +107,12 @@ fn mean_colour(asset: &SceneAsset, texture: usize) -> Vec3 {
     )
 }
 
-/// A texture's image as linear colours (sRGB decoded for colour textures).
-fn albedo_map(image: &engine_core::scene::Image, space: ColorSpace) -> AlbedoMap {
+/// A texture's image as linear colours (sRGB decoded for colour textures), with its alpha
+/// when `alpha` (a cut-out reads it).
+fn albedo_map(image: &engine_core::scene::Image, space: ColorSpace, alpha: bool) -> AlbedoMap {
     let n = image.width as usize * image.height as usize;
     if image.pixels.len() != 4 * n || n == 0 {
-        return AlbedoMap {
-            width: 1,
-            height: 1,
-            texels: vec![Vec3::ONE],
-        };
+        return white();
     }
     let decode = |c: u8| {
         let v = c as f32 / 255.0;
@@ -132,6 +130,25 @@ fn albedo_map(image: &engine_core::scene::Image, space: ColorSpace) -> AlbedoMap
             .chunks_exact(4)
             .map(|p| Vec3::new(decode(p[0]), decode(p[1]), decode(p[2])))
             .collect(),
+        alpha: if alpha {
+            image
+                .pixels
+                .chunks_exact(4)
+                .map(|p| p[3] as f32 / 255.0)
+                .collect()
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+/// A one-texel white map (what an unreadable texture, or a cut-out without one, reads).
+fn white() -> AlbedoMap {
+    AlbedoMap {
+        width: 1,
+        height: 1,
+        texels: vec![Vec3::ONE],
+        alpha: Vec::new(),
     }
 }
 
@@ -275,10 +292,13 @@ pub fn from_scene_with(
         });
         surfaces.push(surface);
     }
-    // Textured albedo: each base map once, linear; per triangle its corners' UVs (the map's
-    // set, its KHR_texture_transform applied).
+    // Textured albedo: each base map once, linear (with its alpha for cut-outs); per triangle
+    // its corners' UVs (the map's set, its KHR_texture_transform applied). A cut-out (alpha
+    // mode MASK) without a base map reads a white texel: its base colour's alpha decides.
+    // Blended (transparent) surfaces block light like opaque ones; vertex colours' alpha is
+    // not read.
     let mut maps: Vec<AlbedoMap> = Vec::new();
-    let mut map_of: std::collections::HashMap<usize, u32> = Default::default();
+    let mut map_of: std::collections::HashMap<(Option<usize>, bool), u32> = Default::default();
     let mut textured = Vec::with_capacity(geometry.triangles.len());
     for (t, &(_, mi, pi, j)) in geometry.sources.iter().enumerate() {
         let p = &asset.meshes[mi].primitives[pi];
@@ -286,7 +306,11 @@ pub fn from_scene_with(
             .material
             .and_then(|m| asset.materials.get(m))
             .unwrap_or(&default);
-        let entry = m.base_texture.and_then(|r| {
+        let cut = m.alpha_mode == engine_core::scene::AlphaMode::Mask;
+        let cutout = cut.then_some((m.alpha_cutoff, m.base_color.w));
+        let factor = m.base_color.truncate().max(Vec3::ZERO);
+        let corners = geometry.triangles[t];
+        let textured_entry = m.base_texture.and_then(|r| {
             let uvs = if r.tex_coord == 1 {
                 p.uv1.as_ref()
             } else {
@@ -299,16 +323,32 @@ pub fn from_scene_with(
                 Some(r.transform.apply(*uvs.get(v)?))
             };
             let uv = [corner(0)?, corner(1)?, corner(2)?];
-            let map = *map_of.entry(r.texture).or_insert_with(|| {
-                maps.push(albedo_map(image, tex.color_space));
+            let map = *map_of.entry((Some(r.texture), cut)).or_insert_with(|| {
+                maps.push(albedo_map(image, tex.color_space, cut));
                 maps.len() as u32 - 1
             });
             Some(TexturedAlbedo {
                 map,
-                factor: m.base_color.truncate().max(Vec3::ZERO),
-                corners: geometry.triangles[t],
+                factor,
+                corners,
                 uv,
+                cutout,
             })
+        });
+        // (A base map without usable UVs stays opaque with the map's mean colour.)
+        let entry = textured_entry.or_else(|| {
+            cutout
+                .filter(|_| m.base_texture.is_none())
+                .map(|cutout| TexturedAlbedo {
+                    map: *map_of.entry((None, true)).or_insert_with(|| {
+                        maps.push(white());
+                        maps.len() as u32 - 1
+                    }),
+                    factor,
+                    corners,
+                    uv: [Vec2::ZERO; 3],
+                    cutout: Some(cutout),
+                })
         });
         textured.push(entry);
     }

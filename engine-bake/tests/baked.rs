@@ -597,3 +597,80 @@ fn occlusion_probes_see_point_lights_within_their_range_only() {
     let out = Vec3::new(-1.0, 0.0, 3.5);
     assert_eq!(built.scene.mask_visibility(out, Vec3::Y, &point), None);
 }
+
+/// Cut-outs (alpha mode MASK) let light through where the renderer discards: a board 1 m over
+/// a floor under a sun straight down, its base map's alpha 0 on the left half and 1 on the
+/// right (cutoff 0.5): the floor under the left half gets the sun's 3 lux, under the right
+/// none; the same board opaque shadows both. Without a map the base colour's alpha decides.
+#[test]
+fn cut_out_texels_let_light_through() {
+    let build = |mode: engine_core::scene::AlphaMode, textured: bool, alpha: f32| {
+        let mut b = SceneBuilder::new("grate");
+        let mut pixels = Vec::new();
+        for x in 0..16 {
+            pixels.extend_from_slice(&[40, 40, 40, if x < 8 { 0 } else { 255 }]);
+        }
+        let tex = b.texture(
+            engine_core::scene::Image {
+                source: "half-cut".into(),
+                width: 16,
+                height: 1,
+                pixels,
+            },
+            engine_core::scene::TextureUse::BaseColor,
+        );
+        let floor = b.material(Material {
+            base_color: Vec4::new(0.0, 0.0, 0.0, 1.0),
+            ..Default::default()
+        });
+        let board = b.material(Material {
+            base_color: Vec4::new(1.0, 1.0, 1.0, alpha),
+            base_texture: textured.then_some(tex),
+            alpha_mode: mode,
+            alpha_cutoff: 0.5,
+            ..Default::default()
+        });
+        let f = b.mesh(ground(4.0), Some(floor));
+        b.node(Some(f), Mat4::IDENTITY);
+        let g = b.mesh(ground(2.0), Some(board));
+        b.node(Some(g), Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)));
+        let sun = Mat4::from_quat(engine_core::math::Quat::from_rotation_arc(
+            Vec3::NEG_Z,
+            Vec3::NEG_Y,
+        ));
+        b.node(None, sun);
+        let mut asset = b.build();
+        asset.lights.push(Light {
+            name: None,
+            kind: LightKind::Directional,
+            color: [1.0; 3],
+            intensity: 3.0,
+            range: None,
+        });
+        asset.scenes[0].nodes[2].light = Some(0);
+        asset.scenes[0].nodes[2].extras = Some(serde_json::json!({"mode": "baked"}));
+        from_scene(&asset, &asset.scenes[0], Vec3::ZERO)
+            .unwrap()
+            .scene
+    };
+    let under =
+        |scene: &engine_bake::BakeScene, x: f32| scene.direct(Vec3::new(x, 0.0, 0.0), Vec3::Y).x;
+    use engine_core::scene::AlphaMode::{Mask, Opaque};
+    let cut = build(Mask, true, 1.0);
+    assert!(
+        (under(&cut, -0.5) - 3.0).abs() < 1e-5,
+        "{}",
+        under(&cut, -0.5)
+    );
+    assert_eq!(under(&cut, 0.5), 0.0);
+    // Rays along the floor's normal cross the cut-out half only.
+    assert!(cut.sees_along(Vec3::new(-0.5, 0.0, 0.0), Vec3::Y, Vec3::Y));
+    assert!(!cut.sees_along(Vec3::new(0.5, 0.0, 0.0), Vec3::Y, Vec3::Y));
+    let opaque = build(Opaque, true, 1.0);
+    assert_eq!((under(&opaque, -0.5), under(&opaque, 0.5)), (0.0, 0.0));
+    // Untextured: alpha 0.2 under the cutoff is not there, 0.8 is.
+    let faint = build(Mask, false, 0.2);
+    assert!((under(&faint, 0.5) - 3.0).abs() < 1e-5);
+    let solid = build(Mask, false, 0.8);
+    assert_eq!(under(&solid, -0.5), 0.0);
+}

@@ -1301,6 +1301,10 @@ impl<'a> Renderer<'a> {
         let lit_receiver = items
             .iter()
             .any(|i| i.light_count > 0 && receives(&self.kinds, i));
+        let shadow_eye = {
+            let c = self.shadow_camera.as_ref().unwrap_or(camera);
+            (c.position, shadow_plan::forward_of(c))
+        };
         let requests: Vec<UnitRequest> = self
             .lights
             .iter()
@@ -1310,8 +1314,7 @@ impl<'a> Renderer<'a> {
             .filter(|(_, l)| l.shadows.casts() && l.units() > 0)
             // A masked light wholly beyond the shadow distance takes its shadows from the mask.
             .filter(|(_, l)| {
-                let c = self.shadow_camera.as_ref().unwrap_or(camera);
-                !shadow_plan::wholly_beyond(l, c, &self.shadow_cascades)
+                !shadow_plan::wholly_beyond(l, shadow_eye.0, shadow_eye.1, &self.shadow_cascades)
             })
             .map(|(i, l)| UnitRequest {
                 light: light_key(i, l),

@@ -333,23 +333,30 @@ pub(crate) fn plan(
 /// Writes what the shaders' shadow-distance fade reads (`shadow_fade`): 1 / the shadow
 /// distance, 1 / its fade, the camera's forward direction (w the cascade fade) and position.
 pub(crate) fn distance_data(data: &mut ShadowData, camera: &CameraSetup, s: &CascadeSettings) {
-    let forward = camera
-        .view
-        .inverse()
-        .transform_vector3(-Vec3::Z)
-        .normalize_or_zero();
+    let forward = forward_of(camera);
     data.atlas[2] = 1.0 / s.distance;
     data.atlas[3] = 1.0 / s.distance_fade.max(1e-4);
     data.view = forward.extend(s.cascade_fade.clamp(0.0, 1.0)).to_array();
     data.origin = camera.position.extend(1.0).to_array();
 }
 
+/// The unit direction `camera` looks along (its view's −Z in world space).
+pub(crate) fn forward_of(camera: &CameraSetup) -> Vec3 {
+    camera
+        .view
+        .inverse()
+        .transform_vector3(-Vec3::Z)
+        .normalize_or_zero()
+}
+
 /// Whether a point or spot light's shadow units would be read by no pixel: its shadow mask is
 /// in Distance mode (it shadows beyond the shadow distance) and its whole range lies beyond
-/// the shadow distance of `camera` (depth along the view). Such a light asks for no unit.
+/// the shadow distance of the camera at `eye` looking along unit `forward` (depth along the
+/// view). Such a light asks for no unit.
 pub(crate) fn wholly_beyond(
     light: &PunctualLight,
-    camera: &CameraSetup,
+    eye: Vec3,
+    forward: Vec3,
     s: &CascadeSettings,
 ) -> bool {
     let distance_mode = light
@@ -358,12 +365,7 @@ pub(crate) fn wholly_beyond(
     let Some(r) = light.reach() else {
         return false;
     };
-    let forward = camera
-        .view
-        .inverse()
-        .transform_vector3(-Vec3::Z)
-        .normalize_or_zero();
-    distance_mode && (light.position - camera.position).dot(forward) - r > s.distance
+    distance_mode && (light.position - eye).dot(forward) - r > s.distance
 }
 
 /// Sorts the frame's casters into ring order: equal geometry adjacent, so that a tile's

@@ -258,6 +258,18 @@ mod tests {
             let want = f(Vec3::select(cells.cmpeq(UVec3::ONE), (lo + hi) * 0.5, edge));
             assert!((v.blend(out)[0].x - want).abs() < 1e-4);
         }
+        // A flat box (a plane of zero thickness) and a point-sized one: every cell stands in
+        // it, the blend anywhere is the value there — finite, no division by the extent.
+        let flat = Volume::sample(
+            &grid,
+            Vec3::new(-1.0, 0.5, -0.5),
+            Vec3::new(2.0, 0.5, 1.0),
+            UVec3::new(3, 3, 3),
+        );
+        let p = Vec3::new(0.3, 0.5, 0.2);
+        assert!((flat.blend(p + Vec3::Y * 9.0)[0].x - f(p)).abs() < 1e-4);
+        let dot = Volume::sample(&grid, p, p, UVec3::splat(4));
+        assert!(dot.scale == Vec3::ZERO && (dot.blend(Vec3::splat(50.0))[0].x - f(p)).abs() < 1e-4);
     }
 
     #[test]

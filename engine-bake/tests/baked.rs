@@ -634,21 +634,8 @@ fn cut_out_texels_let_light_through() {
         b.node(Some(f), Mat4::IDENTITY);
         let g = b.mesh(ground(2.0), Some(board));
         b.node(Some(g), Mat4::from_translation(Vec3::new(0.0, 1.0, 0.0)));
-        let sun = Mat4::from_quat(engine_core::math::Quat::from_rotation_arc(
-            Vec3::NEG_Z,
-            Vec3::NEG_Y,
-        ));
-        b.node(None, sun);
-        let mut asset = b.build();
-        asset.lights.push(Light {
-            name: None,
-            kind: LightKind::Directional,
-            color: [1.0; 3],
-            intensity: 3.0,
-            range: None,
-        });
-        asset.scenes[0].nodes[2].light = Some(0);
-        asset.scenes[0].nodes[2].extras = Some(serde_json::json!({"mode": "baked"}));
+        b.sun(Vec3::NEG_Y, 3.0, Some(serde_json::json!({"mode": "baked"})));
+        let asset = b.build();
         from_scene(&asset, &asset.scenes[0], Vec3::ZERO)
             .unwrap()
             .scene

@@ -208,6 +208,38 @@ impl SceneBuilder {
         index
     }
 
+    /// A root node holding `light` (KHR_lights_punctual: it shines along the node's −Z) with the
+    /// world transform `world` and node `extras`; the node's index.
+    pub fn light(
+        &mut self,
+        light: crate::scene::Light,
+        world: Mat4,
+        extras: Option<serde_json::Value>,
+    ) -> usize {
+        let node = self.node(None, world);
+        self.asset.lights.push(light);
+        self.scene.nodes[node].light = Some(self.asset.lights.len() - 1);
+        self.scene.nodes[node].extras = extras;
+        node
+    }
+
+    /// A root node holding a white directional light of `lux` shining along `direction`, with
+    /// node `extras`; the node's index.
+    pub fn sun(&mut self, direction: Vec3, lux: f32, extras: Option<serde_json::Value>) -> usize {
+        let world = Mat4::from_quat(crate::math::Quat::from_rotation_arc(
+            Vec3::NEG_Z,
+            direction.normalize_or(Vec3::NEG_Y),
+        ));
+        let sun = crate::scene::Light {
+            name: None,
+            kind: crate::scene::LightKind::Directional,
+            color: [1.0; 3],
+            intensity: lux,
+            range: None,
+        };
+        self.light(sun, world, extras)
+    }
+
     /// A LOD group of nodes `levels` (node, coverage threshold; most detailed first) in the
     /// scene's space, checked as an imported one is; its index.
     pub fn lod_group(

@@ -35,22 +35,8 @@ fn yard() -> SceneAsset {
     b.node(Some(f), Mat4::IDENTITY);
     let w = b.mesh(cuboid(Vec3::new(0.1, 1.0, 15.0)), Some(m));
     b.node(Some(w), Mat4::from_translation(Vec3::new(0.1, 1.0, 0.0)));
-    // −Z of this node points along (−1, −1, 0) / √2.
-    let sun = Mat4::from_quat(engine_core::math::Quat::from_rotation_arc(
-        Vec3::NEG_Z,
-        Vec3::new(-1.0, -1.0, 0.0).normalize(),
-    ));
-    b.node(None, sun);
-    let mut asset = b.build();
-    asset.lights.push(Light {
-        name: None,
-        kind: LightKind::Directional,
-        color: [1.0; 3],
-        intensity: 3.0,
-        range: None,
-    });
-    asset.scenes[0].nodes[2].light = Some(0);
-    asset
+    b.sun(Vec3::new(-1.0, -1.0, 0.0), 3.0, None);
+    b.build()
 }
 
 /// Bakes the mask (the real one, from the geometry) with a constant 0.2-lux lightmap and
@@ -247,33 +233,31 @@ fn pillars() -> SceneAsset {
     }
     let c = b.mesh(cuboid(CRATE), Some(m));
     let crate_node = b.node(Some(c), Mat4::from_translation(CRATE_AT));
-    let point = b.node(None, Mat4::from_translation(POINT_AT));
+    let light = |kind, intensity| Light {
+        name: None,
+        kind,
+        color: [1.0; 3],
+        intensity,
+        range: Some(RANGE),
+    };
+    b.light(
+        light(LightKind::Point, 40.0),
+        Mat4::from_translation(POINT_AT),
+        None,
+    );
     let aim =
         engine_core::math::Quat::from_rotation_arc(Vec3::NEG_Z, (SPOT_AIM - SPOT_AT).normalize());
-    let spot = b.node(None, Mat4::from_rotation_translation(aim, SPOT_AT));
+    let cone = LightKind::Spot {
+        inner_cone_angle: 0.5,
+        outer_cone_angle: 0.8,
+    };
+    b.light(
+        light(cone, 80.0),
+        Mat4::from_rotation_translation(aim, SPOT_AT),
+        None,
+    );
     let mut asset = b.build();
-    for (kind, intensity) in [
-        (LightKind::Point, 40.0),
-        (
-            LightKind::Spot {
-                inner_cone_angle: 0.5,
-                outer_cone_angle: 0.8,
-            },
-            80.0,
-        ),
-    ] {
-        asset.lights.push(Light {
-            name: None,
-            kind,
-            color: [1.0; 3],
-            intensity,
-            range: Some(RANGE),
-        });
-    }
-    let s = &mut asset.scenes[0];
-    s.nodes[crate_node].extras = Some(serde_json::json!({"crate": {}}));
-    s.nodes[point].light = Some(0);
-    s.nodes[spot].light = Some(1);
+    asset.scenes[0].nodes[crate_node].extras = Some(serde_json::json!({"crate": {}}));
     asset
 }
 

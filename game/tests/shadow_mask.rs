@@ -70,21 +70,23 @@ fn baked(mask: bool) -> SceneAsset {
 
 /// The yard's frame (the sun's mask in Distance mode).
 fn frame(ctx: &GpuContext, asset: &SceneAsset) -> (Vec<[f32; 4]>, CameraSetup) {
-    let (px, camera, _) = frame_with(ctx, asset, engine_core::light::MaskMode::Distance);
+    let (px, camera, _) = frame_with(ctx, asset, engine_core::light::MaskMode::Distance, DISTANCE);
     (px, camera)
 }
 
-/// The yard's frame with the sun's mask (if it has one) in `mode`, and its stats.
+/// The yard's frame with the sun's mask (if it has one) in `mode` and the shadow distance
+/// `distance`, and its stats.
 fn frame_with(
     ctx: &GpuContext,
     asset: &SceneAsset,
     mode: engine_core::light::MaskMode,
+    distance: f32,
 ) -> (Vec<[f32; 4]>, CameraSetup, engine_render::FrameStats) {
     let mut r = Renderer::new(ctx, &Pc, asset, &asset.scenes[0], Default::default()).unwrap();
     if let Some(m) = r.lighting.masks[0].as_mut() {
         m.mode = mode;
     }
-    r.shadow_cascades.distance = DISTANCE;
+    r.shadow_cascades.distance = distance;
     r.shadow_cascades.distance_fade = 0.1;
     r.set_post_fx(&PostFxSettings::none());
     r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
@@ -165,10 +167,18 @@ fn the_mask_continues_the_real_time_shadow_past_the_shadow_distance() {
     );
     // Always mode: the cascades draw no static caster (the floor and wall are baked), the
     // stripe comes from the mask on both sides of the distance, the same as in Distance mode.
-    let (always, cam, always_stats) =
-        frame_with(&ctx, &baked(true), engine_core::light::MaskMode::Always);
-    let (_, _, distance_stats) =
-        frame_with(&ctx, &baked(true), engine_core::light::MaskMode::Distance);
+    let (always, cam, always_stats) = frame_with(
+        &ctx,
+        &baked(true),
+        engine_core::light::MaskMode::Always,
+        DISTANCE,
+    );
+    let (_, _, distance_stats) = frame_with(
+        &ctx,
+        &baked(true),
+        engine_core::light::MaskMode::Distance,
+        DISTANCE,
+    );
     assert_eq!(
         always_stats.shadow_draws, 0,
         "Always mode drew static casters"
@@ -181,6 +191,19 @@ fn the_mask_continues_the_real_time_shadow_past_the_shadow_distance() {
             "Always mode's stripe {a} at {band:?}, Distance mode's {shadow_in}"
         );
     }
+    // A shadow distance of 0.3 m, nothing drawn within it: the frame still binds the shadow
+    // data the mask is read through, and the stripe beyond is the mask's.
+    let (short, cam, _) = frame_with(
+        &ctx,
+        &baked(true),
+        engine_core::light::MaskMode::Distance,
+        0.3,
+    );
+    let (far, _) = mean_where(&short, &cam, stripe, beyond);
+    assert!(
+        (far - shadow_in).abs() < 0.06 * contrast,
+        "with nothing within the distance the stripe is {far}, not {shadow_in}"
+    );
     // Without the mask the shadow stops at the distance: beyond it, the stripe is lit.
     let (without, cam) = frame(&ctx, &baked(false));
     let (bare_out, _) = mean_where(&without, &cam, stripe, beyond);

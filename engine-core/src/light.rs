@@ -128,7 +128,25 @@ pub fn mask_channels(
     asset: &crate::scene::SceneAsset,
     scene: &crate::scene::Scene,
 ) -> Vec<(crate::scene::NodeId, u8)> {
+    assign_channels(asset, scene).0
+}
+
+/// The mixed, shadowed lights [`mask_channels`] leaves without a channel (each overlaps four
+/// that hold one): their shadows are real time only (`game bake` names them).
+pub fn unmasked_lights(
+    asset: &crate::scene::SceneAsset,
+    scene: &crate::scene::Scene,
+) -> Vec<crate::scene::NodeId> {
+    assign_channels(asset, scene).1
+}
+
+/// [`mask_channels`] and [`unmasked_lights`] at once.
+fn assign_channels(
+    asset: &crate::scene::SceneAsset,
+    scene: &crate::scene::Scene,
+) -> (Vec<(crate::scene::NodeId, u8)>, Vec<crate::scene::NodeId>) {
     let mut out: Vec<(crate::scene::NodeId, u8)> = Vec::new();
+    let mut left = Vec::new();
     let mut reach: Vec<Option<(crate::math::Vec3, f32)>> = Vec::new();
     for (i, node) in scene.nodes.iter().enumerate() {
         let Some(light) = node.light.and_then(|l| asset.lights.get(l)) else {
@@ -153,12 +171,15 @@ pub fn mask_channels(
             .filter(|(_, r)| overlaps(r))
             .map(|((_, c), _)| *c)
             .collect();
-        if let Some(c) = (0..MASK_CHANNELS as u8).find(|c| !taken.contains(c)) {
-            out.push((i, c));
-            reach.push(mine);
+        match (0..MASK_CHANNELS as u8).find(|c| !taken.contains(c)) {
+            Some(c) => {
+                out.push((i, c));
+                reach.push(mine);
+            }
+            None => left.push(i),
         }
     }
-    out
+    (out, left)
 }
 
 #[cfg(test)]
@@ -249,6 +270,7 @@ mod tests {
             .collect();
         let (a, s) = scene_of(&pile);
         assert_eq!(mask_channels(&a, &s), vec![(0, 0), (1, 1), (2, 2), (3, 3)]);
+        assert_eq!(unmasked_lights(&a, &s), vec![4]);
         // A sun overlaps everything: the far lights move to channel 1; a range-less point
         // light overlaps them all too.
         let mut mixed = vec![(LightKind::Directional, None, Vec3::ZERO, none.clone())];

@@ -2,8 +2,9 @@
 //!
 //! Per scene: the bake scene from the file (static geometry, materials, lights by their
 //! `extras.mode`), lightmap UVs (the file's TEXCOORD_1 where a primitive has it, generated at
-//! `--density` texels per metre elsewhere, or the scene's `extras.lightmap_density`), every texel's irradiance with `--samples` paths
-//! plus the exact direct light of baked lights, dilated into the charts' padding, written as
+//! `--density` texels per metre elsewhere, or the scene's `extras.lightmap_density`), every
+//! texel's irradiance with `--samples` paths plus the exact direct light of baked lights,
+//! dilated into the charts' padding, written as
 //! 32-bit float OpenEXR beside the file (or in `--out`) with `<stem>.bake.json`, which the
 //! level's loaders read (`game render`, `game view`). A scene whose inputs did not change
 //! since the last bake (same hash, atlas still there) is skipped unless `--force`. Progress
@@ -167,6 +168,17 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
         // the mask (and the probes' occlusion).
         let mask_lights = engine_bake::scene::mask_lights(&asset, scene);
         inputs.bytes(format!("{mask_lights:?}").as_bytes());
+        for n in engine_core::light::unmasked_lights(&asset, scene) {
+            let label = scene.nodes[n]
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("#{n}"));
+            eprintln!(
+                "bake {name}: mixed light {label:?} overlaps four lights that hold the shadow \
+                 mask's channels: it gets none, its shadows are real time only (give the \
+                 lights ranges that meet less)"
+            );
+        }
         let mask_name = format!("{stem}.scene{k}.shadowmask.exr");
         let atlas_name = format!("{stem}.scene{k}.lightmap.exr");
         let path = folder.join(&atlas_name);

@@ -234,6 +234,7 @@ pub fn run(a: RenderArgs<'_>) -> Result<(), String> {
             "lights": frame.stats.lights,
             "light_refs": frame.stats.light_refs,
             "probe_draws": frame.stats.probe_draws,
+            "probe_volume_cells": frame.stats.probe_volume_cells,
             "lights_by_kind": {
                 "directional": frame.stats.directional_lights,
                 "point": frame.stats.point_lights,

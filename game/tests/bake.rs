@@ -400,3 +400,44 @@ fn a_scene_sets_its_own_texel_density() {
     assert!(stderr.contains("extras.lightmap_density"), "{stderr}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// Five mixed lights that all overlap (a sun and four point lights without a range): the sun
+/// and three points hold the shadow mask's four channels, and `game bake` names the fifth,
+/// which gets none.
+#[test]
+fn a_fifth_overlapping_mixed_light_is_named() {
+    let dir = std::env::temp_dir().join(format!("alone-bake-fifth-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("yard.gltf");
+    let mut doc = grey_level(0.5, "mixed");
+    for k in 0..4 {
+        doc["extensions"]["KHR_lights_punctual"]["lights"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({"type": "point", "intensity": 5.0}));
+        let node = doc["nodes"].as_array().unwrap().len();
+        doc["nodes"]
+            .as_array_mut()
+            .unwrap()
+            .push(serde_json::json!({
+                "name": format!("p{k}"), "translation": [k as f64, 2.0, 0.0],
+                "extensions": {"KHR_lights_punctual": {"light": k + 1}}
+            }));
+        doc["scenes"][0]["nodes"]
+            .as_array_mut()
+            .unwrap()
+            .push(node.into());
+    }
+    std::fs::write(&file, serde_json::to_vec(&doc).unwrap()).unwrap();
+    let said = bake(&file, &[]);
+    assert!(
+        said.contains("(4 mixed light(s) in its channels)"),
+        "{said}"
+    );
+    assert!(
+        said.contains("mixed light \"p3\" overlaps four lights"),
+        "{said}"
+    );
+    assert!(!said.contains("\"p2\" overlaps"), "{said}");
+    std::fs::remove_dir_all(&dir).ok();
+}

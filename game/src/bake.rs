@@ -221,6 +221,8 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
         }
         let start = Instant::now();
         let last = Mutex::new(start);
+        // On a terminal one bar redrawn in place; elsewhere (a log, CI) a line each time.
+        let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
         let progress = |done: usize, total: usize| {
             let Ok(mut last) = last.lock() else { return };
             let now = Instant::now();
@@ -228,12 +230,15 @@ pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
                 return;
             }
             *last = now;
-            let t = now.duration_since(start).as_secs_f32();
-            let left = t / done.max(1) as f32 * (total - done) as f32;
-            eprintln!(
-                "bake {name}: {:5.1}% ({done} of {total} texels), {t:.1} s, about {left:.0} s left",
-                100.0 * done as f32 / total.max(1) as f32
-            );
+            let line = progress_line(&name, done, total, now.duration_since(start).as_secs_f32());
+            if terminal {
+                eprint!("\r{line}");
+                if done >= total {
+                    eprintln!();
+                }
+            } else {
+                eprintln!("{line}");
+            }
         };
         eprintln!(
             "bake {name}: {} triangles, {} charts, {}x{} atlas at {:.2} texels/m, {} paths a texel",
@@ -367,4 +372,40 @@ pub fn attach_baked(
         }
     }
     Ok(())
+}
+
+/// One progress report of a bake: a 20-cell bar, the share done, the texels, the time so far
+/// and the time left at the rate so far.
+fn progress_line(name: &str, done: usize, total: usize, seconds: f32) -> String {
+    let share = if total == 0 {
+        1.0
+    } else {
+        (done.min(total) as f32 / total as f32).clamp(0.0, 1.0)
+    };
+    let cells = (share * 20.0).floor() as usize;
+    let left = seconds / done.max(1) as f32 * total.saturating_sub(done) as f32;
+    format!(
+        "bake {name}: [{}{}] {:5.1}% ({done} of {total} texels), {seconds:.1} s, about {left:.0} s left",
+        "#".repeat(cells),
+        ".".repeat(20 - cells),
+        100.0 * share
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    /// The bar fills one cell per 5 % and the estimate is the time so far scaled to what is
+    /// left; nothing to do is a full bar, not a division by zero.
+    #[test]
+    fn the_progress_line_shows_a_bar_and_the_time_left() {
+        assert_eq!(
+            super::progress_line("hall", 250, 1000, 2.0),
+            "bake hall: [#####...............]  25.0% (250 of 1000 texels), 2.0 s, about 6 s left"
+        );
+        assert_eq!(
+            super::progress_line("x", 0, 0, 0.0),
+            "bake x: [####################] 100.0% (0 of 0 texels), 0.0 s, about 0 s left"
+        );
+        assert!(super::progress_line("x", 999, 1000, 1.0).contains("[###################.]"));
+    }
 }

@@ -52,6 +52,23 @@ pub struct Outcome {
     pub unchanged: Vec<usize>,
 }
 
+/// Bakes every scene file of a level: a manifest (`level.json`: each of its scene files, in
+/// its order) or one glTF file.
+pub fn run_level(path: &Path, o: &Options) -> Result<Outcome, String> {
+    let manifest = crate::level::manifest_of(path)?;
+    let mut all = Outcome {
+        written: Vec::new(),
+        unchanged: Vec::new(),
+    };
+    for entry in &manifest.scenes {
+        let file = manifest.folder.join(&entry.file);
+        let done = run(&file, o)?;
+        all.written.extend(done.written);
+        all.unchanged.extend(done.unchanged);
+    }
+    Ok(all)
+}
+
 /// Bakes every scene of `file`.
 pub fn run(file: &Path, o: &Options) -> Result<Outcome, String> {
     if !(o.samples >= 1 && o.samples <= 1 << 20) {

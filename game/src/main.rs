@@ -60,11 +60,12 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Bake lightmaps for every scene of a glTF/GLB file: 32-bit float OpenEXR atlases of the
-    /// irradiance and <stem>.bake.json, beside the file (where `render` and `view` find them)
-    /// or in --out (docs/baking.md). Unchanged scenes are skipped.
+    /// Bake lightmaps for every scene of a glTF/GLB file, or of every file of a level
+    /// (level.json): 32-bit float OpenEXR atlases of the irradiance and <stem>.bake.json,
+    /// beside each file (where `render`, `view` and `play` find them) or in --out
+    /// (docs/baking.md). Unchanged scenes are skipped.
     Bake {
-        /// The .gltf or .glb file.
+        /// The .gltf or .glb file, or a level.json.
         file: std::path::PathBuf,
         /// Folder for the .exr files (created if missing; default: the file's folder).
         #[arg(long)]
@@ -380,7 +381,7 @@ fn main() -> ExitCode {
             probe_spacing,
             probe_samples,
             no_denoise,
-        } => bake::run(
+        } => bake::run_level(
             &file,
             &bake::Options {
                 out,

@@ -441,3 +441,39 @@ fn a_fifth_overlapping_mixed_light_is_named() {
     assert!(!said.contains("\"p2\" overlaps"), "{said}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+/// `game bake level.json` bakes every scene file the level lists, each beside itself, and a
+/// second run skips them all.
+#[test]
+fn baking_a_level_bakes_each_of_its_files() {
+    let dir = std::env::temp_dir().join(format!("alone-bake-level-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    for name in ["a", "b"] {
+        std::fs::write(
+            dir.join(format!("{name}.gltf")),
+            serde_json::to_vec(&grey_level(0.5, "mixed")).unwrap(),
+        )
+        .unwrap();
+    }
+    let manifest = serde_json::json!({"scenes": [
+        {"name": "a", "file": "a.gltf", "start": true},
+        {"name": "b", "file": "b.gltf"}
+    ]});
+    let level = dir.join("level.json");
+    std::fs::write(&level, serde_json::to_vec(&manifest).unwrap()).unwrap();
+    let said = bake(&level, &[]);
+    assert!(
+        said.contains("wrote 2 lightmap(s), 0 scene(s) unchanged"),
+        "{said}"
+    );
+    for name in ["a", "b"] {
+        assert!(dir.join(format!("{name}.bake.json")).is_file());
+        assert!(dir.join(format!("{name}.scene0.lightmap.exr")).is_file());
+    }
+    let again = bake(&level, &[]);
+    assert!(
+        again.contains("wrote 0 lightmap(s), 2 scene(s) unchanged"),
+        "{again}"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -278,6 +278,36 @@ mod tests {
         mixed.push((point, None, Vec3::new(1e4, 0.0, 0.0), none.clone()));
         let (a, s) = scene_of(&mixed);
         assert_eq!(mask_channels(&a, &s), vec![(0, 0), (1, 1), (2, 1), (3, 2)]);
+        // A light at a position that is not finite (or with a negative or NaN range)
+        // overlaps everything: it shares a channel with no one.
+        let odd_place = [
+            (
+                point,
+                Some(1.0),
+                Vec3::new(f32::NAN, 0.0, 0.0),
+                none.clone(),
+            ),
+            (point, Some(1.0), Vec3::new(50.0, 0.0, 0.0), none.clone()),
+            (
+                point,
+                Some(f32::NAN),
+                Vec3::new(-50.0, 0.0, 0.0),
+                none.clone(),
+            ),
+            (point, Some(-3.0), Vec3::new(0.0, 50.0, 0.0), none.clone()),
+        ];
+        let (a, s) = scene_of(&odd_place);
+        let c = mask_channels(&a, &s);
+        assert_eq!(c[0], (0, 0));
+        assert_eq!(
+            c[1],
+            (1, 1),
+            "the far light may not share the NaN one's channel"
+        );
+        assert_eq!(c[2], (2, 2));
+        // A negative range reaches nowhere: it overlaps only what covers everything (the NaN
+        // ones), so it may share the far light's channel.
+        assert_eq!(c[3], (3, 1));
         // Not mixed, or unshadowed: no channel, and it takes none from the others.
         let modes = [
             serde_json::json!({"mode": "realtime"}),

@@ -497,3 +497,53 @@ pub(crate) fn batch(
     }
     (batches, records)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use engine_core::math::{UVec3, Vec3};
+
+    /// A blend's block is nine vec4s padded to two records: xyz each coefficient times the
+    /// exposure, w of the first four the mask channels' occlusion, of the fifth 1 + the
+    /// owner's slot. A 2 × 1 × 1 volume is three header vec4s (scale, offset, counts in w)
+    /// and nine per cell: 21 vec4s in three records. Blocks follow each other by records.
+    #[test]
+    fn probe_blocks_lay_out_as_the_shader_reads_them() {
+        let sh: [Vec3; 9] = std::array::from_fn(|i| Vec3::splat(i as f32 + 1.0));
+        let blend = ProbeBlock {
+            light: ProbeLight::Blend(sh, [0.25, 0.5, 0.75, 1.0]),
+            owner: 6,
+        };
+        let mut out = Vec::new();
+        blend.write(2.0, &mut out);
+        assert_eq!((out.len(), blend.records()), (16, 2));
+        for (i, v) in out[..9].iter().enumerate() {
+            assert_eq!(v[..3], [2.0 * (i as f32 + 1.0); 3]);
+        }
+        let w: Vec<f32> = out[..9].iter().map(|v| v[3]).collect();
+        assert_eq!(w, [0.25, 0.5, 0.75, 1.0, 7.0, 0.0, 0.0, 0.0, 0.0]);
+        assert!(out[9..].iter().all(|v| *v == [0.0; 4]));
+        let volume = ProbeBlock {
+            light: ProbeLight::Volume(crate::lighting::probe_volume::Volume {
+                cells: UVec3::new(2, 1, 1),
+                scale: Vec3::new(0.5, 0.0, 0.0),
+                offset: Vec3::new(-1.0, 0.0, 0.0),
+                sh: vec![(sh, [1.0; 4]), (sh, [0.0; 4])],
+            }),
+            owner: 0,
+        };
+        let mut out = Vec::new();
+        volume.write(1.0, &mut out);
+        assert_eq!((out.len(), volume.records()), (24, 3));
+        assert_eq!(out[0], [0.5, 0.0, 0.0, 2.0]);
+        assert_eq!(out[1], [-1.0, 0.0, 0.0, 1.0]);
+        assert_eq!(out[2], [0.0, 0.0, 0.0, 1.0]);
+        // The second cell's first coefficient and its owner.
+        assert_eq!(out[3 + 9], [1.0, 1.0, 1.0, 0.0]);
+        assert_eq!(out[3 + 9 + 4][3], 1.0);
+        let mut blocks = ProbeBlocks::default();
+        assert_eq!(blocks.push(blend), 1);
+        assert_eq!(blocks.push(volume), 3);
+        assert_eq!((blocks.records, blocks.volume_cells), (5, 2));
+    }
+}

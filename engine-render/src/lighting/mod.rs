@@ -162,3 +162,27 @@ impl Lighting {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shaders' code: 1 + channel in bits 0–2, Always in bit 3, 1 + the scene's slot above.
+    #[test]
+    fn a_light_mask_packs_as_the_shaders_unpack_it() {
+        let m = |channel, mode, scene: Option<u32>| LightMask {
+            channel,
+            mode,
+            scene: scene.map(crate::frame::renderer::SceneId),
+        };
+        assert_eq!(m(0, MaskMode::Distance, None).code(), 1);
+        let c = m(3, MaskMode::Always, Some(41)).code();
+        assert_eq!((c & 7, (c >> 3) & 1, c >> 4), (4, 1, 42));
+        // As the light record's colour.w carries it (shifted past the hard-shadow bit, in an
+        // f32): exact.
+        let slot = (1u32 << 18) - 2;
+        let c = m(2, MaskMode::Distance, Some(slot)).code();
+        let w = (1 | c << 1) as f32;
+        assert_eq!((w as u32) >> 1, c);
+    }
+}

@@ -245,6 +245,10 @@ pub fn probes_from(e: &BakedProbes, image: &HdrImage) -> Result<SceneProbes, Str
     Ok(p)
 }
 
+/// What a scene loses when its shadow mask cannot be used.
+const NO_MASK: &str =
+    "mixed lights cast no static shadow from the mask (the scene is drawn without it)";
+
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BakedError {
     #[error("{path}: {message}")]
@@ -547,23 +551,27 @@ pub fn load(asset: &mut SceneAsset, level: &Path) -> Result<Vec<Note>, BakedErro
         if let Some(file) = mask_path {
             let size = [image_size.0, image_size.1];
             match HdrImage::load_exr(&file) {
-                Ok(m) if [m.width, m.height] == size => {
+                Ok(m)
+                    if [m.width, m.height] == size
+                        && m.pixels.iter().flatten().all(|v| (0.0..=1.0).contains(v)) =>
+                {
                     if let Some(lm) = asset.scenes[e.scene].lightmap.as_mut() {
                         lm.shadow_mask = Some(m);
                     }
                 }
+                Ok(m) if [m.width, m.height] == size => notes.push(stale(format!(
+                    "{}: a shadow mask value outside [0, 1]; {NO_MASK}",
+                    file.display()
+                ))),
                 Ok(m) => notes.push(stale(format!(
-                    "{}: a {}x{} shadow mask for a {}x{} atlas; mixed suns cast no shadow beyond the shadow distance",
+                    "{}: a {}x{} shadow mask for a {}x{} atlas; {NO_MASK}",
                     file.display(),
                     m.width,
                     m.height,
                     size[0],
                     size[1]
                 ))),
-                Err(err) => notes.push(stale(format!(
-                    "{}: {err}; mixed suns cast no shadow beyond the shadow distance",
-                    file.display()
-                ))),
+                Err(err) => notes.push(stale(format!("{}: {err}; {NO_MASK}", file.display()))),
             }
         }
         if let (Some(p), Some(file)) = (&e.probes, probes_path) {

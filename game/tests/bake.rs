@@ -339,6 +339,26 @@ fn a_mixed_sun_gets_a_shadow_mask_with_the_boards_shadow() {
         );
     }
     assert!(p.occlusion.iter().all(|o| o[1] == 1.0 && o[2] == 1.0));
+    // A mask holding a value outside [0, 1] (a broken or foreign file) is not used: a note
+    // says so and the scene is drawn without it.
+    let mask_file = dir.join("yard.scene0.shadowmask.exr");
+    let mut bad = engine_core::image::HdrImage::load_exr(&mask_file).unwrap();
+    bad.pixels[0][0] = f32::NAN;
+    bad.save_exr(&mask_file).unwrap();
+    let mut asset = engine_core::gltf::load_file(&file).unwrap();
+    let notes = engine_bake::baked::load(&mut asset, &file).unwrap();
+    assert!(
+        notes
+            .iter()
+            .any(|n| format!("{n:?}").contains("outside [0, 1]")),
+        "{notes:?}"
+    );
+    assert!(asset.scenes[0]
+        .lightmap
+        .as_ref()
+        .unwrap()
+        .shadow_mask
+        .is_none());
     // Baked suns need no mask: none written, none listed.
     std::fs::write(
         &file,

@@ -367,38 +367,48 @@ fn forward_surface(in: VsOut, front: bool) -> ForwardSurface {
     return out;
 }
 
-// The static shadow of the light whose shadow-mask code is `code` (frame/renderer.rs
-// `LightMask::code`: bits 0-2 1 + its channel, bit 3 Always mode, bits 4.. 1 + the slot of
-// the scene baked with it, 0 any): x how much of it the static geometry lets through (the
-// shadow mask at a lightmapped fragment, the occlusion probes' blend — the draw's SH block's
-// w components — at a probe-lit one), y 1 where the fragment has that, 0 where it has
-// nothing baked for the light (x is then 1).
-fn mask_occlusion(in: VsOut, code: u32) -> vec2<f32> {
-    let channel = code & 7u;
-    let owner = code >> 4u;
-    if channel == 0u {
-        return vec2<f32>(1.0, 0.0);
-    }
+// What the fragment has baked for the lights' static shadows, read once per fragment: the
+// shadow mask's four channels at a lightmapped fragment, the occlusion probes' blend (the
+// w components of its probe light) at a probe-lit one; `owner` 1 + the slot of the scene
+// baked with it, 0 where the fragment has nothing baked.
+struct BakedShadows {
+    channels: vec4<f32>,
+    owner: u32,
+};
+
+fn baked_shadows(in: VsOut) -> BakedShadows {
 #if LIGHTMAP
-    if in.has_mask != 0u && (owner == 0u || owner == in.has_mask) {
+    if in.has_mask != 0u {
         let m = textureSampleLevel(shadowmask_tex, shadowmask_smp, in.lightmap_uv, 0.0);
-        return vec2<f32>(m[min(channel - 1u, 3u)], 1.0);
+        return BakedShadows(m, in.has_mask);
     }
 #endif
 #if PROBES
-    let grid = u32(probe_sh[4].w);
-    if owner == 0u || owner == grid {
-        return vec2<f32>(probe_sh[min(channel - 1u, 3u)].w, 1.0);
-    }
+    let o = vec4<f32>(probe_sh[0].w, probe_sh[1].w, probe_sh[2].w, probe_sh[3].w);
+    return BakedShadows(o, u32(probe_sh[4].w));
+#else
+    return BakedShadows(vec4<f32>(1.0), 0u);
 #endif
-    return vec2<f32>(1.0, 0.0);
+}
+
+// The static shadow of the light whose shadow-mask code is `code` (frame/renderer.rs
+// `LightMask::code`: bits 0-2 1 + its channel, bit 3 Always mode, bits 4.. 1 + the slot of
+// the scene baked with it, 0 any) in `b`: x how much of it the static geometry lets through,
+// y 1 where the fragment has that, 0 where it has nothing baked for the light (x is then 1).
+fn mask_occlusion(b: BakedShadows, code: u32) -> vec2<f32> {
+    let channel = code & 7u;
+    let owner = code >> 4u;
+    if channel == 0u || b.owner == 0u || (owner != 0u && owner != b.owner) {
+        return vec2<f32>(1.0, 0.0);
+    }
+    return vec2<f32>(b.channels[min(channel - 1u, 3u)], 1.0);
 }
 
 #if SHADOWS
 // The baked occlusion of directional light k (its mask code is `shadow.suns[k].w`); 1 where
 // there is none.
-fn baked_occlusion(in: VsOut, k: u32) -> f32 {
-    return mask_occlusion(in, shadow.suns[k].w).x;
+fn baked_occlusion(b: BakedShadows, k: u32) -> f32 {
+    return mask_occlusion(b, shadow.suns[k].w).x;
 }
 #endif
 
@@ -408,10 +418,10 @@ fn baked_occlusion(in: VsOut, k: u32) -> f32 {
 // mode, the units within the shadow distance fading to the mask beyond; Always mode, the
 // units (which draw only what moves) within the distance and the mask everywhere, the
 // darker of the two. A light with a mask and no units: the mask; with neither: 1.
-fn punctual_shadow(in: VsOut, li: LightData) -> f32 {
+fn punctual_shadow(in: VsOut, b: BakedShadows, li: LightData) -> f32 {
     let flags = u32(li.color.w);
     let code = flags >> 1u;
-    let baked = mask_occlusion(in, code);
+    let baked = mask_occlusion(b, code);
     var lit = baked.x;
 #if UNIT_SHADOWS
     if li.spot.y > 0.0 {
@@ -433,12 +443,14 @@ fn punctual_shadow(in: VsOut, li: LightData) -> f32 {
 // directional lights, and with ADDITIONAL_LIGHTS the point and spot lights of the pixel's
 // cluster (shadowed with UNIT_SHADOWS).
 fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
+    // The static shadows baked for this fragment, read once for all its lights.
+    let baked = baked_shadows(in);
     let l = frame.to_light.xyz;
     var incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
 #if SHADOWS
     // (Surfaces facing away get no direct light: their shadow is not looked up.)
     if dot(incoming, incoming) > 0.0 {
-        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy, baked_occlusion(in, 0u));
+        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy, baked_occlusion(baked, 0u));
     }
 #endif
     let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
@@ -449,7 +461,7 @@ fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
         var incoming_k = saturate(dot(s.normal, lk)) * frame.more_suns[2u * k + 1u].rgb;
 #if SHADOWS
         if dot(incoming_k, incoming_k) > 0.0 {
-            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy, baked_occlusion(in, k + 1u));
+            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy, baked_occlusion(baked, k + 1u));
         }
 #endif
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
@@ -468,7 +480,7 @@ fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
             continue;
         }
         let li = lights[index];
-        let radiance = li.color.rgb * light_attenuation(li, to) * punctual_shadow(in, li);
+        let radiance = li.color.rgb * light_attenuation(li, to) * punctual_shadow(in, baked, li);
         colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * radiance;
     }
 #endif

@@ -470,3 +470,74 @@ fn a_stack_that_cannot_write_the_output_is_an_error_not_a_crash() {
     drop(ctx);
     assert_eq!(messages.take(), Vec::<String>::new());
 }
+
+/// A kind whose fragment reads its material's block from the storage buffer at an index
+/// past the buffer's end, one the compiler cannot see (the draw's material slot plus 3).
+struct OutOfRange;
+
+const OUT_OF_RANGE: ShaderDesc = ShaderDesc::plain(
+    "tests/out_of_range.wgsl",
+    r#"#include "common/scene.wgsl"
+struct VsIn {
+    @builtin(instance_index) instance: u32,
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+};
+struct VsOut {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) normal: vec3<f32>,
+    @location(1) @interpolate(flat) material: u32,
+};
+@vertex
+fn vs_main(v: VsIn) -> VsOut {
+    let d = draws[v.instance];
+    var o: VsOut;
+    o.clip = frame.view_proj * d.world * vec4<f32>(v.position, 1.0);
+    o.normal = v.normal;
+    o.material = d.material.x;
+    return o;
+}
+@fragment
+fn fs_main(i: VsOut) -> @location(0) vec4<f32> {
+    return materials[i.material + 3u].base_color;
+}
+"#,
+);
+
+impl MaterialKind for OutOfRange {
+    fn name(&self) -> &'static str {
+        "OutOfRange"
+    }
+    fn shader(&self) -> ShaderDesc {
+        OUT_OF_RANGE
+    }
+}
+
+#[test]
+fn an_index_past_a_buffers_end_reads_its_last_element_not_other_memory() {
+    let colour = Vec4::new(0.125, 0.25, 0.375, 0.5);
+    let asset = one_mesh(
+        Material {
+            shader: Some("OutOfRange".into()),
+            base_color: colour,
+            ..Default::default()
+        },
+        ground(4.0),
+    );
+    let scene = asset.main_scene().unwrap();
+    let ctx = context();
+    let messages = ctx.validation_messages();
+    let mut options = with_kinds();
+    options.materials.register(Arc::new(OutOfRange));
+    let mut r = Renderer::new(&ctx, &Pc, &asset, scene, options).unwrap();
+    let f = r
+        .render(&asset, scene, &overhead(), &settings([0.0; 3]))
+        .unwrap();
+    // The buffer holds the one drawn material's block: slot 0 + 3 reads slot 0 (exact in f16).
+    for (x, y) in [(16, 16), (4, 4), (27, 27)] {
+        assert_eq!(f.hdr.texel(x, y), colour.to_array(), "{x},{y}");
+    }
+    drop(r);
+    drop(ctx);
+    assert_eq!(messages.take(), Vec::<String>::new());
+}

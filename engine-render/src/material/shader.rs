@@ -31,6 +31,20 @@ fn error(file: &str, loc: Option<naga::SourceLocation>, message: String) -> Shad
     }
 }
 
+/// Every index a shader computes stays inside what it indexes, whatever the data says: an
+/// array, vector or matrix index (local, uniform or storage; runtime-sized arrays against
+/// their bound length) is clamped to the last element, and an image load outside the image
+/// (or its mips, layers, samples) reads zero. Vulkan leaves an out-of-range access undefined
+/// unless the device enables robust buffer access, and lavapipe reads whatever memory lies
+/// there (a crash, not a wrong pixel); a bad light index or a stale count in a buffer must
+/// cost at most a wrong pixel on every driver. The cost is a clamp per dynamic index.
+pub const BOUNDS_CHECKS: naga::proc::BoundsCheckPolicies = naga::proc::BoundsCheckPolicies {
+    index: naga::proc::BoundsCheckPolicy::Restrict,
+    buffer: naga::proc::BoundsCheckPolicy::Restrict,
+    image_load: naga::proc::BoundsCheckPolicy::ReadZeroSkipWrite,
+    binding_array: naga::proc::BoundsCheckPolicy::Restrict,
+};
+
 /// Parses, validates and writes `source` (named `file` in errors) as SPIR-V 1.3.
 pub fn compile(file: &str, source: &str) -> Result<CompiledShader, ShaderError> {
     let module = naga::front::wgsl::parse_str(source)
@@ -55,6 +69,7 @@ pub fn compile(file: &str, source: &str) -> Result<CompiledShader, ShaderError> 
     })?;
     let mut options = spv::Options {
         lang_version: (1, 3),
+        bounds_check_policies: BOUNDS_CHECKS,
         ..Default::default()
     };
     // Raw Vulkan: no WebGPU coordinate flip.

@@ -46,30 +46,20 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     let q = in.world_pos - ng * d;
     let absorbed = exp(-m.extra[2].xyz * d);
 
-    let l = frame.to_light.xyz;
-    var incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
-    var through_sun = frame.light.rgb;
+    var colour = indirect(s, b) + f.emission;
+    // Every directional light, the sun first, in one loop (forward.wgsl `directional_count`).
+    for (var k = 0u; k < directional_count(); k++) {
+        let sun = directional_light(k);
+        var incoming = saturate(dot(s.normal, sun.to_light)) * sun.radiance;
+        var through = sun.radiance;
 #if SHADOWS
-    if dot(incoming, incoming) > 0.0 {
-        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy, 1.0);
-    }
-    through_sun *= sun_shadow(0u, q, in.clip.xy, 1.0);
-#endif
-    let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
-    var colour = indirect(s, b) + direct + f.emission + transmitted(m, s, l, through_sun, absorbed);
-    for (var k = 0u; k < frame.more_sun_count.x; k++) {
-        let lk = frame.more_suns[2u * k].xyz;
-        let e = frame.more_suns[2u * k + 1u].rgb;
-        var incoming_k = saturate(dot(s.normal, lk)) * e;
-        var through_k = e;
-#if SHADOWS
-        if dot(incoming_k, incoming_k) > 0.0 {
-            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy, 1.0);
+        if dot(incoming, incoming) > 0.0 {
+            incoming *= sun_shadow(k, in.world_pos, in.clip.xy, 1.0);
         }
-        through_k *= sun_shadow(k + 1u, q, in.clip.xy, 1.0);
+        through *= sun_shadow(k, q, in.clip.xy, 1.0);
 #endif
-        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
-        colour += transmitted(m, s, lk, through_k, absorbed);
+        colour += (b.specular * specular_strength(s, b, sun.to_light) + b.diffuse) * incoming;
+        colour += transmitted(m, s, sun.to_light, through, absorbed);
     }
 #if ADDITIONAL_LIGHTS
     let cluster = light_cluster(in.clip.xy, in.world_pos);

@@ -87,6 +87,7 @@ fn main() {
             let t = Instant::now();
             let grid = std::hint::black_box(engine_render::lighting::tiles::light_tiles(
                 &ls,
+                &[],
                 camera.view,
                 camera.proj,
                 640,

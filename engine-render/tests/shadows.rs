@@ -906,6 +906,108 @@ fn spot_and_point_shadows_match_the_ray_cast_and_cube_faces_do_not_seam() {
     });
 }
 
+/// Only objects a light holding shadow units reaches are drawn with the units' variant (an
+/// object lit only by unshadowed lights must not pay for unit lookups), and in a cluster that
+/// lists lights with and without units each keeps its own shadow.
+#[test]
+fn only_objects_a_light_with_units_reaches_look_units_up() {
+    use engine_render::lighting::punctual::PunctualLight;
+    use engine_render::material::variant::Keyword;
+    let mut b = SceneBuilder::new("two boxes");
+    let m = b.material(Material {
+        base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
+        metallic: 0.0,
+        roughness: 1.0,
+        ..Default::default()
+    });
+    let g = b.mesh(ground(20.0), Some(m));
+    b.node(Some(g), Mat4::IDENTITY);
+    let c = b.mesh(cuboid(Vec3::splat(0.5)), Some(m));
+    b.node(Some(c), Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)));
+    b.node(Some(c), Mat4::from_translation(Vec3::new(6.0, 0.5, 0.0)));
+    let asset = b.build();
+    let scene = asset.main_scene().unwrap();
+    common::validated(|ctx| {
+        let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();
+        r.lighting.sun = None;
+        // A shadowed point light over the first box, an unshadowed one over the second; each
+        // range (3 m) reaches the ground and its own box only (the boxes are 6 m apart).
+        let light = |x: f32, shadows: ShadowSettings| PunctualLight {
+            node: 0,
+            position: Vec3::new(x, 1.6, -1.0),
+            direction: Vec3::ZERO,
+            color: Vec3::ONE,
+            intensity: 20.0,
+            range: Some(3.0),
+            cone: None,
+            shadows,
+            mask: None,
+        };
+        r.lights = vec![
+            light(0.0, ShadowSettings::default()),
+            light(6.0, ShadowSettings::none()),
+        ];
+        let camera = look(Vec3::new(3.0, 6.0, 8.0), Vec3::new(3.0, 0.0, 0.0), 1.0);
+        let settings = FrameSettings {
+            width: 64,
+            height: 64,
+            ..Default::default()
+        };
+        let f = r.render(&asset, scene, &camera, &settings).unwrap();
+        assert_eq!(f.stats.shadow_units_used, 6);
+        let lit = |units: bool| {
+            r.variants().iter().any(|(file, k)| {
+                file.ends_with("lit.wgsl")
+                    && k.has(Keyword::AdditionalLights)
+                    && k.has(Keyword::UnitShadows) == units
+            })
+        };
+        // The ground and the first box with units, the second box without.
+        assert!(lit(true), "{:?}", r.variants());
+        assert!(lit(false), "{:?}", r.variants());
+        // Where a light with units and one without both reach (the unshadowed one listed
+        // first, so the cluster lists must reorder them), the frame is the sum of the two
+        // lights' frames (ambient off): each light keeps its own shadow.
+        r.lighting.ambient = AmbientSh::constant(Vec3::ZERO);
+        let settings = FrameSettings {
+            background: [0.0; 3],
+            ..settings
+        };
+        let near = light(1.0, ShadowSettings::none());
+        let shadowed = light(0.0, ShadowSettings::default());
+        let mut hdr = |lights: Vec<PunctualLight>| {
+            r.lights = lights;
+            r.render(&asset, scene, &camera, &settings)
+                .unwrap()
+                .hdr
+                .pixels
+        };
+        let both = hdr(vec![near.clone(), shadowed.clone()]);
+        let (a, b) = (hdr(vec![near]), hdr(vec![shadowed.clone()]));
+        let unshadowed = hdr(vec![PunctualLight {
+            shadows: ShadowSettings::none(),
+            ..shadowed
+        }]);
+        let mut in_shadow = 0;
+        for i in 0..both.len() {
+            for c in 0..3 {
+                let sum = a[i][c] + b[i][c];
+                assert!(
+                    (both[i][c] - sum).abs() <= 2e-3 * sum + 1e-5,
+                    "pixel {i}: {} against {} + {}",
+                    both[i][c],
+                    a[i][c],
+                    b[i][c]
+                );
+            }
+            in_shadow += (b[i][1] < 0.5 * unshadowed[i][1]) as u32;
+        }
+        // (The box's shadow is in the frame: the sum is not trivially the unshadowed one.)
+        assert!(in_shadow > 50, "{in_shadow}");
+        drop(r);
+    });
+}
+
 #[test]
 fn the_switch_profile_draws_fewer_smaller_cascades_and_units_with_the_same_16() {
     use engine_render::lighting::punctual::PunctualLight;

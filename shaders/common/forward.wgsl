@@ -105,13 +105,15 @@ fn light_attenuation(li: LightData, to_light: vec3<f32>) -> f32 {
     return a * t * t;
 }
 
-// The cluster of the pixel at `frag` showing `world`: (index of its first word, light count).
-fn light_cluster(frag: vec2<f32>, world: vec3<f32>) -> vec2<u32> {
+// The cluster of the pixel at `frag` showing `world`: (index of its first word, light count,
+// how many of its first lights hold shadow units).
+fn light_cluster(frag: vec2<f32>, world: vec3<f32>) -> vec3<u32> {
     let tile = vec2<u32>(frag) / tiles.tile_pixels;
     let depth = max(dot(world - frame.camera_pos.xyz, tiles.forward.xyz), 1e-4);
     let slice = u32(clamp(floor(log(depth) * tiles.slice_scale + tiles.slice_bias), 0.0, f32(tiles.slices - 1u)));
     let at = ((tile.y * tiles.tiles_x + tile.x) * tiles.slices + slice) * tiles.words;
-    return vec2<u32>(at, tiles.data[at]);
+    let counts = tiles.data[at];
+    return vec3<u32>(at, counts & 0xffffu, counts >> 16u);
 }
 
 // The k-th light of the cluster whose first word is `at`.
@@ -413,17 +415,51 @@ fn baked_occlusion(b: BakedShadows, k: u32) -> f32 {
 #endif
 
 #if ADDITIONAL_LIGHTS
+// How much of point or spot light `li`, which holds no shadow unit, reaches the fragment past
+// its shadow mask (1 without one).
+fn masked_shadow(b: BakedShadows, li: LightData) -> f32 {
+    return 1.0 - li.spot.w * (1.0 - mask_occlusion(b, u32(li.color.w) >> 1u).x);
+}
+
+// What point or spot light `index` adds to the fragment with its shadow: the mask's
+// (`masked_shadow`), or with `units` true its units' too (`unit_lit_shadow`); `units` is a
+// constant at each call, so the compiler (which inlines every call) keeps one side. The cluster's
+// list is conservative (a light's box): beyond the range (or behind the surface) nothing
+// more of the light is read and the BRDF is not evaluated.
+fn punctual_light(in: VsOut, s: Surface, b: Brdf, baked: BakedShadows, index: u32, units: bool) -> vec3<f32> {
+    let position = lights[index].position;
+    let to = position.xyz - in.world_pos;
+    let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
+    let nl = dot(s.normal, lk);
+    if dot(to, to) * position.w >= 1.0 || nl <= 0.0 {
+        return vec3<f32>(0.0);
+    }
+    let li = lights[index];
+    var shadow: f32;
+#if UNIT_SHADOWS
+    if units {
+        shadow = unit_lit_shadow(in, baked, li);
+    } else {
+        shadow = masked_shadow(baked, li);
+    }
+#else
+    shadow = masked_shadow(baked, li);
+#endif
+    let radiance = li.color.rgb * light_attenuation(li, to) * shadow;
+    return (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * radiance;
+}
+
+#if UNIT_SHADOWS
 // How much of point or spot light `li` reaches the fragment past shadows: its shadow units'
-// (UNIT_SHADOWS, when it holds units this frame) and its shadow mask's. With both: Distance
-// mode, the units within the shadow distance fading to the mask beyond; Always mode, the
-// units (which draw only what moves) within the distance and the mask everywhere, the
-// darker of the two. A light with a mask and no units: the mask; with neither: 1.
-fn punctual_shadow(in: VsOut, b: BakedShadows, li: LightData) -> f32 {
+// (when it holds units this frame) and its shadow mask's. With both: Distance mode, the
+// units within the shadow distance fading to the mask beyond; Always mode, the units (which
+// draw only what moves) within the distance and the mask everywhere, the darker of the two.
+// A light with a mask and no units: the mask; with neither: 1.
+fn unit_lit_shadow(in: VsOut, b: BakedShadows, li: LightData) -> f32 {
     let flags = u32(li.color.w);
     let code = flags >> 1u;
     let baked = mask_occlusion(b, code);
     var lit = baked.x;
-#if UNIT_SHADOWS
     if li.spot.y > 0.0 {
         let rt = unit_shadow(u32(li.spot.y) - 1u, u32(li.spot.z), (flags & 1u) != 0u, li.position.xyz, in.world_pos);
         if baked.y == 0.0 {
@@ -434,10 +470,35 @@ fn punctual_shadow(in: VsOut, b: BakedShadows, li: LightData) -> f32 {
             lit = mix(baked.x, rt, shadow_fade(in.world_pos));
         }
     }
-#endif
     return 1.0 - li.spot.w * (1.0 - lit);
 }
 #endif
+#endif
+
+// Directional light k of the frame: the sun (0: `frame.to_light`, `frame.light`; black when
+// the frame has none), then the others (`frame.more_suns`, two words each).
+struct DirectionalLight {
+    to_light: vec3<f32>,
+    radiance: vec3<f32>,
+};
+
+fn directional_light(k: u32) -> DirectionalLight {
+    var d = DirectionalLight(frame.to_light.xyz, frame.light.rgb);
+    if k > 0u {
+        let at = 2u * max(k, 1u) - 2u;
+        d = DirectionalLight(frame.more_suns[at].xyz, frame.more_suns[at + 1u].rgb);
+    }
+    return d;
+}
+
+// How many directional lights a fragment loops over: the sun's slot and the others. One loop
+// for all of them, not the sun and then a loop over the others: lavapipe runs a loop's body at
+// least once for all the pixels it shades together, even when none of them has an iteration
+// to run, so a loop over the other suns (none in most scenes) cost every pixel a second sun,
+// its shadow lookup included (docs/benchmarks.md, "Shadows").
+fn directional_count() -> u32 {
+    return 1u + frame.more_sun_count.x;
+}
 
 // The direct light of every light on a Lit surface: the sun (shadowed with SHADOWS), the other
 // directional lights, and with ADDITIONAL_LIGHTS the point and spot lights of the pixel's
@@ -445,43 +506,33 @@ fn punctual_shadow(in: VsOut, b: BakedShadows, li: LightData) -> f32 {
 fn lit_lights(in: VsOut, s: Surface, b: Brdf) -> vec3<f32> {
     // The static shadows baked for this fragment, read once for all its lights.
     let baked = baked_shadows(in);
-    let l = frame.to_light.xyz;
-    var incoming = saturate(dot(s.normal, l)) * frame.light.rgb;
+    var colour = vec3<f32>(0.0);
+    // Every directional light, the sun first, in one loop (see `directional_count`).
+    for (var k = 0u; k < directional_count(); k++) {
+        let d = directional_light(k);
+        var incoming = saturate(dot(s.normal, d.to_light)) * d.radiance;
 #if SHADOWS
-    // (Surfaces facing away get no direct light: their shadow is not looked up.)
-    if dot(incoming, incoming) > 0.0 {
-        incoming *= sun_shadow(0u, in.world_pos, in.clip.xy, baked_occlusion(baked, 0u));
-    }
-#endif
-    let direct = (b.specular * specular_strength(s, b, l) + b.diffuse) * incoming;
-    var colour = direct;
-    // The other directional lights (none in most scenes: the loop does not run).
-    for (var k = 0u; k < frame.more_sun_count.x; k++) {
-        let lk = frame.more_suns[2u * k].xyz;
-        var incoming_k = saturate(dot(s.normal, lk)) * frame.more_suns[2u * k + 1u].rgb;
-#if SHADOWS
-        if dot(incoming_k, incoming_k) > 0.0 {
-            incoming_k *= sun_shadow(k + 1u, in.world_pos, in.clip.xy, baked_occlusion(baked, k + 1u));
+        // (Surfaces facing away get no direct light: their shadow is not needed.)
+        if dot(incoming, incoming) > 0.0 {
+            incoming *= sun_shadow(k, in.world_pos, in.clip.xy, baked_occlusion(baked, k));
         }
 #endif
-        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * incoming_k;
+        colour += (b.specular * specular_strength(s, b, d.to_light) + b.diffuse) * incoming;
     }
 #if ADDITIONAL_LIGHTS
     let cluster = light_cluster(in.clip.xy, in.world_pos);
-    for (var k = 0u; k < cluster.y; k++) {
-        let index = cluster_light(cluster.x, k);
-        // The cluster's list is conservative (a light's box): beyond the range (or behind
-        // the surface) nothing more of the light is read and the BRDF is not evaluated.
-        let position = lights[index].position;
-        let to = position.xyz - in.world_pos;
-        let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
-        let nl = dot(s.normal, lk);
-        if dot(to, to) * position.w >= 1.0 || nl <= 0.0 {
-            continue;
-        }
-        let li = lights[index];
-        let radiance = li.color.rgb * light_attenuation(li, to) * punctual_shadow(in, baked, li);
-        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * radiance;
+    var k = 0u;
+#if UNIT_SHADOWS
+    // The lights holding shadow units come first in the list (tiles.rs): only their loop
+    // looks units up. Two loops, not one with a branch: lavapipe runs all of a loop body's
+    // code on every iteration for all the pixels it shades together (both sides of a branch),
+    // so a lookup in the loop over every light would cost each light's iteration.
+    for (; k < cluster.z; k++) {
+        colour += punctual_light(in, s, b, baked, cluster_light(cluster.x, k), true);
+    }
+#endif
+    for (; k < cluster.y; k++) {
+        colour += punctual_light(in, s, b, baked, cluster_light(cluster.x, k), false);
     }
 #endif
     return colour;

@@ -79,7 +79,9 @@ fn filter_bilinear(
 
 // The lit fraction at atlas position `px` for a receiver at shadow depth `depth`: the
 // profile's tent filter (or one bilinear gather for a light with hard shadows), never reading
-// outside the tile `tile`.
+// outside the tile `tile`. Both are the same loop of gathers, each weighted per texel (one
+// gather for a hard light): lavapipe runs both sides of a branch for every pixel it shades
+// together, so a branch to a separate bilinear lookup would cost every soft pixel a gather.
 fn filter_shadow(
     atlas: texture_depth_2d,
     inv_size: vec2<f32>,
@@ -91,23 +93,34 @@ fn filter_shadow(
 #if SHADOW_PCF_2
     return filter_bilinear(atlas, inv_size, px, depth, tile);
 #else
-    if hard {
-        return filter_bilinear(atlas, inv_size, px, depth, tile);
-    }
-    let r = f32(PCF_N) * 0.5;
-    // Texel-centre coordinates (texel k's centre at k), kept r + 1 texels inside the tile.
-    let c = clamp(px - 0.5, tile.xy + r + 1.0, tile.xy + tile.z - r - 2.0);
-    let k0 = floor(c) - f32((PCF_N - 1) / 2);
     var wx: array<f32, 8>;
     var wy: array<f32, 8>;
-    for (var k = 0; k <= PCF_N; k++) {
-        let t = k0 + f32(k);
-        wx[k] = tent_cdf(t.x + 0.5 - c.x, r) - tent_cdf(t.x - 0.5 - c.x, r);
-        wy[k] = tent_cdf(t.y + 0.5 - c.y, r) - tent_cdf(t.y - 0.5 - c.y, r);
+    var k0: vec2<f32>;
+    var gathers = (PCF_N + 1) / 2;
+    if hard {
+        // Texel-centre coordinates, kept inside the tile; the four texels' bilinear weights.
+        let c = clamp(px - 0.5, tile.xy, tile.xy + tile.z - 2.0);
+        k0 = floor(c);
+        let f = c - k0;
+        wx[0] = 1.0 - f.x;
+        wx[1] = f.x;
+        wy[0] = 1.0 - f.y;
+        wy[1] = f.y;
+        gathers = 1;
+    } else {
+        let r = f32(PCF_N) * 0.5;
+        // Texel-centre coordinates (texel k's centre at k), kept r + 1 texels inside the tile.
+        let c = clamp(px - 0.5, tile.xy + r + 1.0, tile.xy + tile.z - r - 2.0);
+        k0 = floor(c) - f32((PCF_N - 1) / 2);
+        for (var k = 0; k <= PCF_N; k++) {
+            let t = k0 + f32(k);
+            wx[k] = tent_cdf(t.x + 0.5 - c.x, r) - tent_cdf(t.x - 0.5 - c.x, r);
+            wy[k] = tent_cdf(t.y + 0.5 - c.y, r) - tent_cdf(t.y - 0.5 - c.y, r);
+        }
     }
     var lit = 0.0;
-    for (var m = 0; m < (PCF_N + 1) / 2; m++) {
-        for (var l = 0; l < (PCF_N + 1) / 2; l++) {
+    for (var m = 0; m < gathers; m++) {
+        for (var l = 0; l < gathers; l++) {
             let at = k0 + vec2<f32>(f32(2 * m + 1), f32(2 * l + 1));
             let g = textureGatherCompare(atlas, shadow_smp, at * inv_size, depth);
             let x0 = wx[2 * m];
@@ -211,14 +224,23 @@ fn sun_shadow(k: u32, p: vec3<f32>, frag: vec2<f32>, baked: f32) -> f32 {
         w = saturate((d2 - inner) / max(1.0 - inner, 1e-6));
     }
     let hard = info.z != 0u;
-    var lit: f32;
+    // Dither reads the next cascade where the band's weight passes the pixel's threshold;
+    // Soft reads both in the band, mixed by the weight. The reads are a loop, not branches:
+    // lavapipe runs both sides of a branch for all the pixels it shades together, and stops a
+    // loop once none of them has an iteration left, so a second lookup costs only where some
+    // pixel blends.
+    var first = info.x + i;
     if shadow.mode.x == 2u && w > dither_threshold(frag) {
-        lit = cascade_shadow(info.x + i + 1u, p, hard);
-    } else {
-        lit = cascade_shadow(info.x + i, p, hard);
-        if shadow.mode.x == 1u && w > 0.0 {
-            lit = mix(lit, cascade_shadow(info.x + i + 1u, p, hard), w);
+        first += 1u;
+    }
+    let both = shadow.mode.x == 1u && w > 0.0;
+    var lit = 0.0;
+    for (var n = 0u; n < select(1u, 2u, both); n++) {
+        var weight = 1.0;
+        if both {
+            weight = select(1.0 - w, w, n == 1u);
         }
+        lit += weight * cascade_shadow(first + n, p, hard);
     }
     if (info.w & 8u) != 0u {
         return 1.0 - s * (1.0 - min(baked, mix(1.0, lit, fade)));

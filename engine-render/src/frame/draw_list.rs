@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 
 use ash::vk;
-use engine_core::math::{Mat3, Mat4};
+use engine_core::math::{Mat3, Mat4, Vec3};
 use engine_core::scene::{Scene, SceneAsset};
 
 use super::lod::NodeLod;
@@ -61,6 +61,8 @@ pub(crate) struct Item {
     pub normal: Mat3,
     /// How many point and spot lights reach it (its variant draws them if any).
     pub light_count: u8,
+    /// Its world-space box (what lights reach).
+    pub bounds: (Vec3, Vec3),
     /// Its share of a LOD cross-fade (frame/lod.rs; 0: none), in its record.
     pub fade: f32,
     /// TEXCOORD_1 → the scene's lightmap atlas (scale xy, offset xy) for LIGHTMAP variants.
@@ -305,6 +307,7 @@ pub(crate) fn collect(
                 world: node.world,
                 normal,
                 light_count,
+                bounds: (lo, hi),
                 fade,
                 lightmap,
                 probe,

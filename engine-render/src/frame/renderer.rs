@@ -1420,13 +1420,22 @@ impl<'a> Renderer<'a> {
         for c in &casters {
             gpu.caster_pipeline(&mut self.t, &mut self.layouts, &mut self.shaders, &c.key)?;
         }
-        // Receivers: the cascades' variant where a sun is shadowed, the units' where a
-        // point or spot light reaches the object and some light holds units (each only if the
-        // kind's shader has it).
+        // Receivers: the cascades' variant where a sun is shadowed, the units' where a light
+        // holding units reaches the object (each only if the kind's shader has it). Only
+        // those: the units' variant looks a unit up for each of its pixels' lights, and
+        // lavapipe pays that lookup on every light's iteration, units or not.
+        let unit_lights: Vec<&PunctualLight> = units
+            .iter()
+            .flat_map(|u| u.lights.iter().filter_map(|l| self.lights.get(l.0)))
+            .collect();
         for i in items.iter_mut().filter(|i| receives(&self.kinds, i)) {
             let k = self.kinds.get(i.key.kind).shader().keywords;
             let sun_on = sun.is_some() && k.has(Keyword::Shadows);
-            let units_on = units.is_some() && i.light_count > 0 && k.has(Keyword::UnitShadows);
+            let units_on = i.light_count > 0
+                && k.has(Keyword::UnitShadows)
+                && unit_lights
+                    .iter()
+                    .any(|l| l.reaches_box(i.bounds.0, i.bounds.1));
             i.key.keywords = i
                 .key
                 .keywords
@@ -1749,14 +1758,17 @@ impl<'a> Renderer<'a> {
                     d
                 })
                 .collect();
+            let mut with_units = vec![false; data.len()];
             if let Some(u) = plan.as_ref().and_then(|p| p.units.as_ref()) {
                 for &(li, first, count) in &u.lights {
                     data[li].spot[1] = first as f32 + 1.0;
                     data[li].spot[2] = count as f32;
+                    with_units[li] = true;
                 }
             }
             let tiles = crate::lighting::tiles::light_tiles(
                 &self.lights,
+                &with_units,
                 camera.view,
                 camera.proj,
                 width,

@@ -17,7 +17,8 @@ pub const TILE_PIXELS: u32 = 32;
 /// The most lights a tile lists (lights beyond, in index order, do not light its pixels).
 pub const MAX_LIGHTS_PER_TILE: usize = 32;
 
-/// Words per cluster: the count, then the 8-bit indices four to a word.
+/// Words per cluster: the counts (low 16 bits every light listed, high 16 bits how many of
+/// them, listed first, hold shadow units), then the 8-bit indices four to a word.
 pub const TILE_WORDS: usize = 1 + MAX_LIGHTS_PER_TILE / 4;
 
 /// Depth slices per tile.
@@ -42,17 +43,23 @@ pub struct LightTiles {
 impl LightTiles {
     /// The lights listed for the cluster holding pixel (`x`, `y`) at view depth `depth`.
     pub fn at(&self, x: u32, y: u32, depth: f32) -> Vec<u8> {
+        self.cluster(x, y, depth).0
+    }
+
+    /// The cluster's list and how many of its first lights hold shadow units.
+    pub fn cluster(&self, x: u32, y: u32, depth: f32) -> (Vec<u8>, usize) {
         let (tx, ty) = (x / TILE_PIXELS, y / TILE_PIXELS);
         if tx >= self.tiles_x || ty >= self.tiles_y {
-            return Vec::new();
+            return (Vec::new(), 0);
         }
         let slice = self.slice(depth);
         let base =
             HEADER_WORDS + ((ty * self.tiles_x + tx) * self.slices + slice) as usize * TILE_WORDS;
-        let n = self.words[base] as usize;
-        (0..n)
+        let n = (self.words[base] & 0xffff) as usize;
+        let list = (0..n)
             .map(|k| (self.words[base + 1 + k / 4] >> ((k % 4) * 8)) as u8)
-            .collect()
+            .collect();
+        (list, (self.words[base] >> 16) as usize)
     }
 
     /// The slice of view depth `depth` (the shader's formula).
@@ -136,9 +143,14 @@ fn screen_rect(
 }
 
 /// The tile lists of a `width` × `height` frame seen through `view` and `proj` (Vulkan clip
-/// space).
+/// space). The lights whose `with_units` entry is true (they hold shadow units this frame;
+/// missing entries are false) come first in every list, counted apart: the shaders look a
+/// unit up only on those lights' iterations (lavapipe pays any code inside a loop on every
+/// iteration, so a lookup on all of them would cost each). A full list (MAX_LIGHTS_PER_TILE)
+/// keeps those lights first, then the others in index order.
 pub fn light_tiles(
     lights: &[PunctualLight],
+    with_units: &[bool],
     view: Mat4,
     proj: Mat4,
     width: u32,
@@ -174,7 +186,13 @@ pub fn light_tiles(
         let s = (d.max(1e-4).ln() * scale + bias).floor();
         (s.max(0.0) as u32).min(slices - 1)
     };
-    for (i, l) in lights.iter().take(MAX_LIGHTS).enumerate() {
+    let units = |i: usize| with_units.get(i).copied().unwrap_or(false);
+    let order = (0..lights.len().min(MAX_LIGHTS))
+        .filter(|&i| units(i))
+        .chain((0..lights.len().min(MAX_LIGHTS)).filter(|&i| !units(i)));
+    for i in order {
+        let l = &lights[i];
+        let shadowed = units(i) as u32;
         let Some((x0, y0, x1, y1)) = screen_rect(l, view, proj, w, h) else {
             continue;
         };
@@ -191,10 +209,10 @@ pub fn light_tiles(
                 for s in s0..=s1 {
                     let base =
                         HEADER_WORDS + ((ty * tiles_x + tx) * slices + s) as usize * TILE_WORDS;
-                    let n = words[base] as usize;
+                    let n = (words[base] & 0xffff) as usize;
                     if n < MAX_LIGHTS_PER_TILE {
                         words[base + 1 + n / 4] |= (i as u32) << ((n % 4) * 8);
-                        words[base] += 1;
+                        words[base] += 1 + (shadowed << 16);
                     }
                 }
             }
@@ -245,7 +263,7 @@ mod tests {
                 l
             })
             .collect();
-        let tiles = light_tiles(&lights, view, proj, w, h);
+        let tiles = light_tiles(&lights, &[], view, proj, w, h);
         assert_eq!((tiles.tiles_x, tiles.tiles_y), (10, 6));
         let mut checked = 0;
         for k in 0..20000 {
@@ -287,7 +305,7 @@ mod tests {
             range: Some(1.0),
             ..lights[0].clone()
         };
-        let t = light_tiles(&[behind], view, proj, w, h);
+        let t = light_tiles(&[behind], &[], view, proj, w, h);
         assert!(t.words[HEADER_WORDS..].iter().all(|w| *w == 0));
         // Depth culls: a small light 5 m in front of the camera is listed at its own depth
         // and not at 30 m behind it, in the same tile.
@@ -296,7 +314,7 @@ mod tests {
             range: Some(0.5),
             ..lights[0].clone()
         };
-        let t = light_tiles(std::slice::from_ref(&near), view, proj, w, h);
+        let t = light_tiles(std::slice::from_ref(&near), &[], view, proj, w, h);
         let c = vp * near.position.extend(1.0);
         let ndc = c.truncate() / c.w;
         let (x, y) = (
@@ -328,7 +346,7 @@ mod tests {
                 mask: None,
             })
             .collect();
-        let t = light_tiles(&many, view, proj, 1, 1);
+        let t = light_tiles(&many, &[], view, proj, 1, 1);
         assert_eq!((t.tiles_x, t.tiles_y), (1, 1));
         for depth in [0.1, 1.0, 5.0, 9.9] {
             assert_eq!(
@@ -336,10 +354,21 @@ mod tests {
                 (0..MAX_LIGHTS_PER_TILE as u8).collect::<Vec<_>>()
             );
         }
-        let t = light_tiles(&[], view, proj, 0, 0);
+        // Lights holding units come first, counted apart; a full list keeps them.
+        let mut with_units = vec![false; 50];
+        for i in [3, 40, 49] {
+            with_units[i] = true;
+        }
+        let t = light_tiles(&many, &with_units, view, proj, 1, 1);
+        let (list, shadowed) = t.cluster(0, 0, 1.0);
+        assert_eq!(shadowed, 3);
+        let others = (0..50u8).filter(|i| ![3, 40, 49].contains(i));
+        let want: Vec<u8> = [3, 40, 49].into_iter().chain(others).take(32).collect();
+        assert_eq!(list, want);
+        let t = light_tiles(&[], &[], view, proj, 0, 0);
         assert_eq!(t.at(0, 0, 1.0), Vec::<u8>::new());
         // A projection without a usable depth range: one slice, tiles only.
-        let t = light_tiles(&many[..1], view, Mat4::IDENTITY, 8, 8);
+        let t = light_tiles(&many[..1], &[], view, Mat4::IDENTITY, 8, 8);
         assert_eq!(t.slices, 1);
         assert_eq!(t.at(0, 0, 3.0), vec![0]);
     }

@@ -26,6 +26,42 @@ fn transmitted(m: MaterialData, s: Surface, l: vec3<f32>, e: vec3<f32>, absorbed
     return m.extra[0].xyz * absorbed * e * through;
 }
 
+#if ADDITIONAL_LIGHTS
+// What point or spot light `index` adds to the ice at `in` (entering at `q`): reflected and
+// transmitted, each past its shadow units' when `units` (a constant at each call). Lights
+// behind the surface count too (they are the ones shining through); beyond the range nothing
+// of the light is read.
+fn ice_light(m: MaterialData, s: Surface, b: Brdf, in: VsOut, q: vec3<f32>, absorbed: vec3<f32>, index: u32, units: bool) -> vec3<f32> {
+    let position = lights[index].position;
+    let to = position.xyz - in.world_pos;
+    if dot(to, to) * position.w >= 1.0 {
+        return vec3<f32>(0.0);
+    }
+    let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
+    let nl = dot(s.normal, lk);
+    let li = lights[index];
+    let radiance = li.color.rgb * light_attenuation(li, to);
+    var front_lit = radiance;
+    var through = radiance;
+#if UNIT_SHADOWS
+    if units && li.spot.y > 0.0 {
+        let hard = (u32(li.color.w) & 1u) != 0u;
+        let first = u32(li.spot.y) - 1u;
+        let count = u32(li.spot.z);
+        if nl > 0.0 {
+            front_lit *= 1.0 - li.spot.w * (1.0 - unit_shadow(first, count, hard, position.xyz, in.world_pos));
+        }
+        through *= 1.0 - li.spot.w * (1.0 - unit_shadow(first, count, hard, position.xyz, q));
+    }
+#endif
+    var colour = transmitted(m, s, lk, through, absorbed);
+    if nl > 0.0 {
+        colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * front_lit;
+    }
+    return colour;
+}
+#endif
+
 @fragment
 fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let f = forward_surface(in, front);
@@ -63,36 +99,16 @@ fn fs_main(in: VsOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f
     }
 #if ADDITIONAL_LIGHTS
     let cluster = light_cluster(in.clip.xy, in.world_pos);
-    for (var k = 0u; k < cluster.y; k++) {
-        let index = cluster_light(cluster.x, k);
-        // Lights behind the surface count too (they are the ones shining through); beyond
-        // the range nothing of the light is read.
-        let position = lights[index].position;
-        let to = position.xyz - in.world_pos;
-        if dot(to, to) * position.w >= 1.0 {
-            continue;
-        }
-        let lk = to * inverseSqrt(max(dot(to, to), 1e-12));
-        let nl = dot(s.normal, lk);
-        let li = lights[index];
-        let radiance = li.color.rgb * light_attenuation(li, to);
-        var front_lit = radiance;
-        var through = radiance;
+    var k = 0u;
 #if UNIT_SHADOWS
-        if li.spot.y > 0.0 {
-            let hard = (u32(li.color.w) & 1u) != 0u;
-            let first = u32(li.spot.y) - 1u;
-            let count = u32(li.spot.z);
-            if nl > 0.0 {
-                front_lit *= 1.0 - li.spot.w * (1.0 - unit_shadow(first, count, hard, position.xyz, in.world_pos));
-            }
-            through *= 1.0 - li.spot.w * (1.0 - unit_shadow(first, count, hard, position.xyz, q));
-        }
+    // The lights holding shadow units first, looked up; then the others (forward.wgsl
+    // `lit_lights` says why two loops).
+    for (; k < cluster.z; k++) {
+        colour += ice_light(m, s, b, in, q, absorbed, cluster_light(cluster.x, k), true);
+    }
 #endif
-        if nl > 0.0 {
-            colour += (b.specular * specular_strength(s, b, lk) + b.diffuse) * nl * front_lit;
-        }
-        colour += transmitted(m, s, lk, through, absorbed);
+    for (; k < cluster.y; k++) {
+        colour += ice_light(m, s, b, in, q, absorbed, cluster_light(cluster.x, k), false);
     }
 #endif
     return vec4<f32>(forward_fog(colour, in.world_pos), s.alpha);

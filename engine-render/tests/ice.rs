@@ -379,6 +379,67 @@ fn a_caster_between_the_sun_and_the_ice_takes_the_transmitted_light_away() {
             shade.len(),
             light.len()
         );
+        // A spot light behind the board along the sun's line, its shadow through a unit: the
+        // same, the board's shadow (traced to the light's position) takes the transmitted
+        // light away, beside it the light comes through.
+        let position = Vec3::new(0.0, 0.0, -0.7) + l * 2.0;
+        let spot = PunctualLight {
+            node: 0,
+            position,
+            direction: -l,
+            color: Vec3::ONE,
+            intensity: 30.0,
+            range: Some(20.0),
+            cone: Some(engine_render::lighting::punctual::Cone {
+                inner: 0.6,
+                outer: 0.9,
+            }),
+            shadows: ShadowSettings {
+                mode: ShadowMode::Hard,
+                ..Default::default()
+            },
+            mask: None,
+        };
+        let (ice, lit) = (
+            lit_by(ctx, &ice_asset, None, None, vec![spot.clone()]),
+            lit_by(ctx, &lit_asset, None, None, vec![spot]),
+        );
+        let towards = |q: Vec3| (position - q).normalize();
+        let (mut shade, mut light) = (Vec::new(), Vec::new());
+        for &(i, p, _) in &points {
+            let q = p - Vec3::Z * 2.0 * HALF_DEPTH;
+            let hit = |q: Vec3| blocked(q, towards(q)).is_some_and(|t| t < q.distance(position));
+            if [-0.06f32, 0.06]
+                .iter()
+                .any(|dx| hit(q + Vec3::X * *dx) != hit(q))
+            {
+                continue;
+            }
+            if hit(q) {
+                shade.push(i);
+            } else {
+                light.push(i);
+            }
+        }
+        assert!(
+            shade.len() > 300 && light.len() > 300,
+            "{} {}",
+            shade.len(),
+            light.len()
+        );
+        let dark = shade
+            .iter()
+            .map(|&i| (ice[i][0] - lit[i][0]).abs())
+            .fold(0.0f32, f32::max);
+        assert!(
+            dark < 1e-3,
+            "transmitted spot light under the board: {dark}"
+        );
+        let through = light
+            .iter()
+            .map(|&i| ice[i][0] - lit[i][0])
+            .fold(f32::INFINITY, f32::min);
+        assert!(through > 1e-3, "no spot light through the ice: {through}");
     });
 }
 

@@ -43,9 +43,9 @@ fn ray_box(o: Vec3, d: Vec3, lo: Vec3, hi: Vec3) -> Option<f64> {
     (t1 >= t0.max(0.0)).then_some(t0)
 }
 
-/// A box resting on a 20 m ground plane: the scene and the box's corners.
-fn box_on_plane() -> (SceneAsset, Vec3, Vec3) {
-    let mut b = SceneBuilder::new("box on plane");
+/// 1 m boxes resting on a 20 m ground plane at `xs` along X (one material, grey and rough).
+fn boxes_on_plane(xs: &[f32]) -> SceneAsset {
+    let mut b = SceneBuilder::new("boxes on plane");
     let m = b.material(Material {
         base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
         metallic: 0.0,
@@ -54,11 +54,17 @@ fn box_on_plane() -> (SceneAsset, Vec3, Vec3) {
     });
     let g = b.mesh(ground(20.0), Some(m));
     b.node(Some(g), Mat4::IDENTITY);
-    let half = Vec3::new(0.5, 0.5, 0.5);
-    let c = b.mesh(cuboid(half), Some(m));
+    let c = b.mesh(cuboid(Vec3::splat(0.5)), Some(m));
+    for &x in xs {
+        b.node(Some(c), Mat4::from_translation(Vec3::new(x, 0.5, 0.0)));
+    }
+    b.build()
+}
+
+/// A box resting on a 20 m ground plane: the scene and the box's corners.
+fn box_on_plane() -> (SceneAsset, Vec3, Vec3) {
     let centre = Vec3::new(0.0, 0.5, 0.0);
-    b.node(Some(c), Mat4::from_translation(centre));
-    (b.build(), centre - half, centre + half)
+    (boxes_on_plane(&[0.0]), centre - 0.5, centre + 0.5)
 }
 
 /// Luminance of each pixel.
@@ -913,19 +919,7 @@ fn spot_and_point_shadows_match_the_ray_cast_and_cube_faces_do_not_seam() {
 fn only_objects_a_light_with_units_reaches_look_units_up() {
     use engine_render::lighting::punctual::PunctualLight;
     use engine_render::material::variant::Keyword;
-    let mut b = SceneBuilder::new("two boxes");
-    let m = b.material(Material {
-        base_color: Vec4::new(0.8, 0.8, 0.8, 1.0),
-        metallic: 0.0,
-        roughness: 1.0,
-        ..Default::default()
-    });
-    let g = b.mesh(ground(20.0), Some(m));
-    b.node(Some(g), Mat4::IDENTITY);
-    let c = b.mesh(cuboid(Vec3::splat(0.5)), Some(m));
-    b.node(Some(c), Mat4::from_translation(Vec3::new(0.0, 0.5, 0.0)));
-    b.node(Some(c), Mat4::from_translation(Vec3::new(6.0, 0.5, 0.0)));
-    let asset = b.build();
+    let asset = boxes_on_plane(&[0.0, 6.0]);
     let scene = asset.main_scene().unwrap();
     common::validated(|ctx| {
         let mut r = Renderer::new(ctx, &Pc, &asset, scene, Default::default()).unwrap();

@@ -14,7 +14,8 @@ use super::punctual::{PunctualLight, MAX_LIGHTS};
 /// Tile edge in pixels.
 pub const TILE_PIXELS: u32 = 32;
 
-/// The most lights a tile lists (lights beyond, in index order, do not light its pixels).
+/// The most lights a cluster lists (those holding shadow units first, then in index order;
+/// lights beyond do not light its pixels).
 pub const MAX_LIGHTS_PER_TILE: usize = 32;
 
 /// Words per cluster: the counts (low 16 bits every light listed, high 16 bits how many of

@@ -132,6 +132,8 @@ pub struct Streamer<P: Send + 'static> {
     /// Loads requested while no worker is running them yet (zero workers: run in `update`).
     inline: VecDeque<Job>,
     events: Vec<Event>,
+    /// How long the last `update` waited for loads that were due but not done.
+    waited: std::time::Duration,
 }
 
 fn run_job<P>(job: &Job, prepare: &Prepare<P>, attach: Option<&Attach>) -> Option<Outcome<P>> {
@@ -236,6 +238,7 @@ impl<P: Send + 'static> Streamer<P> {
             workers: Vec::new(),
             inline: VecDeque::new(),
             events: Vec::new(),
+            waited: std::time::Duration::ZERO,
         };
         if workers > 0 {
             let (tx, rx) = channel::<Job>();
@@ -369,6 +372,7 @@ impl<P: Send + 'static> Streamer<P> {
     /// what happened since the last update, in order.
     pub fn update(&mut self) -> Vec<Event> {
         self.frame += 1;
+        self.waited = std::time::Duration::ZERO;
         // Zero workers: run the loads now, in request order.
         while let Some(job) = self.inline.pop_front() {
             let outcome = run_job(&job, &self.prepare, self.attach.as_ref());
@@ -397,14 +401,15 @@ impl<P: Send + 'static> Streamer<P> {
                 continue;
             }
             // Deterministic timing: wait for this scene's worker now.
-            while self.slots[i]
-                .pending
-                .as_ref()
-                .is_some_and(|p| p.result.is_none())
-            {
-                if !self.collect(true) {
-                    break;
+            let not_done = |s: &Slot<P>| s.pending.as_ref().is_some_and(|p| p.result.is_none());
+            if not_done(&self.slots[i]) {
+                let wait = Instant::now();
+                while not_done(&self.slots[i]) {
+                    if !self.collect(true) {
+                        break;
+                    }
                 }
+                self.waited += wait.elapsed();
             }
             let Some(p) = self.slots[i].pending.take() else {
                 continue;
@@ -424,6 +429,12 @@ impl<P: Send + 'static> Streamer<P> {
             }
         }
         std::mem::take(&mut self.events)
+    }
+
+    /// How long the last [`Self::update`] waited for loads that were due (`Timing::Frames`)
+    /// but not done: time the caller's thread did no work. Zero with `AsSoonAsDone`.
+    pub fn waited(&self) -> std::time::Duration {
+        self.waited
     }
 
     /// Moves finished outcomes to their slots; with `block`, waits for one. False when

@@ -434,3 +434,42 @@ fn the_attach_hook_adds_to_each_file_before_prepare() {
         "{failed:?}"
     );
 }
+
+/// With deterministic timing an update waits for a load that is due and not done, and says
+/// how long; as-soon-as-done timing never waits.
+#[test]
+fn an_update_says_how_long_it_waited_for_a_due_load() {
+    let slow: Prepare<()> = Arc::new(|_, _| {
+        std::thread::sleep(std::time::Duration::from_millis(60));
+        Ok(())
+    });
+    let m = LevelManifest::load(&stream_level()).unwrap();
+    let mut s = Streamer::new(m.clone(), slow.clone(), 1, Timing::Frames(1));
+    assert_eq!(s.waited(), std::time::Duration::ZERO);
+    s.request_load("hub");
+    // Due at the first update: it blocks until the worker's 60 ms prepare is done.
+    assert_eq!(
+        s.update(),
+        [Event::Queued("hub".into()), Event::Ready("hub".into())]
+    );
+    assert!(
+        s.waited() >= std::time::Duration::from_millis(50),
+        "{:?}",
+        s.waited()
+    );
+    // The next update has nothing to wait for.
+    s.update();
+    assert_eq!(s.waited(), std::time::Duration::ZERO);
+    let mut s = Streamer::new(m, slow, 1, Timing::AsSoonAsDone);
+    s.request_load("hub");
+    let mut ready = false;
+    for _ in 0..100 {
+        ready |= s.update().iter().any(|e| *e == Event::Ready("hub".into()));
+        assert_eq!(s.waited(), std::time::Duration::ZERO);
+        if ready {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    assert!(ready);
+}

@@ -49,15 +49,23 @@ pub fn run(
     let runs = runs.max(1);
     // Phase 1: the simulation alone.
     let mut rows: Vec<[Vec<f64>; 4]> = Vec::new();
-    // Steps over the 1 ms budget, per run.
+    // Steps over the 1 ms budget, per run: as measured, and without the streamer's waits for
+    // loads that were due (in real time they are done long before; here the steps run back
+    // to back).
     let mut over: Vec<f64> = Vec::new();
+    let mut over_working: Vec<f64> = Vec::new();
+    let mut waits: Vec<f64> = Vec::new();
     for run in 0..=runs {
         let mut sim = sim_of(&replay, replay_path, None)?;
         let (mut st, mut wo, mut lo, mut to) = (vec![], vec![], vec![], vec![]);
+        let (mut working, mut waited) = (vec![], 0.0);
         for i in &inputs {
             let t = Instant::now();
             sim.step(i);
-            to.push(t.elapsed().as_secs_f64() * 1e3);
+            let ms = t.elapsed().as_secs_f64() * 1e3;
+            to.push(ms);
+            working.push(ms - sim.times.stream_wait_ms);
+            waited += sim.times.stream_wait_ms;
             st.push(sim.times.stream_ms);
             wo.push(sim.times.world_ms);
             lo.push(sim.times.locomotion_ms);
@@ -67,6 +75,8 @@ pub fn run(
         }
         if run > 0 {
             over.push(to.iter().filter(|&&t| t > 1.0).count() as f64);
+            over_working.push(working.iter().filter(|&&t| t > 1.0).count() as f64);
+            waits.push(waited);
             let s = [&mut st, &mut wo, &mut lo, &mut to].map(|v| stats(v));
             rows.push(s.map(|(m, p, x)| vec![m, p, x]));
         }
@@ -87,9 +97,12 @@ pub fn run(
         println!("| {name} | {} | {} | {} |", col(0), col(1), col(2));
     }
     println!(
-        "steps over 1 ms: {} of {} a run (median of runs, range)",
+        "steps over 1 ms: {} of {} a run (median of runs, range); without the streamer's waits \
+         for due loads ({} ms a run, which real-time play does not pay): {}",
         summary(&over),
-        inputs.len()
+        inputs.len(),
+        summary(&waits),
+        summary(&over_working),
     );
 
     // Phase 2: with rendering.

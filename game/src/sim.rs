@@ -104,6 +104,10 @@ pub struct Sim {
 pub struct StepTimes {
     /// Streaming: volumes, the streamer's update, scenes coming and going.
     pub stream_ms: f64,
+    /// Of `stream_ms`, the streamer's update waiting for a load that was due and not done
+    /// (`Timing::Frames`: only when steps run faster than the load, as in a fast-forwarded
+    /// replay).
+    pub stream_wait_ms: f64,
     /// Generators, the player, crates, exits and respawn.
     pub world_ms: f64,
     /// The camera rig and the robot's locomotion (IK).
@@ -502,8 +506,13 @@ impl Sim {
         self.steps += 1;
         let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
         let total = t0.elapsed();
+        let waited = self
+            .level
+            .as_ref()
+            .map_or(std::time::Duration::ZERO, |l| l.streamer.waited());
         self.times = StepTimes {
             stream_ms: ms(t_stream),
+            stream_wait_ms: ms(waited),
             world_ms: ms(t_world - t_stream),
             locomotion_ms: ms(total - t_world),
         };

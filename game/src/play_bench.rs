@@ -98,7 +98,8 @@ pub fn run(
     }
     println!(
         "steps over 1 ms: {} of {} a run (median of runs, range); without the streamer's waits \
-         for due loads ({} ms a run, which real-time play does not pay): {}",
+         for due loads ({} ms a run; at 60 steps a second level 1's loads finish before they are \
+         due): {}",
         summary(&over),
         inputs.len(),
         summary(&waits),

@@ -105,8 +105,8 @@ pub struct StepTimes {
     /// Streaming: volumes, the streamer's update, scenes coming and going.
     pub stream_ms: f64,
     /// Of `stream_ms`, the streamer's update waiting for a load that was due and not done
-    /// (`Timing::Frames`: only when steps run faster than the load, as in a fast-forwarded
-    /// replay).
+    /// (`Timing::Frames`: a load not finished by its step, as when a replay runs its steps
+    /// back to back).
     pub stream_wait_ms: f64,
     /// Generators, the player, crates, exits and respawn.
     pub world_ms: f64,
